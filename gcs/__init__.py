@@ -1,0 +1,1 @@
+"""quadsitl ground side: mission files, the world model and the ground-station script."""
