@@ -84,6 +84,7 @@ class ControlStatus:
     s: tuple[float, float, float, float, float, float]  # sliding variables x, y, z, roll, pitch, yaw
     u: tuple[float, float, float, float]  # U1 [N], U2..U4 [N m] after the mixer's saturation handling
     eta_d_rad: Vec3  # filtered attitude reference roll, pitch, yaw [rad]
+    eta_cmd_rad: Vec3  # raw attitude command of the position loop (before the filter) [rad]
     thrust_ned_m_s2: Vec3  # commanded specific thrust vector (U1/m) f/|f|, NED [m/s^2]
     saturated: bool  # the mixer had to reshape the command
 

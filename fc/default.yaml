@@ -1,0 +1,44 @@
+# quadsitl flight controller defaults (control.md section 2). Every key is checked strictly:
+# an unknown key or a bad value is an error naming the key. Units are in the key names or comments.
+controller: nt_st_smc          # st_smc (Table 2) | nt_st_smc (Table 4)
+inner_loop: physical           # physical (the full cascade, the only mode over MAVLink) | ideal (paper harness)
+control_rate_hz: 500           # one step per HIL_SENSOR (id 0)
+
+model:                         # what the model-based laws assume: the `paper` profile (Table 1)
+  mass_kg: 3.23
+  inertia_kg_m2: [0.11, 0.19, 0.013]
+  arm_m: 0.23
+  c_thrust_n_s2: 3.13e-5
+  c_drag_nm_s2: 7.5e-7
+  rotor_inertia_kg_m2: 6.0e-5
+  tau_motor_s: 0.03
+  thrust_to_weight: 2.0
+  radius_m: 0.4
+
+gains:                         # paper Tables 2 and 4 (OCR digits read as control.md 2.6); k1 = k2 = k
+  st_smc:
+    x: {k: 22.2, lam: 0.92}    # North
+    y: {k: 16.1, lam: 1.17}    # East
+    z: {k: 21.5, lam: 1.55}    # Down
+    roll: {k: 11.5, lam: 5.0}
+    pitch: {k: 11.5, lam: 5.5}
+    yaw: {k: 11.5, lam: 0.98}
+    delta: 0.17
+  nt_st_smc:
+    x: {k: 18.5, lam: 6.9}
+    y: {k: 16.1, lam: 2.8}
+    z: {k: 25.03, lam: 2.0}
+    roll: {k: 11.5, lam: 3.0}
+    pitch: {k: 11.5, lam: 4.19}
+    yaw: {k: 10.0, lam: 3.17}
+    delta: 0.1
+    gamma: 1.3333333333333333  # p/q = 4/3 (Table 4's 0.75 read as q/p)
+
+position_rules: {rho: 0.5, s_lin: 0.02, eps: 0.5, w_max: 1.0}    # D4 s_lin [m/s], D5 eps [m/s], w_max [m/s^2]
+attitude_rules: {rho: 0.5, s_lin: 0.0, eps: 0.0, w_max: 5.0}     # w_max [rad/s^2]
+
+physical: {c_pos: 0.1, filter_a_max_rad_s2: 20.0}   # position k scaled by c_pos in the real cascade
+ideal: {c_pos: 1.0, filter_a_max_rad_s2: 10.0}      # paper reproduction: raw thrust vector drives translation
+
+command_filter: {wn_rad_s: 20.0, zeta: 0.9}
+position: {tilt_max_deg: 35.0, f_down_min_g: 0.3, u1_max_frac: 0.8, cos_tilt_min: 0.5}
