@@ -1,0 +1,123 @@
+"""The `quadsitl` command line: one console script, a subcommand per job (interfaces.md 1). I/O shell.
+
+Every subcommand has --help, exits 2 with a one-line error on bad input, and with --json prints exactly
+one JSON object on stdout (logs go to stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from fc.schema import ConfigError
+
+log = logging.getLogger("quadsitl")
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return str(v)
+        return f"{v:.4g}"
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {_fmt(x)}" for k, x in v.items())
+    return str(v)
+
+
+def format_compare(res: dict[str, Any]) -> str:
+    """A readable side-by-side table of a compare result."""
+    st, nt, ratio = res["controllers"]["st_smc"], res["controllers"]["nt_st_smc"], res["nt_over_st"]
+    lines = [f"scenario {res['scenario']}  inner loop {res['inner_loop']}  profile {res['profile']}", ""]
+    head = f"{'metric':<34}{'ST-SMC':>12}{'NT-ST-SMC':>12}{'NT/ST':>9}   paper"
+    lines += [head, "-" * len(head)]
+    paper = res["paper"]
+
+    def paper_of(group: str, key: str | None) -> str:
+        out = []
+        for c, tag in (("st_smc", "ST"), ("nt_st_smc", "NT")):
+            p = paper[c].get(group)
+            if isinstance(p, dict) and key is not None:
+                if key in p:
+                    out.append(f"{tag} {_fmt(p[key])}")
+            elif p is not None:
+                out.append(f"{tag} {p}")
+        return "; ".join(out)
+
+    for group, val in st.items():
+        if isinstance(val, dict):
+            for key in val:
+                name = f"{group}.{key}"
+                lines.append(f"{name:<34}{_fmt(val[key]):>12}{_fmt(nt[group][key]):>12}"
+                             f"{_fmt(ratio[group][key]):>9}   {paper_of(group, key)}")
+        else:
+            lines.append(f"{group:<34}{_fmt(val):>12}{_fmt(nt[group]):>12}{_fmt(ratio[group]):>9}")
+    lines += ["", f"paper: {paper['nt_over_st']}"]
+    return "\n".join(lines)
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from sim.scenarios import compare
+
+    res = compare(args.scenario, args.inner_loop, args.profile)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(format_compare(res))
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from sim.bench import run_bench
+
+    res = run_bench(quick=args.quick)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res.items():
+            print(f"{k:<28} {_fmt(v)}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="quadsitl", description="MAVLink SITL quadrotor: ST-SMC / NT-ST-SMC + APF")
+    p.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    c = sub.add_parser("compare", help="ST-SMC vs NT-ST-SMC on a paper scenario, beside the paper's numbers")
+    c.add_argument("--scenario", required=True, choices=("S1", "S2", "S3"))
+    c.add_argument("--inner-loop", default="physical", choices=("physical", "ideal"))
+    c.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=cmd_compare)
+
+    b = sub.add_parser("bench", help="performance figures (interfaces.md 7)")
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    b.add_argument("--quick", action="store_true", help="shorter runs (noisier figures)")
+    b.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, stream=sys.stderr,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"quadsitl: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("quadsitl: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
