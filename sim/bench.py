@@ -19,27 +19,27 @@ _HOVER = Reference((0.0, 0.0, -10.0))
 
 def _hover_sim() -> Any:
     sc = Scenario("hover", 1.0, lambda _t: _HOVER, {})
-    sim = build_sim(sc, "nt_st_smc", "physical")
-    sim.plant.set_state(p_ned_m=(0.0, 0.0, -10.0), q_wxyz=(1.0, 0.0, 0.0, 0.0))
-    return sim
+    rig = build_sim(sc, "nt_st_smc", "physical")
+    rig.sim.plant.set_state(p_ned_m=(0.0, 0.0, -10.0), q_wxyz=(1.0, 0.0, 0.0, 0.0))
+    return rig
 
 
 def inprocess_steps_per_s(steps: int = 20_000) -> float:
     """Control steps per wall second: NT-ST-SMC hovering, 500 Hz control, 2 physics steps each."""
-    sim = _hover_sim()
+    rig = _hover_sim()
     for _ in range(500):
-        sim.step(_HOVER)
+        rig.step(_HOVER)
     t0 = time.perf_counter()
     for _ in range(steps):
-        sim.step(_HOVER)
+        rig.step(_HOVER)
     return steps / (time.perf_counter() - t0)
 
 
 def fc_step_us(steps: int = 20_000) -> tuple[float, float]:
-    """p50 and p99 of one FlightController.step alone [us], hovering."""
-    sim = _hover_sim()
-    fc, plant = sim.fc, sim.plant
-    dt = 1.0 / sim.fc.cfg.control_rate_hz
+    """p50 and p99 of one controller step alone [us], hovering."""
+    rig = _hover_sim()
+    fc, plant = rig.cascade, rig.sim.plant
+    dt = rig.sim.control_dt_s
     samples = np.empty(steps)
     clock = time.perf_counter_ns
     for i in range(steps):

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from fc.config import FcConfig, load_config
-from fc.controller import FlightController
+from fc.cascade import Cascade
 from fc.geometry import euler_from_quat, quat_from_euler
 from fc.schema import from_dict
 from fc.types import Reference, VehicleModel
@@ -148,9 +148,22 @@ class Trace:
     saturated: Any
 
 
+@dataclass(slots=True)
+class Rig:
+    """A cascade flying the in-process plant with references given directly (no modes, no avoidance)."""
+
+    cascade: Cascade
+    sim: InProcessSim
+
+    def step(self, ref: Reference) -> Any:
+        out = self.cascade.step(self.sim.state(), ref)
+        self.sim.advance(out)
+        return out
+
+
 def build_sim(sc: Scenario, controller: str, inner_loop: str, profile: str = "paper",
-              fc_overrides: dict[str, Any] | None = None, physics_hz: float = 1000.0) -> InProcessSim:
-    """The FC (model = the plant's profile) and the plant at the scenario's initial condition."""
+              fc_overrides: dict[str, Any] | None = None, physics_hz: float = 1000.0) -> Rig:
+    """The cascade (model = the plant's profile) and the plant at the scenario's initial condition."""
     model = load_profile(profile)
     overrides = {"controller": controller, "inner_loop": inner_loop, **(fc_overrides or {})}
     cfg: FcConfig = load_config(overrides=overrides)
@@ -163,21 +176,22 @@ def build_sim(sc: Scenario, controller: str, inner_loop: str, profile: str = "pa
         q_wxyz=quat_from_euler(*ETA0_RAD),
         omega_rad_s=(model.omega_hover_rad_s,) * 4,
     )
-    return InProcessSim(FlightController(cfg), plant, physics_hz=physics_hz, ideal=inner_loop == "ideal")
+    sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz, ideal=inner_loop == "ideal")
+    return Rig(Cascade(cfg), sim)
 
 
 def run(sc: Scenario, controller: str, inner_loop: str = "physical", profile: str = "paper",
         fc_overrides: dict[str, Any] | None = None, physics_hz: float = 1000.0) -> Trace:
     """Fly one scenario and return its trace."""
-    sim = build_sim(sc, controller, inner_loop, profile, fc_overrides, physics_hz)
-    dt = sim.fc.cfg.control_dt_s
+    rig = build_sim(sc, controller, inner_loop, profile, fc_overrides, physics_hz)
+    dt = rig.sim.control_dt_s
     n = round(sc.duration_s / dt)
     t_l, p_l, pd_l, eta_l, cmd_l, s_l, u_l, sat_l = [], [], [], [], [], [], [], []
     for k in range(n):
         t = k * dt
         ref = sc.reference(t)
-        st = sim.state()
-        out = sim.step(ref)
+        st = rig.sim.state()
+        out = rig.step(ref)
         t_l.append(t)
         p_l.append(st.p_ned_m)
         pd_l.append(ref.p_ned_m)

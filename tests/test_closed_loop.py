@@ -21,13 +21,13 @@ def result(name, controller, inner_loop="physical"):
 def test_hover_holds_within_a_centimetre_for_ten_seconds(controller):
     # Given a hover at the reference, level, rotors at hover speed
     ref = Reference((0.0, 0.0, -10.0))
-    sim = build_sim(Scenario("hover", 10.0, lambda _t: ref, {}), controller, "physical")
-    sim.plant.set_state(p_ned_m=(0.0, 0.0, -10.0), q_wxyz=(1.0, 0.0, 0.0, 0.0))
+    rig = build_sim(Scenario("hover", 10.0, lambda _t: ref, {}), controller, "physical")
+    rig.sim.plant.set_state(p_ned_m=(0.0, 0.0, -10.0), q_wxyz=(1.0, 0.0, 0.0, 0.0))
     worst = 0.0
     # When flown for 10 s
     for _ in range(5000):
-        out = sim.step(ref)
-        p = sim.state().p_ned_m
+        out = rig.step(ref)
+        p = rig.sim.state().p_ned_m
         worst = max(worst, math.dist(p, ref.p_ned_m))
     # Then it never leaves a 1 cm ball and the four rotors run at equal speed
     assert worst < 0.01

@@ -1,7 +1,7 @@
-"""FlightController: the fixed-rate cascade, state + reference -> rotor commands. Pure.
+"""Cascade: the fixed-rate control laws, state + reference -> rotor commands. Pure.
 
-The same object runs in the fc process (driven by HIL_SENSOR) and in the in-process simulator.
-One step (control.md 2.4): position loop -> command filter on (phi_d, theta_d) -> attitude loop ->
+The FlightController runs one every control period (in the fc process and in the in-process simulator);
+the paper-comparison scenarios drive it directly with their references. One step (control.md 2.4): position loop -> command filter on (phi_d, theta_d) -> attitude loop ->
 inverse mixer -> u_i = O_i / O_max. The mixer's saturation flag is fed back as `limit` to every axis on
 the next step, and the rotor momentum h of the gyro term comes from the last commanded speeds.
 """
@@ -20,8 +20,8 @@ from fc.types import ActuatorCommand, ControlStatus, Reference, StepOutput, Vehi
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
 
 
-class FlightController:
-    """Cascade of ST-SMC / NT-ST-SMC laws for one quadrotor."""
+class Cascade:
+    """Position and attitude ST-SMC / NT-ST-SMC laws, command filter and mixer of one quadrotor."""
 
     __slots__ = ("_fresh", "_h", "_jtp", "_limit", "att", "cfg", "last_status", "mixer", "pitch_ref", "pos",
                  "roll_ref")
