@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from fc.config import FcConfig, load_config
 from fc.cascade import Cascade
+from fc.config import FcConfig, load_config
 from fc.geometry import euler_from_quat, quat_from_euler
 from fc.schema import from_dict
 from fc.types import Reference, VehicleModel
