@@ -3,7 +3,8 @@
 The FlightController runs one every control period (in the fc process and in the in-process simulator);
 the paper-comparison scenarios drive it directly with their references. One step (control.md 2.4):
 position loop -> command filter on (phi_d, theta_d) -> attitude loop -> inverse mixer -> u_i = O_i / O_max.
-The mixer's saturation flag is fed back as `limit` to every axis on the next step, and the rotor momentum h of the gyro term comes from the last commanded speeds.
+The mixer's saturation flag is fed back as `limit` to every axis on the next
+step, and the rotor momentum h of the gyro term comes from the last commanded speeds.
 """
 
 from __future__ import annotations
