@@ -1,0 +1,703 @@
+"""Avoidance planner of control.md 4: Khatib and dynamic APF velocity fields, and the reference generator. Pure.
+
+`ApfPlanner.update` turns the measured vehicle state, the target and the obstacles (spheres, NED) into a
+velocity command. Two variants:
+
+- ``khatib``: the paper's field corrected (control.md 4.1), as a velocity field,
+  ``v = k_p (p_T - p) + sum eta (1/rho - 1/rho_0) / rho^2 n`` over obstacles with surface distance
+  ``rho = |p - c| - r - r_uav < rho_0`` (rho clamped to ``rho_min`` in the force), saturated.
+- ``dynamic`` (default, control.md 4.2-4.3): target velocity matching, velocity-aware braking distance,
+  predictive closest-approach virtual obstacles, goal weight ``w_g = min(|p_T - p| / rho_0, 1)``, a
+  tangential term weighted by ``max(0, -u_T . n)`` with a tangent latched per obstacle id, and local-minimum
+  detection with a 3 s escape towards a latched sub-goal to the right of the goal line.
+
+Cost is O(N) in obstacles. Below `numpy_min_obstacles` the obstacles are walked as plain floats; above it
+(or whenever an `ObstacleArrays` is passed) a vectorised numpy prefilter computes every distance, the
+clearance and the candidate set at once, and the field of the candidates is evaluated by the same scalar
+code (few candidates) or vectorised (many). All paths compute the same expressions in the same order.
+
+Packing 1,000 `Obstacle` objects into arrays costs more than the update itself (~0.4 ms in CPython), so a
+caller with large obstacle sets should build `ObstacleArrays` once per received world (the planner caches
+the packing of the last sequence object it saw, by identity).
+
+`ReferenceGenerator` (control.md 4.4) smooths the APF velocity command into (x_d, v_d, a_d) for the SMC.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import statistics
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from fc.schema import ConfigError, num
+from fc.types import ZERO3, Obstacle, Vec3
+
+log = logging.getLogger(__name__)
+
+_EPS_M = 1e-9  # lengths below this are "zero" for normalisation [m]
+_EPS_V2 = 1e-12  # squared relative speeds below this are "no relative motion" [m^2/s^2]
+NO_OBSTACLE_RHO_M = 1.0e6  # `min_rho_m` reported when no obstacle is seen (finite on purpose) [m]
+
+
+@dataclass(frozen=True, slots=True)
+class ApfConfig:
+    """Avoidance field parameters (control.md 4.3 defaults; `apf:` in missions, APF_* parameters)."""
+
+    variant: Literal["dynamic", "khatib"] = "dynamic"
+    k_p_1_s: float = num(0.25, lo=0.0, lo_open=True, hi=10.0, unit="1/s", doc="attraction gain")
+    eta_m3_s: float = num(4.0, lo=0.0, hi=1000.0, unit="m^3/s", doc="repulsion gain (paper's 'm')")
+    rho_0_m: float = num(5.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="influence distance")
+    k_t: float = num(1.0, lo=0.0, hi=10.0, doc="tangential weight (dynamic)")
+    a_max_m_s2: float = num(4.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s^2", doc="braking for rho_eff")
+    t_h_s: float = num(4.0, lo=0.0, hi=60.0, unit="s", doc="prediction horizon T_h")
+    kappa_m_s: float = num(0.5, lo=0.0, hi=10.0, unit="m/s", doc="time penalty on predicted distance")
+    v_max_m_s: float = num(3.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s", doc="horizontal speed limit")
+    vz_max_m_s: float = num(1.5, lo=0.0, lo_open=True, hi=20.0, unit="m/s", doc="vertical speed limit")
+    r_uav_m: float = num(0.4, lo=0.0, hi=10.0, unit="m", doc="vehicle radius")
+    rho_min_m: float = num(0.05, lo=0.0, lo_open=True, hi=10.0, unit="m", doc="clamp of rho in the force")
+    tangent_min: float = num(0.2, lo=0.0, hi=1.0, doc="below this |u_T - (u_T.n) n| the latched tangent is used")
+    lm_speed_m_s: float = num(0.1, lo=0.0, hi=10.0, unit="m/s", doc="stall: speed below this ...")
+    lm_dist_m: float = num(1.0, lo=0.0, hi=100.0, unit="m", doc="... farther than this from the target ...")
+    lm_stall_s: float = num(2.0, lo=0.0, lo_open=True, hi=60.0, unit="s", doc="... for this long")
+    lm_progress_m: float = num(0.5, lo=0.0, hi=100.0, unit="m", doc="no progress: less than this ...")
+    lm_window_s: float = num(5.0, lo=0.0, lo_open=True, hi=120.0, unit="s", doc="... in this window")
+    escape_s: float = num(3.0, lo=0.0, hi=60.0, unit="s", doc="escape duration (0 disables escapes)")
+    escape_offset_m: float = num(5.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="sub-goal offset")
+    rate_hz: float = num(50.0, lo=0.0, lo_open=True, hi=1000.0, unit="Hz", doc="planner rate")
+
+    def validate(self) -> None:
+        if not self.rho_min_m < self.rho_0_m:
+            raise ConfigError(f"rho_min_m: must be < rho_0_m ({self.rho_0_m}), got {self.rho_min_m}")
+
+
+@dataclass(frozen=True, slots=True)
+class ApfOutput:
+    """One planner update."""
+
+    v_cmd_ned_m_s: Vec3  # velocity command, saturated [m/s], NED
+    min_rho_m: float  # smallest surface clearance |p - c| - r - r_uav seen [m] (<= 0: collision)
+    n_active: int  # obstacles with clearance below rho_0
+    escaping: bool  # the local-minimum escape is running
+    escapes: int  # local-minimum detections since construction / reset
+
+
+class ObstacleArrays:
+    """Obstacles packed for the vectorised path: `data` rows x, y, z [m], vx, vy, vz [m/s] NED, radius [m].
+
+    Rows with a non-finite position or radius are dropped; non-finite velocities become 0.
+    """
+
+    __slots__ = ("data", "ids")
+
+    def __init__(self, ids: Sequence[str], data: np.ndarray) -> None:
+        data = np.array(data, dtype=float, copy=True).reshape(7, -1)
+        if len(ids) != data.shape[1]:
+            raise ValueError(f"{len(ids)} ids for {data.shape[1]} obstacles")
+        ok = np.isfinite(data[0]) & np.isfinite(data[1]) & np.isfinite(data[2]) & np.isfinite(data[6])
+        ids_t = tuple(ids)
+        if not ok.all():
+            data = data[:, ok]
+            ids_t = tuple(i for i, keep in zip(ids_t, ok.tolist()) if keep)
+        data[3:6][~np.isfinite(data[3:6])] = 0.0
+        data = np.ascontiguousarray(data)
+        data.setflags(write=False)
+        self.ids: tuple[str, ...] = ids_t
+        self.data: np.ndarray = data
+
+    @classmethod
+    def from_obstacles(cls, obstacles: Sequence[Obstacle]) -> ObstacleArrays:
+        """Pack a sequence of `Obstacle` (O(N) Python work: do it once per world, not per update)."""
+        n = len(obstacles)
+        flat = np.fromiter(
+            (x for o in obstacles for x in (*o.p_ned_m, *o.v_ned_m_s, o.radius_m)), dtype=float, count=7 * n
+        )
+        return cls([o.id for o in obstacles], flat.reshape(n, 7).T)
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
+def _unit_e3_cross(ax: float, ay: float) -> Vec3:
+    """unit(e3 x a) = unit(-a_y, a_x, 0); East when a is vertical or zero."""
+    h = math.hypot(ax, ay)
+    if h > _EPS_M:
+        return (-ay / h, ax / h, 0.0)
+    return (0.0, 1.0, 0.0)
+
+
+def _finite3(v: Sequence[float]) -> bool:
+    return math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])
+
+
+class ApfPlanner:
+    """The avoidance field with its little state (latched tangents, local-minimum detector, escape).
+
+    Deterministic: the output depends only on the sequence of `update` arguments.
+    `numpy_min_obstacles` (sequences at least this long are packed and prefiltered with numpy) and
+    `vector_min_candidates` (this many candidates or more are evaluated vectorised) pick the evaluation
+    path; every path computes the same expressions.
+    """
+
+    def __init__(self, cfg: ApfConfig | None = None, *, numpy_min_obstacles: int = 100,
+                 vector_min_candidates: int = 128) -> None:
+        self.cfg = cfg if cfg is not None else ApfConfig()
+        self.cfg.validate()
+        self.numpy_min_obstacles = numpy_min_obstacles
+        self.vector_min_candidates = vector_min_candidates
+        c = self.cfg
+        self._dynamic = c.variant == "dynamic"
+        self._inv_rho0 = 1.0 / c.rho_0_m
+        self._inv_2a = 0.5 / c.a_max_m_s2
+        # an obstacle whose clearance, less what relative motion can remove within T_h or a braking
+        # distance, is above this cannot contribute (the margin absorbs rounding between paths)
+        self._reach = c.rho_0_m + 1e-6
+        self._tangent: dict[str, Vec3] = {}  # latched tangent per obstacle id (real obstacles)
+        self._tangent_pred: dict[str, Vec3] = {}  # ... and per predicted virtual obstacle
+        self._packed: tuple[object, ObstacleArrays] | None = None
+        self._escapes = 0
+        self._last_t: float | None = None
+        self._escape_until: float | None = None
+        self._subgoal: Vec3 | None = None
+        self._stall_since: float | None = None
+        self._prog_t: float | None = None
+        self._prog_d = 0.0
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Forget latches, detector timers, escape and the escape count."""
+        self._tangent.clear()
+        self._tangent_pred.clear()
+        self._packed = None
+        self._escapes = 0
+        self._last_t = None
+        self._reset_timers()
+
+    def _reset_timers(self) -> None:
+        self._escape_until = None
+        self._subgoal = None
+        self._stall_since = None
+        self._prog_t = None
+
+    @property
+    def escapes(self) -> int:
+        """Local-minimum detections since construction or `reset`."""
+        return self._escapes
+
+    # ------------------------------------------------------------------ update
+    def update(self, t_s: float, p_ned_m: Vec3, v_ned_m_s: Vec3, target: Obstacle | None,
+               obstacles: Sequence[Obstacle] | ObstacleArrays, *, k_p_1_s: float | None = None) -> ApfOutput:
+        """Velocity command [m/s] NED for the vehicle at `p_ned_m` [m] moving at `v_ned_m_s` [m/s].
+
+        `target` None (or non-finite) holds position: zero attraction, repulsion still acts. `t_s` [s]
+        drives the local-minimum timers; a time going backwards resets them. `k_p_1_s` [1/s] overrides
+        the attraction gain for this call (e.g. a goto mode; None: `cfg.k_p_1_s`). Never returns NaN or
+        Inf: a non-finite vehicle state gives a zero command.
+        """
+        c = self.cfg
+        px, py, pz = p_ned_m
+        vx, vy, vz = v_ned_m_s
+        if not math.isfinite(t_s + px + py + pz + vx + vy + vz):
+            log.warning("apf: non-finite vehicle state, commanding zero velocity")
+            return ApfOutput(ZERO3, NO_OBSTACLE_RHO_M, 0, False, self._escapes)
+        if self._last_t is not None and t_s < self._last_t:
+            self._reset_timers()
+        self._last_t = t_s
+
+        goal: Vec3 | None = None
+        goal_v: Vec3 = ZERO3
+        if target is not None:
+            gp = target.p_ned_m
+            if math.isfinite(gp[0] + gp[1] + gp[2]):
+                goal = gp
+                gv = target.v_ned_m_s
+                if self._dynamic and math.isfinite(gv[0] + gv[1] + gv[2]):
+                    goal_v = gv
+        escaping = False
+        if goal is not None and self._dynamic and c.escape_s > 0.0:
+            escaping = self._local_minimum(t_s, px, py, pz, vx, vy, vz, goal)
+            if escaping and self._subgoal is not None:
+                goal, goal_v = self._subgoal, ZERO3
+
+        if goal is None:
+            ax = ay = az = ux = uy = uz = 0.0
+            w_g = 1.0
+        else:
+            ex, ey, ez = goal[0] - px, goal[1] - py, goal[2] - pz
+            dist = math.sqrt(ex * ex + ey * ey + ez * ez)
+            k_p = c.k_p_1_s if k_p_1_s is None or not math.isfinite(k_p_1_s) else k_p_1_s
+            ax, ay, az = goal_v[0] + k_p * ex, goal_v[1] + k_p * ey, goal_v[2] + k_p * ez
+            if dist > _EPS_M:
+                ux, uy, uz = ex / dist, ey / dist, ez / dist
+            else:
+                ux = uy = uz = 0.0
+            w_g = (dist * self._inv_rho0 if dist < c.rho_0_m else 1.0) if self._dynamic else 1.0
+
+        if isinstance(obstacles, ObstacleArrays):
+            fx, fy, fz, min_rho, n_active = self._field_numpy(px, py, pz, vx, vy, vz, ux, uy, uz, obstacles)
+        elif len(obstacles) >= self.numpy_min_obstacles:
+            packed = self._packed
+            if packed is not None and packed[0] is obstacles:
+                arr = packed[1]
+            else:
+                arr = ObstacleArrays.from_obstacles(obstacles)
+                self._packed = (obstacles, arr)
+            fx, fy, fz, min_rho, n_active = self._field_numpy(px, py, pz, vx, vy, vz, ux, uy, uz, arr)
+        else:
+            fx, fy, fz, min_rho, n_active = self._field_float(px, py, pz, vx, vy, vz, ux, uy, uz, obstacles)
+
+        cx, cy, cz = ax + w_g * fx, ay + w_g * fy, az + w_g * fz
+        h2 = cx * cx + cy * cy
+        v_max = c.v_max_m_s
+        if h2 > v_max * v_max:
+            s = v_max / math.sqrt(h2)
+            cx, cy = cx * s, cy * s
+        vz_max = c.vz_max_m_s
+        cz = vz_max if cz > vz_max else -vz_max if cz < -vz_max else cz
+        if not math.isfinite(cx + cy + cz):
+            log.warning("apf: non-finite command (bad obstacle data?), commanding zero velocity")
+            cx = cy = cz = 0.0
+        if not min_rho < NO_OBSTACLE_RHO_M:
+            min_rho = NO_OBSTACLE_RHO_M
+        return ApfOutput((cx, cy, cz), min_rho, n_active, escaping, self._escapes)
+
+    # ------------------------------------------------------------------ local minimum
+    def _local_minimum(self, t: float, px: float, py: float, pz: float, vx: float, vy: float, vz: float,
+                       goal: Vec3) -> bool:
+        """Run the detectors of control.md 4.2; True while an escape runs (starting one when detected)."""
+        c = self.cfg
+        if self._escape_until is not None:
+            if t < self._escape_until:
+                return True
+            self._reset_timers()
+        ex, ey, ez = goal[0] - px, goal[1] - py, goal[2] - pz
+        dist = math.sqrt(ex * ex + ey * ey + ez * ez)
+        detected = False
+        if vx * vx + vy * vy + vz * vz < c.lm_speed_m_s * c.lm_speed_m_s and dist > c.lm_dist_m:
+            if self._stall_since is None:
+                self._stall_since = t
+            elif t - self._stall_since >= c.lm_stall_s:
+                detected = True
+        else:
+            self._stall_since = None
+        if dist > c.rho_0_m:
+            if self._prog_t is None or dist < self._prog_d - c.lm_progress_m:
+                self._prog_t, self._prog_d = t, dist
+            elif t - self._prog_t >= c.lm_window_s:
+                detected = True
+        else:
+            self._prog_t = None
+        if not detected:
+            return False
+        self._reset_timers()
+        sx, sy, _ = _unit_e3_cross(ex, ey)
+        self._subgoal = (px + c.escape_offset_m * sx, py + c.escape_offset_m * sy, pz)
+        self._escape_until = t + c.escape_s
+        self._escapes += 1
+        log.info("apf: local minimum at t=%.2f s (escape %d), sub-goal %s", t, self._escapes, self._subgoal)
+        return True
+
+    # ------------------------------------------------------------------ scalar field
+    def _tangent_of(self, latch: dict[str, Vec3], key: str, nx: float, ny: float, nz: float,
+                    ux: float, uy: float, uz: float, un: float) -> Vec3:
+        """t = unit(u_T - (u_T.n) n), latched per id; the latch (first: unit(e3 x n)) when that is short."""
+        sx, sy, sz = ux - un * nx, uy - un * ny, uz - un * nz
+        s = math.sqrt(sx * sx + sy * sy + sz * sz)
+        if s >= self.cfg.tangent_min and s > _EPS_M:
+            inv = 1.0 / s
+            t = (sx * inv, sy * inv, sz * inv)
+            latch[key] = t
+            return t
+        t_old = latch.get(key)
+        if t_old is None:
+            t_old = _unit_e3_cross(nx, ny)
+            latch[key] = t_old
+        return t_old
+
+    def _contrib(self, oid: str, dx: float, dy: float, dz: float, d: float, rho: float, rr: float,
+                 wx: float, wy: float, wz: float, dv2: float, ux: float, uy: float, uz: float) -> Vec3:
+        """Unweighted repulsion sum of m_i (n_i + k_t max(0, -u.n_i) t_i), real and predicted, of one obstacle.
+
+        (dx, dy, dz) = p - c, d = its norm, rr = r + r_uav, rho = d - rr, w = v - v_ob, dv2 = |w|^2.
+        """
+        c = self.cfg
+        rho_0, rho_min, eta, inv_rho0 = c.rho_0_m, c.rho_min_m, c.eta_m3_s, self._inv_rho0
+        dynamic = self._dynamic
+        if d > _EPS_M:
+            inv = 1.0 / d
+            nx, ny, nz = dx * inv, dy * inv, dz * inv
+        else:  # at the centre: push sideways of the goal line (East without a goal)
+            nx, ny, nz = _unit_e3_cross(ux, uy)
+        fx = fy = fz = 0.0
+        if dynamic:
+            v_ro = -(wx * nx + wy * ny + wz * nz)
+            rho_e = rho - v_ro * v_ro * self._inv_2a if v_ro > 0.0 else rho
+        else:
+            rho_e = rho
+        rp = rho_e if rho_e > rho_min else rho_min
+        if rp < rho_0:
+            m = eta * (1.0 / rp - inv_rho0) / (rp * rp)
+            gx, gy, gz = nx, ny, nz
+            if dynamic:
+                un = ux * nx + uy * ny + uz * nz
+                if un < 0.0:
+                    tx, ty, tz = self._tangent_of(self._tangent, oid, nx, ny, nz, ux, uy, uz, un)
+                    wt = -un * c.k_t
+                    gx, gy, gz = gx + wt * tx, gy + wt * ty, gz + wt * tz
+            fx, fy, fz = m * gx, m * gy, m * gz
+        if dynamic and dv2 > _EPS_V2:
+            ts = -(dx * wx + dy * wy + dz * wz) / dv2
+            if 0.0 < ts < c.t_h_s:
+                qx, qy, qz = dx + wx * ts, dy + wy * ts, dz + wz * ts
+                dq = math.sqrt(qx * qx + qy * qy + qz * qz)
+                rho_p = dq - rr + c.kappa_m_s * ts
+                rp = rho_p if rho_p > rho_min else rho_min
+                if rp < rho_0:
+                    if dq > _EPS_M:
+                        inv = 1.0 / dq
+                        mx, my, mz = qx * inv, qy * inv, qz * inv
+                    else:
+                        mx, my, mz = nx, ny, nz
+                    m = eta * (1.0 / rp - inv_rho0) / (rp * rp)
+                    gx, gy, gz = mx, my, mz
+                    un = ux * mx + uy * my + uz * mz
+                    if un < 0.0:
+                        tx, ty, tz = self._tangent_of(self._tangent_pred, oid, mx, my, mz, ux, uy, uz, un)
+                        wt = -un * c.k_t
+                        gx, gy, gz = gx + wt * tx, gy + wt * ty, gz + wt * tz
+                    fx, fy, fz = fx + m * gx, fy + m * gy, fz + m * gz
+        return (fx, fy, fz)
+
+    def _field_float(self, px: float, py: float, pz: float, vx: float, vy: float, vz: float,
+                     ux: float, uy: float, uz: float,
+                     obstacles: Sequence[Obstacle]) -> tuple[float, float, float, float, int]:
+        c = self.cfg
+        rho_0, r_uav, t_h, inv_2a, reach = c.rho_0_m, c.r_uav_m, c.t_h_s, self._inv_2a, self._reach
+        dynamic = self._dynamic
+        sqrt = math.sqrt
+        contrib = self._contrib
+        fx = fy = fz = 0.0
+        min_rho = math.inf
+        n_active = 0
+        wx = wy = wz = dv2 = 0.0
+        for o in obstacles:
+            cx, cy, cz = o.p_ned_m
+            dx, dy, dz = px - cx, py - cy, pz - cz
+            d = sqrt(dx * dx + dy * dy + dz * dz)
+            rr = o.radius_m + r_uav
+            rho = d - rr
+            if rho < min_rho:
+                min_rho = rho
+            if rho < rho_0:
+                n_active += 1
+            if dynamic:
+                ovx, ovy, ovz = o.v_ned_m_s
+                wx, wy, wz = vx - ovx, vy - ovy, vz - ovz
+                if not rho < reach:
+                    # beyond rho_0 only approaching obstacles, (p - c).(v - v_ob) < 0, can act (braking
+                    # distance, prediction); bound what they can take off the clearance within T_h
+                    if dx * wx + dy * wy + dz * wz >= 0.0:
+                        continue
+                    dv2 = wx * wx + wy * wy + wz * wz
+                    if not dv2 < math.inf:  # non-finite obstacle velocity: take the obstacle as static
+                        wx, wy, wz = vx, vy, vz
+                        dv2 = vx * vx + vy * vy + vz * vz
+                    dvn = sqrt(dv2)
+                    b = dvn * inv_2a
+                    if not rho - dvn * (t_h if t_h > b else b) < reach:
+                        continue
+                else:
+                    dv2 = wx * wx + wy * wy + wz * wz
+                    if not dv2 < math.inf:
+                        wx, wy, wz = vx, vy, vz
+                        dv2 = vx * vx + vy * vy + vz * vz
+            elif not rho < reach:
+                continue
+            gx, gy, gz = contrib(o.id, dx, dy, dz, d, rho, rr, wx, wy, wz, dv2, ux, uy, uz)
+            fx += gx
+            fy += gy
+            fz += gz
+        return fx, fy, fz, min_rho, n_active
+
+    # ------------------------------------------------------------------ numpy field
+    def _field_numpy(self, px: float, py: float, pz: float, vx: float, vy: float, vz: float,
+                     ux: float, uy: float, uz: float,
+                     arr: ObstacleArrays) -> tuple[float, float, float, float, int]:
+        """Vectorised prefilter (distances, clearance, candidates), then the candidates' field."""
+        c = self.cfg
+        data = arr.data
+        n = data.shape[1]
+        if n == 0:
+            return 0.0, 0.0, 0.0, math.inf, 0
+        rho_0, r_uav = c.rho_0_m, c.r_uav_m
+        dynamic = self._dynamic
+        minimum = np.minimum.reduce
+        if dynamic:
+            sq = data[:6] - np.array(((px,), (py,), (pz,), (vx,), (vy,), (vz,)))
+            sq *= sq
+            d = sq[0] + sq[1]
+            d += sq[2]
+            np.sqrt(d, out=d)
+            rho = d - (data[6] + r_uav)
+            min_rho = float(minimum(rho))
+            dvn = sq[3] + sq[4]
+            dvn += sq[5]
+            np.sqrt(dvn, out=dvn)
+            # the bound of `_field_float` (without its cheap receding test)
+            rho -= dvn * np.maximum(dvn * self._inv_2a, c.t_h_s)
+        else:
+            sq = data[:3] - np.array(((px,), (py,), (pz,)))
+            sq *= sq
+            d = sq[0] + sq[1]
+            d += sq[2]
+            np.sqrt(d, out=d)
+            rho = d - (data[6] + r_uav)
+            min_rho = float(minimum(rho))
+        # every obstacle within rho_0 is a candidate (the bound is >= 0), so n_active is counted on them
+        idx = np.flatnonzero(rho < self._reach)
+        k = idx.size
+        if k == 0:
+            return 0.0, 0.0, 0.0, min_rho, 0
+        ids = arr.ids
+        if k >= self.vector_min_candidates:
+            f = self._contrib_vector(idx, ids, data[:, idx], px, py, pz, vx, vy, vz, ux, uy, uz)
+            return f[0], f[1], f[2], min_rho, f[3]
+        # few candidates: the scalar code on their raw rows (the same float operations as `_field_float`)
+        contrib = self._contrib
+        reach = self._reach
+        fx = fy = fz = 0.0
+        w1 = w2 = w3 = v2 = 0.0
+        n_active = 0
+        for i, (cx, cy, cz, ovx, ovy, ovz, r) in zip(idx.tolist(), data[:, idx].T.tolist()):
+            a, b, e = px - cx, py - cy, pz - cz
+            di = math.sqrt(a * a + b * b + e * e)
+            rr = r + r_uav
+            rho = di - rr
+            if rho < rho_0:
+                n_active += 1
+            if dynamic:
+                w1, w2, w3 = vx - ovx, vy - ovy, vz - ovz
+                v2 = w1 * w1 + w2 * w2 + w3 * w3
+                if not rho < reach and a * w1 + b * w2 + e * w3 >= 0.0:
+                    continue  # receding and beyond rho_0: no term can act (see `_field_float`)
+            gx, gy, gz = contrib(ids[i], a, b, e, di, rho, rr, w1, w2, w3, v2, ux, uy, uz)
+            fx += gx
+            fy += gy
+            fz += gz
+        return fx, fy, fz, min_rho, n_active
+
+    def _tangents_vector(self, latch: dict[str, Vec3], idx: np.ndarray, ids: tuple[str, ...],
+                         sel: np.ndarray, nx: np.ndarray, ny: np.ndarray, nz: np.ndarray,
+                         ux: float, uy: float, uz: float, un: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Vector form of `_tangent_of` for the rows `sel` (other rows get t = 0)."""
+        sx, sy, sz = ux - un * nx, uy - un * ny, uz - un * nz
+        s = np.sqrt(sx * sx + sy * sy + sz * sz)
+        good = sel & (s >= self.cfg.tangent_min) & (s > _EPS_M)
+        inv = np.divide(1.0, s, out=np.zeros_like(s), where=good)
+        tx, ty, tz = sx * inv, sy * inv, sz * inv
+        g = np.flatnonzero(good)
+        if g.size:
+            latch.update(zip([ids[i] for i in idx[g].tolist()],
+                             zip(tx[g].tolist(), ty[g].tolist(), tz[g].tolist())))
+        for j in np.flatnonzero(sel & ~good).tolist():
+            key = ids[int(idx[j])]
+            t_old = latch.get(key)
+            if t_old is None:
+                t_old = _unit_e3_cross(float(nx[j]), float(ny[j]))
+                latch[key] = t_old
+            tx[j], ty[j], tz[j] = t_old
+        return tx, ty, tz
+
+    def _contrib_vector(self, idx: np.ndarray, ids: tuple[str, ...], rows: np.ndarray, px: float, py: float,
+                        pz: float, vx: float, vy: float, vz: float, ux: float, uy: float,
+                        uz: float) -> tuple[float, float, float, int]:
+        """`_contrib` summed over many candidates at once (same expressions); `rows` = their data columns.
+
+        Returns the force and the number of candidates within rho_0.
+        """
+        c = self.cfg
+        rho_0, rho_min, eta, inv_rho0 = c.rho_0_m, c.rho_min_m, c.eta_m3_s, self._inv_rho0
+        dx, dy, dz = px - rows[0], py - rows[1], pz - rows[2]
+        d = np.sqrt(dx * dx + dy * dy + dz * dz)
+        rr = rows[6] + c.r_uav_m
+        rho = d - rr
+        n_active = int(np.count_nonzero(rho < rho_0))
+        safe = d > _EPS_M
+        inv = np.divide(1.0, d, out=np.zeros_like(d), where=safe)
+        n0 = _unit_e3_cross(ux, uy)
+        nx = np.where(safe, dx * inv, n0[0])
+        ny = np.where(safe, dy * inv, n0[1])
+        nz = np.where(safe, dz * inv, n0[2])
+        if self._dynamic:
+            wx, wy, wz = vx - rows[3], vy - rows[4], vz - rows[5]
+            dv2 = wx * wx + wy * wy + wz * wz
+            v_ro = -(wx * nx + wy * ny + wz * nz)
+            rho_e = np.where(v_ro > 0.0, rho - v_ro * v_ro * self._inv_2a, rho)
+        else:
+            rho_e = rho
+        rp = np.maximum(rho_e, rho_min)
+        act = rp < rho_0
+        m = np.where(act, eta * (1.0 / rp - inv_rho0) / (rp * rp), 0.0)
+        gx, gy, gz = nx, ny, nz
+        if self._dynamic:
+            un = ux * nx + uy * ny + uz * nz
+            sel = act & (un < 0.0)
+            if sel.any():
+                tx, ty, tz = self._tangents_vector(self._tangent, idx, ids, sel, nx, ny, nz, ux, uy, uz, un)
+                wt = np.where(sel, -un * c.k_t, 0.0)
+                gx, gy, gz = gx + wt * tx, gy + wt * ty, gz + wt * tz
+        fx, fy, fz = float((m * gx).sum()), float((m * gy).sum()), float((m * gz).sum())
+        if not self._dynamic:
+            return fx, fy, fz, n_active
+        moving = dv2 > _EPS_V2
+        ts = np.divide(-(dx * wx + dy * wy + dz * wz), dv2, out=np.zeros_like(dv2), where=moving)
+        pm = moving & (ts > 0.0) & (ts < c.t_h_s)
+        if not pm.any():
+            return fx, fy, fz, n_active
+        qx, qy, qz = dx + wx * ts, dy + wy * ts, dz + wz * ts
+        dq = np.sqrt(qx * qx + qy * qy + qz * qz)
+        rho_p = dq - rr + c.kappa_m_s * ts
+        safe_q = dq > _EPS_M
+        invq = np.divide(1.0, dq, out=np.zeros_like(dq), where=safe_q)
+        mx = np.where(safe_q, qx * invq, nx)
+        my = np.where(safe_q, qy * invq, ny)
+        mz = np.where(safe_q, qz * invq, nz)
+        rp = np.maximum(rho_p, rho_min)
+        act = pm & (rp < rho_0)
+        m = np.where(act, eta * (1.0 / rp - inv_rho0) / (rp * rp), 0.0)
+        gx, gy, gz = mx, my, mz
+        un = ux * mx + uy * my + uz * mz
+        sel = act & (un < 0.0)
+        if sel.any():
+            tx, ty, tz = self._tangents_vector(self._tangent_pred, idx, ids, sel, mx, my, mz, ux, uy, uz, un)
+            wt = np.where(sel, -un * c.k_t, 0.0)
+            gx, gy, gz = gx + wt * tx, gy + wt * ty, gz + wt * tz
+        return (fx + float((m * gx).sum()), fy + float((m * gy).sum()), fz + float((m * gz).sum()), n_active)
+
+
+# ---------------------------------------------------------------------- reference generator
+@dataclass(frozen=True, slots=True)
+class RefGenConfig:
+    """Second-order shaping of the APF velocity command into a reference (control.md 4.4)."""
+
+    w_r_rad_s: float = num(2.0, lo=0.0, lo_open=True, hi=100.0, unit="rad/s", doc="natural frequency")
+    a_max_m_s2: float = num(4.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s^2", doc="|a_d| limit (norm)")
+    v_max_m_s: float = num(3.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s", doc="|v_d| horizontal limit")
+    vz_max_m_s: float = num(1.5, lo=0.0, lo_open=True, hi=20.0, unit="m/s", doc="|v_d,z| limit")
+    leash_m: float = num(1.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="|x_d - p| limit")
+
+
+class ReferenceGenerator:
+    """a_d_dot = w_r^2 (v_cmd - v_d) - 2 w_r a_d, then v_d, x_d by semi-implicit Euler, with limits and leash."""
+
+    __slots__ = ("_a", "_v", "_x", "cfg")
+
+    def __init__(self, cfg: RefGenConfig | None = None) -> None:
+        self.cfg = cfg if cfg is not None else RefGenConfig()
+        self._x: Vec3 = ZERO3
+        self._v: Vec3 = ZERO3
+        self._a: Vec3 = ZERO3
+
+    @property
+    def x_d(self) -> Vec3:
+        return self._x
+
+    @property
+    def v_d(self) -> Vec3:
+        return self._v
+
+    @property
+    def a_d(self) -> Vec3:
+        return self._a
+
+    def reset(self, p_ned_m: Vec3, v_ned_m_s: Vec3 = ZERO3) -> None:
+        """Start at the given position [m] and velocity [m/s] (limited), zero acceleration."""
+        self._x = (float(p_ned_m[0]), float(p_ned_m[1]), float(p_ned_m[2]))
+        self._v = self._limit_v(float(v_ned_m_s[0]), float(v_ned_m_s[1]), float(v_ned_m_s[2]))
+        self._a = ZERO3
+
+    def _limit_v(self, vx: float, vy: float, vz: float) -> Vec3:
+        c = self.cfg
+        h = math.hypot(vx, vy)
+        if h > c.v_max_m_s:
+            s = c.v_max_m_s / h
+            vx, vy = vx * s, vy * s
+        vz = c.vz_max_m_s if vz > c.vz_max_m_s else -c.vz_max_m_s if vz < -c.vz_max_m_s else vz
+        return (vx, vy, vz)
+
+    def update(self, v_cmd_ned_m_s: Vec3, p_measured_ned_m: Vec3, dt_s: float) -> tuple[Vec3, Vec3, Vec3]:
+        """Advance by `dt_s` [s] towards `v_cmd_ned_m_s` [m/s]; returns (x_d [m], v_d [m/s], a_d [m/s^2]) NED.
+
+        A non-finite command is taken as zero (brake); a non-finite position skips the leash; dt <= 0 or
+        non-finite leaves the state unchanged.
+        """
+        c = self.cfg
+        if not (math.isfinite(dt_s) and dt_s > 0.0):
+            return self._x, self._v, self._a
+        if not _finite3(v_cmd_ned_m_s):
+            v_cmd_ned_m_s = ZERO3
+        w = c.w_r_rad_s
+        w2, w2x = w * w, 2.0 * w
+        (xx, xy, xz), (vx, vy, vz), (ax, ay, az) = self._x, self._v, self._a
+        ax += (w2 * (v_cmd_ned_m_s[0] - vx) - w2x * ax) * dt_s
+        ay += (w2 * (v_cmd_ned_m_s[1] - vy) - w2x * ay) * dt_s
+        az += (w2 * (v_cmd_ned_m_s[2] - vz) - w2x * az) * dt_s
+        an = math.sqrt(ax * ax + ay * ay + az * az)
+        if an > c.a_max_m_s2:
+            s = c.a_max_m_s2 / an
+            ax, ay, az = ax * s, ay * s, az * s
+        vx, vy, vz = self._limit_v(vx + ax * dt_s, vy + ay * dt_s, vz + az * dt_s)
+        xx, xy, xz = xx + vx * dt_s, xy + vy * dt_s, xz + vz * dt_s
+        if _finite3(p_measured_ned_m):
+            ex, ey, ez = xx - p_measured_ned_m[0], xy - p_measured_ned_m[1], xz - p_measured_ned_m[2]
+            e = math.sqrt(ex * ex + ey * ey + ez * ez)
+            if e > c.leash_m:
+                s = c.leash_m / e
+                xx = p_measured_ned_m[0] + ex * s
+                xy = p_measured_ned_m[1] + ey * s
+                xz = p_measured_ned_m[2] + ez * s
+        self._x, self._v, self._a = (xx, xy, xz), (vx, vy, vz), (ax, ay, az)
+        return self._x, self._v, self._a
+
+
+# ---------------------------------------------------------------------- benchmark
+def random_scene(n_obstacles: int, seed: int = 0) -> tuple[Vec3, Vec3, Obstacle, tuple[Obstacle, ...]]:
+    """A seeded test scene: vehicle at the origin moving 2 m/s North-East, target 60 m away, obstacles
+    uniform in a box of density ~1 per 400 m^3 (at least 60 x 60 x 20 m), radius 0.5-2 m, speed <= 0.9 m/s."""
+    rng = np.random.default_rng(seed)
+    vol = max(400.0 * n_obstacles, 60.0 * 60.0 * 20.0)
+    side = math.sqrt(vol / 20.0)
+    lo = np.array([-side / 2, -side / 2, -10.0])
+    hi = np.array([side / 2, side / 2, 10.0])
+    pos = rng.uniform(lo, hi, size=(n_obstacles, 3))
+    vel = rng.uniform(-0.5, 0.5, size=(n_obstacles, 3))
+    rad = rng.uniform(0.5, 2.0, size=n_obstacles)
+    obs = tuple(Obstacle(f"o{i}", tuple(pos[i].tolist()), tuple(vel[i].tolist()), float(rad[i]))
+                for i in range(n_obstacles))
+    target = Obstacle("target", (42.0, 42.0, -2.0), (0.0, -0.3, 0.0), 0.0)
+    return (0.0, 0.0, 0.0), (1.4, 1.4, 0.0), target, obs
+
+
+def bench_apf_us(n_obstacles: int, repeats: int = 2000, *, packed: bool | None = None, seed: int = 0) -> float:
+    """Median wall time of one `ApfPlanner.update` [us] on `random_scene(n_obstacles, seed)`.
+
+    `packed` (default: when n >= 100) passes pre-built `ObstacleArrays`, as a caller with a large
+    obstacle set should; the packing itself is not timed.
+    """
+    p, v, target, obs = random_scene(n_obstacles, seed)
+    planner = ApfPlanner()
+    if packed is None:
+        packed = n_obstacles >= planner.numpy_min_obstacles
+    world: Sequence[Obstacle] | ObstacleArrays = ObstacleArrays.from_obstacles(obs) if packed else obs
+    clock = time.perf_counter_ns
+    samples: list[float] = []
+    for i in range(max(repeats, 1) + 20):
+        t0 = clock()
+        planner.update(0.02 * i, p, v, target, world)
+        samples.append((clock() - t0) / 1000.0)
+    return float(statistics.median(samples[20:]))
