@@ -1,6 +1,7 @@
 """Typed messages between the flight controller, the plant and the ground side (our `msg/`). Pure.
 
-Frames are in the field names: world NED (x North, y East, z Down), body FRD, as MAVLink.
+Per-step messages are NamedTuples (immutable and cheap to build: this is the 500 Hz hot path);
+configuration-like types are frozen dataclasses. Frames are in the field names: world NED (x North, y East, z Down), body FRD, as MAVLink.
 Quaternions are Hamilton, scalar first (`q_wxyz`), rotating FRD components into NED, the convention of
 HIL_STATE_QUATERNION.attitude_quaternion and ATTITUDE_QUATERNION. This is the only module of `fc` that
 `sim` and `gcs` import (with the shared loader `fc.schema`).
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import enum
 import math
+from typing import NamedTuple
 from dataclasses import dataclass, field
 
 from fc.schema import num
@@ -19,8 +21,7 @@ Quat = tuple[float, float, float, float]
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True, slots=True)
-class VehicleState:
+class VehicleState(NamedTuple):
     """Vehicle state as the FC sees it (truth today; an estimator later)."""
 
     t_s: float  # sim time of the sample [s]
@@ -31,8 +32,7 @@ class VehicleState:
     landed: bool = False  # resting on the ground
 
 
-@dataclass(frozen=True, slots=True)
-class Reference:
+class Reference(NamedTuple):
     """What the cascade tracks: a NED position reference with feed-forward, and yaw.
 
     With `roll_pitch_rad` set, the horizontal position channels are off and roll and pitch track the
@@ -46,8 +46,7 @@ class Reference:
     roll_pitch_rad: tuple[float, float] | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class ActuatorCommand:
+class ActuatorCommand(NamedTuple):
     """Normalised rotor commands u_i = Omega_i,cmd / Omega_max in [0, 1], rotors 1..4 ('+': F, R, B, L)."""
 
     t_s: float
@@ -55,8 +54,7 @@ class ActuatorCommand:
     armed: bool = True
 
 
-@dataclass(frozen=True, slots=True)
-class AxisStatus:
+class AxisStatus(NamedTuple):
     """One sliding-mode channel after a step: error, error rate, surface, integral term, command."""
 
     e: float
@@ -77,8 +75,7 @@ class Axis(enum.IntEnum):
     YAW = 5
 
 
-@dataclass(frozen=True, slots=True)
-class ControlStatus:
+class ControlStatus(NamedTuple):
     """Diagnostics of one control step (PX4's rate_ctrl_status, simple-pid's components)."""
 
     s: tuple[float, float, float, float, float, float]  # sliding variables x, y, z, roll, pitch, yaw
@@ -89,8 +86,7 @@ class ControlStatus:
     saturated: bool  # the mixer had to reshape the command
 
 
-@dataclass(frozen=True, slots=True)
-class StepOutput:
+class StepOutput(NamedTuple):
     """Everything one FC step produces."""
 
     actuators: ActuatorCommand
