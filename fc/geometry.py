@@ -92,3 +92,24 @@ def euler_rates(phi: float, theta: float, w_frd: Vec3) -> Vec3:
     ct = math.cos(theta)
     tt = math.tan(theta)
     return (p + (sp * q + cp * r) * tt, cp * q - sp * r, (sp * q + cp * r) / ct)
+
+
+# Local tangent plane around a home origin (flat earth; PX4's SITL flies within a few km of home).
+EARTH_RADIUS_M = 6_378_137.0
+
+
+def ned_to_geodetic(p_ned_m: Vec3, lat0_deg: float, lon0_deg: float, alt0_m: float) -> tuple[float, float, float]:
+    """(lat [deg], lon [deg], alt AMSL [m]) of a NED offset from the origin."""
+    lat0 = math.radians(lat0_deg)
+    lat = lat0_deg + math.degrees(p_ned_m[0] / EARTH_RADIUS_M)
+    lon = lon0_deg + math.degrees(p_ned_m[1] / (EARTH_RADIUS_M * math.cos(lat0)))
+    return lat, lon, alt0_m - p_ned_m[2]
+
+
+def geodetic_to_ned(lat_deg: float, lon_deg: float, alt_m: float, lat0_deg: float, lon0_deg: float,
+                    alt0_m: float) -> Vec3:
+    """Inverse of `ned_to_geodetic`."""
+    lat0 = math.radians(lat0_deg)
+    n = math.radians(lat_deg - lat0_deg) * EARTH_RADIUS_M
+    e = math.radians(lon_deg - lon0_deg) * EARTH_RADIUS_M * math.cos(lat0)
+    return (n, e, alt0_m - alt_m)
