@@ -1,0 +1,47 @@
+# Paper mission 3, literal variant: Table 6 velocities unscaled, no arena reflection (control.md 5).
+# Paper numbers are verbatim, in ENU (paper x = East, y = North, z = Up); our choices are marked [C].
+name: paper-m3-literal
+description: >-
+  Mission 3 read literally: Table 5 obstacles moving with the Table 6 coefficients as velocities in m/s
+  (velocity_scale 1) and no reflection at the arena walls, so they leave the scene within seconds
+  (control.md 5 [S]: trivial, min clearance 13.2 m). Target as in paper-m3.
+frame: enu
+duration_s: 70                      # [C]
+controller: nt_st_smc               # [P]
+vehicle:
+  spawn: [-10, -20, 0]              # [P] start (-10, -20); on the ground z = 0 [C]
+  takeoff_alt_m: 12                 # [C]
+  radius_m: 0.4                     # [C]
+target:
+  start: [45, 43, 12]               # [P] (45, 43); z = 12 [C]
+  motion:                           # [P] towards (27, 43); speed 0.3 m/s [C]; stops there (60 s)
+    type: linear
+    velocity: [-0.3, 0, 0]
+    stop_at: [27, 43, 12]
+obstacles:
+  velocity_scale: 1.0               # [C] literal reading: Table 6 coefficients as m/s (|v| 10-25 m/s)
+  velocity_table: |
+    Table 6 [P] "Obstacles velocity" (the text cites Table 3 for the positions: Table 5 is meant).
+    | Obstacle | v_x    | v_y     | v_z    |
+    | 1        | 7 t(i) | 9 t(i)  | 3 t(i) |
+    | 2        | 0      | -25 t(i)| 2 t(i) |
+    | 3        | 10 t(i)| -20 t(i)| 5 t(i) |
+    | 4        | 8 t(i) | -5 t(i) | 4 t(i) |
+    | 5        | 5 t(i) | -10 t(i)| 2 t(i) |
+    | 6        | 4 t(i) | 10 t(i) | 3 t(i) |
+  items:                            # [P] Table 5 centres, Table 6 coefficients as velocities; radius 2.0 m [C]
+    - {id: o1, position: [12, 30, 15], radius: 2.0, velocity: [7, 9, 3]}
+    - {id: o2, position: [35, 35, 12], radius: 2.0, velocity: [0, -25, 2]}
+    - {id: o3, position: [1, 27, 12], radius: 2.0, velocity: [10, -20, 5]}
+    - {id: o4, position: [0, 10, 12], radius: 2.0, velocity: [8, -5, 4]}
+    - {id: o5, position: [0, 0, 12], radius: 2.0, velocity: [5, -10, 2]}
+    - {id: o6, position: [-20, -8, 12], radius: 2.0, velocity: [4, 10, 3]}
+arena: {min: [-25, -25, 8], max: [45, 50, 18], boundary: none}   # [C] obstacles leave the arena
+success:                            # [C] control.md 5
+  capture_radius_m: 1.0
+  capture_within_s: 60
+  follow_radius_m: 2.0
+  min_clearance_m: 0.0              # aim >= 0.2 m
+  follow_median_m: 0.5
+apf: {}
+disturbance: {}
