@@ -14,17 +14,19 @@ velocity command. Two variants:
 Cost is O(N) in obstacles. Below `numpy_min_obstacles` the obstacles are walked as plain floats; above it
 (or whenever an `ObstacleArrays` is passed) a vectorised numpy prefilter computes every distance, the
 clearance and the candidate set at once, and the field of the candidates is evaluated by the same scalar
-code (few candidates) or vectorised (many). All paths compute the same expressions in the same order.
+code (few candidates) or vectorised (many). All paths compute the same expressions (the vectorised sums
+may differ in the last bits).
 
-Packing 1,000 `Obstacle` objects into arrays costs more than the update itself (~0.4 ms in CPython), so a
-caller with large obstacle sets should build `ObstacleArrays` once per received world (the planner caches
-the packing of the last sequence object it saw, by identity).
+Packing 1,000 `Obstacle` objects into arrays costs several updates (~0.4 ms in CPython here), so a caller
+with a large obstacle set should build `ObstacleArrays` once per received world, or straight from its wire
+lists (the planner also caches the packing of the last sequence object it saw, by identity).
 
 `ReferenceGenerator` (control.md 4.4) smooths the APF velocity command into (x_d, v_d, a_d) for the SMC.
 """
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import statistics
@@ -114,10 +116,12 @@ class ObstacleArrays:
     def from_obstacles(cls, obstacles: Sequence[Obstacle]) -> ObstacleArrays:
         """Pack a sequence of `Obstacle` (O(N) Python work: do it once per world, not per update)."""
         n = len(obstacles)
-        flat = np.fromiter(
-            (x for o in obstacles for x in (*o.p_ned_m, *o.v_ned_m_s, o.radius_m)), dtype=float, count=7 * n
-        )
-        return cls([o.id for o in obstacles], flat.reshape(n, 7).T)
+        chain = itertools.chain.from_iterable
+        data = np.empty((7, n))
+        data[0:3] = np.fromiter(chain([o.p_ned_m for o in obstacles]), dtype=float, count=3 * n).reshape(n, 3).T
+        data[3:6] = np.fromiter(chain([o.v_ned_m_s for o in obstacles]), dtype=float, count=3 * n).reshape(n, 3).T
+        data[6] = np.fromiter([o.radius_m for o in obstacles], dtype=float, count=n)
+        return cls([o.id for o in obstacles], data)
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -269,7 +273,12 @@ class ApfPlanner:
     # ------------------------------------------------------------------ local minimum
     def _local_minimum(self, t: float, px: float, py: float, pz: float, vx: float, vy: float, vz: float,
                        goal: Vec3) -> bool:
-        """Run the detectors of control.md 4.2; True while an escape runs (starting one when detected)."""
+        """Run the detectors of control.md 4.2; True while an escape runs (starting one when detected).
+
+        Stall: |v| < lm_speed with |p - p_T| > lm_dist for lm_stall_s. No progress (only while
+        |p - p_T| > rho_0): an anchor (t, |p - p_T|) is moved whenever the distance has shrunk by
+        lm_progress_m since it; lm_window_s without that is a detection. Both restart after an escape.
+        """
         c = self.cfg
         if self._escape_until is not None:
             if t < self._escape_until:

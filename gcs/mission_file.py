@@ -5,16 +5,19 @@ keys, missing keys, wrong types, non-finite and out-of-range numbers are `Config
 the dotted key. On top of that this module checks what a schema cannot: an obstacle item with both or
 neither of `velocity` / `motion`, motion keys that do not belong to the motion type, duplicate obstacle ids,
 obstacles overlapping the spawn point, a target (start or any point of its motion) outside the arena,
-reflecting obstacles that start outside the arena, and `apf:` overrides that are not `ApfConfig` fields.
+reflecting obstacles that start outside the arena, and bad `apf:` overrides.
 
 `frame: enu` files are converted once, here: NED = (y_enu, x_enu, -z_enu) for every position and velocity
 (the arena box is re-sorted), and an angular speed about the frame's z axis changes sign (z Up -> z Down),
 so a circle keeps its sense of rotation in space. The returned `Mission` is NED only; its `frame` field
 records what the file was written in. `velocity_scale` is stored as given (the world script applies it).
 
-`apf:` is validated against `fc.apf.ApfConfig` (the one import from `fc` beyond types/schema: the field
-names live there) and kept as a read-only mapping of overrides; `disturbance:` is kept as a read-only
-mapping for the simulator to validate (sim.disturbances), with its own frame conventions.
+`apf:` overrides are validated against the avoidance config schema the caller passes as `apf_schema`
+(`fc.apf.ApfConfig`: gcs may import only fc.types/schema/geometry, tests/test_layering.py, so the
+composition roots hand the schema in); every key, type and range is then checked here with the mission
+file's name. Without a schema only the shape is checked (string keys, finite scalar values). The overrides
+are kept as a read-only mapping. `disturbance:` is kept as a read-only mapping for the simulator to validate
+(sim.disturbances), with its own frame conventions.
 """
 
 from __future__ import annotations
@@ -25,13 +28,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
-from fc.apf import ApfConfig
 from fc.schema import ConfigError, from_dict, num, read_yaml
 from fc.types import Vec3
 
 MotionType = Literal["static", "linear", "waypoints", "circle"]
+C = TypeVar("C")
 
 _MOTION_KEYS: Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]] = MappingProxyType({
     # type: (required keys, optional keys) besides `type`
@@ -163,25 +166,26 @@ class Mission:
     obstacles: ObstaclesSpec = field(default_factory=ObstaclesSpec)
     arena: ArenaSpec | None = None
     success: SuccessSpec = field(default_factory=SuccessSpec)
-    apf: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # validated ApfConfig overrides
+    apf: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # overrides of fc.apf.ApfConfig fields
     disturbance: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # raw, for sim.disturbances
     source: str = ""  # the file it came from
 
-    def apf_config(self, base: ApfConfig | None = None) -> ApfConfig:
-        """`base` (default ApfConfig()) with this mission's `apf:` overrides applied."""
-        base = base if base is not None else ApfConfig()
-        cfg = dataclasses.replace(base, **dict(self.apf))
-        cfg.validate()
-        return cfg
+    def apf_config(self, base: C) -> C:
+        """`base` (an fc.apf.ApfConfig instance) with this mission's `apf:` overrides applied and validated."""
+        merged = {**dataclasses.asdict(base), **self.apf}  # type: ignore[call-overload]
+        return from_dict(type(base), merged, source=self.source, prefix="apf")
 
 
 # ---------------------------------------------------------------------- loading
-def load_mission(path: str | Path) -> Mission:
-    """Read and validate a mission file; returns it in NED. Raises ConfigError naming the file and key."""
-    return parse_mission(read_yaml(path), source=str(path))
+def load_mission(path: str | Path, *, apf_schema: type | None = None) -> Mission:
+    """Read and validate a mission file; returns it in NED. Raises ConfigError naming the file and key.
+
+    `apf_schema` (fc.apf.ApfConfig) validates the `apf:` overrides fully; see the module docstring.
+    """
+    return parse_mission(read_yaml(path), source=str(path), apf_schema=apf_schema)
 
 
-def parse_mission(data: Any, *, source: str = "<mission>") -> Mission:
+def parse_mission(data: Any, *, source: str = "<mission>", apf_schema: type | None = None) -> Mission:
     """Validate a mission mapping (as read from YAML) and convert it to NED."""
     if not isinstance(data, Mapping):
         raise ConfigError(f"{source}: <root>: must be a mapping, got {type(data).__name__}")
@@ -191,7 +195,7 @@ def parse_mission(data: Any, *, source: str = "<mission>") -> Mission:
     if "source" in raw:
         raise ConfigError(f"{source}: source: unknown key")
     m = from_dict(Mission, raw, source=source)
-    apf = _check_apf(apf_raw, source)
+    apf = _check_apf(apf_raw, source, apf_schema)
     disturbance = _check_mapping(dist_raw, source, "disturbance")
     _check_geometry(m, source)
     m = dataclasses.replace(m, apf=apf, disturbance=disturbance, source=source)
@@ -217,9 +221,18 @@ def _check_mapping(value: Any, source: str, key: str) -> Mapping[str, Any]:
     return _freeze(value)
 
 
-def _check_apf(value: Any, source: str) -> Mapping[str, Any]:
+def _check_apf(value: Any, source: str, schema: type | None) -> Mapping[str, Any]:
     overrides = _check_mapping(value, source, "apf")
-    cfg = from_dict(ApfConfig, dict(overrides), source=source, prefix="apf")
+    if schema is None:
+        for k, v in overrides.items():
+            if isinstance(v, bool) or isinstance(v, str):
+                continue
+            if not isinstance(v, (int, float)):
+                raise ConfigError(f"{source}: apf.{k}: must be a number, string or boolean, got {v!r}")
+            if not math.isfinite(v):
+                raise ConfigError(f"{source}: apf.{k}: must be a finite number, got {v}")
+        return overrides
+    cfg = from_dict(schema, dict(overrides), source=source, prefix="apf")
     # keep the converted values (ints given for floats become floats) of the keys actually given
     return MappingProxyType({k: getattr(cfg, k) for k in overrides})
 

@@ -136,12 +136,25 @@ def test_ned_file_is_kept_as_written(tmp_path: Path) -> None:
 # ---------------------------------------------------------------------- apf and disturbance sections
 def test_apf_overrides_are_validated_and_applied(tmp_path: Path) -> None:
     data = _edit(lambda d: d.update(apf={"eta_m3_s": 8, "variant": "khatib"}))
-    m = load_mission(_write(tmp_path, data))
+    m = load_mission(_write(tmp_path, data), apf_schema=ApfConfig)
     assert dict(m.apf) == {"eta_m3_s": 8.0, "variant": "khatib"}
-    cfg = m.apf_config()
+    cfg = m.apf_config(ApfConfig())
     assert isinstance(cfg, ApfConfig) and cfg.eta_m3_s == 8.0 and cfg.variant == "khatib" and cfg.k_p_1_s == 0.25
     with pytest.raises(TypeError):
         m.apf["eta_m3_s"] = 1.0  # type: ignore[index]
+
+
+def test_apf_overrides_without_a_schema_are_checked_for_shape_and_validated_when_applied(tmp_path: Path) -> None:
+    path = _write(tmp_path, _edit(lambda d: d.update(apf={"k_p": 1.0})))
+    m = load_mission(path)  # the key is unknown to ApfConfig, but no schema was given
+    with pytest.raises(ConfigError, match=rf"{path}: apf\.k_p: unknown key"):
+        m.apf_config(ApfConfig())
+    bad = _write(tmp_path, _edit(lambda d: d.update(apf={"eta_m3_s": math.inf})), "inf.yaml")
+    with pytest.raises(ConfigError, match=rf"{bad}: apf\.eta_m3_s: must be a finite number"):
+        load_mission(bad)
+    lst = _write(tmp_path, _edit(lambda d: d.update(apf={"eta_m3_s": [1, 2]})), "list.yaml")
+    with pytest.raises(ConfigError, match=rf"{lst}: apf\.eta_m3_s: must be a number"):
+        load_mission(lst)
 
 
 def test_disturbance_is_kept_as_a_read_only_mapping(tmp_path: Path) -> None:
@@ -251,7 +264,7 @@ def test_bad_mission_is_rejected_naming_file_and_key(tmp_path: Path, case: str,
                                                      edit: Callable[[dict[str, Any]], None], message: str) -> None:
     path = _write(tmp_path, _edit(edit), name=f"bad-{case.replace(' ', '-')}.yaml")
     with pytest.raises(ConfigError) as err:
-        load_mission(path)
+        load_mission(path, apf_schema=ApfConfig)
     text = str(err.value)
     assert text.startswith(f"{path}: "), text
     assert re.search(message, text), text
