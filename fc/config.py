@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from fc.apf import ApfConfig, RefGenConfig
 from fc.schema import ConfigError, deep_merge, from_dict, num, read_yaml
 from fc.smc import SmcGains, Surface
 from fc.types import Axis, VehicleModel
@@ -83,6 +84,24 @@ class PositionLoopConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class NavConfig:
+    """Mode behaviour (PX4 parameter names in brackets)."""
+
+    takeoff_alt_m: float = num(lo=0.5, hi=500.0, unit="m", doc="default takeoff height above home [MIS_TAKEOFF_ALT]")
+    takeoff_tol_m: float = num(lo=0.01, hi=5.0, unit="m", doc="takeoff is complete within this height error")
+    land_speed_m_s: float = num(lo=0.1, hi=5.0, unit="m/s", doc="final descent speed [MPC_LAND_SPEED]")
+    rtl_alt_m: float = num(lo=0.0, hi=500.0, unit="m", doc="minimum return height above home [RTL_RETURN_ALT]")
+    k_goto_1_s: float = num(lo=0.05, hi=5.0, unit="1/s", doc="attraction gain outside follow-target [MPC_XY_P]")
+    acceptance_radius_m: float = num(lo=0.05, hi=50.0, unit="m", doc="waypoint / home reached [NAV_ACC_RAD]")
+    idle_throttle: float = num(lo=0.0, hi=0.5, doc="rotor command while armed on the ground [MPC_THR_MIN]")
+    disarm_land_s: float = num(lo=0.0, hi=60.0, unit="s", doc="auto-disarm after touchdown [COM_DISARM_LAND]")
+    disarm_preflight_s: float = num(lo=0.0, hi=600.0, unit="s", doc="auto-disarm if no takeoff [COM_DISARM_PRFLT]")
+    land_detect_s: float = num(lo=0.05, hi=10.0, unit="s", doc="touchdown must persist this long")
+    max_tilt_arm_deg: float = num(lo=1.0, hi=90.0, unit="deg", doc="pre-arm check: attitude within this tilt")
+    state_timeout_s: float = num(lo=0.001, hi=10.0, unit="s", doc="a state older than this is stale")
+
+
+@dataclass(frozen=True, slots=True)
 class Gains:
     """Table 2 (ST-SMC) and Table 4 (NT-ST-SMC)."""
 
@@ -105,6 +124,9 @@ class FcConfig:
     ideal: InnerLoopConfig
     command_filter: CommandFilterConfig
     position: PositionLoopConfig
+    nav: NavConfig
+    apf: ApfConfig = ApfConfig()
+    refgen: RefGenConfig = RefGenConfig()
 
     @property
     def control_dt_s(self) -> float:

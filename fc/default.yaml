@@ -42,3 +42,20 @@ ideal: {c_pos: 1.0, filter_a_max_rad_s2: 10.0}      # paper reproduction: raw th
 
 command_filter: {wn_rad_s: 20.0, zeta: 0.9}
 position: {tilt_max_deg: 35.0, f_down_min_g: 0.3, u1_max_frac: 0.8, cos_tilt_min: 0.5}
+
+nav:                           # mode behaviour; PX4 parameter names in fc/config.py
+  takeoff_alt_m: 2.5           # MIS_TAKEOFF_ALT
+  takeoff_tol_m: 0.2
+  land_speed_m_s: 0.7          # MPC_LAND_SPEED
+  rtl_alt_m: 30.0              # RTL_RETURN_ALT (PX4: 60; our arenas are small)
+  k_goto_1_s: 1.0              # attraction outside follow-target (MPC_XY_P 0.95 / MPC_Z_P 1)
+  acceptance_radius_m: 1.0     # NAV_ACC_RAD
+  idle_throttle: 0.1           # MPC_THR_MIN: rotors spin at idle while armed on the ground
+  disarm_land_s: 2.0           # COM_DISARM_LAND
+  disarm_preflight_s: 10.0     # COM_DISARM_PRFLT
+  land_detect_s: 1.0
+  max_tilt_arm_deg: 30.0
+  state_timeout_s: 0.5
+
+apf: {}                        # avoidance field: defaults of control.md 4.3 in fc/apf.py ApfConfig
+refgen: {}                     # APF -> SMC reference generator: control.md 4.4 in fc/apf.py RefGenConfig

@@ -1,18 +1,18 @@
 """Typed messages between the flight controller, the plant and the ground side (our `msg/`). Pure.
 
 Per-step messages are NamedTuples (immutable and cheap to build: this is the 500 Hz hot path);
-configuration-like types are frozen dataclasses. Frames are in the field names: world NED (x North, y East, z Down), body FRD, as MAVLink.
-Quaternions are Hamilton, scalar first (`q_wxyz`), rotating FRD components into NED, the convention of
-HIL_STATE_QUATERNION.attitude_quaternion and ATTITUDE_QUATERNION. This is the only module of `fc` that
-`sim` and `gcs` import (with the shared loader `fc.schema`).
+configuration-like types are frozen dataclasses. Frames are in the field names: world NED (x North,
+y East, z Down), body FRD, as MAVLink. Quaternions are Hamilton, scalar first (`q_wxyz`), rotating FRD
+components into NED, the convention of HIL_STATE_QUATERNION.attitude_quaternion and ATTITUDE_QUATERNION.
+`sim` and `gcs` import from `fc` only this module and the other shared ones (schema, geometry, hil_codec).
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from typing import NamedTuple
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from fc.schema import num
 

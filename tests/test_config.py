@@ -40,9 +40,9 @@ def test_every_yaml_in_the_repo_loads(path):
     elif rel.parts[0] == "sim" and rel.parts[1] == "profiles":
         load_yaml(VehicleModel, path)
     elif rel.parts[0] == "missions":
-        from gcs.mission_file import load_mission
+        from sim.mission_run import load_checked
 
-        load_mission(path)
+        load_checked(path)
     else:
         assert read_yaml(path) is not None
 

@@ -9,7 +9,9 @@ ROOT = Path(__file__).resolve().parents[1]
 IO_MODULES = {"socket", "threading", "zenoh", "pymavlink", "asyncio", "subprocess", "selectors"}
 # Modules allowed to do I/O: links, loops, process entry points and the command line.
 SHELLS = {"__main__.py", "cli.py", "loop.py", "bench.py", "campaign.py", "launcher.py", "report.py"}
-FC_SHARED = {"fc.types", "fc.schema", "fc.geometry"}
+FC_SHARED = {"fc.types", "fc.schema", "fc.geometry", "fc.hil_codec"}
+# Composition roots wire fc, sim and gcs together (pure, but they may import any of fc).
+COMPOSITION_ROOTS = {"inprocess.py", "scenarios.py", "mission_run.py"}
 
 
 def modules(pkg):
@@ -45,5 +47,5 @@ def test_module_has_a_docstring_and_respects_layers(path):
         root = name.split(".")[0]
         assert root not in IO_MODULES and name != "time.sleep", f"pure module {path} imports {name}"
         pkg = path.relative_to(ROOT).parts[0]
-        if pkg in ("sim", "gcs") and root == "fc" and path.name != "inprocess.py" and path.name != "scenarios.py":
+        if pkg in ("sim", "gcs") and root == "fc" and path.name not in COMPOSITION_ROOTS:
             assert name in FC_SHARED or name == "fc", f"{path} may import only {FC_SHARED} from fc, not {name}"

@@ -1,0 +1,362 @@
+"""FlightController: arming, modes, commands, avoidance and the control laws of one vehicle. Pure.
+
+The same object runs in the fc process (one `step` per HIL_SENSOR) and in the in-process simulator.
+Each step: land detector -> the mode's goal (a point and a feed-forward velocity) -> the APF planner at
+its own rate (attraction to the goal, repulsion from the world's obstacles, in every autonomous mode) ->
+the smooth reference generator at the control rate -> the Cascade -> rotor commands. On the ground the
+rotors idle until a mode asks to climb. Commands are answered at once with a CommandResult and change
+nothing when refused. Events (PX4's STATUSTEXT) queue in `events` for the links to drain.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from fc.apf import ApfPlanner, ReferenceGenerator
+from fc.cascade import Cascade
+from fc.config import FcConfig
+from fc.geometry import euler_from_quat
+from fc.modes import (
+    Arm,
+    Command,
+    CommandResult,
+    Disarm,
+    Land,
+    LandedState,
+    Mode,
+    Reposition,
+    ReturnToLaunch,
+    SetMode,
+    Takeoff,
+)
+from fc.types import G_M_S2, ZERO3, ActuatorCommand, Obstacle, Reference, StepOutput, Vec3, VehicleState, WorldSnapshot
+
+# MAV_SEVERITY values for events.
+SEV_CRITICAL, SEV_WARNING, SEV_NOTICE, SEV_INFO = 2, 4, 5, 6
+
+
+@dataclass(frozen=True, slots=True)
+class Goal:
+    """Where the active mode wants to go: a point, its velocity and the attraction gain [1/s]."""
+
+    p_ned_m: Vec3
+    v_ned_m_s: Vec3 = ZERO3
+    k_p_1_s: float | None = None  # None: the APF's own k_p (follow-target)
+
+
+@dataclass(frozen=True, slots=True)
+class FcStatus:
+    """What a ground station sees of the controller (heartbeat, EXTENDED_SYS_STATE, SYS_STATUS)."""
+
+    armed: bool
+    mode: Mode
+    landed_state: LandedState
+    home_ned_m: Vec3 | None
+    prearm_ok: bool
+    failsafe: bool
+    apf_escaping: bool
+    min_clearance_m: float
+
+
+class FlightController:
+    """One vehicle's flight logic around the Cascade."""
+
+    def __init__(self, cfg: FcConfig):
+        self.cfg = cfg
+        self.cascade = Cascade(cfg)
+        self.apf = ApfPlanner(cfg.apf)
+        self.refgen = ReferenceGenerator(cfg.refgen)
+        self._dt = cfg.control_dt_s
+        self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
+        self._hover_n = cfg.model.mass_kg * G_M_S2
+        self.events: deque[tuple[int, str]] = deque(maxlen=64)
+        self.armed = False
+        self.mode = Mode.HOLD
+        self.landed = True
+        self.home_ned_m: Vec3 | None = None
+        self.takeoff_alt_m = cfg.nav.takeoff_alt_m
+        self._state: VehicleState | None = None
+        self._tick = 0
+        self._v_cmd: Vec3 = ZERO3
+        self._flying = False  # the cascade is running (not idling on the ground)
+        self._hold: Vec3 | None = None
+        self._yaw_sp = 0.0
+        self._takeoff_target: Vec3 | None = None
+        self._rtl_phase = 0
+        self._rtl_alt_d = 0.0
+        self._land_timer = 0.0
+        self._landed_since: float | None = None
+        self._armed_at = 0.0
+        self._resume_follow = False
+        self._last_u1 = self._hover_n
+        self.apf_escaping = False
+        self.min_clearance_m = math.inf
+
+    # ------------------------------------------------------------------ status
+    def status(self) -> FcStatus:
+        return FcStatus(self.armed, self.mode, self.landed_state(), self.home_ned_m, self.prearm_ok(),
+                        False, self.apf_escaping, self.min_clearance_m)
+
+    def landed_state(self) -> LandedState:
+        if self.landed:
+            return LandedState.ON_GROUND
+        if self.mode is Mode.TAKEOFF:
+            return LandedState.TAKEOFF
+        if self.mode is Mode.LAND or (self.mode is Mode.RTL and self._rtl_phase == 2):
+            return LandedState.LANDING
+        return LandedState.IN_AIR
+
+    def prearm_ok(self) -> bool:
+        """Pre-arm checks: a fresh state and a level attitude."""
+        st = self._state
+        if st is None:
+            return False
+        phi, theta, _ = euler_from_quat(st.q_wxyz)
+        lim = math.radians(self.cfg.nav.max_tilt_arm_deg)
+        return abs(phi) < lim and abs(theta) < lim
+
+    def _event(self, severity: int, text: str) -> None:
+        self.events.append((severity, text))
+
+    # ------------------------------------------------------------------ commands
+    def command(self, cmd: Command) -> CommandResult:
+        """Apply one command now; refused commands change nothing."""
+        handler = getattr(self, f"_cmd_{type(cmd).__name__.lower()}", None)
+        if handler is None:
+            return CommandResult.UNSUPPORTED
+        return handler(cmd)
+
+    def _cmd_arm(self, _cmd: Arm) -> CommandResult:
+        if self.armed:
+            return CommandResult.ACCEPTED
+        if not self.landed:
+            return CommandResult.DENIED
+        if not self.prearm_ok():
+            self._event(SEV_CRITICAL, "Arming denied: pre-arm checks failed")
+            return CommandResult.DENIED
+        st = self._state
+        assert st is not None
+        self.armed = True
+        self.home_ned_m = st.p_ned_m
+        self._armed_at = st.t_s
+        self._landed_since = None
+        _, _, self._yaw_sp = euler_from_quat(st.q_wxyz)
+        if self.mode is Mode.TAKEOFF:
+            self._start_takeoff(self.takeoff_alt_m)
+        self._event(SEV_INFO, "Armed")
+        return CommandResult.ACCEPTED
+
+    def _cmd_disarm(self, cmd: Disarm) -> CommandResult:
+        if not self.armed:
+            return CommandResult.ACCEPTED
+        if not self.landed and not cmd.force:
+            self._event(SEV_CRITICAL, "Disarming denied: not landed")
+            return CommandResult.DENIED
+        self._disarm("Disarmed" if self.landed else "Disarmed in the air (forced)")
+        return CommandResult.ACCEPTED
+
+    def _cmd_takeoff(self, cmd: Takeoff) -> CommandResult:
+        alt = self.takeoff_alt_m if cmd.alt_m is None else cmd.alt_m
+        if not (math.isfinite(alt) and 0.5 <= alt <= 500.0):
+            return CommandResult.DENIED
+        if self.armed and not self.landed:
+            self._event(SEV_WARNING, "Takeoff denied: already in air")
+            return CommandResult.DENIED
+        self._set_mode(Mode.TAKEOFF)
+        if self.armed:
+            self._start_takeoff(alt)
+        else:
+            self.takeoff_alt_m = alt
+        return CommandResult.ACCEPTED
+
+    def _cmd_land(self, _cmd: Land) -> CommandResult:
+        self._set_mode(Mode.LAND)
+        return CommandResult.ACCEPTED
+
+    def _cmd_returntolaunch(self, _cmd: ReturnToLaunch) -> CommandResult:
+        if self.home_ned_m is None:
+            return CommandResult.DENIED
+        self._set_mode(Mode.RTL)
+        return CommandResult.ACCEPTED
+
+    def _cmd_setmode(self, cmd: SetMode) -> CommandResult:
+        mode = cmd.mode
+        if mode in (Mode.MISSION, Mode.OFFBOARD):
+            self._event(SEV_WARNING, f"{mode.px4_name} not available")
+            return CommandResult.DENIED
+        if mode is Mode.RTL and self.home_ned_m is None:
+            return CommandResult.DENIED
+        if mode is Mode.TAKEOFF:
+            return self._cmd_takeoff(Takeoff(None))
+        self._set_mode(mode)
+        return CommandResult.ACCEPTED
+
+    def _cmd_reposition(self, cmd: Reposition) -> CommandResult:
+        yaw_ok = cmd.yaw_rad is None or math.isfinite(cmd.yaw_rad)
+        if not (all(math.isfinite(x) for x in cmd.p_ned_m) and yaw_ok):
+            return CommandResult.DENIED
+        if not self.armed or self.landed:
+            return CommandResult.TEMPORARILY_REJECTED
+        self._set_mode(Mode.HOLD)
+        self._hold = cmd.p_ned_m
+        if cmd.yaw_rad is not None:
+            self._yaw_sp = cmd.yaw_rad
+        return CommandResult.ACCEPTED
+
+    def _set_mode(self, mode: Mode) -> None:
+        self._resume_follow = False
+        if mode is self.mode and mode is not Mode.HOLD:
+            return
+        self.mode = mode
+        st = self._state
+        self._hold = st.p_ned_m if st is not None else None
+        self._rtl_phase = 0
+        self._event(SEV_INFO, f"Mode {mode.px4_name}")
+
+    def _start_takeoff(self, alt_m: float) -> None:
+        st = self._state
+        assert st is not None and self.home_ned_m is not None
+        self.takeoff_alt_m = alt_m
+        self._takeoff_target = (st.p_ned_m[0], st.p_ned_m[1], self.home_ned_m[2] - alt_m)
+        self._event(SEV_INFO, f"Takeoff to {alt_m:.1f} m")
+
+    def _disarm(self, why: str) -> None:
+        self.armed = False
+        self._flying = False
+        self.cascade.reset()
+        self._event(SEV_INFO, why)
+
+    # ------------------------------------------------------------------ goals per mode
+    def _goal(self, st: VehicleState, world: WorldSnapshot | None) -> Goal | None:
+        """The active mode's goal; may change mode (takeoff done, target lost/back, RTL phases)."""
+        nav = self.cfg.nav
+        k = nav.k_goto_1_s
+        p = st.p_ned_m
+        mode = self.mode
+        if mode is Mode.TAKEOFF:
+            tgt = self._takeoff_target
+            if tgt is None:
+                if not self.armed:
+                    return None
+                self._start_takeoff(self.takeoff_alt_m)
+                tgt = self._takeoff_target
+                assert tgt is not None
+            if abs(p[2] - tgt[2]) < nav.takeoff_tol_m and not self.landed:
+                self._takeoff_target = None
+                self._set_mode(Mode.HOLD)
+                self._hold = tgt
+                self._event(SEV_INFO, "Takeoff complete")
+                return Goal(tgt, ZERO3, k)
+            return Goal(tgt, ZERO3, k)
+        if mode is Mode.LAND:
+            h = self._hold or p
+            return self._land_goal((h[0], h[1]), p)
+        if mode is Mode.RTL:
+            return self._rtl_goal(p)
+        if mode is Mode.FOLLOW_TARGET or self._resume_follow:
+            tgt = world.target if world is not None else None
+            if tgt is not None:
+                if self._resume_follow:
+                    self._set_mode(Mode.FOLLOW_TARGET)
+                    self._event(SEV_INFO, "Target back: following")
+                return Goal(tgt.p_ned_m, tgt.v_ned_m_s, None)
+            if mode is Mode.FOLLOW_TARGET:
+                self._set_mode(Mode.HOLD)
+                self._resume_follow = True
+                self._event(SEV_WARNING, "Target lost: holding")
+        hold = self._hold or p
+        return Goal(hold, ZERO3, k)
+
+    def _land_goal(self, xy: tuple[float, float], p: Vec3) -> Goal:
+        ground = self.home_ned_m[2] if self.home_ned_m is not None else 0.0
+        return Goal((xy[0], xy[1], ground), (0.0, 0.0, self.cfg.nav.land_speed_m_s), self.cfg.nav.k_goto_1_s)
+
+    def _rtl_goal(self, p: Vec3) -> Goal:
+        home = self.home_ned_m or p
+        nav = self.cfg.nav
+        alt_d = min(p[2], home[2] - nav.rtl_alt_m) if self._rtl_phase == 0 else None
+        if self._rtl_phase == 0:
+            assert alt_d is not None
+            self._rtl_alt_d = alt_d
+            self._rtl_phase = 1
+        if self._rtl_phase == 1:
+            climb = (p[0], p[1], self._rtl_alt_d) if p[2] > self._rtl_alt_d + nav.takeoff_tol_m * 5 else None
+            if climb is not None:
+                return Goal(climb, ZERO3, nav.k_goto_1_s)
+            if math.hypot(p[0] - home[0], p[1] - home[1]) < nav.acceptance_radius_m:
+                self._rtl_phase = 2
+                self._event(SEV_INFO, "RTL: landing")
+            else:
+                return Goal((home[0], home[1], self._rtl_alt_d), ZERO3, nav.k_goto_1_s)
+        return self._land_goal((home[0], home[1]), p)
+
+    # ------------------------------------------------------------------ land detector
+    def _detect(self, st: VehicleState) -> None:
+        nav = self.cfg.nav
+        if self.landed:
+            if self.armed and self._flying and self.home_ned_m is not None and st.p_ned_m[2] < self.home_ned_m[2] - 0.5:
+                self.landed = False
+                self._landed_since = None
+                self._event(SEV_INFO, "Takeoff detected")
+            return
+        v = st.v_ned_m_s
+        calm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < 0.2 and self._last_u1 < 0.8 * self._hover_n
+        if calm:
+            self._land_timer += self._dt
+            if self._land_timer >= nav.land_detect_s:
+                self.landed = True
+                self._landed_since = st.t_s
+                self._flying = False
+                self._event(SEV_INFO, "Landing detected")
+        else:
+            self._land_timer = 0.0
+
+    # ------------------------------------------------------------------ step
+    def step(self, state: VehicleState, world: WorldSnapshot | None = None) -> StepOutput:
+        """One control period on the latest state and world."""
+        self._state = state
+        self._tick += 1
+        if not self.armed:
+            self._flying = False
+            return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
+        self._detect(state)
+        nav = self.cfg.nav
+        goal = self._goal(state, world)
+        climb = goal is not None and goal.p_ned_m[2] < state.p_ned_m[2] - 0.3
+        if self.landed and not climb:
+            if self._landed_since is not None:
+                if state.t_s - self._landed_since >= nav.disarm_land_s:
+                    self._disarm("Disarmed after landing")
+                    return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
+            elif state.t_s - self._armed_at >= nav.disarm_preflight_s:
+                self._disarm("Disarmed: no takeoff")
+                return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
+            return self._idle(state)
+        if not self._flying:
+            self._flying = True
+            self.refgen.reset(state.p_ned_m, ZERO3)
+            self.cascade.reset()
+            self._tick = 0
+        assert goal is not None
+        if self._tick % self._apf_div == 0:
+            obstacles = world.obstacles if world is not None else ()
+            tgt = Obstacle("goal", goal.p_ned_m, goal.v_ned_m_s, 0.0)
+            out = self.apf.update(state.t_s, state.p_ned_m, state.v_ned_m_s, tgt, obstacles, k_p_1_s=goal.k_p_1_s)
+            self._v_cmd = out.v_cmd_ned_m_s
+            self.apf_escaping = out.escaping
+            if out.min_rho_m < self.min_clearance_m:
+                self.min_clearance_m = out.min_rho_m
+        x_d, v_d, a_d = self.refgen.update(self._v_cmd, state.p_ned_m, self._dt)
+        out = self.cascade.step(state, Reference(x_d, v_d, a_d, self._yaw_sp))
+        self._last_u1 = out.status.u[0]
+        return out
+
+    def _idle(self, state: VehicleState) -> StepOutput:
+        self._flying = False
+        self.cascade.reset()
+        self._last_u1 = 0.0
+        u = self.cfg.nav.idle_throttle
+        base = self.cascade.step(state, Reference(state.p_ned_m), armed=False)
+        return base._replace(actuators=ActuatorCommand(state.t_s, (u, u, u, u), True))

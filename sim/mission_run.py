@@ -1,0 +1,170 @@
+"""`quadsitl simulate`: fly one mission in one process, the way the SITL stack flies it. Pure.
+
+Spawn on the ground, arm, take off to `takeoff_alt_m`, then start the mission clock and switch to
+Follow-target; the world (target and obstacles) is the mission's WorldScript evaluated on the mission
+clock, exactly what the gcs streams. The referee measures the clearance from the TRUE state against the
+TRUE obstacles at every control step (interfaces.md 1) and the follow figures from capture + 5 s on.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import statistics
+from dataclasses import dataclass, field
+from typing import Any
+
+from fc.apf import ApfConfig
+from fc.config import load_config
+from fc.controller import FlightController
+from fc.geometry import euler_from_quat
+from fc.modes import Arm, Mode, SetMode, Takeoff
+from fc.schema import ConfigError, from_dict
+from fc.types import WorldSnapshot
+from gcs.mission_file import Mission, load_mission
+from gcs.world_script import WorldScript
+from sim.disturbances import Disturbance, DisturbanceConfig
+from sim.inprocess import InProcessSim
+from sim.params import load_profile
+from sim.plant import Plant
+
+TAKEOFF_TIMEOUT_S = 120.0
+FOLLOW_SETTLE_S = 5.0
+
+
+def load_checked(path: str) -> Mission:
+    """A mission file, with its `apf:` overrides checked against the planner's schema."""
+    return load_mission(path, apf_schema=ApfConfig)
+
+
+@dataclass
+class Referee:
+    """Truth-side bookkeeping of one mission: clearance, capture, follow distances, tilt, saturation."""
+
+    capture_radius_m: float
+    r_uav_m: float
+    min_clearance_m: float = math.inf
+    capture_time_s: float | None = None
+    follow: list[tuple[float, float]] = field(default_factory=list)
+    max_tilt_deg: float = 0.0
+    saturated_steps: int = 0
+    steps: int = 0
+
+    def observe(self, t_mission_s: float, p: Any, q: Any, world: WorldSnapshot, saturated: bool) -> None:
+        r = self.r_uav_m
+        for o in world.obstacles:
+            c = math.dist(p, o.p_ned_m) - o.radius_m - r
+            if c < self.min_clearance_m:
+                self.min_clearance_m = c
+        if world.target is not None:
+            d = math.dist(p, world.target.p_ned_m)
+            if self.capture_time_s is None and d <= self.capture_radius_m:
+                self.capture_time_s = t_mission_s
+            self.follow.append((t_mission_s, d))
+        phi, theta, _ = euler_from_quat(q)
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(phi) * math.cos(theta)))))
+        self.max_tilt_deg = max(self.max_tilt_deg, tilt)
+        self.steps += 1
+        self.saturated_steps += saturated
+
+    def follow_stats(self) -> tuple[float | None, float | None]:
+        if self.capture_time_s is None:
+            return None, None
+        ds = [d for t, d in self.follow if t >= self.capture_time_s + FOLLOW_SETTLE_S]
+        if not ds:
+            return None, None
+        return statistics.median(ds), max(ds)
+
+
+def build_flight(mission: Mission, *, controller: str | None = None, apf_variant: str | None = None,
+                 profile: str = "paper", fc_overrides: dict[str, Any] | None = None,
+                 physics_hz: float = 1000.0) -> tuple[FlightController, InProcessSim]:
+    """The FlightController (model = the plant's profile, the mission's APF overrides) and the plant at spawn."""
+    model = dataclasses.replace(load_profile(profile), radius_m=mission.vehicle.radius_m)
+    apf = dict(mission.apf)
+    apf["r_uav_m"] = mission.vehicle.radius_m
+    if apf_variant is not None:
+        apf["variant"] = apf_variant
+    overrides: dict[str, Any] = {"controller": controller or mission.controller, "apf": apf, **(fc_overrides or {})}
+    cfg = load_config(overrides=overrides)
+    cfg = dataclasses.replace(cfg, model=model)
+    dist = from_dict(DisturbanceConfig, dict(mission.disturbance), source=f"{mission.source}: disturbance")
+    plant = Plant(model, Disturbance(dist), p_ned_m=mission.vehicle.spawn)
+    sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz)
+    return FlightController(cfg), sim
+
+
+def simulate(mission: Mission, *, controller: str | None = None, apf_variant: str | None = None,
+             profile: str = "paper", fc_overrides: dict[str, Any] | None = None,
+             record: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """Fly `mission` and return the mission result of interfaces.md 1 (plus a few extra keys).
+
+    With `record` (a list), one row per control step of the mission is appended (for plots).
+    """
+    import time
+
+    wall0 = time.perf_counter()
+    fc, sim = build_flight(mission, controller=controller, apf_variant=apf_variant, profile=profile,
+                           fc_overrides=fc_overrides)
+    world = WorldScript(mission)
+    ref = Referee(mission.success.capture_radius_m, mission.vehicle.radius_m)
+    dt = sim.control_dt_s
+    frozen = world.snapshot(0.0)
+    # The gcs's script: arm, take off, wait for the climb, then start the mission clock in Follow-target.
+    fc.step(sim.state(), frozen)
+    for cmd in (Arm(), Takeoff(mission.vehicle.takeoff_alt_m)):
+        res = fc.command(cmd)
+        if res != 0:
+            raise ConfigError(f"{mission.source}: {type(cmd).__name__} refused ({res.name})")
+    t_start: float | None = None
+    t_limit = TAKEOFF_TIMEOUT_S
+    while True:
+        st = sim.state()
+        if t_start is None:
+            if fc.mode is Mode.HOLD and not fc.landed:
+                t_start = st.t_s
+                fc.command(SetMode(Mode.FOLLOW_TARGET))
+            elif st.t_s > t_limit:
+                break
+        t_m = 0.0 if t_start is None else st.t_s - t_start
+        if t_start is not None and t_m >= mission.duration_s:
+            break
+        snap = world.snapshot(t_m) if t_start is not None else frozen
+        out = fc.step(st, snap)
+        if t_start is not None:
+            ref.observe(t_m, st.p_ned_m, st.q_wxyz, snap, out.status.saturated)
+            if record is not None:
+                tgt = snap.target.p_ned_m if snap.target is not None else None
+                record.append({"t": t_m, "p": st.p_ned_m, "target": tgt,
+                               "obstacles": [(o.p_ned_m, o.radius_m) for o in snap.obstacles]})
+        sim.advance(out)
+    median, fmax = ref.follow_stats()
+    sc = mission.success
+    clearance = ref.min_clearance_m if math.isfinite(ref.min_clearance_m) else None
+    collided = clearance is not None and clearance < 0.0
+    success = (
+        t_start is not None
+        and not collided
+        and (clearance is None or clearance >= sc.min_clearance_m)
+        and ref.capture_time_s is not None
+        and ref.capture_time_s <= sc.capture_within_s
+        and median is not None and median <= sc.follow_median_m
+        and fmax is not None and fmax <= sc.follow_radius_m
+    )
+    return {
+        "mission": mission.name,
+        "controller": fc.cfg.controller,
+        "apf_variant": fc.cfg.apf.variant,
+        "success": bool(success),
+        "collided": bool(collided),
+        "min_clearance_m": clearance,
+        "capture_time_s": ref.capture_time_s,
+        "follow_median_m": median,
+        "follow_max_m": fmax,
+        "max_tilt_deg": ref.max_tilt_deg,
+        "motor_saturation_fraction": ref.saturated_steps / ref.steps if ref.steps else 0.0,
+        "sim_time_s": sim.t_s,
+        "wall_time_s": time.perf_counter() - wall0,
+        "takeoff_time_s": t_start,
+        "apf_escapes": fc.apf.escapes,
+    }
