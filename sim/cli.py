@@ -85,6 +85,42 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def format_result(res: dict[str, Any]) -> str:
+    """A mission result as aligned `key value` lines."""
+    return "\n".join(f"{k:<28} {_fmt(v)}" for k, v in res.items())
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from sim.campaign import vary
+    from sim.mission_run import load_checked, simulate
+
+    mission = load_checked(args.mission)
+    if args.seed is not None:
+        mission, _ = vary(mission, args.seed)
+    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile)
+    if args.seed is not None:
+        res["seed"] = args.seed
+    print(json.dumps(res) if args.json else format_result(res))
+    return 0 if res["success"] or not args.strict else 1
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from sim.campaign import format_campaign, run_campaign
+
+    if args.seeds < 1:
+        raise ConfigError("--seeds: must be >= 1")
+    variants = [v for arg in args.apf_variant for v in arg.split(",") if v]
+    for v in variants:
+        if v not in ("dynamic", "khatib"):
+            raise ConfigError(f"--apf-variant: must be dynamic or khatib, got {v!r}")
+    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=not args.json)
+    if args.json:
+        print(json.dumps({"campaign": res}))
+    else:
+        print(format_campaign(res))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="quadsitl", description="MAVLink SITL quadrotor: ST-SMC / NT-ST-SMC + APF")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
@@ -96,6 +132,26 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=cmd_compare)
+
+    s = sub.add_parser("simulate", help="fly one mission in one process (no sockets), print its result")
+    s.add_argument("mission", metavar="MISSION.yaml")
+    s.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the mission's controller")
+    s.add_argument("--apf-variant", choices=("dynamic", "khatib"), help="avoidance field (default dynamic)")
+    s.add_argument("--seed", type=int, help="fly campaign variation N of the mission instead of the nominal one")
+    s.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
+    s.add_argument("--strict", action="store_true", help="exit 1 when the mission fails")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.set_defaults(func=cmd_simulate)
+
+    m = sub.add_parser("campaign", help="Monte Carlo over seeded variations of missions")
+    m.add_argument("missions", nargs="+", metavar="MISSION.yaml")
+    m.add_argument("--seeds", type=int, required=True, help="variations per mission (seeds 0..N-1)")
+    m.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+    m.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the missions' controller")
+    m.add_argument("--apf-variant", nargs="+", default=["dynamic"], metavar="V",
+                   help="one or more of dynamic, khatib (compared on identical seeds)")
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.set_defaults(func=cmd_campaign)
 
     b = sub.add_parser("bench", help="performance figures (interfaces.md 7)")
     b.add_argument("--json", action="store_true", help="print one JSON object")

@@ -108,7 +108,6 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
                            fc_overrides=fc_overrides)
     world = WorldScript(mission)
     ref = Referee(mission.success.capture_radius_m, mission.vehicle.radius_m)
-    dt = sim.control_dt_s
     frozen = world.snapshot(0.0)
     # The gcs's script: arm, take off, wait for the climb, then start the mission clock in Follow-target.
     fc.step(sim.state(), frozen)
