@@ -48,7 +48,7 @@ nav:                           # mode behaviour; PX4 parameter names in fc/confi
   takeoff_tol_m: 0.2
   land_speed_m_s: 0.7          # MPC_LAND_SPEED
   rtl_alt_m: 30.0              # RTL_RETURN_ALT (PX4: 60; our arenas are small)
-  k_goto_1_s: 1.0              # attraction outside follow-target (MPC_XY_P 0.95 / MPC_Z_P 1)
+  k_goto_1_s: 0.5              # attraction outside follow-target; 0.5 damps the loop with the reference generator (zeta ~0.7)
   acceptance_radius_m: 1.0     # NAV_ACC_RAD
   idle_throttle: 0.1           # MPC_THR_MIN: rotors spin at idle while armed on the ground
   disarm_land_s: 2.0           # COM_DISARM_LAND

@@ -1,0 +1,42 @@
+"""Every paper mission succeeds in the in-process simulator with both controllers (issue criteria)."""
+
+import functools
+from pathlib import Path
+
+import pytest
+
+from sim.mission_run import load_checked, simulate
+
+MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+PAPER = ("paper-m1", "paper-m2", "paper-m3", "paper-m4")
+
+
+@functools.cache
+def flown(name, controller, variant="dynamic"):
+    return simulate(load_checked(MISSIONS / f"{name}.yaml"), controller=controller, apf_variant=variant)
+
+
+@pytest.mark.parametrize("controller", ("st_smc", "nt_st_smc"))
+@pytest.mark.parametrize("name", PAPER)
+def test_paper_mission_succeeds(name, controller):
+    r = flown(name, controller)
+    assert not r["collided"]
+    assert r["min_clearance_m"] >= 0.2
+    assert r["capture_time_s"] is not None and r["capture_time_s"] <= 60.0
+    assert r["follow_median_m"] <= 0.5
+    assert r["success"]
+    assert r["max_tilt_deg"] <= 35.0
+
+
+def test_plain_khatib_field_collides_where_the_dynamic_one_passes():
+    # The paper's field (corrected) is the baseline: on M1 it flies into an obstacle (control.md 5)
+    r = flown("paper-m1", "st_smc", "khatib")
+    assert r["collided"] and not r["success"]
+
+
+def test_result_has_the_interface_keys():
+    r = flown("paper-m4", "nt_st_smc")
+    keys = {"mission", "controller", "success", "collided", "min_clearance_m", "capture_time_s", "follow_median_m",
+            "follow_max_m", "max_tilt_deg", "motor_saturation_fraction", "sim_time_s", "wall_time_s"}
+    assert keys <= r.keys()
+    assert r["mission"] == "paper-m4" and r["controller"] == "nt_st_smc"
