@@ -643,33 +643,46 @@ class ReferenceGenerator:
         """Advance by `dt_s` [s] towards `v_cmd_ned_m_s` [m/s]; returns (x_d [m], v_d [m/s], a_d [m/s^2]) NED.
 
         A non-finite command is taken as zero (brake); a non-finite position skips the leash; dt <= 0 or
-        non-finite leaves the state unchanged.
+        non-finite leaves the state unchanged. (Written flat: it runs every control step.)
         """
         c = self.cfg
-        if not (math.isfinite(dt_s) and dt_s > 0.0):
+        if not (dt_s > 0.0 and dt_s < math.inf):
             return self._x, self._v, self._a
-        if not _finite3(v_cmd_ned_m_s):
-            v_cmd_ned_m_s = ZERO3
+        cx, cy, cz = v_cmd_ned_m_s
+        if not (abs(cx) < math.inf and abs(cy) < math.inf and abs(cz) < math.inf):  # False for NaN too
+            cx = cy = cz = 0.0
         w = c.w_r_rad_s
         w2, w2x = w * w, 2.0 * w
         (xx, xy, xz), (vx, vy, vz), (ax, ay, az) = self._x, self._v, self._a
-        ax += (w2 * (v_cmd_ned_m_s[0] - vx) - w2x * ax) * dt_s
-        ay += (w2 * (v_cmd_ned_m_s[1] - vy) - w2x * ay) * dt_s
-        az += (w2 * (v_cmd_ned_m_s[2] - vz) - w2x * az) * dt_s
-        an = math.sqrt(ax * ax + ay * ay + az * az)
-        if an > c.a_max_m_s2:
-            s = c.a_max_m_s2 / an
+        ax += (w2 * (cx - vx) - w2x * ax) * dt_s
+        ay += (w2 * (cy - vy) - w2x * ay) * dt_s
+        az += (w2 * (cz - vz) - w2x * az) * dt_s
+        an2 = ax * ax + ay * ay + az * az
+        amax = c.a_max_m_s2
+        if an2 > amax * amax:
+            s = amax / math.sqrt(an2)
             ax, ay, az = ax * s, ay * s, az * s
-        vx, vy, vz = self._limit_v(vx + ax * dt_s, vy + ay * dt_s, vz + az * dt_s)
+        vx += ax * dt_s
+        vy += ay * dt_s
+        vz += az * dt_s
+        h2 = vx * vx + vy * vy
+        vmax = c.v_max_m_s
+        if h2 > vmax * vmax:
+            s = vmax / math.sqrt(h2)
+            vx, vy = vx * s, vy * s
+        vzm = c.vz_max_m_s
+        vz = vzm if vz > vzm else -vzm if vz < -vzm else vz
         xx, xy, xz = xx + vx * dt_s, xy + vy * dt_s, xz + vz * dt_s
-        if _finite3(p_measured_ned_m):
-            ex, ey, ez = xx - p_measured_ned_m[0], xy - p_measured_ned_m[1], xz - p_measured_ned_m[2]
-            e = math.sqrt(ex * ex + ey * ey + ez * ez)
-            if e > c.leash_m:
-                s = c.leash_m / e
-                xx = p_measured_ned_m[0] + ex * s
-                xy = p_measured_ned_m[1] + ey * s
-                xz = p_measured_ned_m[2] + ez * s
+        px, py, pz = p_measured_ned_m
+        if abs(px) < math.inf and abs(py) < math.inf and abs(pz) < math.inf:
+            ex, ey, ez = xx - px, xy - py, xz - pz
+            e2 = ex * ex + ey * ey + ez * ez
+            leash = c.leash_m
+            if e2 > leash * leash:
+                s = leash / math.sqrt(e2)
+                xx = px + ex * s
+                xy = py + ey * s
+                xz = pz + ez * s
         self._x, self._v, self._a = (xx, xy, xz), (vx, vy, vz), (ax, ay, az)
         return self._x, self._v, self._a
 

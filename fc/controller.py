@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from fc.apf import ApfPlanner, ReferenceGenerator
 from fc.cascade import Cascade
@@ -37,8 +38,7 @@ from fc.types import G_M_S2, ZERO3, ActuatorCommand, Obstacle, Reference, StepOu
 SEV_CRITICAL, SEV_WARNING, SEV_NOTICE, SEV_INFO = 2, 4, 5, 6
 
 
-@dataclass(frozen=True, slots=True)
-class Goal:
+class Goal(NamedTuple):
     """Where the active mode wants to go: a point, its velocity and the attraction gain [1/s]."""
 
     p_ned_m: Vec3
