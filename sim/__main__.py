@@ -1,0 +1,355 @@
+"""`python -m sim`: the simulator process (plant + sensors behind PX4's simulator MAVLink API). I/O shell.
+
+Composition root: parses the command line, loads the vehicle profile, builds the Plant, the Sensors and
+the SimServer, and runs one of two clocks:
+
+- lockstep (default): the sim owns time. Each period it sends the state and sensors for time t, waits for
+  the fc's HIL_ACTUATOR_CONTROLS answering that HIL_SENSOR, holds its motor commands over physics_hz /
+  rate_hz plant steps, and advances t by one period. Until the first actuator message of a connection it
+  "freewheels" as PX4's plants do (paced at real time, motors 0); with no fc connected time stands still.
+  No wall time enters the physics or the noise: the same commands give the same trajectory at any speed.
+- real time (`--speed X`): periods are paced at period / X of wall time on absolute deadlines; the
+  latest actuator message is used, and the motors are cut after 0.5 s of wall time without one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from types import FrameType
+
+from fc.geometry import quat_from_euler
+from fc.schema import ConfigError, from_dict
+from sim.params import load_profile
+from sim.plant import Plant
+from sim.sensors import SensorConfig, Sensors
+from sim.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer
+
+log = logging.getLogger("sim")
+
+ACTUATOR_TIMEOUT_WALL_S = 0.5  # real time: cut the motors after this long without HIL_ACTUATOR_CONTROLS
+RESYNC_LAG_WALL_S = 1.0  # real time: re-anchor the schedule when this far behind (e.g. the process was stopped)
+
+
+class _Stop(BaseException):
+    """Raised by the SIGINT/SIGTERM handler to unwind any blocking call."""
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse with a one-line error (exit 2) instead of usage + error."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
+    """The simulator's command line (reused by `quadsitl sim`)."""
+    p = _OneLineParser(prog="python -m sim", add_help=add_help,
+                       description="quadsitl simulator: quadrotor plant + sensors, PX4 simulator MAVLink API "
+                                   "(TCP server; the fc connects)")
+    p.add_argument("-i", "--instance", type=int, default=0, metavar="N",
+                   help="instance N: TCP port 4560+N, MAVLink sysid N+1 (default 0)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=None, help="TCP port (default 4560+instance; 0: any free port)")
+    clock = p.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
+    clock.add_argument("--speed", type=float, default=None, metavar="X",
+                       help="real time at X times wall clock; no waiting for the fc")
+    p.add_argument("--profile", default="paper", help="vehicle: paper, paper_decimal, os4 or a YAML path")
+    p.add_argument("--rate-hz", type=float, default=500.0, help="HIL_SENSOR = control rate [Hz] (default 500)")
+    p.add_argument("--physics-hz", type=float, default=1000.0,
+                   help="plant step rate [Hz], an integer multiple of --rate-hz (default 1000)")
+    p.add_argument("--spawn", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("N", "E", "D"),
+                   help="initial position NED [m] (default 0 0 0, on the ground; D < 0 spawns hovering)")
+    p.add_argument("--yaw-deg", type=float, default=0.0, help="initial heading [deg], 0 = North, 90 = East")
+    p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
+    p.add_argument("--no-noise", action="store_true", help="ideal sensors (no noise, no bias)")
+    p.add_argument("--home", type=float, nargs=3, default=None, metavar=("LAT", "LON", "ALT"),
+                   help="NED origin: latitude [deg], longitude [deg], altitude AMSL [m] "
+                        "(default PX4 SITL 47.397742 8.545594 488.0)")
+    p.add_argument("--duration-s", type=float, default=None,
+                   help="stop after this much sim time [s] (default: run until stopped)")
+    p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
+    return p
+
+
+class SimSetup:
+    """Validated settings of one simulator run (everything `main` derives from the command line)."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        """Raise ConfigError with a one-line message for any bad value."""
+        if args.instance < 0:
+            raise ConfigError(f"--instance must be >= 0, got {args.instance}")
+        port = BASE_PORT + args.instance if args.port is None else args.port
+        if not 0 <= port <= 65535:
+            raise ConfigError(f"TCP port must be in 0..65535, got {port}")
+        self.host: str = args.host
+        self.port: int = port
+        self.sysid: int = args.instance + 1
+        if self.sysid > 255:
+            raise ConfigError(f"--instance must be <= 254 (MAVLink sysid = instance + 1), got {args.instance}")
+        self.speed: float | None = args.speed
+        if self.speed is not None and not (math.isfinite(self.speed) and self.speed > 0.0):
+            raise ConfigError(f"--speed must be a finite number > 0, got {self.speed}")
+        rate, phys = args.rate_hz, args.physics_hz
+        if not (math.isfinite(rate) and 0.0 < rate <= 10000.0):
+            raise ConfigError(f"--rate-hz must be in (0, 10000], got {rate}")
+        period_us = 1e6 / rate
+        if abs(period_us - round(period_us)) > 1e-6:
+            raise ConfigError(f"--rate-hz {rate} must give a whole number of microseconds per period")
+        self.rate_hz: float = rate
+        self.period_us: int = round(period_us)
+        if not (math.isfinite(phys) and phys > 0.0):
+            raise ConfigError(f"--physics-hz must be > 0, got {phys}")
+        ratio = phys / rate
+        n_sub = round(ratio)
+        if n_sub < 1 or abs(ratio - n_sub) > 1e-9:
+            raise ConfigError(f"--physics-hz {phys} must be an integer multiple of --rate-hz {rate}")
+        self.n_sub: int = n_sub
+        self.physics_hz: float = phys
+        spawn = tuple(float(v) for v in args.spawn)
+        if not all(math.isfinite(v) for v in spawn):
+            raise ConfigError(f"--spawn must be finite, got {spawn}")
+        if spawn[2] > 0.0:
+            raise ConfigError(f"--spawn D must be <= 0 (the ground is D = 0), got {spawn[2]}")
+        self.spawn_ned_m: tuple[float, float, float] = (spawn[0], spawn[1], spawn[2])
+        if not math.isfinite(args.yaw_deg):
+            raise ConfigError(f"--yaw-deg must be finite, got {args.yaw_deg}")
+        self.yaw_rad: float = math.radians(args.yaw_deg)
+        if args.duration_s is not None and not (math.isfinite(args.duration_s) and args.duration_s > 0.0):
+            raise ConfigError(f"--duration-s must be > 0, got {args.duration_s}")
+        self.n_steps: int | None = None if args.duration_s is None else math.ceil(
+            args.duration_s * 1e6 / self.period_us - 1e-9)
+        sensor_cfg: dict[str, object] = {"enabled": not args.no_noise, "seed": args.seed}
+        if args.home is not None:
+            sensor_cfg.update(home_lat_deg=args.home[0], home_lon_deg=args.home[1], home_alt_m=args.home[2])
+        try:
+            self.sensors: SensorConfig = from_dict(SensorConfig, sensor_cfg, prefix="sensors")
+        except ConfigError as exc:
+            raise ConfigError(f"bad sensor option: {exc}") from exc
+        self.model = load_profile(args.profile)
+        self.profile: str = args.profile
+
+
+class SimWorld:
+    """Plant + sensors + the sim clock in whole microseconds; builds each period's frames."""
+
+    __slots__ = ("_alt0", "_dt_phys_s", "_gps_period_us", "_n_sub", "k", "period_s", "period_us", "plant",
+                 "sensors")
+
+    def __init__(self, plant: Plant, sensors: Sensors, period_us: int, n_sub: int) -> None:
+        self.plant = plant
+        self.sensors = sensors
+        self.period_us = period_us
+        self.period_s = period_us * 1e-6
+        self._n_sub = n_sub
+        self._dt_phys_s = self.period_s / n_sub
+        self._gps_period_us = sensors.gps_period_us
+        self._alt0 = sensors.config.home_alt_m
+        self.k = 0  # periods done
+
+    @property
+    def t_us(self) -> int:
+        """Sim time [us] of the current period (the next HIL_SENSOR)."""
+        return self.k * self.period_us
+
+    def frames(self, link: SimServer) -> bytes:
+        """HIL_STATE_QUATERNION, HIL_GPS when a GPS tick falls in this period, HIL_SENSOR: for time t_us."""
+        plant, sensors = self.plant, self.sensors
+        x = plant.raw_state
+        q = (x[6], x[7], x[8], x[9])
+        w = (x[10], x[11], x[12])
+        p = (x[0], x[1], x[2])
+        v = (x[3], x[4], x[5])
+        f = plant.specific_force_frd()
+        t_us = self.k * self.period_us
+        gp = self._gps_period_us
+        gps = sensors.gps(p, v) if t_us // gp != (t_us - self.period_us) // gp else None
+        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2]))
+
+    def advance(self, motors: Sequence[float]) -> None:
+        """Hold `motors` (u_1..u_4) over one period of plant steps."""
+        step, dt = self.plant.step, self._dt_phys_s
+        for _ in range(self._n_sub):
+            step(motors, dt)
+        self.k += 1
+
+
+def build_world(setup: SimSetup) -> SimWorld:
+    """The plant at the spawn point (hovering if spawned in the air: rotors at hover speed) and its sensors."""
+    model = setup.model
+    airborne = setup.spawn_ned_m[2] < 0.0
+    plant = Plant(model, p_ned_m=setup.spawn_ned_m, q_wxyz=quat_from_euler(0.0, 0.0, setup.yaw_rad),
+                  omega_rad_s=(model.omega_hover_rad_s,) * 4 if airborne else None)
+    return SimWorld(plant, Sensors(setup.sensors, setup.rate_hz), setup.period_us, setup.n_sub)
+
+
+def _done(world: SimWorld, n_steps: int | None) -> bool:
+    return n_steps is not None and world.k >= n_steps
+
+
+def run_lockstep(link: SimServer, world: SimWorld, n_steps: int | None) -> None:
+    """Lockstep clock (module docstring); returns after n_steps periods (None: never)."""
+    frames = world.frames(link)
+    freewheel = True
+    fw_deadline = 0.0
+    while not _done(world, n_steps):
+        if not link.connected:
+            link.accept(None)  # time stands still until an fc connects
+            freewheel = True
+            fw_deadline = time.monotonic()
+        if not link.send(frames, world.t_us):
+            continue  # gone: re-send the same instant to the next fc
+        if freewheel:
+            fw_deadline += world.period_s
+            while link.latest is None and link.connected:
+                remaining = fw_deadline - time.monotonic()
+                if remaining <= 0.0:
+                    break
+                link.receive(remaining)
+            if not link.connected:
+                continue
+            if link.latest is None:  # no actuator message yet: freewheel with the motors off
+                world.advance(MOTORS_OFF)
+                frames = world.frames(link)
+                continue
+            freewheel = False
+            log.info("lockstep: first HIL_ACTUATOR_CONTROLS at t = %.3f s; the sim now waits for the fc",
+                     world.t_us * 1e-6)
+        ans = link.wait_answer(None)
+        if ans is None:
+            continue  # disconnected while waiting: keep the state, wait for the next fc
+        world.advance(ans.motors)
+        frames = world.frames(link)
+
+
+def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | None) -> None:
+    """Real-time clock at `speed` times wall clock (module docstring); returns after n_steps periods."""
+    dt_wall = world.period_s / speed
+    t0 = time.monotonic()
+    k0 = world.k
+    cut = True
+    late = 0
+    while not _done(world, n_steps):
+        frames = world.frames(link)
+        if link.connected:
+            link.send(frames, world.t_us)
+        deadline = t0 + (world.k - k0 + 1) * dt_wall
+        while True:
+            remaining = deadline - time.monotonic()
+            timeout = remaining if remaining > 0.0 else 0.0
+            if link.connected:
+                link.receive(timeout)
+            else:
+                link.accept(timeout)
+            if remaining <= 0.0:
+                break
+        now = time.monotonic()
+        latest = link.latest
+        if latest is not None and now - latest.wall_s <= ACTUATOR_TIMEOUT_WALL_S:
+            motors = latest.motors
+            if cut:
+                cut = False
+                log.info("real time: motor commands from the fc at t = %.3f s", world.t_us * 1e-6)
+        else:
+            motors = MOTORS_OFF
+            if not cut:
+                cut = True
+                log.warning("real time: no HIL_ACTUATOR_CONTROLS for %.1f s (wall): motors cut at t = %.3f s",
+                            ACTUATOR_TIMEOUT_WALL_S, world.t_us * 1e-6)
+        world.advance(motors)
+        if now - deadline > RESYNC_LAG_WALL_S:
+            late += 1
+            log.warning("real time: %.2f s behind the schedule; re-anchoring (%d times)", now - deadline, late)
+            t0 = now
+            k0 = world.k
+
+
+def _install_signals() -> dict[int, object]:
+    """SIGINT/SIGTERM raise _Stop (interrupting any blocking socket call); returns the old handlers."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        raise _Stop(signum)
+
+    old = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        old[sig] = signal.signal(sig, handler)
+    return old
+
+
+def _restore_signals(old: dict[int, object]) -> None:
+    for sig, h in old.items():
+        signal.signal(sig, h)  # type: ignore[arg-type]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the simulator; 0 on a clean stop (SIGINT/SIGTERM or --duration-s), 2 on bad input, 1 on I/O errors."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2, already printed as one line)
+        return int(exc.code or 0)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format="%(asctime)s sim %(levelname)s: %(message)s")
+    try:
+        setup = SimSetup(args)
+    except ConfigError as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    old = _install_signals()
+    link: SimServer | None = None
+    wall0, cpu0 = time.monotonic(), time.process_time()
+    world: SimWorld | None = None
+    try:
+        try:
+            link = SimServer(setup.host, setup.port, setup.sysid, SIM_COMPID)
+        except OSError as exc:
+            print(f"{parser.prog}: error: cannot listen on {setup.host}:{setup.port}: {exc.strerror or exc}",
+                  file=sys.stderr)
+            return 1
+        world = build_world(setup)
+        host, port = link.address
+        log.info("listening on %s:%d (sysid %d, compid %d), %s, profile %s, %g Hz control / %g Hz physics, "
+                 "spawn NED %s m", host, port, setup.sysid, SIM_COMPID,
+                 "lockstep" if setup.speed is None else f"real time x{setup.speed:g}", setup.profile,
+                 setup.rate_hz, setup.physics_hz, setup.spawn_ned_m)
+        wall0, cpu0 = time.monotonic(), time.process_time()
+        if setup.speed is None:
+            run_lockstep(link, world, setup.n_steps)
+        else:
+            run_realtime(link, world, setup.speed, setup.n_steps)
+        log.info("done: %.3f s of sim time", world.t_us * 1e-6)
+    except _Stop as stop:
+        log.info("stopping (signal %s)", stop.args[0] if stop.args else "?")
+    finally:
+        # no second signal may interrupt the cleanup
+        for sig in old:
+            signal.signal(sig, signal.SIG_IGN)
+        if link is not None:
+            link.close()
+            if world is not None:
+                _log_stats(link, world, time.monotonic() - wall0, time.process_time() - cpu0)
+        _restore_signals(old)
+    return 0
+
+
+def _log_stats(link: SimServer, world: SimWorld, wall_s: float, cpu_s: float) -> None:
+    st = link.stats
+    sim_s = world.t_us * 1e-6
+    log.info("stats: %d periods, %.3f s sim in %.3f s wall (%.1fx), %.1f us CPU per period; %d connections, "
+             "%d actuator msgs, %d stale, %d other msgs, %d frames dropped %s",
+             world.k, sim_s, wall_s, sim_s / wall_s if wall_s > 0 else 0.0,
+             cpu_s / world.k * 1e6 if world.k else 0.0, st.connections, st.actuator_msgs, st.stale_answers,
+             st.other_msgs, link.dropped_frames(), link.drops())
+
+
+if __name__ == "__main__":
+    sys.exit(main())
