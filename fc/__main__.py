@@ -1,0 +1,114 @@
+"""`python -m fc`: the flight-controller process (PX4's simulator API to the sim, MAVLink to ground stations).
+
+Composition root: parse the command line, load the config strictly, build the FlightController, the
+truth estimator, the sim client, both ground-station links and the .tlog, and run the loop until SIGINT
+or SIGTERM. Ports follow PX4 (interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i -> 14550, API UDP
+14580+i -> 14540+i; system id i+1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from types import FrameType
+
+from fc.config import load_config
+from fc.controller import FlightController
+from fc.estimator import HomeOrigin, TruthEstimator
+from fc.gcs_link import GcsServer, MavUdpLink, TlogWriter
+from fc.loop import FcLoop
+from fc.schema import ConfigError
+from fc.sim_link import SimClient
+
+log = logging.getLogger("fc")
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _hostport(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    try:
+        return host or "127.0.0.1", int(port)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}") from None
+
+
+def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
+    p = _OneLineParser(prog="python -m fc", add_help=add_help,
+                       description="quadsitl flight controller: ST-SMC / NT-ST-SMC + APF, PX4-compatible MAVLink")
+    p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
+    p.add_argument("--config", help="YAML overrides of fc/default.yaml")
+    p.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the config's controller")
+    p.add_argument("--sim", type=_hostport, help="simulator HOST:PORT (default 127.0.0.1:4560+i)")
+    p.add_argument("--gcs-bind", type=int, help="GCS link local UDP port (default 18570+i)")
+    p.add_argument("--gcs-remote", type=_hostport, default=("127.0.0.1", 14550),
+                   help="GCS HOST:PORT (default 127.0.0.1:14550)")
+    p.add_argument("--api-bind", type=int, help="API/offboard link local UDP port (default 14580+i)")
+    p.add_argument("--api-remote", type=_hostport, help="API HOST:PORT (default 127.0.0.1:14540+i)")
+    clock = p.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", action="store_true", help="the sim drives time and waits for us (default)")
+    clock.add_argument("--realtime", action="store_true", help="the sim runs on the wall clock")
+    p.add_argument("--home", type=float, nargs=3, metavar=("LAT", "LON", "ALT"),
+                   help="NED origin (default PX4 SITL 47.397742 8.545594 488.0); must match the sim's")
+    p.add_argument("--tlog", help="MAVLink .tlog of both links (default runs/fc-<i>.tlog)")
+    p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format="%(asctime)s fc[%(process)d] %(levelname)s %(message)s")
+    i = args.instance
+    if not 0 <= i <= 9:
+        print("python -m fc: error: --instance must be 0..9", file=sys.stderr)
+        return 2
+    try:
+        overrides = {"controller": args.controller} if args.controller else None
+        cfg = load_config(args.config, overrides)
+    except ConfigError as exc:
+        print(f"python -m fc: error: {exc}", file=sys.stderr)
+        return 2
+    sysid = i + 1
+    home = HomeOrigin(*args.home) if args.home else HomeOrigin()
+    sim_host, sim_port = args.sim or ("127.0.0.1", 4560 + i)
+    tlog = TlogWriter(args.tlog or Path("runs") / f"fc-{i}.tlog")
+    try:
+        gcs_link = MavUdpLink("gcs", ("0.0.0.0", args.gcs_bind or 18570 + i), args.gcs_remote, sysid, tlog=tlog)
+        api_link = MavUdpLink("api", ("0.0.0.0", args.api_bind or 14580 + i),
+                              args.api_remote or ("127.0.0.1", 14540 + i), sysid, tlog=tlog, onboard=True)
+    except OSError as exc:
+        print(f"python -m fc: error: cannot bind the MAVLink ports ({exc.strerror})", file=sys.stderr)
+        return 2
+    fc = FlightController(cfg)
+    loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),
+                  GcsServer(fc, [gcs_link, api_link], home, sysid), lockstep=not args.realtime)
+
+    def _stop(_sig: int, _frame: FrameType | None) -> None:
+        loop.stop()
+
+    signal.signal(signal.SIGINT, _stop)
+    signal.signal(signal.SIGTERM, _stop)
+    log.info("fc %d up: sim %s:%d, GCS udp %d -> %s:%d, API udp %d -> %s:%d, tlog %s", i, sim_host, sim_port,
+             args.gcs_bind or 18570 + i, *args.gcs_remote, args.api_bind or 14580 + i,
+             *(args.api_remote or ("127.0.0.1", 14540 + i)), tlog.path)
+    try:
+        loop.run()
+    finally:
+        loop.sim.close()
+        gcs_link.close()
+        api_link.close()
+        tlog.close()
+        log.info("fc %d stopped after %d steps", i, loop.stats.steps)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

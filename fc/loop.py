@@ -1,0 +1,140 @@
+"""The fc process's loop: driven by HIL_SENSOR from the sim, answering the ground stations meanwhile. I/O shell.
+
+One thread, one `select`: a HIL_STATE_QUATERNION updates the (truth) estimator; a HIL_SENSOR with id 0
+runs exactly one FlightController step on the sim's clock and is answered by exactly one
+HIL_ACTUATOR_CONTROLS (zeros while disarmed), echoing its time_usec. The ground-station links are served
+whenever they are readable and on a wall-clock tick (heartbeat at 1 Hz even when the sim is gone). The
+sim link is retried every 0.5 s of wall time until the sim is up, and again after it drops.
+"""
+
+from __future__ import annotations
+
+import logging
+import select
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from fc.controller import SEV_CRITICAL, SEV_INFO, FlightController
+from fc.estimator import TruthEstimator
+from fc.gcs_link import GcsServer
+from fc.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
+from fc.sim_link import SimClient
+from fc.types import WorldSnapshot
+
+log = logging.getLogger(__name__)
+
+RECONNECT_S = 0.5
+SIM_TIMEOUT_S = 0.5
+
+
+@dataclass
+class LoopStats:
+    """Counters of the control loop (real time: overruns and late sensor messages)."""
+
+    steps: int = 0
+    overruns: int = 0
+    late: int = 0
+    no_state: int = 0
+    sim_connects: int = 0
+    sim_losses: int = 0
+    intervals_s: list[float] = field(default_factory=list)
+
+
+class FcLoop:
+    """Wires sim link, estimator, FlightController and ground-station server together."""
+
+    def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator, gcs: GcsServer, *,
+                 lockstep: bool = True, world: Callable[[float], WorldSnapshot | None] | None = None,
+                 record_intervals: bool = False):
+        self.fc = fc
+        self.sim = sim
+        self.est = estimator
+        self.gcs = gcs
+        self.lockstep = lockstep
+        self.world = world
+        self.stats = LoopStats()
+        self.record_intervals = record_intervals
+        self._period_s = fc.cfg.control_dt_s
+        self._next_connect = 0.0
+        self._last_sensor_wall: float | None = None
+        self._link_was_up = False
+        self.stopped = False
+
+    def stop(self) -> None:
+        self.stopped = True
+
+    def run(self, until: Callable[[], bool] | None = None) -> None:
+        """Serve until `stop()` (or `until()` turns true)."""
+        gcs_fds = self.gcs.fds()
+        while not self.stopped and (until is None or not until()):
+            now = time.monotonic()
+            if not self.sim.connected and now >= self._next_connect:
+                self._next_connect = now + RECONNECT_S
+                if self.sim.try_connect(timeout_s=0.2):
+                    self.stats.sim_connects += 1
+                    self._set_link(True, "Simulator connected")
+            fds = gcs_fds + ([self.sim.fileno()] if self.sim.connected else [])
+            try:
+                ready, _, _ = select.select(fds, [], [], 0.05)
+            except InterruptedError:
+                continue
+            if self.sim.connected and self.sim.fileno() in ready:
+                self._serve_sim()
+            if any(fd in ready for fd in gcs_fds):
+                self.gcs.poll()
+            if self.sim.connected and not self.lockstep and self._last_sensor_wall is not None:
+                if time.monotonic() - self._last_sensor_wall > SIM_TIMEOUT_S:
+                    self._set_link(False, "Simulator link lost (timeout)")
+                    self._last_sensor_wall = None
+            self.gcs.tick(self.est.state() if self._link_was_up else None)
+
+    def _set_link(self, up: bool, text: str) -> None:
+        if up != self._link_was_up:
+            self.fc.events.append((SEV_INFO if up else SEV_CRITICAL, text))
+            (log.info if up else log.warning)(text)
+            if not up:
+                self.stats.sim_losses += 1
+        self._link_was_up = up
+        self.gcs.sim_link_ok = up
+
+    def _serve_sim(self) -> None:
+        frames = self.sim.recv()
+        if frames is None:
+            self._set_link(False, "Simulator link lost")
+            self._last_sensor_wall = None
+            return
+        est = self.est
+        for f in frames:
+            if f.fields is None:
+                continue
+            if f.msgid == MSG_ID_HIL_STATE_QUATERNION:
+                v = f.fields
+                est.update_hil_state(v[0], v[1], (v[2], v[3], v[4]), v[5], v[6], v[7], (v[8], v[9], v[10]))
+            elif f.msgid == MSG_ID_HIL_SENSOR and f.fields[-1] == 0:
+                self._control_step(f.fields[0])
+        if not self._link_was_up:
+            self._set_link(True, "Simulator connected")
+
+    def _control_step(self, time_usec: int) -> None:
+        t0 = time.monotonic()
+        st = self.est.state()
+        last = self._last_sensor_wall
+        if last is not None:
+            dt = t0 - last
+            if not self.lockstep and dt > 1.5 * self._period_s:
+                self.stats.late += 1
+            if self.record_intervals:
+                self.stats.intervals_s.append(dt)
+        self._last_sensor_wall = t0
+        if st is None or abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s:
+            self.stats.no_state += 1
+            self.sim.send_actuators(time_usec, (0.0, 0.0, 0.0, 0.0), False, self.lockstep)
+            return
+        world = self.world(st.t_s) if self.world is not None else None
+        out = self.fc.step(st, world)
+        a = out.actuators
+        self.sim.send_actuators(time_usec, a.motors, a.armed, self.lockstep)
+        self.stats.steps += 1
+        if not self.lockstep and time.monotonic() - t0 > self._period_s:
+            self.stats.overruns += 1
