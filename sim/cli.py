@@ -121,6 +121,27 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_up(args: argparse.Namespace) -> int:
+    from sim.launcher import run_up
+
+    if args.speed is not None and not (0.0 < args.speed <= 1000.0):
+        raise ConfigError(f"--speed: must be in (0, 1000], got {args.speed}")
+    if not 0 <= args.instance <= 9:
+        raise ConfigError("-i/--instance: must be 0..9")
+    return run_up(args.instance, args.speed is None, args.speed)
+
+
+def cmd_process(args: argparse.Namespace) -> int:
+    """`quadsitl sim ...` / `quadsitl fc ...`: the process entry points with their own arguments."""
+    if args.command == "sim":
+        from sim.__main__ import main as sim_main
+
+        return sim_main(args.rest)
+    from fc.__main__ import main as fc_main
+
+    return fc_main(args.rest)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="quadsitl", description="MAVLink SITL quadrotor: ST-SMC / NT-ST-SMC + APF")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
@@ -153,6 +174,19 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_campaign)
 
+    u = sub.add_parser("up", help="launch the SITL stack (sim + fc processes) and supervise it")
+    clock = u.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
+    clock.add_argument("--speed", type=float, metavar="X", help="real time at X times wall clock")
+    u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
+    u.set_defaults(func=cmd_up)
+
+    for name, what in (("sim", "the simulator process alone (see `quadsitl sim -h`)"),
+                       ("fc", "the flight-controller process alone (see `quadsitl fc -h`)")):
+        pp = sub.add_parser(name, help=what, add_help=False)
+        pp.add_argument("rest", nargs=argparse.REMAINDER)
+        pp.set_defaults(func=cmd_process)
+
     b = sub.add_parser("bench", help="performance figures (interfaces.md 7)")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.add_argument("--quick", action="store_true", help="shorter runs (noisier figures)")
@@ -161,6 +195,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("sim", "fc"):  # the process entry points parse their own arguments
+        return cmd_process(argparse.Namespace(command=argv[0], rest=argv[1:]))
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, stream=sys.stderr,
