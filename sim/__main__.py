@@ -194,39 +194,55 @@ def _done(world: SimWorld, n_steps: int | None) -> bool:
     return n_steps is not None and world.k >= n_steps
 
 
+def _log_lockstep(k_steps: int, wall_s: float, period_s: float) -> None:
+    if k_steps > 0 and wall_s > 0.0:
+        log.info("lockstep: %d steps in %.3f s wall: %.0f steps/s, %.1fx real time", k_steps, wall_s,
+                 k_steps / wall_s, k_steps * period_s / wall_s)
+
+
 def run_lockstep(link: SimServer, world: SimWorld, n_steps: int | None) -> None:
     """Lockstep clock (module docstring); returns after n_steps periods (None: never)."""
     frames = world.frames(link)
     freewheel = True
     fw_deadline = 0.0
-    while not _done(world, n_steps):
-        if not link.connected:
-            link.accept(None)  # time stands still until an fc connects
-            freewheel = True
-            fw_deadline = time.monotonic()
-        if not link.send(frames, world.t_us):
-            continue  # gone: re-send the same instant to the next fc
-        if freewheel:
-            fw_deadline += world.period_s
-            while link.latest is None and link.connected:
-                remaining = fw_deadline - time.monotonic()
-                if remaining <= 0.0:
-                    break
-                link.receive(remaining)
+    ls_wall = 0.0  # wall time and period count when this connection's lockstep started
+    ls_k = -1
+    try:
+        while not _done(world, n_steps):
             if not link.connected:
-                continue
-            if link.latest is None:  # no actuator message yet: freewheel with the motors off
-                world.advance(MOTORS_OFF)
-                frames = world.frames(link)
-                continue
-            freewheel = False
-            log.info("lockstep: first HIL_ACTUATOR_CONTROLS at t = %.3f s; the sim now waits for the fc",
-                     world.t_us * 1e-6)
-        ans = link.wait_answer(None)
-        if ans is None:
-            continue  # disconnected while waiting: keep the state, wait for the next fc
-        world.advance(ans.motors)
-        frames = world.frames(link)
+                if ls_k >= 0:
+                    _log_lockstep(world.k - ls_k, time.monotonic() - ls_wall, world.period_s)
+                    ls_k = -1
+                link.accept(None)  # time stands still until an fc connects
+                freewheel = True
+                fw_deadline = time.monotonic()
+            if not link.send(frames, world.t_us):
+                continue  # gone: re-send the same instant to the next fc
+            if freewheel:
+                fw_deadline += world.period_s
+                while link.latest is None and link.connected:
+                    remaining = fw_deadline - time.monotonic()
+                    if remaining <= 0.0:
+                        break
+                    link.receive(remaining)
+                if not link.connected:
+                    continue
+                if link.latest is None:  # no actuator message yet: freewheel with the motors off
+                    world.advance(MOTORS_OFF)
+                    frames = world.frames(link)
+                    continue
+                freewheel = False
+                ls_wall, ls_k = time.monotonic(), world.k
+                log.info("lockstep: first HIL_ACTUATOR_CONTROLS at t = %.3f s; the sim now waits for the fc",
+                         world.t_us * 1e-6)
+            ans = link.wait_answer(None)
+            if ans is None:
+                continue  # disconnected while waiting: keep the state, wait for the next fc
+            world.advance(ans.motors)
+            frames = world.frames(link)
+    finally:
+        if ls_k >= 0:
+            _log_lockstep(world.k - ls_k, time.monotonic() - ls_wall, world.period_s)
 
 
 def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | None) -> None:
@@ -299,6 +315,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s sim %(levelname)s: %(message)s")
+    logging.getLogger("sim").setLevel(args.log_level.upper())  # also when a caller configured logging first
     try:
         setup = SimSetup(args)
     except ConfigError as exc:

@@ -21,6 +21,7 @@ import contextlib
 import logging
 import math
 import socket
+import struct
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -153,6 +154,11 @@ class SimServer:
         except (TimeoutError, BlockingIOError):
             return False
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        # a kernel receive timeout bounds the blocking reads of `receive(None)` (no poll() before each recv)
+        with contextlib.suppress(OSError, struct.error):
+            sec = int(STALL_LOG_S)
+            conn.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
+                            struct.pack("@ll", sec, int((STALL_LOG_S - sec) * 1e6)))
         self._conn = conn
         self._conn_timeout = math.nan
         self._peer = f"{addr[0]}:{addr[1]}"
@@ -242,8 +248,9 @@ class SimServer:
         return self._latest
 
     def receive(self, timeout_s: float | None) -> bool:
-        """Read once from the fc, waiting up to timeout_s [s] (None: forever, 0: poll), and process every
-        complete frame; False if the fc is not (any longer) connected."""
+        """Read once from the fc, waiting up to timeout_s [s] (0: poll; None: a plain blocking read, which
+        returns after STALL_LOG_S without data), and process every complete frame; False if the fc is not
+        (any longer) connected."""
         conn = self._conn
         if conn is None:
             return False
@@ -274,9 +281,10 @@ class SimServer:
         passes or the fc disconnects (None for both)."""
         start = time.monotonic()
         stalls = 0
+        timeout: float | None
         while self._answer is None:
             if deadline_s is None:
-                timeout = STALL_LOG_S
+                timeout = None
             else:
                 timeout = deadline_s - time.monotonic()
                 if timeout <= 0.0:

@@ -29,7 +29,7 @@ HOVER = [1.0 / math.sqrt(2.0)] * 4 + [0.0] * 12
 ARMED_MODE = 128 | 1
 
 
-def _start_sim(steps: int, noise: bool) -> tuple[subprocess.Popen[str], int]:
+def _start_sim(steps: int, noise: bool) -> tuple[subprocess.Popen[str], int, list[str], threading.Thread]:
     period_s = 0.002
     cmd = [sys.executable, "-m", "sim", "--lockstep", "--port", "0", "--spawn", "0", "0", "-10",
            "--duration-s", f"{steps * period_s:.6f}", "--log-level", "info"]
@@ -37,19 +37,22 @@ def _start_sim(steps: int, noise: bool) -> tuple[subprocess.Popen[str], int]:
         cmd.append("--no-noise")
     proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, text=True)
     lines: queue.Queue[str] = queue.Queue()
+    log: list[str] = []
 
     def pump() -> None:
         assert proc.stderr is not None
         for line in proc.stderr:
+            log.append(line)
             lines.put(line)
 
-    threading.Thread(target=pump, daemon=True).start()
+    pump_thread = threading.Thread(target=pump, daemon=True)
+    pump_thread.start()
     deadline = time.monotonic() + 30.0
     while True:
         line = lines.get(timeout=max(0.1, deadline - time.monotonic()))
         if "listening on" in line:
             port = int(line.split("listening on ", 1)[1].split(" ", 1)[0].rsplit(":", 1)[1])
-            return proc, port
+            return proc, port, log, pump_thread
 
 
 def run_fc(port: int, steps: int) -> tuple[int, float, float]:
@@ -106,10 +109,11 @@ def main() -> int:
     if args.inproc:
         print(f"in-process sim work: {inproc(20000):.1f} us per period")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc, port = _start_sim(args.steps, args.noise)
+    proc, port, log, pump_thread = _start_sim(args.steps, args.noise)
     try:
         n, wall, cpu = run_fc(port, args.steps)
         proc.wait(timeout=30)
+        pump_thread.join(timeout=10)  # stderr closed: the last lines (the sim's stats) are in
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -117,8 +121,10 @@ def main() -> int:
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     sim_cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     print(f"lockstep sim <-> fake fc over TCP loopback: {n / wall:,.0f} steps/s ({n} steps in {wall:.2f} s)")
-    print(f"sim process CPU (whole run incl. start-up): {sim_cpu / args.steps * 1e6:.1f} us per period; "
-          f"fake fc CPU: {cpu / max(n, 1) * 1e6:.1f} us per period")
+    stats = [line for line in log if "us CPU per period" in line]
+    own = stats[-1].split(" wall (", 1)[1].split("), ", 1)[1].split(" us CPU", 1)[0] if stats else "?"
+    print(f"sim CPU: {own} us per period (its own stats, after start-up); whole process incl. start-up "
+          f"{sim_cpu / args.steps * 1e6:.1f} us per period; fake fc CPU: {cpu / max(n, 1) * 1e6:.1f} us per period")
     return 0
 
 
