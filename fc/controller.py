@@ -74,7 +74,7 @@ class FlightController:
         self.events: deque[tuple[int, str]] = deque(maxlen=64)
         self.armed = False
         self.mode = Mode.HOLD
-        self.landed = True
+        self.landed = False  # unknown at boot: the land detector confirms it (a restart may find us falling)
         self.home_ned_m: Vec3 | None = None
         self.takeoff_alt_m = cfg.nav.takeoff_alt_m
         self._state: VehicleState | None = None
@@ -109,9 +109,9 @@ class FlightController:
         return LandedState.IN_AIR
 
     def prearm_ok(self) -> bool:
-        """Pre-arm checks: a fresh state and a level attitude."""
+        """Pre-arm checks: a fresh state, landed (confirmed by the detector) and a level attitude."""
         st = self._state
-        if st is None:
+        if st is None or not (self.landed or self.armed):
             return False
         phi, theta, _ = euler_from_quat(st.q_wxyz)
         lim = math.radians(self.cfg.nav.max_tilt_arm_deg)
@@ -309,7 +309,8 @@ class FlightController:
                 self.landed = True
                 self._landed_since = st.t_s
                 self._flying = False
-                self._event(SEV_INFO, "Landing detected")
+                if self.armed:
+                    self._event(SEV_INFO, "Landing detected")
         else:
             self._land_timer = 0.0
 
@@ -320,6 +321,9 @@ class FlightController:
         self._tick += 1
         if not self.armed:
             self._flying = False
+            self._last_u1 = 0.0
+            if not self.landed:
+                self._detect(state)
             return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
         self._detect(state)
         nav = self.cfg.nav

@@ -146,6 +146,9 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
 }
 
 
+STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION"})
+
+
 @dataclass
 class LinkState:
     """Per-link stream table."""
@@ -228,14 +231,22 @@ class GcsServer:
             st = M.MAVLink_statustext_message(sev, text[:50].encode())
             for ls in self.links:
                 ls.link.send(st)
-        if state is None:
-            return
-        self._state = state
-        t = state.t_s
+        # Streams run on the fc's (sim) clock; with the sim gone the state-free ones go on by the wall clock.
+        if state is not None:
+            self._state = state
+            t = state.t_s
+        else:
+            t = now
         for ls in self.links:
             for s in ls.streams.values():
-                if s.interval_s > 0.0 and t >= s.due_s:
+                if s.interval_s <= 0.0:
+                    continue
+                if t < s.due_s - s.interval_s:  # the clock changed (sim <-> wall): restart the schedule
+                    s.due_s = t
+                if t >= s.due_s:
                     s.due_s = t + s.interval_s if t - s.due_s > s.interval_s else s.due_s + s.interval_s
+                    if state is None and s.name not in STATE_FREE:
+                        continue
                     m = s.build()
                     if m is not None:
                         ls.link.send(m)

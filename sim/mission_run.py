@@ -110,7 +110,10 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
     ref = Referee(mission.success.capture_radius_m, mission.vehicle.radius_m)
     frozen = world.snapshot(0.0)
     # The gcs's script: arm, take off, wait for the climb, then start the mission clock in Follow-target.
-    fc.step(sim.state(), frozen)
+    for _ in range(round(10.0 / sim.control_dt_s)):  # the land detector confirms we are on the ground
+        sim.advance(fc.step(sim.state(), frozen))
+        if fc.prearm_ok():
+            break
     for cmd in (Arm(), Takeoff(mission.vehicle.takeoff_alt_m)):
         res = fc.command(cmd)
         if res != 0:

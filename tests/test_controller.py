@@ -22,6 +22,7 @@ class Rig:
         self.sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
         self.world = None
         self.step()
+        self.fly(5, until=self.fc.prearm_ok)  # the land detector confirms the ground first
 
     def step(self, n=1):
         for _ in range(n):
@@ -59,6 +60,21 @@ def test_arm_is_refused_before_any_state():
     fc = FlightController(load_config())
     assert fc.command(Arm()) is CommandResult.DENIED
     assert not fc.armed
+
+
+def test_arm_is_refused_until_the_ground_is_confirmed_and_while_falling():
+    # Given a fresh controller (e.g. restarted in flight) whose vehicle is falling
+    cfg = load_config()
+    fc = FlightController(cfg)
+    sim = InProcessSim(Plant(load_profile("paper"), p_ned_m=(0.0, 0.0, -20.0)), control_hz=cfg.control_rate_hz)
+    for _ in range(250):
+        sim.advance(fc.step(sim.state()))
+    # Then arming is refused in the air
+    assert fc.command(Arm()) is CommandResult.DENIED and not fc.landed
+    # and accepted once it rests on the ground for the detection time
+    for _ in range(5 * 500):
+        sim.advance(fc.step(sim.state()))
+    assert fc.landed and fc.command(Arm()) is CommandResult.ACCEPTED
 
 
 def test_armed_on_the_ground_idles_and_disarms_if_no_takeoff():

@@ -1,0 +1,84 @@
+"""SITL over MAVLink: sim and fc as processes on loopback in lockstep, driven by a pymavlink script."""
+
+import math
+import signal
+
+import pytest
+from sitl_harness import running_stack
+
+ARM, TAKEOFF, LAND = 400, 22, 21
+SAFETY_ARMED = 128
+
+
+def local_z(gcs, cond, timeout_s=60.0):
+    return gcs.wait("LOCAL_POSITION_NED", cond, timeout_s)
+
+
+def armed(hb):
+    return bool(hb.base_mode & SAFETY_ARMED)
+
+
+def takeoff_to(gcs, alt):
+    gcs.wait_armable()
+    assert gcs.command(ARM, 1).result == 0
+    assert gcs.command(TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, math.nan).result == 0
+    # PX4 reads param 7 as AMSL; NaN means MIS_TAKEOFF_ALT (2.5 m). Then we reposition up to `alt`.
+    local_z(gcs, lambda m: m.z < -2.3)
+    return gcs
+
+
+def test_arm_takeoff_hover_land_and_disarm(tmp_path):
+    with running_stack(tmp_path) as (_stack, gcs):
+        hb = gcs.wait("HEARTBEAT")
+        assert hb.autopilot == 12 and hb.type == 2 and not armed(hb)  # PX4, quadrotor, disarmed
+        gcs.wait_armable()
+        assert gcs.command(ARM, 1).result == 0
+        gcs.wait("HEARTBEAT", armed)
+        # take off to 5 m above home: param 7 is AMSL (home 488 m)
+        assert gcs.command(TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, 493.0).result == 0
+        m = local_z(gcs, lambda m: abs(m.z + 5.0) < 0.3)
+        t0 = m.time_boot_ms
+        # hover: 5 s of sim time within 0.3 m
+        m = local_z(gcs, lambda m: m.time_boot_ms > t0 + 2000)
+        worst = 0.0
+        while m.time_boot_ms < t0 + 7000:
+            m = local_z(gcs, lambda _m: True)
+            worst = max(worst, math.dist((m.x, m.y, m.z), (0.0, 0.0, -5.0)))
+        assert worst < 0.3
+        att = gcs.wait("ATTITUDE")
+        assert abs(att.roll) < 0.05 and abs(att.pitch) < 0.05
+        assert gcs.command(LAND).result == 0
+        gcs.wait("HEARTBEAT", lambda hb: not armed(hb), 120.0)
+        m = local_z(gcs, lambda _m: True)
+        assert m.z == pytest.approx(0.0, abs=0.05)
+
+
+def test_fc_restart_mid_hover_comes_up_disarmed(tmp_path):
+    with running_stack(tmp_path) as (stack, gcs):
+        takeoff_to(gcs, 2.5)
+        t_kill = local_z(gcs, lambda m: abs(m.z + 2.5) < 0.2).time_boot_ms
+        stack.kill("fc")
+        # the sim waits: its clock does not run while no fc answers; the new fc sees the same time
+        stack.start_fc()
+        hb = gcs.wait("HEARTBEAT", lambda hb: True, 20.0)
+        assert not armed(hb)
+        m = local_z(gcs, lambda _m: True, 20.0)
+        assert m.time_boot_ms < t_kill + 1000  # time stood still while no fc answered
+        assert m.z < -1.0
+        assert gcs.command(ARM, 1).result != 0  # falling, not landed: arming refused
+        hb = gcs.wait("HEARTBEAT", lambda hb: True, 5.0)
+        assert not armed(hb)
+
+
+def test_killed_sim_fc_reports_and_keeps_answering(tmp_path):
+    with running_stack(tmp_path) as (stack, gcs):
+        local_z(gcs, lambda _m: True)
+        stack.kill("sim", signal.SIGKILL)
+        st = gcs.wait("STATUSTEXT", lambda m: "Simulator link lost" in m.text, 20.0)
+        assert st.severity <= 2
+        hb = gcs.wait("HEARTBEAT")
+        assert hb.autopilot == 12
+        ack = gcs.command(ARM, 1)
+        assert ack.result != 0  # no state: pre-arm fails, but the command is answered
+        status = gcs.wait("SYS_STATUS", lambda _m: True, 10.0)
+        assert not status.onboard_control_sensors_health & 0x10000000  # pre-arm check bit cleared
