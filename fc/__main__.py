@@ -9,6 +9,7 @@ or SIGTERM. Ports follow PX4 (interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import signal
 import sys
@@ -58,8 +59,25 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--home", type=float, nargs=3, metavar=("LAT", "LON", "ALT"),
                    help="NED origin (default PX4 SITL 47.397742 8.545594 488.0); must match the sim's")
     p.add_argument("--tlog", help="MAVLink .tlog of both links (default runs/fc-<i>.tlog)")
+    p.add_argument("--stats-out", help="write the loop's counters and control-period jitter as JSON here at exit")
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
     return p
+
+
+def write_stats(path: str, loop: FcLoop) -> None:
+    """Loop counters and the control-period error |interval - period| percentiles [ms]."""
+    st = loop.stats
+    period = loop.fc.cfg.control_dt_s
+    err = sorted(abs(dt - period) * 1e3 for dt in list(st.intervals_s)[50:])  # skip the start-up
+
+    def pct(q: float) -> float | None:
+        return err[min(len(err) - 1, int(q * len(err)))] if err else None
+
+    Path(path).write_text(json.dumps({
+        "steps": st.steps, "overruns": st.overruns, "late": st.late, "no_state": st.no_state,
+        "sim_connects": st.sim_connects, "sim_losses": st.sim_losses,
+        "period_error_ms_p50": pct(0.5), "period_error_ms_p99": pct(0.99), "intervals": len(err),
+    }))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -89,7 +107,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     fc = FlightController(cfg)
     loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),
-                  GcsServer(fc, [gcs_link, api_link], home, sysid), lockstep=not args.realtime)
+                  GcsServer(fc, [gcs_link, api_link], home, sysid), lockstep=not args.realtime,
+                  record_intervals=args.stats_out is not None)
 
     def _stop(_sig: int, _frame: FrameType | None) -> None:
         loop.stop()
@@ -106,6 +125,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         gcs_link.close()
         api_link.close()
         tlog.close()
+        if args.stats_out:
+            write_stats(args.stats_out, loop)
         log.info("fc %d stopped after %d steps", i, loop.stats.steps)
     return 0
 

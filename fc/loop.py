@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import select
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -38,7 +39,7 @@ class LoopStats:
     no_state: int = 0
     sim_connects: int = 0
     sim_losses: int = 0
-    intervals_s: list[float] = field(default_factory=list)
+    intervals_s: deque[float] = field(default_factory=lambda: deque(maxlen=200_000))  # wall [s], if recorded
 
 
 class FcLoop:

@@ -8,7 +8,11 @@ Figures that need later parts of the stack are added by the issues that build th
 
 from __future__ import annotations
 
+import json
+import math
+import tempfile
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,11 +35,16 @@ def hovering_fc() -> tuple[FlightController, InProcessSim]:
     cfg = load_config(overrides={"controller": "nt_st_smc"})
     fc = FlightController(cfg)
     sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
-    fc.step(sim.state())
-    fc.command(Arm())
-    fc.command(Takeoff(10.0))
-    while fc.mode is not Mode.HOLD:
+    for _ in range(5000):  # the land detector confirms the ground, then arm and climb
         sim.advance(fc.step(sim.state()))
+        if fc.prearm_ok():
+            break
+    if fc.command(Arm()) or fc.command(Takeoff(10.0)):
+        raise RuntimeError("bench: arm or takeoff refused")
+    for _ in range(60 * 500):
+        sim.advance(fc.step(sim.state()))
+        if fc.mode is Mode.HOLD:
+            break
     for _ in range(2500):
         sim.advance(fc.step(sim.state()))
     return fc, sim
@@ -78,12 +87,55 @@ def fc_step_us(steps: int = 20_000) -> tuple[float, float]:
     return float(np.percentile(us, 50)), float(np.percentile(us, 99))
 
 
-def run_bench(quick: bool = False) -> dict[str, Any]:
+def _airborne(gcs: Any) -> None:
+    """Arm and take off to MIS_TAKEOFF_ALT through the ground-station link; returns once climbing is done."""
+    gcs.wait_armable()
+    if gcs.command(400, 1).result != 0 or gcs.command(22, 0, 0, 0, math.nan, math.nan, math.nan, math.nan).result:
+        raise RuntimeError("bench: arm or takeoff refused")
+    gcs.wait("LOCAL_POSITION_NED", lambda m: m.z < -2.3, 60.0)
+
+
+def sitl_lockstep_steps_per_s(wall_s: float = 5.0) -> float:
+    """sim + fc as two processes over TCP in lockstep, hovering: sim seconds per wall second x 500."""
+    from sim.harness import running_stack
+
+    with tempfile.TemporaryDirectory() as tmp, running_stack(Path(tmp)) as (_stack, gcs):
+        _airborne(gcs)
+        m0 = gcs.wait("LOCAL_POSITION_NED")
+        w0 = time.monotonic()
+        m1 = m0
+        while time.monotonic() - w0 < wall_s:
+            m1 = gcs.wait("LOCAL_POSITION_NED")
+        w1 = time.monotonic()
+    return (m1.time_boot_ms - m0.time_boot_ms) * 1e-3 / (w1 - w0) * 500.0
+
+
+def realtime_jitter_ms_p99(wall_s: float = 5.0) -> float:
+    """The fc's control-period error p99 [ms] at 500 Hz in real time (sim --speed 1), hovering."""
+    from sim.harness import running_stack
+
+    with tempfile.TemporaryDirectory() as tmp:
+        stats = Path(tmp) / "fc-stats.json"
+        with running_stack(Path(tmp), lockstep=False, speed=1.0, fc_args=("--stats-out", str(stats))) as (st, gcs):
+            _airborne(gcs)
+            w0 = time.monotonic()
+            while time.monotonic() - w0 < wall_s:
+                gcs.wait("HEARTBEAT")
+            st.stop()
+        return float(json.loads(stats.read_text())["period_error_ms_p99"])
+
+
+def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
     """All figures this build can measure, keys as interfaces.md 7."""
     n = 4_000 if quick else 20_000
     p50, p99 = fc_step_us(n)
     reps = 200 if quick else 2000
-    return {
+    out: dict[str, Any] = {}
+    if sitl:
+        lock = sitl_lockstep_steps_per_s(2.0 if quick else 5.0)
+        out = {"sitl_lockstep_steps_per_s": lock, "sitl_rtf_500hz": lock / 500.0,
+               "realtime_jitter_ms_p99": realtime_jitter_ms_p99(2.0 if quick else 5.0)}
+    return out | {
         "inprocess_steps_per_s": inprocess_steps_per_s(n),
         "inprocess_cascade_steps_per_s": inprocess_cascade_steps_per_s(n),
         "fc_step_us_p50": p50,

@@ -4,7 +4,8 @@ import math
 import signal
 
 import pytest
-from sitl_harness import running_stack
+
+from sim.harness import running_stack
 
 ARM, TAKEOFF, LAND = 400, 22, 21
 SAFETY_ARMED = 128

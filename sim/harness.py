@@ -1,4 +1,6 @@
-"""Test harness: sim and fc as real processes on loopback, and a pymavlink ground station. Not a test module.
+"""SITL harness: sim and fc as real processes on loopback, and a pymavlink ground station. I/O shell.
+
+Used by the tests and by `quadsitl bench`.
 
 Ports are taken free from the kernel for every stack, so tests can run side by side. Waiting is always
 on a socket read with a wall-clock bound, never a sleep.
@@ -145,7 +147,7 @@ def running_stack(tmp: Path, **kw: Any) -> Iterator[tuple[Stack, Gcs]]:
         gcs.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1, 20.0)
         yield stack, gcs
     except BaseException:
-        print(stack.logs())
+        sys.stderr.write(stack.logs() + "\n")
         raise
     finally:
         gcs.close()
