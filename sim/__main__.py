@@ -18,11 +18,13 @@ import argparse
 import logging
 import math
 import signal
+import struct
 import sys
 import threading
 import time
 from collections.abc import Sequence
 from types import FrameType
+from typing import BinaryIO
 
 from fc.geometry import quat_from_euler
 from fc.schema import ConfigError, from_dict
@@ -35,6 +37,9 @@ log = logging.getLogger("sim")
 
 ACTUATOR_TIMEOUT_WALL_S = 0.5  # real time: cut the motors after this long without HIL_ACTUATOR_CONTROLS
 RESYNC_LAG_WALL_S = 1.0  # real time: re-anchor the schedule when this far behind (e.g. the process was stopped)
+
+
+TRAJECTORY_RECORD = struct.Struct("<q17d")  # t_us, u1..u4, p NED, v NED, q_wxyz, w FRD (before the period)
 
 
 class _Stop(BaseException):
@@ -75,6 +80,8 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
                         "(default PX4 SITL 47.397742 8.545594 488.0)")
     p.add_argument("--duration-s", type=float, default=None,
                    help="stop after this much sim time [s] (default: run until stopped)")
+    p.add_argument("--trajectory", metavar="PATH",
+                   help="write the truth of every period (t_us, motors u1..u4, p, v, q, w) as float64 records")
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
     return p
 
@@ -141,7 +148,7 @@ class SimWorld:
     """Plant + sensors + the sim clock in whole microseconds; builds each period's frames."""
 
     __slots__ = ("_alt0", "_dt_phys_s", "_gps_period_us", "_n_sub", "k", "period_s", "period_us", "plant",
-                 "sensors")
+                 "sensors", "trajectory")
 
     def __init__(self, plant: Plant, sensors: Sensors, period_us: int, n_sub: int) -> None:
         self.plant = plant
@@ -153,6 +160,7 @@ class SimWorld:
         self._gps_period_us = sensors.gps_period_us
         self._alt0 = sensors.config.home_alt_m
         self.k = 0  # periods done
+        self.trajectory: BinaryIO | None = None  # --trajectory: one TRAJECTORY_RECORD per period
 
     @property
     def t_us(self) -> int:
@@ -175,6 +183,8 @@ class SimWorld:
 
     def advance(self, motors: Sequence[float]) -> None:
         """Hold `motors` (u_1..u_4) over one period of plant steps."""
+        if self.trajectory is not None:
+            self.trajectory.write(TRAJECTORY_RECORD.pack(self.k * self.period_us, *motors[:4], *self.plant.raw_state))
         step, dt = self.plant.step, self._dt_phys_s
         for _ in range(self._n_sub):
             step(motors, dt)
@@ -333,6 +343,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                   file=sys.stderr)
             return 1
         world = build_world(setup)
+        if args.trajectory:
+            world.trajectory = open(args.trajectory, "wb")
         host, port = link.address
         log.info("listening on %s:%d (sysid %d, compid %d), %s, profile %s, %g Hz control / %g Hz physics, "
                  "spawn NED %s m", host, port, setup.sysid, SIM_COMPID,
@@ -350,6 +362,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         # no second signal may interrupt the cleanup
         for sig in old:
             signal.signal(sig, signal.SIG_IGN)
+        if world is not None and world.trajectory is not None:
+            world.trajectory.close()
         if link is not None:
             link.close()
             if world is not None:

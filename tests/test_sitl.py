@@ -5,6 +5,7 @@ import signal
 
 import pytest
 
+from sim.__main__ import TRAJECTORY_RECORD
 from sim.harness import running_stack
 
 ARM, TAKEOFF, LAND = 400, 22, 21
@@ -83,3 +84,32 @@ def test_killed_sim_fc_reports_and_keeps_answering(tmp_path):
         assert ack.result != 0  # no state: pre-arm fails, but the command is answered
         status = gcs.wait("SYS_STATUS", lambda _m: True, 10.0)
         assert not status.onboard_control_sensors_health & 0x10000000  # pre-arm check bit cleared
+
+
+def _scripted_flight(tmp_path, name):
+    traj = tmp_path / f"{name}.bin"
+    with running_stack(tmp_path / name, sim_args=("--trajectory", str(traj))) as (_stack, gcs):
+        gcs.wait_armable()
+        assert gcs.command(ARM, 1).result == 0
+        t_arm = local_z(gcs, lambda _m: True).time_boot_ms
+        local_z(gcs, lambda m: m.time_boot_ms > t_arm + 3000)  # rotors settle at idle: the state is a fixed point
+        assert gcs.command(TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, 493.0).result == 0
+        t_up = local_z(gcs, lambda m: m.z < -4.7).time_boot_ms
+        local_z(gcs, lambda m: m.time_boot_ms > t_up + 3000)
+    rec = TRAJECTORY_RECORD
+    data = traj.read_bytes()
+    rows = [rec.unpack_from(data, k) for k in range(0, len(data) - rec.size + 1, rec.size)]
+    start = next(i for i, r in enumerate(rows) if max(r[1:5]) > 0.11)  # first command above idle (0.1)
+    return rows[start:start + 3000]  # 6 s of climb and hover, before any later wall-clock command
+
+
+def test_the_same_scripted_flight_twice_gives_identical_trajectories(tmp_path):
+    # ArduPilot's rule: wall-clock speed must not change the flight. Commands land at wall-clock moments, so
+    # the two runs are compared from the first climbing command on, bit for bit.
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    a = _scripted_flight(tmp_path, "a")
+    b = _scripted_flight(tmp_path, "b")
+    assert len(a) == len(b) == 3000
+    assert [r[1:] for r in a] == [r[1:] for r in b]
+    assert min(r[7] for r in a) < -4.5  # it did climb to 5 m (p_D)
