@@ -27,6 +27,7 @@ log = logging.getLogger(__name__)
 
 RECONNECT_S = 0.5
 SIM_TIMEOUT_S = 0.5
+GCS_PERIOD_S = 0.002  # serve the ground-station links at least this often [s wall]
 
 
 @dataclass
@@ -66,8 +67,13 @@ class FcLoop:
         self.stopped = True
 
     def run(self, until: Callable[[], bool] | None = None) -> None:
-        """Serve until `stop()` (or `until()` turns true)."""
+        """Serve until `stop()` (or `until()` turns true).
+
+        With the sim up, the loop blocks on the sim socket (the sim drives time) and serves the ground
+        stations every GCS_PERIOD_S of wall time; without it, it waits on the ground-station sockets.
+        """
         gcs_fds = self.gcs.fds()
+        last_gcs = 0.0
         while not self.stopped and (until is None or not until()):
             now = time.monotonic()
             if not self.sim.connected and now >= self._next_connect:
@@ -75,19 +81,25 @@ class FcLoop:
                 if self.sim.try_connect(timeout_s=0.2):
                     self.stats.sim_connects += 1
                     self._set_link(True, "Simulator connected")
-            fds = gcs_fds + ([self.sim.fileno()] if self.sim.connected else [])
+            if self.sim.connected:
+                self._serve_sim(GCS_PERIOD_S)
+                if not self.lockstep and self._last_sensor_wall is not None:
+                    if time.monotonic() - self._last_sensor_wall > SIM_TIMEOUT_S:
+                        self._set_link(False, "Simulator link lost (timeout)")
+                        self._last_sensor_wall = None
+                now = time.monotonic()
+                if now - last_gcs < GCS_PERIOD_S:
+                    continue
+                wait = 0.0
+            else:
+                wait = 0.05
+            last_gcs = now
             try:
-                ready, _, _ = select.select(fds, [], [], 0.05)
+                ready, _, _ = select.select(gcs_fds, [], [], wait)
             except InterruptedError:
                 continue
-            if self.sim.connected and self.sim.fileno() in ready:
-                self._serve_sim()
-            if any(fd in ready for fd in gcs_fds):
+            if ready:
                 self.gcs.poll()
-            if self.sim.connected and not self.lockstep and self._last_sensor_wall is not None:
-                if time.monotonic() - self._last_sensor_wall > SIM_TIMEOUT_S:
-                    self._set_link(False, "Simulator link lost (timeout)")
-                    self._last_sensor_wall = None
             self.gcs.tick(self.est.state() if self._link_was_up else None)
 
     def _set_link(self, up: bool, text: str) -> None:
@@ -99,8 +111,8 @@ class FcLoop:
         self._link_was_up = up
         self.gcs.sim_link_ok = up
 
-    def _serve_sim(self) -> None:
-        frames = self.sim.recv()
+    def _serve_sim(self, timeout_s: float) -> None:
+        frames = self.sim.recv(timeout_s)
         if frames is None:
             self._set_link(False, "Simulator link lost")
             self._last_sensor_wall = None
@@ -114,7 +126,7 @@ class FcLoop:
                 est.update_hil_state(v[0], v[1], (v[2], v[3], v[4]), v[5], v[6], v[7], (v[8], v[9], v[10]))
             elif f.msgid == MSG_ID_HIL_SENSOR and f.fields[-1] == 0:
                 self._control_step(f.fields[0])
-        if not self._link_was_up:
+        if frames and not self._link_was_up:
             self._set_link(True, "Simulator connected")
 
     def _control_step(self, time_usec: int) -> None:

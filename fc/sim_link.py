@@ -32,6 +32,7 @@ class SimClient:
         self.sock: socket.socket | None = None
         self.parser = HilStreamParser()
         self._seq = 0
+        self._timeout = 0.0
         self.connects = 0
 
     @property
@@ -51,6 +52,7 @@ class SimClient:
             return False
         s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         s.setblocking(False)
+        self._timeout = 0.0
         self.sock = s
         self.parser.reset()
         self.connects += 1
@@ -64,16 +66,21 @@ class SimClient:
             finally:
                 self.sock = None
 
-    def recv(self) -> list[Frame] | None:
-        """Frames available now; None when the sim closed the connection."""
+    def recv(self, timeout_s: float = 0.0) -> list[Frame] | None:
+        """Frames that arrive within `timeout_s` (0: those available now); None when the sim closed the link."""
         s = self.sock
         if s is None:
             return None
         out: list[Frame] = []
+        if timeout_s != self._timeout:
+            s.settimeout(timeout_s if timeout_s > 0.0 else None)
+            if timeout_s <= 0.0:
+                s.setblocking(False)
+            self._timeout = timeout_s
         while True:
             try:
                 data = s.recv(65536)
-            except BlockingIOError:
+            except (BlockingIOError, TimeoutError):
                 return out
             except OSError as exc:
                 if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
@@ -85,8 +92,7 @@ class SimClient:
                 self.close()
                 return None
             out.extend(self.parser.feed(data))
-            if len(data) < 65536:
-                return out
+            return out
 
     def send_actuators(self, time_usec: int, motors: tuple[float, float, float, float], armed: bool,
                        lockstep: bool) -> bool:
@@ -101,12 +107,13 @@ class SimClient:
         self._seq = (self._seq + 1) & 0xFF
         try:
             s.sendall(frame)
-        except BlockingIOError:
-            s.setblocking(True)
+        except (BlockingIOError, TimeoutError):
+            timeout = s.gettimeout()
+            s.settimeout(1.0)
             try:
                 s.sendall(frame)
             finally:
-                s.setblocking(False)
+                s.settimeout(timeout)
         except OSError as exc:
             log.warning("sim link error: %s", exc)
             self.close()
