@@ -47,6 +47,15 @@ _EPS_V2 = 1e-12  # squared relative speeds below this are "no relative motion" [
 NO_OBSTACLE_RHO_M = 1.0e6  # `min_rho_m` reported when no obstacle is seen (finite on purpose) [m]
 
 
+def saturate_velocity(vx: float, vy: float, vz: float, v_max: float, vz_max: float) -> Vec3:
+    """Horizontal speed limited to v_max (direction kept), vertical clamped to +-vz_max [m/s]."""
+    h2 = vx * vx + vy * vy
+    if h2 > v_max * v_max:
+        s = v_max / math.sqrt(h2)
+        vx, vy = vx * s, vy * s
+    return vx, vy, (vz_max if vz > vz_max else -vz_max if vz < -vz_max else vz)
+
+
 @dataclass(frozen=True, slots=True)
 class ApfConfig:
     """Avoidance field parameters (control.md 4.3 defaults; `apf:` in missions, APF_* parameters)."""
@@ -255,14 +264,7 @@ class ApfPlanner:
         else:
             fx, fy, fz, min_rho, n_active = self._field_float(px, py, pz, vx, vy, vz, ux, uy, uz, obstacles)
 
-        cx, cy, cz = ax + w_g * fx, ay + w_g * fy, az + w_g * fz
-        h2 = cx * cx + cy * cy
-        v_max = c.v_max_m_s
-        if h2 > v_max * v_max:
-            s = v_max / math.sqrt(h2)
-            cx, cy = cx * s, cy * s
-        vz_max = c.vz_max_m_s
-        cz = vz_max if cz > vz_max else -vz_max if cz < -vz_max else cz
+        cx, cy, cz = saturate_velocity(ax + w_g * fx, ay + w_g * fy, az + w_g * fz, c.v_max_m_s, c.vz_max_m_s)
         if not math.isfinite(cx + cy + cz):
             log.warning("apf: non-finite command (bad obstacle data?), commanding zero velocity")
             cx = cy = cz = 0.0
@@ -627,17 +629,10 @@ class ReferenceGenerator:
     def reset(self, p_ned_m: Vec3, v_ned_m_s: Vec3 = ZERO3) -> None:
         """Start at the given position [m] and velocity [m/s] (limited), zero acceleration."""
         self._x = (float(p_ned_m[0]), float(p_ned_m[1]), float(p_ned_m[2]))
-        self._v = self._limit_v(float(v_ned_m_s[0]), float(v_ned_m_s[1]), float(v_ned_m_s[2]))
-        self._a = ZERO3
-
-    def _limit_v(self, vx: float, vy: float, vz: float) -> Vec3:
         c = self.cfg
-        h = math.hypot(vx, vy)
-        if h > c.v_max_m_s:
-            s = c.v_max_m_s / h
-            vx, vy = vx * s, vy * s
-        vz = c.vz_max_m_s if vz > c.vz_max_m_s else -c.vz_max_m_s if vz < -c.vz_max_m_s else vz
-        return (vx, vy, vz)
+        self._v = saturate_velocity(float(v_ned_m_s[0]), float(v_ned_m_s[1]), float(v_ned_m_s[2]), c.v_max_m_s,
+                                    c.vz_max_m_s)
+        self._a = ZERO3
 
     def update(self, v_cmd_ned_m_s: Vec3, p_measured_ned_m: Vec3, dt_s: float) -> tuple[Vec3, Vec3, Vec3]:
         """Advance by `dt_s` [s] towards `v_cmd_ned_m_s` [m/s]; returns (x_d [m], v_d [m/s], a_d [m/s^2]) NED.
@@ -662,16 +657,7 @@ class ReferenceGenerator:
         if an2 > amax * amax:
             s = amax / math.sqrt(an2)
             ax, ay, az = ax * s, ay * s, az * s
-        vx += ax * dt_s
-        vy += ay * dt_s
-        vz += az * dt_s
-        h2 = vx * vx + vy * vy
-        vmax = c.v_max_m_s
-        if h2 > vmax * vmax:
-            s = vmax / math.sqrt(h2)
-            vx, vy = vx * s, vy * s
-        vzm = c.vz_max_m_s
-        vz = vzm if vz > vzm else -vzm if vz < -vzm else vz
+        vx, vy, vz = saturate_velocity(vx + ax * dt_s, vy + ay * dt_s, vz + az * dt_s, c.v_max_m_s, c.vz_max_m_s)
         xx, xy, xz = xx + vx * dt_s, xy + vy * dt_s, xz + vz * dt_s
         px, py, pz = p_measured_ned_m
         if abs(px) < math.inf and abs(py) < math.inf and abs(pz) < math.inf:

@@ -126,6 +126,15 @@ MAX_FRAME_LEN = HEADER_LEN + 255 + 2 + SIGNATURE_LEN  # 280: the parser never bu
 # --------------------------------------------------------------------------------------------------
 
 
+def _frame(body: bytes, extra: bytes) -> bytes:
+    """Start byte + header/payload + CRC; MAVLink 2 drops trailing zero payload bytes (keeping one)."""
+    if body[-1] == 0:
+        s = body.rstrip(b"\x00")
+        n = len(s) - 9
+        body = _LEN_BYTE[n] + s[1:] if n > 0 else _LEN_BYTE[1] + body[1:10]
+    return _STX + body + _CRC.pack(_mcrf4xx(body + extra, 0xFFFF))
+
+
 def encode_hil_sensor(
     seq: int, sysid: int, compid: int, time_usec: int,
     xacc: float, yacc: float, zacc: float, xgyro: float, ygyro: float, zgyro: float,
@@ -137,11 +146,7 @@ def encode_hil_sensor(
         65, 0, 0, seq & 0xFF, sysid, compid, 107, 0, time_usec, xacc, yacc, zacc, xgyro, ygyro, zgyro,
         xmag, ymag, zmag, abs_pressure, diff_pressure, pressure_alt, temperature, fields_updated, id,
     )  # fmt: skip
-    if body[-1] == 0:  # MAVLink 2 drops trailing zero payload bytes (keeping one): fix the length byte
-        s = body.rstrip(b"\x00")
-        n = len(s) - 9
-        body = _LEN_BYTE[n] + s[1:] if n > 0 else _LEN_BYTE[1] + body[1:10]
-    return _STX + body + _CRC.pack(_mcrf4xx(body + _EXTRA_SENSOR, 0xFFFF))
+    return _frame(body, _EXTRA_SENSOR)
 
 
 def encode_hil_gps(
@@ -154,11 +159,7 @@ def encode_hil_gps(
         39, 0, 0, seq & 0xFF, sysid, compid, 113, 0, time_usec, lat, lon, alt, eph, epv, vel, vn, ve, vd,
         cog, fix_type, satellites_visible, id, yaw,
     )  # fmt: skip
-    if body[-1] == 0:  # MAVLink 2 drops trailing zero payload bytes (keeping one): fix the length byte
-        s = body.rstrip(b"\x00")
-        n = len(s) - 9
-        body = _LEN_BYTE[n] + s[1:] if n > 0 else _LEN_BYTE[1] + body[1:10]
-    return _STX + body + _CRC.pack(_mcrf4xx(body + _EXTRA_GPS, 0xFFFF))
+    return _frame(body, _EXTRA_GPS)
 
 
 def encode_hil_state_quaternion(
@@ -174,11 +175,7 @@ def encode_hil_state_quaternion(
         64, 0, 0, seq & 0xFF, sysid, compid, 115, 0, time_usec, *attitude_quaternion, rollspeed,
         pitchspeed, yawspeed, lat, lon, alt, vx, vy, vz, ind_airspeed, true_airspeed, xacc, yacc, zacc,
     )  # fmt: skip
-    if body[-1] == 0:  # MAVLink 2 drops trailing zero payload bytes (keeping one): fix the length byte
-        s = body.rstrip(b"\x00")
-        n = len(s) - 9
-        body = _LEN_BYTE[n] + s[1:] if n > 0 else _LEN_BYTE[1] + body[1:10]
-    return _STX + body + _CRC.pack(_mcrf4xx(body + _EXTRA_STATE, 0xFFFF))
+    return _frame(body, _EXTRA_STATE)
 
 
 def encode_hil_actuator_controls(
@@ -189,11 +186,7 @@ def encode_hil_actuator_controls(
     `controls` holds exactly 16 values (else `struct.error`).
     """
     body = _BODY_ACT.pack(81, 0, 0, seq & 0xFF, sysid, compid, 93, 0, time_usec, flags, *controls, mode)
-    if body[-1] == 0:  # MAVLink 2 drops trailing zero payload bytes (keeping one): fix the length byte
-        s = body.rstrip(b"\x00")
-        n = len(s) - 9
-        body = _LEN_BYTE[n] + s[1:] if n > 0 else _LEN_BYTE[1] + body[1:10]
-    return _STX + body + _CRC.pack(_mcrf4xx(body + _EXTRA_ACT, 0xFFFF))
+    return _frame(body, _EXTRA_ACT)
 
 
 # --------------------------------------------------------------------------------------------------
