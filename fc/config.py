@@ -101,6 +101,25 @@ class NavConfig:
     state_timeout_s: float = num(lo=0.001, hi=10.0, unit="s", doc="a state older than this is stale")
 
 
+OffboardLossAction = Literal["hold", "land", "rtl"]
+GcsLossAction = Literal["off", "hold", "rtl", "land"]
+
+
+@dataclass(frozen=True, slots=True)
+class FailsafeConfig:
+    """Link-loss failsafes (PX4 parameter names in brackets; the GCS-loss failsafe is on by default, unlike PX4)."""
+
+    offboard_loss_s: float = num(1.0, lo=0.0, hi=60.0, unit="s",
+                                 doc="offboard setpoint stream lost after this long [COM_OF_LOSS_T]")
+    offboard_loss_action: OffboardLossAction = "hold"  # [COM_OBL_RC_ACT]
+    gcs_loss_s: float = num(10.0, lo=5.0, hi=300.0, unit="s",
+                            doc="no MAVLink from the GCS for this long [COM_DL_LOSS_T]")
+    gcs_loss_action: GcsLossAction = "hold"  # [NAV_DLL_ACT] (PX4 default: off)
+    target_loss_s: float = num(1.0, lo=0.1, hi=60.0, unit="s", doc="follow-target stream stale after this long")
+    action_delay_s: float = num(5.0, lo=0.0, hi=25.0, unit="s",
+                                doc="hold this long before the failsafe action [COM_FAIL_ACT_T]")
+
+
 @dataclass(frozen=True, slots=True)
 class Gains:
     """Table 2 (ST-SMC) and Table 4 (NT-ST-SMC)."""
@@ -127,6 +146,7 @@ class FcConfig:
     nav: NavConfig
     apf: ApfConfig = ApfConfig()
     refgen: RefGenConfig = RefGenConfig()
+    failsafe: FailsafeConfig = FailsafeConfig()
 
     @property
     def control_dt_s(self) -> float:

@@ -59,3 +59,11 @@ nav:                           # mode behaviour; PX4 parameter names in fc/confi
 
 apf: {}                        # avoidance field: defaults of control.md 4.3 in fc/apf.py ApfConfig
 refgen: {}                     # APF -> SMC reference generator: control.md 4.4 in fc/apf.py RefGenConfig
+
+failsafe:                      # link-loss failsafes; PX4 parameter names in fc/config.py FailsafeConfig
+  offboard_loss_s: 1.0         # COM_OF_LOSS_T
+  offboard_loss_action: hold   # COM_OBL_RC_ACT: hold | land | rtl
+  gcs_loss_s: 10.0             # COM_DL_LOSS_T
+  gcs_loss_action: hold        # NAV_DLL_ACT: off | hold | rtl | land (PX4 default: off; we enable it)
+  target_loss_s: 1.0           # follow-target stream stale after this long
+  action_delay_s: 5.0          # COM_FAIL_ACT_T: hold first, then act
