@@ -32,7 +32,18 @@ from fc.modes import (
     SetMode,
     Takeoff,
 )
-from fc.types import G_M_S2, ZERO3, ActuatorCommand, Obstacle, Reference, StepOutput, Vec3, VehicleState, WorldSnapshot
+from fc.types import (
+    G_M_S2,
+    ZERO3,
+    ActuatorCommand,
+    Obstacle,
+    OffboardSetpoint,
+    Reference,
+    StepOutput,
+    Vec3,
+    VehicleState,
+    WorldSnapshot,
+)
 
 # MAV_SEVERITY values for events.
 SEV_CRITICAL, SEV_WARNING, SEV_NOTICE, SEV_INFO = 2, 4, 5, 6
@@ -71,6 +82,7 @@ class FlightController:
         self._dt = cfg.control_dt_s
         self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
         self._hover_n = cfg.model.mass_kg * G_M_S2
+        self.hover_thrust_n = self._hover_n
         self.events: deque[tuple[int, str]] = deque(maxlen=64)
         self.armed = False
         self.mode = Mode.HOLD
@@ -91,6 +103,10 @@ class FlightController:
         self._armed_at = 0.0
         self._resume_follow = False
         self._last_u1 = self._hover_n
+        self._offboard: OffboardSetpoint | None = None
+        self._offboard_t: float | None = None
+        self._external_target: Obstacle | None = None
+        self._external_target_t: float | None = None
         self.apf_escaping = False
         self.min_clearance_m = math.inf
 
@@ -183,8 +199,11 @@ class FlightController:
 
     def _cmd_setmode(self, cmd: SetMode) -> CommandResult:
         mode = cmd.mode
-        if mode in (Mode.MISSION, Mode.OFFBOARD):
+        if mode is Mode.MISSION:
             self._event(SEV_WARNING, f"{mode.px4_name} not available")
+            return CommandResult.DENIED
+        if mode is Mode.OFFBOARD and not self._offboard_fresh():
+            self._event(SEV_WARNING, "Offboard denied: no setpoint stream")
             return CommandResult.DENIED
         if mode is Mode.RTL and self.home_ned_m is None:
             return CommandResult.DENIED
@@ -235,6 +254,13 @@ class FlightController:
         k = nav.k_goto_1_s
         p = st.p_ned_m
         mode = self.mode
+        if mode is Mode.OFFBOARD:
+            goal = self._offboard_goal(st)
+            if goal is not None:
+                return goal
+            self._set_mode(Mode.HOLD)
+            self._event(SEV_CRITICAL, "Offboard setpoints lost: Hold")
+            mode = Mode.HOLD
         if mode is Mode.TAKEOFF:
             tgt = self._takeoff_target
             if tgt is None:
@@ -257,6 +283,14 @@ class FlightController:
             return self._rtl_goal(p)
         if mode is Mode.FOLLOW_TARGET or self._resume_follow:
             tgt = world.target if world is not None else None
+            if tgt is None and self._external_target is not None:
+                t_ext = self._external_target_t
+                age = math.inf if t_ext is None else st.t_s - t_ext
+                if age <= self.cfg.failsafe.target_loss_s:
+                    e = self._external_target
+                    v = e.v_ned_m_s
+                    tgt = Obstacle(e.id, (e.p_ned_m[0] + v[0] * age, e.p_ned_m[1] + v[1] * age,
+                                          e.p_ned_m[2] + v[2] * age), v, 0.0)
             if tgt is not None:
                 if self._resume_follow:
                     self._set_mode(Mode.FOLLOW_TARGET)
@@ -268,6 +302,45 @@ class FlightController:
                 self._event(SEV_WARNING, "Target lost: holding")
         hold = self._hold or p
         return Goal(hold, ZERO3, k)
+
+    # ------------------------------------------------------------------ offboard and external targets
+    def set_offboard_setpoint(self, sp: OffboardSetpoint) -> None:
+        """Take a validated offboard setpoint (the link checks frame, mask and values)."""
+        self._offboard = sp
+        self._offboard_t = self._state.t_s if self._state is not None else None
+
+    def set_external_target(self, target: Obstacle | None) -> None:
+        """A target from MAVLink FOLLOW_TARGET, used by Follow-target when no world stream gives one."""
+        self._external_target = target
+        self._external_target_t = self._state.t_s if self._state is not None else None
+
+    def _offboard_fresh(self) -> bool:
+        st, t = self._state, self._offboard_t
+        return st is not None and t is not None and st.t_s - t <= self.cfg.failsafe.offboard_loss_s
+
+    def _offboard_goal(self, st: VehicleState) -> Goal | None:
+        """Position, velocity and acceleration setpoints and their combinations -> a goal; None when stale."""
+        if not self._offboard_fresh():
+            return None
+        sp = self._offboard
+        assert sp is not None
+        if sp.yaw_rad is not None:
+            self._yaw_sp = sp.yaw_rad
+        elif sp.yaw_rate_rad_s is not None:
+            self._yaw_sp += sp.yaw_rate_rad_s * self._dt
+        k = self.cfg.nav.k_goto_1_s
+        if sp.p_ned_m is not None:
+            return Goal(sp.p_ned_m, sp.v_ned_m_s or ZERO3, k)
+        p = st.p_ned_m
+        v = sp.v_ned_m_s
+        if v is None and sp.a_ned_m_s2 is not None:  # acceleration only: the velocity it leads to in 0.5 s
+            a, vm = sp.a_ned_m_s2, st.v_ned_m_s
+            v = (vm[0] + 0.5 * a[0], vm[1] + 0.5 * a[1], vm[2] + 0.5 * a[2])
+        if v is None:
+            return Goal(p, ZERO3, k)
+        # velocity: pure feed-forward toward a point ahead (so the goal weight of the APF stays 1)
+        ahead = self.cfg.apf.rho_0_m
+        return Goal((p[0] + ahead * v[0], p[1] + ahead * v[1], p[2] + ahead * v[2]), v, 0.0)
 
     def _land_goal(self, xy: tuple[float, float], p: Vec3) -> Goal:
         ground = self.home_ned_m[2] if self.home_ned_m is not None else 0.0

@@ -23,12 +23,18 @@ from typing import Any
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink2
 
+from fc.battery import Battery
 from fc.controller import FlightController
 from fc.estimator import HomeOrigin
 from fc.geometry import euler_from_quat, geodetic_to_ned, ned_to_geodetic
-from fc.mav_commands import translate
+from fc.mav_commands import (
+    REQUEST_AUTOPILOT_CAPABILITIES,
+    REQUEST_MESSAGE,
+    SET_MESSAGE_INTERVAL,
+    translate,
+)
 from fc.modes import CommandResult, LandedState, Mode
-from fc.types import VehicleState
+from fc.types import Obstacle, OffboardSetpoint, VehicleState
 
 log = logging.getLogger(__name__)
 
@@ -143,10 +149,27 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "GLOBAL_POSITION_INT": (5.0, 50.0),
     "EXTENDED_SYS_STATE": (1.0, 5.0),
     "HOME_POSITION": (0.5, 0.5),
+    "GPS_RAW_INT": (5.0, 10.0),
+    "ALTITUDE": (1.0, 10.0),
+    "VFR_HUD": (4.0, 10.0),
+    "BATTERY_STATUS": (0.5, 0.5),
 }
+# Messages REQUEST_MESSAGE can produce besides the streams.
+ON_REQUEST = ("AUTOPILOT_VERSION", "PROTOCOL_VERSION")
+FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255  # reported as PX4 v1.16.0 release (QGC decodes it)
+CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+                | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+# SET_POSITION_TARGET_LOCAL_NED type_mask bits (POSITION_TARGET_TYPEMASK)
+MASK_POS, MASK_VEL, MASK_ACC = 0x7, 0x38, 0x1C0
+MASK_FORCE, MASK_YAW, MASK_YAW_RATE = 0x200, 0x400, 0x800
+FRAME_LOCAL_NED, FRAME_BODY_NED = 1, 8
+FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 129, 1, 10
+STATE_FREE_EXTRA = ("BATTERY_STATUS",)
 
 
-STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION"})
+STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS"})
 
 
 @dataclass
@@ -172,6 +195,17 @@ class GcsServer:
         self._t0_wall = time.monotonic()
         self.sim_link_ok = False
         self._state: VehicleState | None = None
+        self.battery = Battery()
+        self.ignored: dict[str, int] = {}
+        self.rejected: dict[str, int] = {}
+        self._handlers = {t: getattr(self, f"_on_{t.lower()}") for t in (
+            "COMMAND_LONG", "COMMAND_INT", "SET_POSITION_TARGET_LOCAL_NED", "FOLLOW_TARGET",
+            "FILE_TRANSFER_PROTOCOL")}
+        self._link_commands = {
+            REQUEST_MESSAGE: self._cmd_request_message,
+            SET_MESSAGE_INTERVAL: self._cmd_set_message_interval,
+            REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_request_autopilot_capabilities,
+        }
         for ls in self.links:
             for name, (normal, onboard) in DEFAULT_RATES.items():
                 hz = onboard if ls.link.onboard else normal
@@ -189,14 +223,76 @@ class GcsServer:
 
     def handle(self, ls: LinkState, msg: Any) -> None:
         t = msg.get_type()
-        if t in ("COMMAND_LONG", "COMMAND_INT"):
-            self._command(ls, msg, t == "COMMAND_INT")
+        handler = self._handlers.get(t)
+        if handler is not None:
+            handler(ls, msg)
+        else:
+            self.ignored[t] = self.ignored.get(t, 0) + 1
+
+    def _on_command_long(self, ls: LinkState, msg: Any) -> None:
+        self._command(ls, msg, False)
+
+    def _on_command_int(self, ls: LinkState, msg: Any) -> None:
+        self._command(ls, msg, True)
+
+    def _reject(self, what: str, why: str) -> None:
+        """A refused setpoint or message: counted, said once per kind."""
+        key = f"{what}: {why}"
+        self.rejected[key] = self.rejected.get(key, 0) + 1
+        if self.rejected[key] == 1:
+            self.fc.events.append((4, f"Rejected {key}"[:50]))
+
+    def _on_set_position_target_local_ned(self, ls: LinkState, msg: Any) -> None:
+        if not self._addressed_to_us(msg):
+            return
+        sp = offboard_setpoint(msg, self._yaw())
+        if isinstance(sp, str):
+            self._reject("setpoint", sp)
+            return
+        self.fc.set_offboard_setpoint(sp)
+
+    def _on_follow_target(self, ls: LinkState, msg: Any) -> None:
+        vals = (msg.lat, msg.lon, msg.alt, *msg.vel)
+        if not all(math.isfinite(v) for v in vals) or not (-90e7 <= msg.lat <= 90e7 and -180e7 <= msg.lon <= 180e7):
+            self._reject("FOLLOW_TARGET", "bad position")
+            return
+        p = self._geo_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt)
+        v = tuple(float(x) for x in msg.vel) if msg.est_capabilities & 2 else (0.0, 0.0, 0.0)
+        self.fc.set_external_target(Obstacle("follow_target", p, v, 0.0))  # type: ignore[arg-type]
+
+    def _on_file_transfer_protocol(self, ls: LinkState, msg: Any) -> None:
+        """MAVLink FTP is not supported: a fast NAK so MAVProxy and QGroundControl move on."""
+        if msg.target_system not in (0, self.sysid):
+            return
+        req = bytes(msg.payload)
+        if len(req) < 12:
+            return
+        seq = req[0] | (req[1] << 8)
+        opcode = req[3]
+        err = FTP_ERR_FILE_NOT_FOUND if opcode in (3, 4, 5, 6, 13, 14) else FTP_ERR_FAIL
+        payload = bytearray(251)
+        payload[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
+        payload[2] = req[2]  # session
+        payload[3] = FTP_NAK
+        payload[4] = 1  # size
+        payload[5] = opcode  # req_opcode
+        payload[12] = err
+        ls.link.send(M.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(), msg.get_srcComponent(),
+                                                              list(payload)))
 
     def _addressed_to_us(self, msg: Any) -> bool:
         return msg.target_system in (0, self.sysid) and msg.target_component in (0, self.compid)
 
     def _command(self, ls: LinkState, msg: Any, is_int: bool) -> None:
         if not self._addressed_to_us(msg):
+            return
+        link_cmd = self._link_commands.get(msg.command)
+        if link_cmd is not None:
+            result, after = link_cmd(ls, msg)
+            ls.link.send(M.MAVLink_command_ack_message(msg.command, int(result), 0, 0, msg.get_srcSystem(),
+                                                       msg.get_srcComponent()))
+            if after is not None:
+                ls.link.send(after)
             return
         if is_int:
             params = (msg.param1, msg.param2, msg.param3, msg.param4, float("nan"), float("nan"), msg.z)
@@ -208,6 +304,44 @@ class GcsServer:
         result = res if isinstance(res, CommandResult) else self.fc.command(res)
         ls.link.send(M.MAVLink_command_ack_message(msg.command, int(result), 0, 0, msg.get_srcSystem(),
                                                    msg.get_srcComponent()))
+
+    # ------------------------------------------------------------------ link-level commands
+    def _cmd_request_message(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
+        """REQUEST_MESSAGE (512): ACK, then one instance of the message."""
+        name = _msg_name(msg.param1)
+        if name is None or (name not in ls.streams and name not in ON_REQUEST):
+            return CommandResult.UNSUPPORTED, None
+        built = getattr(self, f"_msg_{name.lower()}")() if (self._state is not None or name in STATE_FREE
+                                                            or name in ON_REQUEST) else None
+        if built is None:
+            return CommandResult.TEMPORARILY_REJECTED, None
+        return CommandResult.ACCEPTED, built
+
+    def _cmd_request_autopilot_capabilities(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
+        return CommandResult.ACCEPTED, self._msg_autopilot_version()
+
+    def _cmd_set_message_interval(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
+        """SET_MESSAGE_INTERVAL (511): param2 us, -1 stop, 0 default; HEARTBEAT fixed; unknown -> UNSUPPORTED."""
+        name = _msg_name(msg.param1)
+        interval = msg.param2
+        if name == "HEARTBEAT":
+            return CommandResult.DENIED, None
+        if name is None or name not in ls.streams or not math.isfinite(interval):
+            return CommandResult.UNSUPPORTED, None
+        extra = [getattr(msg, f"param{i}", 0.0) for i in (3, 4)]
+        if any(x not in (0.0,) and not math.isnan(x) for x in extra):
+            return CommandResult.DENIED, None
+        s = ls.streams[name]
+        if interval == -1.0:
+            s.interval_s = 0.0
+        elif interval == 0.0:
+            normal, onboard = DEFAULT_RATES[name]
+            s.interval_s = 1.0 / (onboard if ls.link.onboard else normal)
+        elif interval > 0.0:
+            s.interval_s = max(interval * 1e-6, 0.001)
+        else:
+            return CommandResult.DENIED, None
+        return CommandResult.ACCEPTED, None
 
     def _geo_to_ned(self, lat: float, lon: float, alt: float) -> tuple[float, float, float]:
         h = self.home
@@ -235,6 +369,8 @@ class GcsServer:
         if state is not None:
             self._state = state
             t = state.t_s
+            st = self.fc.cascade.last_status
+            self.battery.update(t, self.fc.armed, st.u[0] if st is not None else 0.0, self.fc.hover_thrust_n)
         else:
             t = now
         for ls in self.links:
@@ -328,6 +464,109 @@ class GcsServer:
         lat, lon, alt = ned_to_geodetic(home, h.lat_deg, h.lon_deg, h.alt_m)
         return M.MAVLink_home_position_message(round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
                                                home[0], home[1], home[2], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0)
+
+
+    def _yaw(self) -> float:
+        st = self._state
+        return euler_from_quat(st.q_wxyz)[2] if st is not None else 0.0
+
+    def _msg_autopilot_version(self) -> Any:
+        uid = 0x5155_4144_0000_0000 | self.sysid  # "QUAD" + instance
+        return M.MAVLink_autopilot_version_message(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8,
+                                                   [0] * 8, 0, 0, uid, [0] * 18)
+
+    def _msg_protocol_version(self) -> Any:
+        return M.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8)
+
+    def _msg_gps_raw_int(self) -> Any:
+        st = self._state
+        assert st is not None
+        h = self.home
+        lat, lon, alt = ned_to_geodetic(st.p_ned_m, h.lat_deg, h.lon_deg, h.alt_m)
+        v = st.v_ned_m_s
+        gs = math.hypot(v[0], v[1])
+        cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100) % 36000 if gs > 0.2 else 65535
+        return M.MAVLink_gps_raw_int_message(int(st.t_s * 1e6), 3, round(lat * 1e7), round(lon * 1e7),
+                                             round(alt * 1000), 70, 100, round(gs * 100), cog, 10)
+
+    def _msg_altitude(self) -> Any:
+        st = self._state
+        assert st is not None
+        home = self.fc.home_ned_m or (0.0, 0.0, 0.0)
+        amsl = self.home.alt_m - st.p_ned_m[2]
+        rel = home[2] - st.p_ned_m[2]
+        return M.MAVLink_altitude_message(int(st.t_s * 1e6), amsl, amsl, -st.p_ned_m[2], rel, float("nan"),
+                                          -st.p_ned_m[2])
+
+    def _msg_vfr_hud(self) -> Any:
+        st = self._state
+        assert st is not None
+        v = st.v_ned_m_s
+        gs = math.hypot(v[0], v[1])
+        hdg = round(math.degrees(self._yaw()) % 360.0) % 360
+        cs = self.fc.cascade.last_status
+        thr = round(100 * min(1.0, cs.u[0] / self.fc.cfg.model.u1_max_n)) if cs and self.fc.armed else 0
+        return M.MAVLink_vfr_hud_message(gs, gs, hdg, thr, self.home.alt_m - st.p_ned_m[2], -v[2])
+
+    def _msg_battery_status(self) -> Any:
+        b = self.battery
+        mv = int(b.voltage_v * 1000 / b.cells)
+        cells = [mv] * b.cells + [65535] * (10 - b.cells)
+        return M.MAVLink_battery_status_message(0, 1, 3, 2500, cells, int(b.current_a * 100), int(b.consumed_mah),
+                                                -1, round(100 * b.remaining))
+
+
+def _msg_name(msgid: float) -> str | None:
+    """The common-dialect name of a message id given as a float param, or None."""
+    if not math.isfinite(msgid) or msgid != int(msgid):
+        return None
+    cls = M.mavlink_map.get(int(msgid))
+    return cls.msgname if cls is not None else None
+
+
+def offboard_setpoint(msg: Any, yaw_rad: float) -> OffboardSetpoint | str:
+    """A validated offboard setpoint from SET_POSITION_TARGET_LOCAL_NED, or the reason it is refused."""
+    mask = msg.type_mask
+    frame = msg.coordinate_frame
+    if frame not in (FRAME_LOCAL_NED, FRAME_BODY_NED):
+        return f"frame {frame} unsupported"
+    if mask & MASK_FORCE:
+        return "force setpoints unsupported"
+    groups = []
+    for bits, names in ((MASK_POS, ("x", "y", "z")), (MASK_VEL, ("vx", "vy", "vz")), (MASK_ACC, ("afx", "afy", "afz"))):
+        used = mask & bits
+        if used == bits:
+            groups.append(None)
+            continue
+        if used != 0:
+            return "partial axis masks unsupported"
+        vals = tuple(float(getattr(msg, n)) for n in names)
+        if not all(math.isfinite(x) for x in vals):
+            return "non-finite value"
+        groups.append(vals)
+    p, v, a = groups
+    if p is None and v is None and a is None:
+        return "nothing to control"
+    if p is not None and (abs(p[2]) > 10_000 or math.hypot(p[0], p[1]) > 100_000):
+        return "position out of range"
+    if v is not None and (math.hypot(v[0], v[1]) > 50.0 or abs(v[2]) > 20.0):
+        return "velocity out of range"
+    if a is not None and math.sqrt(sum(x * x for x in a)) > 50.0:
+        return "acceleration out of range"
+    if frame == FRAME_BODY_NED:  # body-yaw-aligned axes (PX4's BODY_NED): rotate by the current yaw
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+
+        def rot(u: tuple[float, ...] | None) -> tuple[float, float, float] | None:
+            return None if u is None else (c * u[0] - s * u[1], s * u[0] + c * u[1], u[2])
+
+        v, a = rot(v), rot(a)
+        if p is not None:
+            return "body-frame positions unsupported"
+    yaw = None if mask & MASK_YAW else float(msg.yaw)
+    rate = None if mask & MASK_YAW_RATE else float(msg.yaw_rate)
+    if (yaw is not None and not math.isfinite(yaw)) or (rate is not None and not math.isfinite(rate)):
+        return "non-finite yaw"
+    return OffboardSetpoint(p, v, a, yaw, rate)  # type: ignore[arg-type]
 
 
 def _i16(x: float) -> int:

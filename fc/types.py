@@ -146,3 +146,13 @@ class VehicleModel:
     @property
     def u1_max_n(self) -> float:
         return 4.0 * self.c_thrust_n_s2 * self.omega_max_rad_s**2
+
+
+class OffboardSetpoint(NamedTuple):
+    """One SET_POSITION_TARGET_LOCAL_NED, validated: the fields in use (None = not controlled), NED."""
+
+    p_ned_m: Vec3 | None = None
+    v_ned_m_s: Vec3 | None = None
+    a_ned_m_s2: Vec3 | None = None
+    yaw_rad: float | None = None
+    yaw_rate_rad_s: float | None = None

@@ -107,7 +107,11 @@ class Gcs:
         self.seen: list[Any] = []
 
     def recv(self, timeout_s: float = 1.0) -> Any | None:
-        msg = self.m.recv_match(blocking=True, timeout=timeout_s)
+        """The next message, waiting up to `timeout_s` (0: only what is already there)."""
+        if timeout_s <= 0.0:
+            msg = self.m.recv_match(blocking=False)
+        else:
+            msg = self.m.recv_match(blocking=True, timeout=timeout_s)
         if msg is not None and msg.get_type() != "BAD_DATA":
             self.seen.append(msg)
         return msg

@@ -35,9 +35,10 @@ def test_arm_takeoff_hover_land_and_disarm(tmp_path):
         assert hb.autopilot == 12 and hb.type == 2 and not armed(hb)  # PX4, quadrotor, disarmed
         gcs.wait_armable()
         assert gcs.command(ARM, 1).result == 0
-        gcs.wait("HEARTBEAT", armed)
-        # take off to 5 m above home: param 7 is AMSL (home 488 m)
+        # take off to 5 m above home at once (lockstep runs faster than the wall clock: an armed vehicle
+        # that does not take off disarms after COM_DISARM_PRFLT of sim time); param 7 is AMSL (home 488 m)
         assert gcs.command(TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, 493.0).result == 0
+        gcs.wait("HEARTBEAT", armed)
         m = local_z(gcs, lambda m: abs(m.z + 5.0) < 0.3)
         t0 = m.time_boot_ms
         # hover: 5 s of sim time within 0.3 m
@@ -88,7 +89,10 @@ def test_killed_sim_fc_reports_and_keeps_answering(tmp_path):
 
 def _scripted_flight(tmp_path, name):
     traj = tmp_path / f"{name}.bin"
-    with running_stack(tmp_path / name, sim_args=("--trajectory", str(traj))) as (_stack, gcs):
+    cfg = tmp_path / name / "fc.yaml"
+    cfg.write_text("nav: {disarm_preflight_s: 600}\n")  # the script idles armed for a while on purpose
+    with running_stack(tmp_path / name, sim_args=("--trajectory", str(traj)),
+                       fc_args=("--config", str(cfg))) as (_stack, gcs):
         gcs.wait_armable()
         assert gcs.command(ARM, 1).result == 0
         t_arm = local_z(gcs, lambda _m: True).time_boot_ms

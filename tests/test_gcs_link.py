@@ -1,0 +1,171 @@
+"""The PX4-like ground-station surface over real UDP sockets, the controller in process (no sim process)."""
+
+import math
+
+import pytest
+
+from fc.config import load_config
+from fc.controller import FlightController
+from fc.estimator import HomeOrigin
+from fc.gcs_link import CAPABILITIES, GcsServer, MavUdpLink
+from fc.modes import Mode
+from sim.harness import Gcs, free_port
+from sim.inprocess import InProcessSim
+from sim.params import load_profile
+from sim.plant import Plant
+
+NAN = math.nan
+ARM, TAKEOFF, SET_MODE, REQUEST_MESSAGE, SET_INTERVAL = 400, 22, 176, 512, 511
+
+
+class Bench:
+    """FlightController + in-process plant + GcsServer on loopback, and a pymavlink client."""
+
+    def __init__(self):
+        cfg = load_config()
+        self.fc = FlightController(cfg)
+        self.sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
+        client_port = free_port(2)
+        self.link = MavUdpLink("gcs", ("127.0.0.1", free_port(2)), ("127.0.0.1", client_port), 1)
+        self.server = GcsServer(self.fc, [self.link], HomeOrigin(), 1)
+        self.server.sim_link_ok = True
+        self.gcs = Gcs(client_port)
+        self.pump(1)
+        self.gcs.wait("HEARTBEAT", timeout_s=5)
+
+    def pump(self, steps=1):
+        for _ in range(steps):
+            st = self.sim.state()
+            self.sim.advance(self.fc.step(st))
+            self.server.poll()
+            self.server.tick(st)
+
+    def request(self, send, reply_type, cond=lambda _m: True, steps=50):
+        send()
+        for _ in range(steps):
+            self.pump(1)
+            m = self.gcs.recv(0.02)
+            while m is not None:
+                if m.get_type() == reply_type and cond(m):
+                    return m
+                m = self.gcs.recv(0.0)
+        raise AssertionError(f"no {reply_type}")
+
+    def command(self, cmd, *params, target=(1, 1)):
+        p = list(params) + [0.0] * (7 - len(params))
+        return self.request(lambda: self.gcs.mav.command_long_send(target[0], target[1], cmd, 0, *p),
+                            "COMMAND_ACK", lambda m: m.command == cmd)
+
+    def close(self):
+        self.gcs.close()
+        self.link.close()
+
+
+@pytest.fixture
+def bench():
+    b = Bench()
+    b.pump(600)  # the land detector confirms the ground
+    yield b
+    b.close()
+
+
+def test_autopilot_version_on_request(bench):
+    ack = bench.command(REQUEST_MESSAGE, 148)
+    assert ack.result == 0
+    av = bench.request(lambda: None, "AUTOPILOT_VERSION")
+    assert av.capabilities == CAPABILITIES
+    for bit in (4, 8, 16, 8192):  # MISSION_INT, COMMAND_INT, PARAM_ENCODE_BYTEWISE, MAVLINK2
+        assert av.capabilities & bit
+
+
+def test_set_message_interval_rules(bench):
+    assert bench.command(SET_INTERVAL, 0, 100000).result == 2  # HEARTBEAT: denied
+    assert bench.command(SET_INTERVAL, 9999, 100000).result == 3  # unknown: unsupported
+    assert bench.command(SET_INTERVAL, 30, 50000).result == 0  # ATTITUDE at 20 Hz
+    assert bench.server.links[0].streams["ATTITUDE"].interval_s == pytest.approx(0.05)
+    assert bench.command(SET_INTERVAL, 30, -1).result == 0
+    assert bench.server.links[0].streams["ATTITUDE"].interval_s == 0.0
+
+
+def test_ftp_gets_a_fast_nak(bench):
+    payload = [0] * 251
+    payload[0], payload[3] = 7, 4  # seq 7, OpenFileRO
+    reply = bench.request(lambda: bench.gcs.mav.file_transfer_protocol_send(0, 1, 1, payload),
+                          "FILE_TRANSFER_PROTOCOL")
+    assert reply.payload[3] == 129 and reply.payload[5] == 4 and reply.payload[0] == 8  # NAK to OpenFileRO
+
+
+def test_commands_for_another_system_get_no_ack(bench):
+    bench.gcs.mav.command_long_send(7, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    bench.pump(20)
+    assert not [m for m in bench.gcs.seen if m.get_type() == "COMMAND_ACK"]
+    assert not bench.fc.armed
+
+
+@pytest.mark.parametrize(("params", "result"), [((0.5,), 2), ((NAN,), 2)])
+def test_bad_arm_values_are_denied_and_change_nothing(bench, params, result):
+    assert bench.command(ARM, *params).result == result
+    assert not bench.fc.armed
+
+
+def test_bad_mode_requests_are_refused(bench):
+    mode = bench.fc.mode
+    assert bench.command(SET_MODE, NAN, 4, 3).result == 2
+    assert bench.command(SET_MODE, 1, 1, 0).result == 3  # MANUAL: not flown
+    assert bench.command(SET_MODE, 1, 6, 0).result == 2  # OFFBOARD without a setpoint stream
+    assert bench.fc.mode is mode
+
+
+def _setpoint(bench, mask, frame=1, x=0.0, y=0.0, z=-3.0, vx=0.0, yaw=0.0):
+    bench.gcs.mav.set_position_target_local_ned_send(0, 1, 1, frame, mask, x, y, z, vx, 0, 0, 0, 0, 0, yaw, 0)
+    bench.pump(5)
+
+
+@pytest.mark.parametrize(("mask", "frame", "x", "yaw"), [
+    (0x9F8, 1, NAN, 0.0),  # NaN in a used field
+    (0x9F8, 1, math.inf, 0.0),  # infinite
+    (0x9F8, 1, 1.0, NAN),  # yaw used but NaN
+    (0x9F8, 3, 1.0, 0.0),  # a global frame on the local-NED message
+    (0x9FA, 1, 1.0, 0.0),  # y ignored, x and z used: partial axis masks
+    (0x9F8 | 0x200, 1, 1.0, 0.0),  # force setpoint
+    (0xFFF, 1, 0.0, 0.0),  # nothing to control
+    (0x9F8, 1, 1e9, 0.0),  # out of range
+])
+def test_bad_setpoints_are_dropped_counted_and_change_nothing(bench, mask, frame, x, yaw):
+    _setpoint(bench, mask, frame, x=x, yaw=yaw)
+    assert sum(bench.server.rejected.values()) == 1
+    assert bench.command(SET_MODE, 1, 6, 0).result == 2  # still no valid stream: Offboard refused
+
+
+def test_offboard_position_setpoints_fly_the_vehicle(bench):
+    assert bench.command(ARM, 1).result == 0
+    for _ in range(5):
+        _setpoint(bench, 0x9F8, x=2.0, z=-3.0)
+    assert bench.command(SET_MODE, 1, 6, 0).result == 0
+    assert bench.fc.mode is Mode.OFFBOARD
+    for _ in range(400):  # 20 Hz setpoints for 20 s of sim time
+        _setpoint(bench, 0x9F8, x=2.0, z=-3.0)
+        bench.pump(20)
+    p = bench.sim.state().p_ned_m
+    assert math.dist(p, (2.0, 0.0, -3.0)) < 0.3
+
+
+def test_offboard_stream_loss_gives_hold(bench):
+    assert bench.command(ARM, 1).result == 0
+    _setpoint(bench, 0x9F8, z=-3.0)
+    assert bench.command(SET_MODE, 1, 6, 0).result == 0
+    bench.pump(600)  # 1.2 s without setpoints
+    assert bench.fc.mode is Mode.HOLD
+    while bench.gcs.recv(0.0) is not None:
+        pass
+    assert any("Offboard setpoints lost" in m.text for m in bench.gcs.seen if m.get_type() == "STATUSTEXT")
+
+
+def test_telemetry_set(bench):
+    bench.pump(1000)
+    while bench.gcs.recv(0.0) is not None:
+        pass
+    seen = {m.get_type() for m in bench.gcs.seen}
+    for t in ("HEARTBEAT", "SYS_STATUS", "ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED",
+              "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE", "GPS_RAW_INT", "ALTITUDE", "VFR_HUD", "BATTERY_STATUS"):
+        assert t in seen, t
