@@ -202,6 +202,10 @@ class ApfPlanner:
         """Local-minimum detections since construction or `reset`."""
         return self._escapes
 
+    def carry_escapes(self, count: int) -> None:
+        """Keep the escape count of a planner this one replaces (a parameter change)."""
+        self._escapes = count
+
     # ------------------------------------------------------------------ update
     def update(self, t_s: float, p_ned_m: Vec3, v_ned_m_s: Vec3, target: Obstacle | None,
                obstacles: Sequence[Obstacle] | ObstacleArrays, *, k_p_1_s: float | None = None) -> ApfOutput:

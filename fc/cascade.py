@@ -51,6 +51,11 @@ class Cascade:
         self._limit = False
         self._fresh = True
 
+    def carry_over(self, old: Cascade) -> None:
+        """Take the non-gain state of another cascade (used when the gains change in flight)."""
+        self._h, self._limit, self._fresh = old._h, old._limit, old._fresh
+        self.last_status = old.last_status
+
     def step(self, state: VehicleState, ref: Reference, armed: bool = True) -> StepOutput:
         """One control period. Disarmed: all motors 0 and the laws are held at reset."""
         if not armed:

@@ -110,6 +110,35 @@ class FlightController:
         self.apf_escaping = False
         self.min_clearance_m = math.inf
 
+    # ------------------------------------------------------------------ live parameters
+    def reconfigure(self, cfg: FcConfig) -> None:
+        """Adopt a new config in flight (a parameter set): rebuild the laws and the planner bumplessly.
+
+        Integral terms and filter states carry over (clipped to the new limits); the control rate and the
+        vehicle model are fixed for the process's life (read-only parameters).
+        """
+        if cfg.control_rate_hz != self.cfg.control_rate_hz or cfg.model != self.cfg.model:
+            raise ValueError("control rate and vehicle model cannot change in flight")
+        old = self.cascade
+        new = Cascade(cfg)
+        for name in ("x", "y", "z"):
+            getattr(new.pos, name).reset(getattr(old.pos, name).w)
+        for name in ("roll", "pitch", "yaw"):
+            getattr(new.att, name).reset(getattr(old.att, name).w)
+        for f_new, f_old in ((new.roll_ref, old.roll_ref), (new.pitch_ref, old.pitch_ref)):
+            f_new.x, f_new.x_dot, f_new.x_ddot = f_old.x, f_old.x_dot, f_old.x_ddot
+        new.carry_over(old)
+        escapes = self.apf.escapes
+        self.cascade = new
+        if cfg.apf != self.cfg.apf:
+            self.apf = ApfPlanner(cfg.apf)
+            self.apf.carry_escapes(escapes)
+        self.refgen.cfg = cfg.refgen
+        if cfg.nav.takeoff_alt_m != self.cfg.nav.takeoff_alt_m:
+            self.takeoff_alt_m = cfg.nav.takeoff_alt_m
+        self.cfg = cfg
+        self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
+
     # ------------------------------------------------------------------ status
     def status(self) -> FcStatus:
         return FcStatus(self.armed, self.mode, self.landed_state(), self.home_ned_m, self.prearm_ok(),

@@ -34,6 +34,7 @@ from fc.mav_commands import (
     translate,
 )
 from fc.modes import CommandResult, LandedState, Mode
+from fc.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
 from fc.types import Obstacle, OffboardSetpoint, VehicleState
 
 log = logging.getLogger(__name__)
@@ -200,7 +201,8 @@ class GcsServer:
         self.rejected: dict[str, int] = {}
         self._handlers = {t: getattr(self, f"_on_{t.lower()}") for t in (
             "COMMAND_LONG", "COMMAND_INT", "SET_POSITION_TARGET_LOCAL_NED", "FOLLOW_TARGET",
-            "FILE_TRANSFER_PROTOCOL")}
+            "FILE_TRANSFER_PROTOCOL", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET")}
+        self.params = ParamStore(fc.cfg)
         self._link_commands = {
             REQUEST_MESSAGE: self._cmd_request_message,
             SET_MESSAGE_INTERVAL: self._cmd_set_message_interval,
@@ -241,6 +243,49 @@ class GcsServer:
         self.rejected[key] = self.rejected.get(key, 0) + 1
         if self.rejected[key] == 1:
             self.fc.events.append((4, f"Rejected {key}"[:50]))
+
+    # ------------------------------------------------------------------ parameters
+    def _param_value(self, name: str) -> Any:
+        spec = self.params.spec(name)
+        value = encode_value(spec.kind, self.params.get(name))
+        return M.MAVLink_param_value_message(param_id_bytes(name), value, spec.mav_type, self.params.count,
+                                             self.params.index_of(name))
+
+    def _on_param_request_list(self, ls: LinkState, msg: Any) -> None:
+        if msg.target_system not in (0, self.sysid):
+            return
+        for name in self.params.names():
+            ls.link.send(self._param_value(name))
+
+    def _on_param_request_read(self, ls: LinkState, msg: Any) -> None:
+        if not self._addressed_to_us(msg):
+            return
+        try:
+            name = self.params.name_at(msg.param_index) if msg.param_index >= 0 else param_id_str(msg.param_id)
+            self.params.spec(name)
+        except (ParamError, KeyError, IndexError):
+            self._reject("param read", "unknown parameter")
+            return
+        ls.link.send(self._param_value(name))
+
+    def _on_param_set(self, ls: LinkState, msg: Any) -> None:
+        """PARAM_SET: checked (type, range, cross rules), applied live, echoed; a refusal echoes the old value."""
+        if not self._addressed_to_us(msg):
+            return
+        name = param_id_str(msg.param_id)
+        try:
+            spec = self.params.spec(name)
+        except (ParamError, KeyError):
+            self._reject("param set", f"unknown {name}"[:30])
+            return
+        try:
+            value = decode_value(spec.kind, msg.param_value, msg.param_type)
+            cfg = self.params.set(name, value)
+            self.fc.reconfigure(cfg)
+        except (ParamError, ValueError) as exc:
+            self.fc.events.append((4, f"{name}: {exc}"[:50]))
+        for other in self.links:  # PX4 broadcasts the new value on every link
+            other.link.send(self._param_value(name))
 
     def _on_set_position_target_local_ned(self, ls: LinkState, msg: Any) -> None:
         if not self._addressed_to_us(msg):

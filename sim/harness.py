@@ -133,6 +133,18 @@ class Gcs:
         self.mav.command_long_send(target[0], target[1], cmd, 0, *p)
         return self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout_s)
 
+    def drain(self) -> int:
+        """Discard every datagram already waiting (the telemetry backlog); returns how many."""
+        sock = self.m.port
+        sock.setblocking(False)
+        n = 0
+        while True:
+            try:
+                sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                return n
+            n += 1
+
     def wait_armable(self, timeout_s: float = 30.0) -> Any:
         """SYS_STATUS with the pre-arm check healthy (MAVSDK's `health.is_armable`)."""
         return self.wait("SYS_STATUS", lambda m: bool(m.onboard_control_sensors_health & PREARM_CHECK), timeout_s)

@@ -40,7 +40,9 @@ class Bench:
             self.server.poll()
             self.server.tick(st)
 
-    def request(self, send, reply_type, cond=lambda _m: True, steps=50):
+    def request(self, send, reply_type, cond=lambda _m: True, steps=50, drain=True):
+        if drain:
+            self.gcs.drain()
         send()
         for _ in range(steps):
             self.pump(1)
@@ -72,7 +74,7 @@ def bench():
 def test_autopilot_version_on_request(bench):
     ack = bench.command(REQUEST_MESSAGE, 148)
     assert ack.result == 0
-    av = bench.request(lambda: None, "AUTOPILOT_VERSION")
+    av = bench.request(lambda: None, "AUTOPILOT_VERSION", drain=False)
     assert av.capabilities == CAPABILITIES
     for bit in (4, 8, 16, 8192):  # MISSION_INT, COMMAND_INT, PARAM_ENCODE_BYTEWISE, MAVLINK2
         assert av.capabilities & bit
@@ -169,3 +171,64 @@ def test_telemetry_set(bench):
     for t in ("HEARTBEAT", "SYS_STATUS", "ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED",
               "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE", "GPS_RAW_INT", "ALTITUDE", "VFR_HUD", "BATTERY_STATUS"):
         assert t in seen, t
+
+
+def _param_set(bench, name, value, ptype=9):
+    return bench.request(lambda: bench.gcs.mav.param_set_send(1, 1, name.encode(), value, ptype), "PARAM_VALUE",
+                         lambda m: m.param_id == name)
+
+
+def test_full_parameter_list_and_reads(bench):
+    bench.gcs.mav.param_request_list_send(1, 1)
+    bench.pump(3)
+    values = {}
+    while (m := bench.gcs.recv(0.05)) is not None:
+        if m.get_type() == "PARAM_VALUE":
+            values[m.param_id] = m
+    count = bench.server.params.count
+    assert len(values) == count > 60
+    assert sorted(m.param_index for m in values.values()) == list(range(count))
+    by_name = bench.request(lambda: bench.gcs.mav.param_request_read_send(1, 1, b"MIS_TAKEOFF_ALT", -1), "PARAM_VALUE")
+    assert by_name.param_value == pytest.approx(2.5)
+    by_index = bench.request(lambda: bench.gcs.mav.param_request_read_send(1, 1, b"", by_name.param_index),
+                             "PARAM_VALUE")
+    assert by_index.param_id == "MIS_TAKEOFF_ALT"
+
+
+def test_takeoff_altitude_parameter_is_used_by_takeoff(bench):
+    echo = _param_set(bench, "MIS_TAKEOFF_ALT", 4.0)
+    assert echo.param_value == pytest.approx(4.0)
+    assert bench.command(ARM, 1).result == 0
+    assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
+    bench.pump(25 * 500)
+    assert bench.sim.state().p_ned_m[2] == pytest.approx(-4.0, abs=0.2)
+
+
+@pytest.mark.parametrize(("name", "value", "ptype"), [("MIS_TAKEOFF_ALT", 1e6, 9), ("MIS_TAKEOFF_ALT", NAN, 9),
+                                                      ("SMC_RATE_HZ", 250.0, 9), ("SMC_MODE", 5.0, 6)])
+def test_bad_parameter_sets_echo_the_unchanged_value(bench, name, value, ptype):
+    before = bench.server.params.get(name)
+    if ptype == 6:
+        import struct
+
+        value = struct.unpack("<f", struct.pack("<i", int(value)))[0]
+    echo = _param_set(bench, name, value, ptype)
+    assert bench.server.params.get(name) == before
+    assert bench.fc.cfg == bench.server.params.cfg
+    assert echo.param_value == pytest.approx(before) or ptype == 6
+
+
+def test_switching_the_controller_in_flight_is_bumpless(bench):
+    assert bench.command(ARM, 1).result == 0
+    assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
+    bench.pump(20 * 500)
+    import struct
+
+    st = struct.unpack("<f", struct.pack("<i", 0))[0]
+    _param_set(bench, "SMC_MODE", st, 6)
+    assert bench.fc.cfg.controller == "st_smc"
+    worst = 0.0
+    for _ in range(5 * 500):
+        bench.pump(1)
+        worst = max(worst, math.dist(bench.sim.state().p_ned_m, (0.0, 0.0, -2.5)))
+    assert worst < 0.1
