@@ -426,6 +426,8 @@ class FlightController:
             self._last_u1 = 0.0
             if not self.landed:
                 self._detect(state)
+            elif self.home_ned_m is None:  # PX4 sets home on the ground once the position is valid
+                self.home_ned_m = state.p_ned_m
             return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
         self._detect(state)
         nav = self.cfg.nav
