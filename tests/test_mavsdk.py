@@ -1,0 +1,160 @@
+"""The real MAVSDK library (native binding) flies quadsitl: sim and fc processes in lockstep on loopback."""
+
+import asyncio
+import math
+import time
+
+import pytest
+
+mavsdk = pytest.importorskip("mavsdk.asyncio")
+
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
+from mavsdk.asyncio.plugins.action import ActionAsync  # noqa: E402
+from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync  # noqa: E402
+from mavsdk.asyncio.plugins.offboard import OffboardAsync  # noqa: E402
+from mavsdk.asyncio.plugins.param import ParamAsync  # noqa: E402
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync  # noqa: E402
+from mavsdk.plugins.mission_raw import MissionItem  # noqa: E402
+from mavsdk.plugins.offboard import PositionNedYaw  # noqa: E402
+from mavsdk.plugins.telemetry import FlightMode, LandedState  # noqa: E402
+
+from fc.geometry import ned_to_geodetic  # noqa: E402
+from sim.harness import Stack  # noqa: E402
+
+HOME = (47.397742, 8.545594, 488.0)
+WALL_S = 90.0
+
+
+class Drone:
+    """A MAVSDK connection to one quadsitl stack, driven from a private event loop."""
+
+    def __init__(self, tmp):
+        self.stack = Stack(tmp)
+        self.runner = asyncio.Runner()
+        self.t_start = time.monotonic()
+        self.stack.start_sim()
+        self.stack.start_fc()
+        self.run(self._connect())
+
+    def run(self, coro, timeout_s=WALL_S):
+        return self.runner.run(asyncio.wait_for(coro, timeout_s))
+
+    async def _connect(self):
+        self.mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        await self.mavsdk.add_any_connection(f"udpin://127.0.0.1:{self.stack.ports.api_remote}")
+        self.system = await self.mavsdk.first_autopilot(timeout_s=30.0)
+        self.t_connected = time.monotonic() - self.t_start
+        self.action = ActionAsync(self.system)
+        self.telemetry = TelemetryAsync(self.system)
+        self.offboard = OffboardAsync(self.system)
+        self.param = ParamAsync(self.system)
+        self.mission = MissionRawAsync(self.system)
+        async for h in self.telemetry.subscribe_health():
+            if h.is_armable and h.is_local_position_ok and h.is_global_position_ok and h.is_home_position_ok:
+                break
+        self.t_healthy = time.monotonic() - self.t_start
+
+    async def first(self, gen, cond=lambda _x: True):
+        async for x in gen:
+            if cond(x):
+                return x
+        raise AssertionError("stream ended")
+
+    async def ned(self):
+        pv = await self.first(self.telemetry.subscribe_position_velocity_ned())
+        return (pv.position.north_m, pv.position.east_m, pv.position.down_m)
+
+    async def settle_at(self, target, tol_m, hold_s=1.0):
+        """Wait until the position stays within tol of target for hold_s of sim time."""
+        since = None
+        async for pv in self.telemetry.subscribe_position_velocity_ned():
+            p = (pv.position.north_m, pv.position.east_m, pv.position.down_m)
+            d = math.dist(p, target)
+            if d <= tol_m:
+                since = since or time.monotonic()
+                if time.monotonic() - since >= hold_s / 5:  # lockstep runs faster than the wall clock
+                    return d
+            else:
+                since = None
+
+    def close(self):
+        async def destroy():
+            self.mavsdk.destroy()
+
+        try:
+            self.run(destroy(), 10)
+        finally:
+            self.runner.close()
+            self.stack.stop()
+
+
+@pytest.fixture(scope="module")
+def drone(tmp_path_factory):
+    d = Drone(tmp_path_factory.mktemp("mavsdk"))
+    yield d
+    d.close()
+
+
+def test_connects_and_reports_healthy(drone):
+    assert drone.t_connected < 10.0 and drone.t_healthy < 15.0
+
+    async def check():
+        assert not await drone.first(drone.telemetry.subscribe_armed())
+        assert await drone.first(drone.telemetry.subscribe_landed_state()) == LandedState.ON_GROUND
+        assert await drone.first(drone.telemetry.subscribe_flight_mode()) == FlightMode.HOLD
+        att = await drone.first(drone.telemetry.subscribe_attitude_euler())
+        assert abs(att.roll_deg) < 1.0 and abs(att.pitch_deg) < 1.0
+        pos = await drone.first(drone.telemetry.subscribe_position())
+        assert pos.latitude_deg == pytest.approx(HOME[0], abs=1e-6)
+        assert pos.absolute_altitude_m == pytest.approx(HOME[2], abs=0.5)
+        h = await drone.first(drone.telemetry.subscribe_health())
+        assert h.is_armable and h.is_home_position_ok and h.is_global_position_ok
+
+    drone.run(check())
+
+
+def test_param_get_set_round_trip(drone):
+    async def check():
+        await drone.param.set_param_float("MPC_LAND_SPEED", 0.9)
+        assert await drone.param.get_param_float("MPC_LAND_SPEED") == pytest.approx(0.9)
+        await drone.param.set_param_float("MPC_LAND_SPEED", 0.7)
+        assert await drone.param.get_param_int("SMC_MODE") == 1
+
+    drone.run(check())
+
+
+def test_takeoff_goto_offboard_return_and_land(drone):
+    async def fly():
+        await drone.action.set_takeoff_altitude(5.0)
+        await drone.action.arm()
+        await drone.action.takeoff()
+        d = await drone.settle_at((0.0, 0.0, -5.0), 0.3)
+        assert d <= 0.3
+        await drone.first(drone.telemetry.subscribe_landed_state(), lambda s: s == LandedState.IN_AIR)
+
+        # goto_location 10 m North, at 7 m (AMSL altitude)
+        lat, lon, _ = ned_to_geodetic((10.0, 0.0, 0.0), *HOME)
+        await drone.action.goto_location(lat, lon, HOME[2] + 7.0, 0.0)
+        assert await drone.settle_at((10.0, 0.0, -7.0), 0.5) <= 0.5
+
+        # offboard position setpoint (PX4's mavsdk_tests acceptance: 0.3 m)
+        await drone.offboard.set_position_ned(PositionNedYaw(5.0, 5.0, -6.0, 0.0))
+        await drone.offboard.start()
+        assert await drone.first(drone.telemetry.subscribe_flight_mode()) == FlightMode.OFFBOARD
+        for _ in range(200):
+            await drone.offboard.set_position_ned(PositionNedYaw(5.0, 5.0, -6.0, 0.0))
+            p = await drone.ned()
+            if math.dist(p, (5.0, 5.0, -6.0)) < 0.3:
+                break
+            await asyncio.sleep(0.05)  # the 20 Hz setpoint stream a MAVSDK app sends (wall clock by design)
+        assert math.dist(await drone.ned(), (5.0, 5.0, -6.0)) < 0.3
+        await drone.offboard.stop()
+
+        # return to launch, land and auto-disarm
+        await drone.action.set_return_to_launch_altitude(8.0)
+        await drone.action.return_to_launch()
+        await drone.first(drone.telemetry.subscribe_armed(), lambda a: not a)
+        p = await drone.ned()
+        assert math.hypot(p[0], p[1]) < 1.0 and abs(p[2]) < 0.1
+
+    drone.run(fly(), 180.0)
