@@ -14,7 +14,6 @@ from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync  # noqa: E402
 from mavsdk.asyncio.plugins.offboard import OffboardAsync  # noqa: E402
 from mavsdk.asyncio.plugins.param import ParamAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync  # noqa: E402
-from mavsdk.plugins.mission_raw import MissionItem  # noqa: E402
 from mavsdk.plugins.offboard import PositionNedYaw  # noqa: E402
 from mavsdk.plugins.telemetry import FlightMode, LandedState  # noqa: E402
 
