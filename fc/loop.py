@@ -81,6 +81,25 @@ class FcLoop:
                 if self.sim.try_connect(timeout_s=0.2):
                     self.stats.sim_connects += 1
                     self._set_link(True, "Simulator connected")
+            if self.sim.connected and not self.lockstep:
+                # real time: one select over every socket, so a ground-station message is answered at once
+                try:
+                    ready, _, _ = select.select([*gcs_fds, self.sim.fileno()], [], [], 0.05)
+                except InterruptedError:
+                    continue
+                if self.sim.fileno() in ready:
+                    self._serve_sim(0.0)
+                if self.sim.connected and self._last_sensor_wall is not None:
+                    if time.monotonic() - self._last_sensor_wall > SIM_TIMEOUT_S:
+                        self._set_link(False, "Simulator link lost (timeout)")
+                        self._last_sensor_wall = None
+                if len(ready) > (self.sim.fileno() in ready):
+                    self.gcs.poll()
+                now = time.monotonic()
+                if now - last_gcs >= GCS_PERIOD_S:
+                    last_gcs = now
+                    self.gcs.tick(self.est.state() if self._link_was_up else None)
+                continue
             if self.sim.connected:
                 self._serve_sim(GCS_PERIOD_S)
                 if not self.lockstep and self._last_sensor_wall is not None:

@@ -125,6 +125,21 @@ def realtime_jitter_ms_p99(wall_s: float = 5.0) -> float:
         return float(json.loads(stats.read_text())["period_error_ms_p99"])
 
 
+def command_ack_ms(n: int = 200) -> tuple[float, float]:
+    """COMMAND_LONG -> COMMAND_ACK round trip [ms] p50 / p99 against the fc in real time (sim --speed 1)."""
+    from sim.harness import running_stack
+
+    samples = []
+    with tempfile.TemporaryDirectory() as tmp, running_stack(Path(tmp), lockstep=False, speed=1.0) as (_st, gcs):
+        gcs.wait_armable()
+        for _ in range(n):
+            gcs.drain()
+            t0 = time.perf_counter()
+            gcs.command(511, 30, 100000)  # SET_MESSAGE_INTERVAL: a harmless command
+            samples.append((time.perf_counter() - t0) * 1e3)
+    return float(np.percentile(samples, 50)), float(np.percentile(samples, 99))
+
+
 def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
     """All figures this build can measure, keys as interfaces.md 7."""
     n = 4_000 if quick else 20_000
@@ -133,8 +148,10 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if sitl:
         lock = sitl_lockstep_steps_per_s(2.0 if quick else 5.0)
+        a50, a99 = command_ack_ms(50 if quick else 200)
         out = {"sitl_lockstep_steps_per_s": lock, "sitl_rtf_500hz": lock / 500.0,
-               "realtime_jitter_ms_p99": realtime_jitter_ms_p99(2.0 if quick else 5.0)}
+               "realtime_jitter_ms_p99": realtime_jitter_ms_p99(2.0 if quick else 5.0),
+               "command_ack_ms_p50": a50, "command_ack_ms_p99": a99}
     return out | {
         "inprocess_steps_per_s": inprocess_steps_per_s(n),
         "inprocess_cascade_steps_per_s": inprocess_cascade_steps_per_s(n),
