@@ -105,7 +105,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"python -m fc: error: cannot bind the MAVLink ports ({exc.strerror})", file=sys.stderr)
         return 2
-    fc = FlightController(cfg)
+    fc = FlightController(cfg, home)
     loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),
                   GcsServer(fc, [gcs_link, api_link], home, sysid), lockstep=not args.realtime,
                   record_intervals=args.stats_out is not None)

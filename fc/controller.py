@@ -18,7 +18,10 @@ from typing import NamedTuple
 from fc.apf import ApfPlanner, ReferenceGenerator
 from fc.cascade import Cascade
 from fc.config import FcConfig
-from fc.geometry import euler_from_quat
+from fc.estimator import HomeOrigin
+from fc.geometry import euler_from_quat, geodetic_to_ned
+from fc.mission import NavAction
+from fc.mission_protocol import MissionStore
 from fc.modes import (
     Arm,
     Command,
@@ -74,8 +77,11 @@ class FcStatus:
 class FlightController:
     """One vehicle's flight logic around the Cascade."""
 
-    def __init__(self, cfg: FcConfig):
+    def __init__(self, cfg: FcConfig, origin: HomeOrigin | None = None):
         self.cfg = cfg
+        self.origin = origin or HomeOrigin()
+        self.mission = MissionStore()
+        self.mission_reached: deque[int] = deque(maxlen=256)
         self.cascade = Cascade(cfg)
         self.apf = ApfPlanner(cfg.apf)
         self.refgen = ReferenceGenerator(cfg.refgen)
@@ -228,8 +234,8 @@ class FlightController:
 
     def _cmd_setmode(self, cmd: SetMode) -> CommandResult:
         mode = cmd.mode
-        if mode is Mode.MISSION:
-            self._event(SEV_WARNING, f"{mode.px4_name} not available")
+        if mode is Mode.MISSION and (self.mission.count() == 0 or self.home_ned_m is None):
+            self._event(SEV_WARNING, "Mission denied: no mission" if self.home_ned_m else "Mission denied: no home")
             return CommandResult.DENIED
         if mode is Mode.OFFBOARD and not self._offboard_fresh():
             self._event(SEV_WARNING, "Offboard denied: no setpoint stream")
@@ -258,6 +264,7 @@ class FlightController:
         if mode is self.mode and mode is not Mode.HOLD:
             return
         self.mode = mode
+        self.mission.mission_mode_active = mode is Mode.MISSION
         st = self._state
         self._hold = st.p_ned_m if st is not None else None
         self._rtl_phase = 0
@@ -290,6 +297,10 @@ class FlightController:
             self._set_mode(Mode.HOLD)
             self._event(SEV_CRITICAL, "Offboard setpoints lost: Hold")
             mode = Mode.HOLD
+        if mode is Mode.MISSION:
+            goal = self._mission_goal(st)
+            if goal is not None:
+                return goal
         if mode is Mode.TAKEOFF:
             tgt = self._takeoff_target
             if tgt is None:
@@ -370,6 +381,39 @@ class FlightController:
         # velocity: pure feed-forward toward a point ahead (so the goal weight of the APF stays 1)
         ahead = self.cfg.apf.rho_0_m
         return Goal((p[0] + ahead * v[0], p[1] + ahead * v[1], p[2] + ahead * v[2]), v, 0.0)
+
+    def geo_to_ned(self, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> Vec3:
+        o = self.origin
+        return geodetic_to_ned(lat_deg, lon_deg, alt_amsl_m, o.lat_deg, o.lon_deg, o.alt_m)
+
+    def home_alt_amsl_m(self) -> float | None:
+        home = self.home_ned_m
+        return None if home is None else self.origin.alt_m - home[2]
+
+    def _mission_goal(self, st: VehicleState) -> Goal | None:
+        """AUTO.MISSION: the runner's current item as a goal (land and RTL use the modes' own logic)."""
+        home_alt = self.home_alt_amsl_m()
+        if home_alt is None:
+            return None
+        runner = self.mission.runner
+        if runner is None:
+            runner = self.mission.start_runner(home_alt, self.geo_to_ned, self.cfg.nav.acceptance_radius_m,
+                                               alt_acceptance_m=self.cfg.nav.takeoff_tol_m * 5)
+        step = runner.update(st.t_s, st.p_ned_m, self.landed)
+        for seq in step.reached:
+            self.mission_reached.append(seq)
+            self._event(SEV_INFO, f"Mission item {seq} reached")
+        if step.yaw_rad is not None:
+            self._yaw_sp = step.yaw_rad
+        k = self.cfg.nav.k_goto_1_s
+        if step.action is NavAction.LAND and step.p_ned_m is not None:
+            p = step.p_ned_m
+            return Goal((p[0], p[1], p[2]), (0.0, 0.0, self.cfg.nav.land_speed_m_s), k)
+        if step.action is NavAction.RTL:
+            return self._rtl_goal(st.p_ned_m)
+        if step.p_ned_m is not None and step.action is not NavAction.IDLE:
+            return Goal(step.p_ned_m, ZERO3, k)
+        return Goal(self._hold or st.p_ned_m, ZERO3, k)
 
     def _land_goal(self, xy: tuple[float, float], p: Vec3) -> Goal:
         ground = self.home_ned_m[2] if self.home_ned_m is not None else 0.0

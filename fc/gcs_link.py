@@ -33,6 +33,16 @@ from fc.mav_commands import (
     SET_MESSAGE_INTERVAL,
     translate,
 )
+from fc.mission import MissionItem, MissionResult
+from fc.mission_protocol import (
+    MissionProtocol,
+    OutAck,
+    OutCount,
+    OutCurrent,
+    OutItem,
+    OutItemReached,
+    OutRequestInt,
+)
 from fc.modes import CommandResult, LandedState, Mode
 from fc.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
 from fc.types import Obstacle, OffboardSetpoint, VehicleState
@@ -154,6 +164,7 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "ALTITUDE": (1.0, 10.0),
     "VFR_HUD": (4.0, 10.0),
     "BATTERY_STATUS": (0.5, 0.5),
+    "MISSION_CURRENT": (1.0, 1.0),
 }
 # Messages REQUEST_MESSAGE can produce besides the streams.
 ON_REQUEST = ("AUTOPILOT_VERSION", "PROTOCOL_VERSION")
@@ -170,7 +181,7 @@ FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 129, 1, 10
 STATE_FREE_EXTRA = ("BATTERY_STATUS",)
 
 
-STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS"})
+STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS", "MISSION_CURRENT"})
 
 
 @dataclass
@@ -201,7 +212,11 @@ class GcsServer:
         self.rejected: dict[str, int] = {}
         self._handlers = {t: getattr(self, f"_on_{t.lower()}") for t in (
             "COMMAND_LONG", "COMMAND_INT", "SET_POSITION_TARGET_LOCAL_NED", "FOLLOW_TARGET",
-            "FILE_TRANSFER_PROTOCOL", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET")}
+            "FILE_TRANSFER_PROTOCOL", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET", "MISSION_COUNT",
+            "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_REQUEST_LIST",
+            "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT")}
+        self.missions = MissionProtocol(fc.mission)
+        self._mission_current: tuple[int, int, int] | None = None
         self.params = ParamStore(fc.cfg)
         self._link_commands = {
             REQUEST_MESSAGE: self._cmd_request_message,
@@ -243,6 +258,71 @@ class GcsServer:
         self.rejected[key] = self.rejected.get(key, 0) + 1
         if self.rejected[key] == 1:
             self.fc.events.append((4, f"Rejected {key}"[:50]))
+
+    # ------------------------------------------------------------------ missions
+    def _mission_for_us(self, msg: Any) -> bool:
+        """PX4's filter: our system, and our component, 0, or 190 (MAV_COMP_ID_MISSIONPLANNER)."""
+        return msg.target_system == self.sysid and msg.target_component in (0, self.compid, 190)
+
+    def _mission_out(self, ls: LinkState, outs: list[Any]) -> None:
+        for o in outs:
+            m = _mission_message(o)
+            if m is None:
+                self.fc.events.append((o.severity, o.text[:50]))
+            elif isinstance(o, OutCurrent):
+                for other in self.links:
+                    other.link.send(m)
+            else:
+                ls.link.send(m)
+
+    @staticmethod
+    def _sender(msg: Any) -> tuple[int, int]:
+        return msg.get_srcSystem(), msg.get_srcComponent()
+
+    def _on_mission_count(self, ls: LinkState, msg: Any) -> None:
+        if self._mission_for_us(msg):
+            self._mission_out(ls, self.missions.on_count(self._sender(msg), msg.count, msg.mission_type,
+                                                         time.monotonic()))
+
+    def _on_mission_item_int(self, ls: LinkState, msg: Any) -> None:
+        if self._mission_for_us(msg):
+            self._mission_out(ls, self.missions.on_item(self._sender(msg), MissionItem.from_fields(msg),
+                                                        time.monotonic()))
+
+    def _on_mission_item(self, ls: LinkState, msg: Any) -> None:
+        """Legacy float MISSION_ITEM: refused (PX4 asks for the INT form)."""
+        if self._mission_for_us(msg):
+            ls.link.send(M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                       int(MissionResult.UNSUPPORTED), msg.mission_type))
+
+    def _on_mission_request_int(self, ls: LinkState, msg: Any) -> None:
+        if self._mission_for_us(msg):
+            self._mission_out(ls, self.missions.on_request(self._sender(msg), msg.seq, msg.mission_type,
+                                                           time.monotonic()))
+
+    _on_mission_request = _on_mission_request_int  # legacy request: answered with MISSION_ITEM_INT too
+
+    def _on_mission_request_list(self, ls: LinkState, msg: Any) -> None:
+        if self._mission_for_us(msg):
+            self._mission_out(ls, self.missions.on_request_list(self._sender(msg), msg.mission_type,
+                                                                time.monotonic()))
+
+    def _on_mission_ack(self, ls: LinkState, msg: Any) -> None:
+        if self._mission_for_us(msg):
+            self._mission_out(ls, self.missions.on_ack(self._sender(msg), msg.type, msg.mission_type,
+                                                       time.monotonic()))
+
+    def _on_mission_clear_all(self, ls: LinkState, msg: Any) -> None:
+        if self._mission_for_us(msg):
+            self._mission_out(ls, self.missions.on_clear_all(self._sender(msg), msg.mission_type,
+                                                             time.monotonic()))
+
+    def _on_mission_set_current(self, ls: LinkState, msg: Any) -> None:
+        if self._mission_for_us(msg):
+            self._mission_out(ls, self.missions.on_set_current(self._sender(msg), msg.seq, time.monotonic()))
+
+    def _msg_mission_current(self) -> Any:
+        return _mission_message(self.missions.current_message())
 
     # ------------------------------------------------------------------ parameters
     def _param_value(self, name: str) -> Any:
@@ -405,6 +485,19 @@ class GcsServer:
             hb = self._msg_heartbeat()
             for ls in self.links:
                 ls.link.send(hb)
+        if self.missions.uploading is not None:
+            self._mission_out(self.links[0], self.missions.tick(now))
+        while self.fc.mission_reached:
+            reached = M.MAVLink_mission_item_reached_message(self.fc.mission_reached.popleft())
+            for ls in self.links:
+                ls.link.send(reached)
+        cur = self.missions.current_message()
+        key = (cur.seq, cur.total, int(cur.mission_state))
+        if key != self._mission_current:
+            self._mission_current = key
+            m = _mission_message(cur)
+            for ls in self.links:
+                ls.link.send(m)
         while self.fc.events:
             sev, text = self.fc.events.popleft()
             st = M.MAVLink_statustext_message(sev, text[:50].encode())
@@ -559,6 +652,23 @@ class GcsServer:
         cells = [mv] * b.cells + [65535] * (10 - b.cells)
         return M.MAVLink_battery_status_message(0, 1, 3, 2500, cells, int(b.current_a * 100), int(b.consumed_mah),
                                                 -1, round(100 * b.remaining))
+
+
+def _mission_message(o: Any) -> Any | None:
+    """The pymavlink message of a mission-protocol output (None for a STATUSTEXT, which goes to events)."""
+    if isinstance(o, OutRequestInt):
+        return M.MAVLink_mission_request_int_message(o.target_system, o.target_component, o.seq, o.mission_type)
+    if isinstance(o, OutCount):
+        return M.MAVLink_mission_count_message(o.target_system, o.target_component, o.count, o.mission_type)
+    if isinstance(o, OutItem):
+        return M.MAVLink_mission_item_int_message(o.target_system, o.target_component, **o.item.to_fields())
+    if isinstance(o, OutAck):
+        return M.MAVLink_mission_ack_message(o.target_system, o.target_component, int(o.type), o.mission_type)
+    if isinstance(o, OutCurrent):
+        return M.MAVLink_mission_current_message(o.seq, o.total, int(o.mission_state), o.mission_mode)
+    if isinstance(o, OutItemReached):
+        return M.MAVLink_mission_item_reached_message(o.seq)
+    return None
 
 
 def _msg_name(msgid: float) -> str | None:

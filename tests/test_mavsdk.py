@@ -14,6 +14,7 @@ from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync  # noqa: E402
 from mavsdk.asyncio.plugins.offboard import OffboardAsync  # noqa: E402
 from mavsdk.asyncio.plugins.param import ParamAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync  # noqa: E402
+from mavsdk.plugins.mission_raw import MissionItem  # noqa: E402
 from mavsdk.plugins.offboard import PositionNedYaw  # noqa: E402
 from mavsdk.plugins.telemetry import FlightMode, LandedState  # noqa: E402
 
@@ -155,5 +156,32 @@ def test_takeoff_goto_offboard_return_and_land(drone):
         await drone.first(drone.telemetry.subscribe_armed(), lambda a: not a)
         p = await drone.ned()
         assert math.hypot(p[0], p[1]) < 1.0 and abs(p[2]) < 0.1
+
+    drone.run(fly(), 180.0)
+
+
+def test_mission_raw_upload_and_run_to_completion(drone):
+    def wp(seq, n, e, alt):
+        lat, lon, _ = ned_to_geodetic((n, e, 0.0), *HOME)
+        return MissionItem(seq, 6, 16, 1 if seq == 0 else 0, 1, 0.0, 1.0, 0.0, math.nan,
+                           int(round(lat * 1e7)), int(round(lon * 1e7)), alt, 0)
+
+    plan = [wp(0, 0.0, 0.0, 5.0), wp(1, 8.0, 0.0, 5.0), wp(2, 8.0, 8.0, 6.0), wp(3, 0.0, 8.0, 5.0)]
+
+    async def fly():
+        await drone.first(drone.telemetry.subscribe_health(), lambda h: h.is_armable)
+        await drone.mission.upload_mission(plan)
+        down = await drone.mission.download_mission()
+        assert [(i.seq, i.command, i.x, i.y) for i in down] == [(i.seq, i.command, i.x, i.y) for i in plan]
+        await drone.action.arm()
+        await drone.mission.start_mission()
+        assert await drone.first(drone.telemetry.subscribe_flight_mode(),
+                                 lambda m: m == FlightMode.MISSION) == FlightMode.MISSION
+        prog = await drone.first(drone.mission.subscribe_mission_progress(), lambda p: p.current == p.total)
+        assert prog.total == 4
+        p = await drone.ned()
+        assert math.dist(p, (0.0, 8.0, -5.0)) < 1.5
+        await drone.action.land()
+        await drone.first(drone.telemetry.subscribe_armed(), lambda a: not a)
 
     drone.run(fly(), 180.0)
