@@ -232,3 +232,30 @@ def test_switching_the_controller_in_flight_is_bumpless(bench):
         bench.pump(1)
         worst = max(worst, math.dist(bench.sim.state().p_ned_m, (0.0, 0.0, -2.5)))
     assert worst < 0.1
+
+
+def _command_int(bench, cmd, frame, x=0, y=0, z=0.0, params=(0.0, 0.0, 0.0, 0.0)):
+    return bench.request(lambda: bench.gcs.mav.command_int_send(1, 1, frame, cmd, 0, 0, *params, x, y, z),
+                         "COMMAND_ACK", lambda m: m.command == cmd)
+
+
+def test_command_validation_classes(bench):
+    # Given an armed vehicle in the air, holding
+    assert bench.command(ARM, 1).result == 0
+    assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
+    bench.pump(15 * 500)
+    mode, hold = bench.fc.mode, bench.fc._hold
+    # unknown command: UNSUPPORTED
+    assert bench.command(31000).result == 3
+    # DO_REPOSITION as COMMAND_LONG (PX4: COMMAND_INT only): UNSUPPORTED
+    assert bench.command(192, -1, 1, 0, NAN, 47.4, 8.5, 500).result == 3
+    # DO_REPOSITION in a local frame: UNSUPPORTED; with NaN altitude or lat out of range: DENIED
+    assert _command_int(bench, 192, 1, 473977420, 85455940, 500.0).result == 3
+    assert _command_int(bench, 192, 0, 473977420, 85455940, NAN).result == 2
+    assert _command_int(bench, 192, 0, 2_000_000_000, 85455940, 500.0).result == 2
+    # takeoff in the air and an absurd takeoff altitude: DENIED
+    assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, 1e7).result == 2
+    # disarm in the air without the magic number: DENIED
+    assert bench.command(ARM, 0).result == 2
+    # Then nothing changed
+    assert bench.fc.armed and bench.fc.mode is mode and bench.fc._hold == hold

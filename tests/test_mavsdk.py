@@ -164,7 +164,7 @@ def test_mission_raw_upload_and_run_to_completion(drone):
     def wp(seq, n, e, alt):
         lat, lon, _ = ned_to_geodetic((n, e, 0.0), *HOME)
         return MissionItem(seq, 6, 16, 1 if seq == 0 else 0, 1, 0.0, 1.0, 0.0, math.nan,
-                           int(round(lat * 1e7)), int(round(lon * 1e7)), alt, 0)
+                           round(lat * 1e7), round(lon * 1e7), alt, 0)
 
     plan = [wp(0, 0.0, 0.0, 5.0), wp(1, 8.0, 0.0, 5.0), wp(2, 8.0, 8.0, 6.0), wp(3, 0.0, 8.0, 5.0)]
 
