@@ -259,3 +259,50 @@ def test_command_validation_classes(bench):
     assert bench.command(ARM, 0).result == 2
     # Then nothing changed
     assert bench.fc.armed and bench.fc.mode is mode and bench.fc._hold == hold
+
+
+def test_follow_target_message_is_tracked(bench):
+    from fc.geometry import ned_to_geodetic
+
+    assert bench.command(ARM, 1).result == 0
+    assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
+    bench.pump(15 * 500)
+    assert bench.command(SET_MODE, 1, 4, 8).result == 0  # AUTO.FOLLOW_TARGET
+    lat, lon, alt = ned_to_geodetic((6.0, -3.0, -4.0), 47.397742, 8.545594, 488.0)
+    for _ in range(300):  # 10 Hz for 30 s of sim time
+        bench.gcs.mav.follow_target_send(0, 1, round(lat * 1e7), round(lon * 1e7), alt, [0, 0, 0], [0, 0, 0],
+                                         [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], 0)
+        bench.pump(50)
+    assert bench.fc.mode is Mode.FOLLOW_TARGET
+    assert math.dist(bench.sim.state().p_ned_m, (6.0, -3.0, -4.0)) < 0.3
+
+
+def test_tlog_is_readable_by_pymavlink_and_flushed(tmp_path):
+    # Given a link that logs, when messages go both ways, then the file parses with pymavlink record by
+    # record, without closing it (flushed per record: a killed process leaves a readable log)
+    from pymavlink import mavutil
+
+    from fc.gcs_link import TlogWriter
+
+    tlog = TlogWriter(tmp_path / "x.tlog")
+    client_port = free_port(2)
+    link = MavUdpLink("gcs", ("127.0.0.1", free_port(2)), ("127.0.0.1", client_port), 1, tlog=tlog)
+    gcs = Gcs(client_port)
+    try:
+        for k in range(20):
+            link.send(link.mav.heartbeat_encode(2, 12, 1, k, 3, 3))
+        gcs.wait("HEARTBEAT", timeout_s=5)
+        gcs.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
+        import select
+
+        assert select.select([link.fileno()], [], [], 5.0)[0]
+        assert link.recv()
+        log = mavutil.mavlink_connection(str(tmp_path / "x.tlog"))
+        types = []
+        while (m := log.recv_match()) is not None:
+            types.append(m.get_type())
+        assert types.count("HEARTBEAT") == 20 and types.count("COMMAND_LONG") == 1
+    finally:
+        gcs.close()
+        link.close()
+        tlog.close()
