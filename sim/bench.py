@@ -140,6 +140,51 @@ def command_ack_ms(n: int = 200) -> tuple[float, float]:
     return float(np.percentile(samples, 50)), float(np.percentile(samples, 99))
 
 
+def mavsdk_healthy_s() -> tuple[float, float] | None:
+    """Seconds from starting sim + fc to MAVSDK "connected" and to "healthy" (None without mavsdk)."""
+    try:
+        from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+        from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    except ImportError:
+        return None
+    import asyncio
+
+    from sim.harness import Stack
+
+    async def connect(port: int, t0: float) -> tuple[float, float]:
+        m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        try:
+            await m.add_any_connection(f"udpin://127.0.0.1:{port}")
+            system = await m.first_autopilot(timeout_s=30.0)
+            t_conn = time.monotonic() - t0
+            async for h in TelemetryAsync(system).subscribe_health():
+                if h.is_armable and h.is_local_position_ok and h.is_global_position_ok and h.is_home_position_ok:
+                    return t_conn, time.monotonic() - t0
+            raise RuntimeError("health stream ended")
+        finally:
+            m.destroy()
+
+    import os
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)  # the native library logs to stdout: keep stdout for the one JSON object
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            stack = Stack(Path(tmp))
+            t0 = time.monotonic()
+            stack.start_sim()
+            stack.start_fc()
+            try:
+                return asyncio.run(asyncio.wait_for(connect(stack.ports.api_remote, t0), 60.0))
+            finally:
+                stack.stop()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
     """All figures this build can measure, keys as interfaces.md 7."""
     n = 4_000 if quick else 20_000
@@ -152,6 +197,9 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
         out = {"sitl_lockstep_steps_per_s": lock, "sitl_rtf_500hz": lock / 500.0,
                "realtime_jitter_ms_p99": realtime_jitter_ms_p99(2.0 if quick else 5.0),
                "command_ack_ms_p50": a50, "command_ack_ms_p99": a99}
+        healthy = mavsdk_healthy_s()
+        if healthy is not None:
+            out["mavsdk_connected_s"], out["mavsdk_healthy_s"] = healthy
     return out | {
         "inprocess_steps_per_s": inprocess_steps_per_s(n),
         "inprocess_cascade_steps_per_s": inprocess_cascade_steps_per_s(n),
