@@ -13,13 +13,12 @@ then clip. The result reports the wrench actually commanded and a `saturated` fl
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from fc.types import VehicleModel
 
 
-@dataclass(frozen=True, slots=True)
-class MixerOutput:
+class MixerOutput(NamedTuple):
     """Rotor speeds [rad/s], normalised commands u = O/O_max, the wrench kept, and whether it was reshaped."""
 
     omega_rad_s: tuple[float, float, float, float]
