@@ -111,6 +111,8 @@ class FlightController:
         self._last_u1 = self._hover_n
         self._offboard: OffboardSetpoint | None = None
         self._offboard_t: float | None = None
+        self.failsafe: str | None = None  # the failsafe in effect (heartbeat CRITICAL), None when clear
+        self._gcs_lost_at: float | None = None
         self._external_target: Obstacle | None = None
         self._external_target_t: float | None = None
         self.apf_escaping = False
@@ -148,7 +150,7 @@ class FlightController:
     # ------------------------------------------------------------------ status
     def status(self) -> FcStatus:
         return FcStatus(self.armed, self.mode, self.landed_state(), self.home_ned_m, self.prearm_ok(),
-                        False, self.apf_escaping, self.min_clearance_m)
+                        self.failsafe is not None, self.apf_escaping, self.min_clearance_m)
 
     def landed_state(self) -> LandedState:
         if self.landed:
@@ -177,7 +179,10 @@ class FlightController:
         handler = getattr(self, f"_cmd_{type(cmd).__name__.lower()}", None)
         if handler is None:
             return CommandResult.UNSUPPORTED
-        return handler(cmd)
+        result = handler(cmd)
+        if result is CommandResult.ACCEPTED and isinstance(cmd, SetMode | Land | ReturnToLaunch | Reposition):
+            self.failsafe = None  # the pilot took over
+        return result
 
     def _cmd_arm(self, _cmd: Arm) -> CommandResult:
         if self.armed:
@@ -294,9 +299,8 @@ class FlightController:
             goal = self._offboard_goal(st)
             if goal is not None:
                 return goal
-            self._set_mode(Mode.HOLD)
-            self._event(SEV_CRITICAL, "Offboard setpoints lost: Hold")
-            mode = Mode.HOLD
+            self._failsafe_action(self.cfg.failsafe.offboard_loss_action, "Offboard setpoints lost")
+            mode = self.mode
         if mode is Mode.MISSION:
             goal = self._mission_goal(st)
             if goal is not None:
@@ -353,6 +357,42 @@ class FlightController:
         """A target from MAVLink FOLLOW_TARGET, used by Follow-target when no world stream gives one."""
         self._external_target = target
         self._external_target_t = self._state.t_s if self._state is not None else None
+
+    # ------------------------------------------------------------------ failsafes
+    def _failsafe_action(self, action: str, reason: str) -> None:
+        """hold | land | rtl (RTL without home lands); flags the failsafe for the heartbeat."""
+        if action == "rtl" and self.home_ned_m is not None:
+            self._set_mode(Mode.RTL)
+        elif action in ("land", "rtl"):
+            self._set_mode(Mode.LAND)
+        else:
+            self._set_mode(Mode.HOLD)
+        self.failsafe = reason
+        self._event(SEV_CRITICAL, f"{reason}: {self.mode.px4_name}")
+
+    def gcs_link_lost(self) -> None:
+        """The ground station went silent (the link measures it on the wall clock): Hold now, then act."""
+        action = self.cfg.failsafe.gcs_loss_action
+        if action == "off" or not self.armed or self.landed or self._gcs_lost_at is not None:
+            return
+        st = self._state
+        self._gcs_lost_at = st.t_s if st is not None else 0.0
+        self._failsafe_action("hold", "GCS link lost")
+
+    def gcs_link_regained(self) -> None:
+        if self._gcs_lost_at is not None:
+            self._gcs_lost_at = None
+            self._event(SEV_INFO, "GCS link regained")
+            if self.failsafe == "GCS link lost":
+                self.failsafe = None
+
+    def _check_gcs_failsafe(self, t_s: float) -> None:
+        lost = self._gcs_lost_at
+        if lost is not None and self.failsafe == "GCS link lost" and self.mode is Mode.HOLD:
+            fs = self.cfg.failsafe
+            if t_s - lost >= fs.action_delay_s and fs.gcs_loss_action != "hold":
+                self._failsafe_action(fs.gcs_loss_action, "GCS link lost")
+                self._gcs_lost_at = -float("inf")  # acted: do not act again
 
     def _offboard_fresh(self) -> bool:
         st, t = self._state, self._offboard_t
@@ -474,6 +514,8 @@ class FlightController:
                 self.home_ned_m = state.p_ned_m
             return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
         self._detect(state)
+        if self._gcs_lost_at is not None:
+            self._check_gcs_failsafe(state.t_s)
         nav = self.cfg.nav
         goal = self._goal(state, world)
         climb = goal is not None and goal.p_ned_m[2] < state.p_ned_m[2] - 0.3

@@ -214,7 +214,9 @@ class GcsServer:
             "COMMAND_LONG", "COMMAND_INT", "SET_POSITION_TARGET_LOCAL_NED", "FOLLOW_TARGET",
             "FILE_TRANSFER_PROTOCOL", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET", "MISSION_COUNT",
             "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_REQUEST_LIST",
-            "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT")}
+            "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "HEARTBEAT")}
+        self._gcs_heartbeat_wall: float | None = None
+        self._gcs_lost = False
         self.missions = MissionProtocol(fc.mission)
         self._mission_current: tuple[int, int, int] | None = None
         self.params = ParamStore(fc.cfg)
@@ -258,6 +260,20 @@ class GcsServer:
         self.rejected[key] = self.rejected.get(key, 0) + 1
         if self.rejected[key] == 1:
             self.fc.events.append((4, f"Rejected {key}"[:50]))
+
+    def _on_heartbeat(self, ls: LinkState, msg: Any) -> None:
+        """A ground station's heartbeat keeps the GCS link alive (the failsafe runs on the wall clock)."""
+        if msg.type == M.MAV_TYPE_GCS and msg.get_srcSystem() != self.sysid:
+            self._gcs_heartbeat_wall = time.monotonic()
+            if self._gcs_lost:
+                self._gcs_lost = False
+                self.fc.gcs_link_regained()
+
+    def _check_gcs_link(self, now: float) -> None:
+        last = self._gcs_heartbeat_wall
+        if last is not None and not self._gcs_lost and now - last > self.fc.cfg.failsafe.gcs_loss_s:
+            self._gcs_lost = True
+            self.fc.gcs_link_lost()
 
     # ------------------------------------------------------------------ missions
     def _mission_for_us(self, msg: Any) -> bool:
@@ -485,6 +501,7 @@ class GcsServer:
             hb = self._msg_heartbeat()
             for ls in self.links:
                 ls.link.send(hb)
+        self._check_gcs_link(now)
         if self.missions.uploading is not None:
             self._mission_out(self.links[0], self.missions.tick(now))
         while self.fc.mission_reached:
@@ -540,7 +557,7 @@ class GcsServer:
         if fc.mode is not Mode.POSCTL:
             base |= MAV_MODE_FLAG_AUTO_ENABLED | MAV_MODE_FLAG_GUIDED_ENABLED
         status = M.MAV_STATE_ACTIVE if fc.armed else M.MAV_STATE_STANDBY
-        if not self.sim_link_ok and fc.armed:
+        if fc.armed and (not self.sim_link_ok or fc.failsafe is not None):
             status = M.MAV_STATE_CRITICAL
         return M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, fc.mode.custom_mode,
                                            status, 3)

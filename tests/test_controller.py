@@ -219,3 +219,46 @@ def test_px4_custom_modes():
     assert Mode.OFFBOARD.custom_mode == 393216
     assert Mode.from_custom_mode(Mode.RTL.custom_mode) is Mode.RTL
     assert Mode.from_px4(4, 0) is Mode.HOLD and Mode.from_px4(1, 0) is None
+
+
+def test_gcs_loss_holds_then_takes_the_configured_action():
+    rig = Rig(failsafe={"gcs_loss_action": "rtl", "action_delay_s": 2.0})
+    rig.fc.command(Arm())
+    rig.fc.command(Takeoff(5.0))
+    rig.fly(30, until=lambda: rig.fc.mode is Mode.HOLD)
+    rig.fc.command(Reposition((10.0, 0.0, -5.0)))
+    rig.fly(5)
+    rig.fc.gcs_link_lost()
+    assert rig.fc.mode is Mode.HOLD and rig.fc.failsafe == "GCS link lost"
+    rig.fly(1.5)
+    assert rig.fc.mode is Mode.HOLD  # COM_FAIL_ACT_T: hold first
+    rig.fly(1.0)
+    assert rig.fc.mode is Mode.RTL
+    rig.fc.gcs_link_regained()
+    assert rig.fc.failsafe is None and rig.fc.mode is Mode.RTL
+
+
+def test_gcs_loss_on_the_ground_or_when_off_does_nothing():
+    rig = Rig(failsafe={"gcs_loss_action": "off"})
+    rig.fc.command(Arm())
+    rig.fc.command(Takeoff(5.0))
+    rig.fly(30, until=lambda: rig.fc.mode is Mode.HOLD)
+    rig.fc.gcs_link_lost()
+    assert rig.fc.failsafe is None
+    ground = Rig()
+    ground.fc.command(Arm())
+    ground.fc.gcs_link_lost()
+    assert ground.fc.failsafe is None and ground.fc.mode is Mode.HOLD
+
+
+def test_offboard_loss_action_is_configurable():
+    from fc.types import OffboardSetpoint
+
+    rig = Rig(failsafe={"offboard_loss_action": "land"})
+    rig.fc.command(Arm())
+    rig.fc.command(Takeoff(5.0))
+    rig.fly(30, until=lambda: rig.fc.mode is Mode.HOLD)
+    rig.fc.set_offboard_setpoint(OffboardSetpoint(p_ned_m=(0.0, 0.0, -5.0)))
+    assert rig.fc.command(SetMode(Mode.OFFBOARD)) is CommandResult.ACCEPTED
+    rig.fly(1.5)
+    assert rig.fc.mode is Mode.LAND and rig.fc.failsafe == "Offboard setpoints lost"

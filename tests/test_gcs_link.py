@@ -306,3 +306,25 @@ def test_tlog_is_readable_by_pymavlink_and_flushed(tmp_path):
         gcs.close()
         link.close()
         tlog.close()
+
+
+def test_gcs_heartbeat_loss_is_detected_on_the_wall_clock(bench):
+    # Given a ground station that sent heartbeats and an armed vehicle in the air
+    import time as _time
+
+    assert bench.command(ARM, 1).result == 0
+    assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
+    bench.pump(15 * 500)
+    bench.gcs.mav.heartbeat_send(6, 8, 0, 0, 4)  # MAV_TYPE_GCS
+    bench.pump(2)
+    seen = bench.server._gcs_heartbeat_wall
+    assert seen is not None
+    # When the link checks the clock past COM_DL_LOSS_T, then Hold with the failsafe flagged (CRITICAL)
+    bench.server._check_gcs_link(seen + bench.fc.cfg.failsafe.gcs_loss_s + 0.1)
+    assert bench.fc.failsafe == "GCS link lost" and bench.fc.mode is Mode.HOLD
+    assert bench.server._msg_heartbeat().system_status == 5  # MAV_STATE_CRITICAL
+    # and a new heartbeat clears it
+    bench.gcs.mav.heartbeat_send(6, 8, 0, 0, 4)
+    bench.pump(2)
+    assert bench.fc.failsafe is None
+    assert _time.monotonic() >= seen
