@@ -35,4 +35,5 @@ def test_qgc_connect_sequence_finishes_quickly(tmp_path):
             assert count.count == 0
             mav.mission_ack_send(1, 1, 0, mission_type)
         elapsed = time.monotonic() - t0
+        print(f"QGC connect sequence: {elapsed:.3f} s")
         assert elapsed < PARAM_REQUEST_LIST_DONE_S, f"connect sequence took {elapsed:.2f} s"
