@@ -452,27 +452,20 @@ class ApfPlanner:
         rho_0, r_uav = c.rho_0_m, c.r_uav_m
         dynamic = self._dynamic
         minimum = np.minimum.reduce
+        rows = 6 if dynamic else 3
+        sq = data[:rows] - np.array(((px,), (py,), (pz,), (vx,), (vy,), (vz,))[:rows])
+        sq *= sq
+        d = sq[0] + sq[1]
+        d += sq[2]
+        np.sqrt(d, out=d)
+        rho = d - (data[6] + r_uav)
+        min_rho = float(minimum(rho))
         if dynamic:
-            sq = data[:6] - np.array(((px,), (py,), (pz,), (vx,), (vy,), (vz,)))
-            sq *= sq
-            d = sq[0] + sq[1]
-            d += sq[2]
-            np.sqrt(d, out=d)
-            rho = d - (data[6] + r_uav)
-            min_rho = float(minimum(rho))
             dvn = sq[3] + sq[4]
             dvn += sq[5]
             np.sqrt(dvn, out=dvn)
             # the bound of `_field_float` (without its cheap receding test)
             rho -= dvn * np.maximum(dvn * self._inv_2a, c.t_h_s)
-        else:
-            sq = data[:3] - np.array(((px,), (py,), (pz,)))
-            sq *= sq
-            d = sq[0] + sq[1]
-            d += sq[2]
-            np.sqrt(d, out=d)
-            rho = d - (data[6] + r_uav)
-            min_rho = float(minimum(rho))
         # every obstacle within rho_0 is a candidate (the bound is >= 0), so n_active is counted on them
         idx = np.flatnonzero(rho < self._reach)
         k = idx.size

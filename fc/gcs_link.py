@@ -26,7 +26,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from fc.battery import Battery
 from fc.controller import FlightController
 from fc.estimator import HomeOrigin
-from fc.geometry import euler_from_quat, geodetic_to_ned, ned_to_geodetic
+from fc.geometry import euler_from_quat, ned_to_geodetic
 from fc.mav_commands import (
     REQUEST_AUTOPILOT_CAPABILITIES,
     REQUEST_MESSAGE,
@@ -198,6 +198,8 @@ class GcsServer:
     def __init__(self, fc: FlightController, links: list[MavUdpLink], home: HomeOrigin, sysid: int,
                  compid: int = 1, hil: bool = True):
         self.fc = fc
+        if home != fc.origin:
+            raise ValueError("the link and the controller must share one home origin")
         self.home = home
         self.sysid = sysid
         self.compid = compid
@@ -397,7 +399,7 @@ class GcsServer:
         if not all(math.isfinite(v) for v in vals) or not (-90e7 <= msg.lat <= 90e7 and -180e7 <= msg.lon <= 180e7):
             self._reject("FOLLOW_TARGET", "bad position")
             return
-        p = self._geo_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt)
+        p = self.fc.geo_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt)
         v = tuple(float(x) for x in msg.vel) if msg.est_capabilities & 2 else (0.0, 0.0, 0.0)
         self.fc.set_external_target(Obstacle("follow_target", p, v, 0.0))  # type: ignore[arg-type]
 
@@ -435,13 +437,13 @@ class GcsServer:
             if after is not None:
                 ls.link.send(after)
             return
+        where = {"geo_to_ned": self.fc.geo_to_ned, "home_alt_amsl_m": self.fc.home_alt_amsl_m()}
         if is_int:
             params = (msg.param1, msg.param2, msg.param3, msg.param4, float("nan"), float("nan"), msg.z)
-            res = translate(msg.command, params, is_int=True, frame=msg.frame, x=msg.x, y=msg.y,
-                            geo_to_ned=self._geo_to_ned, home_alt_amsl_m=self._home_alt_amsl())
+            res = translate(msg.command, params, is_int=True, frame=msg.frame, x=msg.x, y=msg.y, **where)
         else:
             params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
-            res = translate(msg.command, params, geo_to_ned=self._geo_to_ned, home_alt_amsl_m=self._home_alt_amsl())
+            res = translate(msg.command, params, **where)
         result = res if isinstance(res, CommandResult) else self.fc.command(res)
         ls.link.send(M.MAVLink_command_ack_message(msg.command, int(result), 0, 0, msg.get_srcSystem(),
                                                    msg.get_srcComponent()))
@@ -484,13 +486,6 @@ class GcsServer:
             return CommandResult.DENIED, None
         return CommandResult.ACCEPTED, None
 
-    def _geo_to_ned(self, lat: float, lon: float, alt: float) -> tuple[float, float, float]:
-        h = self.home
-        return geodetic_to_ned(lat, lon, alt, h.lat_deg, h.lon_deg, h.alt_m)
-
-    def _home_alt_amsl(self) -> float | None:
-        home = self.fc.home_ned_m
-        return None if home is None else self.home.alt_m - home[2]
 
     # ------------------------------------------------------------------ output
     def tick(self, state: VehicleState | None) -> None:
