@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import errno
 import logging
+import os
 import socket
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink2
 
 from fc.hil_codec import Frame, HilStreamParser, encode_hil_actuator_controls
 
@@ -51,6 +55,11 @@ class SimClient:
         except OSError:
             return False
         s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        try:  # PX4 sends one HEARTBEAT at start: some plants (Gazebo, jMAVSim) wait for it before streaming
+            s.sendall(self._heartbeat())
+        except OSError:
+            s.close()
+            return False
         s.setblocking(False)
         self._timeout = 0.0
         self.sock = s
@@ -58,6 +67,11 @@ class SimClient:
         self.connects += 1
         log.info("connected to the sim at %s:%d", self.host, self.port)
         return True
+
+    def _heartbeat(self) -> bytes:
+        """One MAVLink 2 HEARTBEAT as PX4's simulator_mavlink sends it (quadrotor, PX4 autopilot)."""
+        mav = mavlink2.MAVLink(None, self.sysid, self.compid)
+        return mavlink2.MAVLink_heartbeat_message(2, 12, 0, 0, 0, 3).pack(mav)
 
     def close(self) -> None:
         if self.sock is not None:
