@@ -24,6 +24,8 @@ from fc.gcs_link import GcsServer, MavUdpLink, TlogWriter
 from fc.loop import FcLoop
 from fc.schema import ConfigError
 from fc.sim_link import SimClient
+from fc.types import WorldSnapshot
+from fc.world_link import DEFAULT_ENDPOINT, WorldLink, add_zenoh_arguments, config_from_args
 
 log = logging.getLogger("fc")
 
@@ -59,6 +61,9 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--home", type=float, nargs=3, metavar=("LAT", "LON", "ALT"),
                    help="NED origin (default PX4 SITL 47.397742 8.545594 488.0); must match the sim's")
     p.add_argument("--tlog", help="MAVLink .tlog of both links (default runs/fc-<i>.tlog)")
+    p.add_argument("--world", action="store_true",
+                   help="subscribe to the Zenoh world stream (target and obstacles) of vehicle i+1")
+    add_zenoh_arguments(p)
     p.add_argument("--stats-out", help="write the loop's counters and control-period jitter as JSON here at exit")
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
     return p
@@ -106,9 +111,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"python -m fc: error: cannot bind the MAVLink ports ({exc.strerror})", file=sys.stderr)
         return 2
     fc = FlightController(cfg, home)
+    world_link: WorldLink | None = None
+    session = None
+    if args.world:
+        import zenoh
+
+        try:
+            session = zenoh.open(config_from_args(args, default_connect=(DEFAULT_ENDPOINT,)))
+        except Exception as exc:
+            print(f"python -m fc: error: cannot open the Zenoh session ({exc})", file=sys.stderr)
+            return 2
+        world_link = WorldLink(session, vehicle=sysid)
+
+    def world(t_s: float) -> WorldSnapshot | None:
+        assert world_link is not None
+        world_link.drain(t_s)
+        return world_link.snapshot(t_s)
+
     loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),
                   GcsServer(fc, [gcs_link, api_link], home, sysid), lockstep=not args.realtime,
-                  record_intervals=args.stats_out is not None)
+                  world=world if world_link is not None else None, record_intervals=args.stats_out is not None)
 
     def _stop(_sig: int, _frame: FrameType | None) -> None:
         loop.stop()
@@ -125,6 +147,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         gcs_link.close()
         api_link.close()
         tlog.close()
+        if world_link is not None:
+            world_link.close()
+        if session is not None:
+            session.close()
         if args.stats_out:
             write_stats(args.stats_out, loop)
         log.info("fc %d stopped after %d steps", i, loop.stats.steps)
