@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
 from typing import NamedTuple
 
 from fc.apf import ApfPlanner, ReferenceGenerator
@@ -60,20 +59,6 @@ class Goal(NamedTuple):
     k_p_1_s: float | None = None  # None: the APF's own k_p (follow-target)
 
 
-@dataclass(frozen=True, slots=True)
-class FcStatus:
-    """What a ground station sees of the controller (heartbeat, EXTENDED_SYS_STATE, SYS_STATUS)."""
-
-    armed: bool
-    mode: Mode
-    landed_state: LandedState
-    home_ned_m: Vec3 | None
-    prearm_ok: bool
-    failsafe: bool
-    apf_escaping: bool
-    min_clearance_m: float
-
-
 class FlightController:
     """One vehicle's flight logic around the Cascade."""
 
@@ -87,8 +72,7 @@ class FlightController:
         self.refgen = ReferenceGenerator(cfg.refgen)
         self._dt = cfg.control_dt_s
         self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
-        self._hover_n = cfg.model.mass_kg * G_M_S2
-        self.hover_thrust_n = self._hover_n
+        self.hover_thrust_n = cfg.model.mass_kg * G_M_S2
         self.events: deque[tuple[int, str]] = deque(maxlen=64)
         self.armed = False
         self.mode = Mode.HOLD
@@ -108,7 +92,7 @@ class FlightController:
         self._landed_since: float | None = None
         self._armed_at = 0.0
         self._resume_follow = False
-        self._last_u1 = self._hover_n
+        self._last_u1 = self.hover_thrust_n
         self._offboard: OffboardSetpoint | None = None
         self._offboard_t: float | None = None
         self.failsafe: str | None = None  # the failsafe in effect (heartbeat CRITICAL), None when clear
@@ -148,10 +132,6 @@ class FlightController:
         self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
 
     # ------------------------------------------------------------------ status
-    def status(self) -> FcStatus:
-        return FcStatus(self.armed, self.mode, self.landed_state(), self.home_ned_m, self.prearm_ok(),
-                        self.failsafe is not None, self.apf_escaping, self.min_clearance_m)
-
     def landed_state(self) -> LandedState:
         if self.landed:
             return LandedState.ON_GROUND
@@ -488,7 +468,7 @@ class FlightController:
                 self._event(SEV_INFO, "Takeoff detected")
             return
         v = st.v_ned_m_s
-        calm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < 0.2 and self._last_u1 < 0.8 * self._hover_n
+        calm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < 0.2 and self._last_u1 < 0.8 * self.hover_thrust_n
         if calm:
             self._land_timer += self._dt
             if self._land_timer >= nav.land_detect_s:

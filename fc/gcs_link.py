@@ -43,7 +43,7 @@ from fc.mission_protocol import (
     OutItemReached,
     OutRequestInt,
 )
-from fc.modes import CommandResult, LandedState, Mode
+from fc.modes import CommandResult, Mode
 from fc.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
 from fc.types import Obstacle, OffboardSetpoint, VehicleState
 
@@ -178,7 +178,6 @@ MASK_POS, MASK_VEL, MASK_ACC = 0x7, 0x38, 0x1C0
 MASK_FORCE, MASK_YAW, MASK_YAW_RATE = 0x200, 0x400, 0x800
 FRAME_LOCAL_NED, FRAME_BODY_NED = 1, 8
 FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 129, 1, 10
-STATE_FREE_EXTRA = ("BATTERY_STATUS",)
 
 
 STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS", "MISSION_CURRENT"})
@@ -739,5 +738,3 @@ def offboard_setpoint(msg: Any, yaw_rad: float) -> OffboardSetpoint | str:
 def _i16(x: float) -> int:
     return max(-32768, min(32767, round(x)))
 
-
-__all__ = ["DEFAULT_RATES", "GcsServer", "LandedState", "MavUdpLink", "TlogWriter"]
