@@ -529,7 +529,7 @@ class ApfPlanner:
         Returns the force and the number of candidates within rho_0.
         """
         c = self.cfg
-        rho_0, rho_min, eta, inv_rho0 = c.rho_0_m, c.rho_min_m, c.eta_m3_s, self._inv_rho0
+        rho_0 = c.rho_0_m
         dx, dy, dz = px - rows[0], py - rows[1], pz - rows[2]
         d = np.sqrt(dx * dx + dy * dy + dz * dz)
         rr = rows[6] + c.r_uav_m
@@ -548,18 +548,8 @@ class ApfPlanner:
             rho_e = np.where(v_ro > 0.0, rho - v_ro * v_ro * self._inv_2a, rho)
         else:
             rho_e = rho
-        rp = np.maximum(rho_e, rho_min)
-        act = rp < rho_0
-        m = np.where(act, eta * (1.0 / rp - inv_rho0) / (rp * rp), 0.0)
-        gx, gy, gz = nx, ny, nz
-        if self._dynamic:
-            un = ux * nx + uy * ny + uz * nz
-            sel = act & (un < 0.0)
-            if sel.any():
-                tx, ty, tz = self._tangents_vector(self._tangent, idx, ids, sel, nx, ny, nz, ux, uy, uz, un)
-                wt = np.where(sel, -un * c.k_t, 0.0)
-                gx, gy, gz = gx + wt * tx, gy + wt * ty, gz + wt * tz
-        fx, fy, fz = float((m * gx).sum()), float((m * gy).sum()), float((m * gz).sum())
+        fx, fy, fz = self._push_vector(rho_e, np.ones_like(rho_e, dtype=bool), nx, ny, nz, self._tangent, idx, ids,
+                                       ux, uy, uz, self._dynamic)
         if not self._dynamic:
             return fx, fy, fz, n_active
         moving = dv2 > _EPS_V2
@@ -575,17 +565,26 @@ class ApfPlanner:
         mx = np.where(safe_q, qx * invq, nx)
         my = np.where(safe_q, qy * invq, ny)
         mz = np.where(safe_q, qz * invq, nz)
-        rp = np.maximum(rho_p, rho_min)
-        act = pm & (rp < rho_0)
-        m = np.where(act, eta * (1.0 / rp - inv_rho0) / (rp * rp), 0.0)
-        gx, gy, gz = mx, my, mz
-        un = ux * mx + uy * my + uz * mz
-        sel = act & (un < 0.0)
-        if sel.any():
-            tx, ty, tz = self._tangents_vector(self._tangent_pred, idx, ids, sel, mx, my, mz, ux, uy, uz, un)
-            wt = np.where(sel, -un * c.k_t, 0.0)
-            gx, gy, gz = gx + wt * tx, gy + wt * ty, gz + wt * tz
-        return (fx + float((m * gx).sum()), fy + float((m * gy).sum()), fz + float((m * gz).sum()), n_active)
+        qx_, qy_, qz_ = self._push_vector(rho_p, pm, mx, my, mz, self._tangent_pred, idx, ids, ux, uy, uz, True)
+        return fx + qx_, fy + qy_, fz + qz_, n_active
+
+    def _push_vector(self, rho: np.ndarray, use: np.ndarray, nx: np.ndarray, ny: np.ndarray, nz: np.ndarray,
+                     latch: dict[str, Vec3], idx: np.ndarray, ids: tuple[str, ...], ux: float, uy: float,
+                     uz: float, tangential: bool) -> Vec3:
+        """Khatib magnitude on the clamped distance along n, plus the tangential term (one law, vectorised)."""
+        c = self.cfg
+        rp = np.maximum(rho, c.rho_min_m)
+        act = use & (rp < c.rho_0_m)
+        m = np.where(act, c.eta_m3_s * (1.0 / rp - self._inv_rho0) / (rp * rp), 0.0)
+        gx, gy, gz = nx, ny, nz
+        if tangential:
+            un = ux * nx + uy * ny + uz * nz
+            sel = act & (un < 0.0)
+            if sel.any():
+                tx, ty, tz = self._tangents_vector(latch, idx, ids, sel, nx, ny, nz, ux, uy, uz, un)
+                wt = np.where(sel, -un * c.k_t, 0.0)
+                gx, gy, gz = gx + wt * tx, gy + wt * ty, gz + wt * tz
+        return float((m * gx).sum()), float((m * gy).sum()), float((m * gz).sum())
 
 
 # ---------------------------------------------------------------------- reference generator
