@@ -146,6 +146,8 @@ class WorldLink:
         except BaseException:
             self.close()
             raise
+        self._streams = (("target", self._target_sub, decode_target, self.buffer.offer_target),
+                         ("obstacles", self._obstacles_sub, decode_obstacles, self.buffer.offer_obstacles))
         log.info("world link: vehicle %d on %s, %s, %s", vehicle, target_key(vehicle), obstacles_key(vehicle),
                  alive_key(vehicle))
 
@@ -169,26 +171,17 @@ class WorldLink:
                 if self.gcs_alive:
                     log.warning("world link: gcs gone (%s)", s.key_expr)
                 self.gcs_alive = False
-        for _ in range(cap):
-            s = self._target_sub.try_recv()
-            if s is None:
-                break
-            rx["target"] += 1
-            m = _decode(decode_target, s, max_bytes)
-            if isinstance(m, Drop):
-                buf.record_drop(m)
-            else:
-                buf.offer_target(m, now_s)
-        for _ in range(cap):
-            s = self._obstacles_sub.try_recv()
-            if s is None:
-                break
-            rx["obstacles"] += 1
-            m = _decode(decode_obstacles, s, max_bytes)
-            if isinstance(m, Drop):
-                buf.record_drop(m)
-            else:
-                buf.offer_obstacles(m, now_s)
+        for key, sub, decoder, offer in self._streams:
+            for _ in range(cap):
+                s = sub.try_recv()
+                if s is None:
+                    break
+                rx[key] += 1
+                m = _decode(decoder, s, max_bytes)
+                if isinstance(m, Drop):
+                    buf.record_drop(m)
+                else:
+                    offer(m, now_s)
 
     def snapshot(self, now_s: float) -> WorldSnapshot | None:
         """The buffer's fresh world at fc time `now_s` (None when nothing is fresh)."""
