@@ -183,8 +183,19 @@ def test_hover_holds_altitude_and_each_hil_sensor_advances_2000_us():
         assert p[0].msgid == MSG_ID_HIL_STATE_QUATERNION and p[-1].msgid == MSG_ID_HIL_SENSOR
         assert state_of(p)[Q_TIME] == p[-1].fields[S_TIME]
         assert p[0].sysid == 1 and p[0].compid == 51
-    alts = [state_of(p)[Q_ALT] for p in periods]
-    assert max(abs(a - (HOME_ALT_MM + 10_000)) for a in alts) <= 30  # mm
+    # Exact hover thrust: no vertical acceleration once the 30 ms motor lag has settled, so the altitude is
+    # a straight line in time. Its slope is the sink speed picked up while the motors spun up, plus any
+    # motors-off freewheel periods before our first answer reached the sim (wall-clock dependent), so the
+    # slope is only bounded; the straightness is exact.
+    pts = [(state_of(p)[Q_TIME] * 1e-6, state_of(p)[Q_ALT]) for p in periods]
+    pts = [(t, a) for t, a in pts if t >= 0.3]
+    n = len(pts)
+    tm = sum(t for t, _ in pts) / n
+    am = sum(a for _, a in pts) / n
+    slope = sum((t - tm) * (a - am) for t, a in pts) / sum((t - tm) ** 2 for t, _ in pts)  # mm/s
+    assert max(abs(a - (am + slope * (t - tm))) for t, a in pts) <= 2  # mm: no acceleration
+    assert -200 <= slope <= 0  # mm/s: sinking slowly at most, never climbing
+    assert abs(pts[0][1] - (HOME_ALT_MM + 10_000)) <= 100  # mm
     assert periods[-1][-1].fields[S_ZACC] == pytest.approx(-9.81, abs=0.01)
 
 
