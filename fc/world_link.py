@@ -50,11 +50,18 @@ from fc.world_codec import (
 
 log = logging.getLogger(__name__)
 
-DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # interfaces.md 2: the world stream's default endpoint
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # interfaces.md 2: the world stream's default endpoint (instance 0)
+DEFAULT_PORT = 7447
 MODES = ("peer", "client", "router")
 RX_MAX_MESSAGE_BYTES = 2 * MAX_PAYLOAD_BYTES  # transport cap; the codec's 64 KiB check is the real guard
 LEASE_MS = 2000  # liveliness DELETE within one lease of a frozen / partitioned gcs (reliability-notes 4)
 KEEP_ALIVE = 4  # keep-alives per lease
+RETRY_INIT_MS, RETRY_MAX_MS = 100, 1000  # connect retries (zenoh's 1 s .. 4 s would delay a late listener)
+
+
+def default_endpoint(instance: int = 0) -> str:
+    """The world stream's loopback endpoint of instance i: tcp/127.0.0.1:7447+i (the gcs listens there)."""
+    return f"tcp/127.0.0.1:{DEFAULT_PORT + instance}"
 
 
 def zenoh_config(mode: str | None = "peer", connect: Sequence[str] = (), listen: Sequence[str] = (),
@@ -83,6 +90,8 @@ def zenoh_config(mode: str | None = "peer", connect: Sequence[str] = (), listen:
         conf.insert_json5("transport/link/rx/max_message_size", str(RX_MAX_MESSAGE_BYTES))
         conf.insert_json5("transport/link/tx/lease", str(LEASE_MS))
         conf.insert_json5("transport/link/tx/keep_alive", str(KEEP_ALIVE))
+        conf.insert_json5("connect/retry", json.dumps({"period_init_ms": RETRY_INIT_MS, "period_max_ms": RETRY_MAX_MS,
+                                                       "period_increase_factor": 2}))
         conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
         conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
     if mode is not None:
