@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import statistics
-from dataclasses import dataclass, field
 from typing import Any
 
 from fc.apf import ApfConfig
@@ -21,6 +19,7 @@ from fc.geometry import euler_from_quat
 from fc.modes import Arm, Mode, SetMode, Takeoff
 from fc.schema import ConfigError, from_dict
 from fc.types import WorldSnapshot
+from gcs.judge import Judge, tilt_deg
 from gcs.mission_file import Mission, load_mission
 from gcs.world_script import WorldScript
 from sim.disturbances import Disturbance, DisturbanceConfig
@@ -29,7 +28,6 @@ from sim.params import load_profile
 from sim.plant import Plant
 
 TAKEOFF_TIMEOUT_S = 120.0
-FOLLOW_SETTLE_S = 5.0
 
 
 def load_checked(path: str) -> Mission:
@@ -37,43 +35,20 @@ def load_checked(path: str) -> Mission:
     return load_mission(path, apf_schema=ApfConfig)
 
 
-@dataclass
-class Referee:
-    """Truth-side bookkeeping of one mission: clearance, capture, follow distances, tilt, saturation."""
-
-    capture_radius_m: float
-    r_uav_m: float
-    min_clearance_m: float = math.inf
-    capture_time_s: float | None = None
-    follow: list[tuple[float, float]] = field(default_factory=list)
-    max_tilt_deg: float = 0.0
-    saturated_steps: int = 0
-    steps: int = 0
-
-    def observe(self, t_mission_s: float, p: Any, q: Any, world: WorldSnapshot, saturated: bool) -> None:
-        r = self.r_uav_m
-        for o in world.obstacles:
-            c = math.dist(p, o.p_ned_m) - o.radius_m - r
-            if c < self.min_clearance_m:
-                self.min_clearance_m = c
-        if world.target is not None:
-            d = math.dist(p, world.target.p_ned_m)
-            if self.capture_time_s is None and d <= self.capture_radius_m:
-                self.capture_time_s = t_mission_s
-            self.follow.append((t_mission_s, d))
-        phi, theta, _ = euler_from_quat(q)
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(phi) * math.cos(theta)))))
-        self.max_tilt_deg = max(self.max_tilt_deg, tilt)
-        self.steps += 1
-        self.saturated_steps += saturated
-
-    def follow_stats(self) -> tuple[float | None, float | None]:
-        if self.capture_time_s is None:
-            return None, None
-        ds = [d for t, d in self.follow if t >= self.capture_time_s + FOLLOW_SETTLE_S]
-        if not ds:
-            return None, None
-        return statistics.median(ds), max(ds)
+def observe(judge: Judge, t_mission_s: float, p: Any, q: Any, world: WorldSnapshot, r_uav_m: float,
+            saturated: bool) -> None:
+    """One control step of truth for the judge: clearance to every obstacle, target distance, tilt."""
+    c_min, nearest = math.inf, None
+    for o in world.obstacles:
+        c = math.dist(p, o.p_ned_m) - o.radius_m - r_uav_m
+        if c < c_min:
+            c_min, nearest = c, o.id
+    if nearest is not None:
+        judge.clearance(c_min, nearest)
+    if world.target is not None:
+        judge.target_distance(t_mission_s, math.dist(p, world.target.p_ned_m))
+    phi, theta, _ = euler_from_quat(q)
+    judge.attitude(tilt_deg(phi, theta), int(saturated))
 
 
 def build_flight(mission: Mission, *, controller: str | None = None, apf_variant: str | None = None,
@@ -107,7 +82,8 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
     fc, sim = build_flight(mission, controller=controller, apf_variant=apf_variant, profile=profile,
                            fc_overrides=fc_overrides)
     world = WorldScript(mission)
-    ref = Referee(mission.success.capture_radius_m, mission.vehicle.radius_m)
+    judge = Judge.for_mission(mission)
+    r_uav = mission.vehicle.radius_m
     frozen = world.snapshot(0.0)
     # The gcs's script: arm, take off, wait for the climb, then start the mission clock in Follow-target.
     for _ in range(round(10.0 / sim.control_dt_s)):  # the land detector confirms we are on the ground
@@ -134,39 +110,13 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
         snap = world.snapshot(t_m) if t_start is not None else frozen
         out = fc.step(st, snap)
         if t_start is not None:
-            ref.observe(t_m, st.p_ned_m, st.q_wxyz, snap, out.status.saturated)
+            observe(judge, t_m, st.p_ned_m, st.q_wxyz, snap, r_uav, out.status.saturated)
             if record is not None:
                 tgt = snap.target.p_ned_m if snap.target is not None else None
                 record.append({"t": t_m, "p": st.p_ned_m, "target": tgt,
                                "obstacles": [(o.p_ned_m, o.radius_m) for o in snap.obstacles]})
         sim.advance(out)
-    median, fmax = ref.follow_stats()
-    sc = mission.success
-    clearance = ref.min_clearance_m if math.isfinite(ref.min_clearance_m) else None
-    collided = clearance is not None and clearance < 0.0
-    success = (
-        t_start is not None
-        and not collided
-        and (clearance is None or clearance >= sc.min_clearance_m)
-        and ref.capture_time_s is not None
-        and ref.capture_time_s <= sc.capture_within_s
-        and median is not None and median <= sc.follow_median_m
-        and fmax is not None and fmax <= sc.follow_radius_m
-    )
-    return {
-        "mission": mission.name,
-        "controller": fc.cfg.controller,
-        "apf_variant": fc.cfg.apf.variant,
-        "success": bool(success),
-        "collided": bool(collided),
-        "min_clearance_m": clearance,
-        "capture_time_s": ref.capture_time_s,
-        "follow_median_m": median,
-        "follow_max_m": fmax,
-        "max_tilt_deg": ref.max_tilt_deg,
-        "motor_saturation_fraction": ref.saturated_steps / ref.steps if ref.steps else 0.0,
-        "sim_time_s": sim.t_s,
-        "wall_time_s": time.perf_counter() - wall0,
-        "takeoff_time_s": t_start,
-        "apf_escapes": fc.apf.escapes,
-    }
+    res = judge.result(mission.name, fc.cfg.controller, started=t_start is not None, sim_time_s=sim.t_s,
+                       wall_time_s=time.perf_counter() - wall0)
+    res.update(apf_variant=fc.cfg.apf.variant, takeoff_time_s=t_start, apf_escapes=fc.apf.escapes)
+    return res
