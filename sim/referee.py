@@ -1,0 +1,347 @@
+"""The simulator's referee: TRUE clearance of the TRUE vehicle against the streamed obstacles, per physics step. Pure.
+
+`RefereeMeter` is fed by the sim shell:
+
+- `set_obstacles(obstacles, t_rx_s)` with every obstacle set that fc.world_codec.decode_obstacles accepted,
+  stamped with the sim time at which the sim took it (`record_drop(drop)` for the others). The latest set
+  is the obstacle truth: each obstacle at p + v (t - t_rx). There is no sequence rule (one publisher per
+  key, in order; a restarted gcs starting again at seq 0 is simply the latest). A set not refreshed for
+  `stale_after_s` (1 s) of sim time is dropped: no clearance until the next one.
+- `observe(t_s, x)` after every plant step, with the plant's raw state x = (p NED, v NED, q_wxyz, w FRD):
+  clearance = |p - c| - r_obstacle - r_vehicle, the minimum over the obstacles and its obstacle, and the
+  tilt (angle between body z and world z). Contact is clearance < 0; each contact onset (no contact at the
+  previous step) appends a `Crash` to `pending` (the shell logs and clears it), as does an expiry.
+- `end_period(t1_s, saturated)` after the plant steps of one control period (`is_saturated` tells the
+  second argument); the period's samples are committed to the current report interval only then, so a
+  period cut short by a signal is not counted.
+- `report()` returns the `Report` of the interval [t0_s, t1_s) since the previous one and starts the next.
+
+Wire payload (`quadsitl/v{v}/sim/referee`, compact UTF-8 JSON, one object per report): exactly the fields
+of `Report`, `p_ned_m` as a list of 3. `decode_report` is strict (exact keys, types, finiteness, ranges,
+the invariants between fields) and never raises: anything else gives None.
+
+Plain floats below `numpy_above` obstacles (about 0.4 us per obstacle and step); numpy arrays above.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from fc.types import ZERO3, Obstacle, Vec3
+from fc.world_codec import Drop
+
+REPORT_EVERY_PERIODS = 10  # one report per 10 control periods (20 ms at 500 Hz)
+DEFAULT_STALE_AFTER_S = 1.0  # sim time without a new obstacle set before it is dropped
+NUMPY_ABOVE = 50  # obstacle count above which the numpy path is used
+MAX_REPORT_BYTES = 4096  # a report is about 250 bytes; anything much bigger is not one
+MAX_ID_CHARS = 64
+MAX_INT = 2**63 - 1
+MAX_ABS_VALUE = 1e9  # bound of every float of a report (times [s], clearance and position [m])
+_ROUND = 6  # decimals of tilt [deg] and position [m] on the wire (clearance and times are sent exactly)
+
+
+def referee_key(vehicle: int) -> str:
+    """Key of the referee reports of vehicle `vehicle` (its MAVLink system id, 1..255)."""
+    if type(vehicle) is not int or not 1 <= vehicle <= 255:
+        raise ValueError(f"vehicle must be a MAVLink system id in 1..255, not {vehicle!r}")
+    return f"quadsitl/v{vehicle}/sim/referee"
+
+
+class Report(NamedTuple):
+    """One referee report: the physics steps of the sim-time interval [t0_s, t1_s)."""
+
+    seq: int  # 0, 1, 2, ... per sim process
+    t0_s: float  # sim time [s] (HIL_SENSOR time_usec * 1e-6)
+    t1_s: float
+    min_clearance_m: float | None  # min over the interval's steps; None when no obstacles were known
+    nearest_id: str | None  # the obstacle that gave it
+    contact: bool  # clearance < 0 at some step of the interval
+    collided: bool  # contact at any time since the sim started
+    max_tilt_deg: float  # max angle between body z and world z over the interval
+    periods: int  # control periods in the interval
+    saturated_periods: int  # of those, armed with some motor command <= 0 or >= 1
+    p_ned_m: Vec3  # true position at t1_s
+    drops: int  # obstacle payloads dropped so far (all classes)
+
+
+class Crash(NamedTuple):
+    """A contact onset: the first step with clearance < 0 after one without."""
+
+    t_s: float
+    obstacle_id: str
+    clearance_m: float
+
+
+class Expiry(NamedTuple):
+    """The obstacle set was dropped: not refreshed for `age_s` of sim time."""
+
+    t_s: float
+    age_s: float
+
+
+def is_saturated(motors: Sequence[float], armed: bool) -> bool:
+    """Armed and some motor command u_i <= 0 or >= 1 (the sim's clipped commands: NaN is already 0)."""
+    if not armed:
+        return False
+    for u in motors:
+        if not 0.0 < u < 1.0:
+            return True
+    return False
+
+
+class RefereeMeter:
+    """Clearance, contact, tilt and saturation of the true vehicle, accumulated into report intervals."""
+
+    __slots__ = ("_arr", "_i_cos", "_i_id", "_i_min", "_i_periods", "_i_sat", "_items", "_numpy_above",
+                 "_p1", "_p_cos", "_p_contact", "_p_id", "_p_min", "_r_vehicle", "_stale_s", "_t0", "_t1",
+                 "_t_rx", "_touching", "_x_last", "collided", "contacts", "drops_by_class", "expired",
+                 "obstacle_sets", "pending", "seq")
+
+    def __init__(self, r_vehicle_m: float, p0_ned_m: Vec3 = ZERO3, t0_s: float = 0.0, *,
+                 stale_after_s: float = DEFAULT_STALE_AFTER_S, numpy_above: int = NUMPY_ABOVE) -> None:
+        """`p0_ned_m` / `t0_s`: the vehicle's position and the sim time at start (before any period)."""
+        if not (math.isfinite(r_vehicle_m) and r_vehicle_m >= 0.0):
+            raise ValueError(f"r_vehicle_m must be finite and >= 0, not {r_vehicle_m!r}")
+        if not (math.isfinite(stale_after_s) and stale_after_s > 0.0):
+            raise ValueError(f"stale_after_s must be finite and > 0, not {stale_after_s!r}")
+        self._r_vehicle = float(r_vehicle_m)
+        self._stale_s = float(stale_after_s)
+        self._numpy_above = int(numpy_above)
+        # obstacle truth: plain tuples (id, px, py, pz, vx, vy, vz, r_obstacle + r_vehicle) or numpy arrays
+        self._items: list[tuple[str, float, float, float, float, float, float, float]] | None = None
+        self._arr: tuple[list[str], Any, Any, Any] | None = None  # ids, P (n, 3), V (n, 3), R (n,)
+        self._t_rx = 0.0
+        self._touching = False
+        self._x_last: Sequence[float] | None = None
+        self._p1: Vec3 = (float(p0_ned_m[0]), float(p0_ned_m[1]), float(p0_ned_m[2]))
+        self._t0 = self._t1 = float(t0_s)
+        self._reset_period()
+        self._reset_interval()
+        self.seq = 0
+        self.collided = False
+        self.contacts = 0  # contact onsets
+        self.expired = 0  # obstacle sets dropped for staleness
+        self.obstacle_sets = 0  # obstacle sets taken
+        self.drops_by_class: dict[str, int] = {d.value: 0 for d in Drop}
+        self.pending: list[Crash | Expiry] = []  # events for the shell to log (it clears the list)
+
+    def _reset_period(self) -> None:
+        self._p_min = math.inf
+        self._p_id: str | None = None
+        self._p_cos = 1.0  # min cos(tilt)
+        self._p_contact = False
+
+    def _reset_interval(self) -> None:
+        self._i_min = math.inf
+        self._i_id: str | None = None
+        self._i_cos = 1.0
+        self._i_periods = 0
+        self._i_sat = 0
+
+    # ------------------------------------------------------------------ inputs
+    @property
+    def drops(self) -> int:
+        """Obstacle payloads dropped so far, all classes."""
+        return sum(self.drops_by_class.values())
+
+    @property
+    def r_vehicle_m(self) -> float:
+        """The vehicle's collision radius [m]."""
+        return self._r_vehicle
+
+    @property
+    def known(self) -> bool:
+        """An obstacle set is held (it may be empty)."""
+        return self._items is not None or self._arr is not None
+
+    def record_drop(self, drop: Drop) -> None:
+        """Count one obstacle payload that was not accepted."""
+        self.drops_by_class[drop.value] += 1
+
+    def set_obstacles(self, obstacles: Sequence[Obstacle], t_rx_s: float) -> None:
+        """The obstacle truth from now on: `obstacles` as they were at sim time `t_rx_s`."""
+        rv = self._r_vehicle
+        self._t_rx = float(t_rx_s)
+        self.obstacle_sets += 1
+        if len(obstacles) > self._numpy_above:
+            self._items = None
+            self._arr = ([o.id for o in obstacles], np.array([o.p_ned_m for o in obstacles], dtype=float),
+                         np.array([o.v_ned_m_s for o in obstacles], dtype=float),
+                         np.array([o.radius_m + rv for o in obstacles], dtype=float))
+        else:
+            self._arr = None
+            self._items = [(o.id, *o.p_ned_m, *o.v_ned_m_s, o.radius_m + rv) for o in obstacles]  # type: ignore[misc]
+
+    # ------------------------------------------------------------------ per physics step
+    def observe(self, t_s: float, x: Sequence[float]) -> None:
+        """One plant step done: state x (p NED, v NED, q_wxyz, ...) at sim time t_s."""
+        self._x_last = x
+        qw, qx, qy, qz = x[6], x[7], x[8], x[9]
+        c = (qw * qw - qx * qx - qy * qy + qz * qz) / (qw * qw + qx * qx + qy * qy + qz * qz)
+        if c < self._p_cos:
+            self._p_cos = c
+        items = self._items
+        if items is None and self._arr is None:
+            return
+        age = t_s - self._t_rx
+        if age > self._stale_s:
+            self._items = self._arr = None
+            self._touching = False
+            self.expired += 1
+            self.pending.append(Expiry(t_s, age))
+            return
+        px, py, pz = x[0], x[1], x[2]
+        best = math.inf
+        bid: str | None = None
+        if items is not None:
+            sqrt = math.sqrt
+            for oid, ox, oy, oz, vx, vy, vz, rr in items:
+                dx = ox + vx * age - px
+                dy = oy + vy * age - py
+                dz = oz + vz * age - pz
+                d = sqrt(dx * dx + dy * dy + dz * dz) - rr
+                if d < best:
+                    best, bid = d, oid
+        else:
+            assert self._arr is not None
+            ids, P, V, R = self._arr
+            if ids:
+                D = P + V * age
+                D -= (px, py, pz)
+                cl = np.sqrt(np.einsum("ij,ij->i", D, D)) - R
+                i = int(np.argmin(cl))
+                best, bid = float(cl[i]), ids[i]
+        if bid is None:  # an empty set
+            self._touching = False
+            return
+        if best < self._p_min:
+            self._p_min, self._p_id = best, bid
+        if best < 0.0:
+            self._p_contact = True
+            if not self._touching:
+                self._touching = True
+                self.contacts += 1
+                self.pending.append(Crash(t_s, bid, best))
+        else:
+            self._touching = False
+
+    def end_period(self, t1_s: float, saturated: bool) -> None:
+        """One control period done (its last step at sim time t1_s): commit its samples to the interval."""
+        if self._p_min < self._i_min:
+            self._i_min, self._i_id = self._p_min, self._p_id
+        if self._p_cos < self._i_cos:
+            self._i_cos = self._p_cos
+        if self._p_contact:
+            self.collided = True
+        self._i_periods += 1
+        if saturated:
+            self._i_sat += 1
+        x = self._x_last
+        if x is not None:
+            self._p1 = (x[0], x[1], x[2])
+        self._t1 = float(t1_s)
+        self._reset_period()
+
+    # ------------------------------------------------------------------ output
+    def report(self) -> Report:
+        """The report of the periods committed since the previous report; the next interval starts at its t1_s."""
+        c = max(-1.0, min(1.0, self._i_cos))
+        r = Report(self.seq, self._t0, self._t1, None if self._i_id is None else self._i_min, self._i_id,
+                   self._i_id is not None and self._i_min < 0.0, self.collided,
+                   math.degrees(math.acos(c)), self._i_periods, self._i_sat, self._p1, self.drops)
+        self.seq += 1
+        self._t0 = self._t1
+        self._reset_interval()
+        return r
+
+
+# --------------------------------------------------------------------------------------------------
+# Wire format
+# --------------------------------------------------------------------------------------------------
+
+
+def encode_report(report: Report) -> bytes:
+    """The compact JSON payload of a report. Raises ValueError on a non-finite value."""
+    p = report.p_ned_m
+    obj = {"seq": int(report.seq), "t0_s": float(report.t0_s), "t1_s": float(report.t1_s),
+           "min_clearance_m": None if report.min_clearance_m is None else float(report.min_clearance_m),
+           "nearest_id": report.nearest_id, "contact": bool(report.contact), "collided": bool(report.collided),
+           "max_tilt_deg": round(float(report.max_tilt_deg), _ROUND), "periods": int(report.periods),
+           "saturated_periods": int(report.saturated_periods),
+           "p_ned_m": [round(float(p[0]), _ROUND), round(float(p[1]), _ROUND), round(float(p[2]), _ROUND)],
+           "drops": int(report.drops)}
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode("utf-8")
+
+
+class _BadReportError(Exception):
+    """Internal: the payload is not a report."""
+
+
+def _reject_constant(_name: str) -> float:
+    raise _BadReportError
+
+
+def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    d = dict(pairs)
+    if len(d) != len(pairs):
+        raise _BadReportError
+    return d
+
+
+_DECODER = json.JSONDecoder(parse_constant=_reject_constant, object_pairs_hook=_unique_pairs)
+_KEYS = frozenset(Report._fields)
+
+
+def _num(x: Any, lo: float = -MAX_ABS_VALUE, hi: float = MAX_ABS_VALUE) -> float:
+    """A JSON number (int or float, never bool) in [lo, hi], as float."""
+    if type(x) is float or type(x) is int:
+        v = float(x)
+        if lo <= v <= hi:  # NaN fails
+            return v
+    raise _BadReportError
+
+
+def _count(x: Any) -> int:
+    if type(x) is not int or not 0 <= x <= MAX_INT:
+        raise _BadReportError
+    return x
+
+
+def decode_report(payload: bytes) -> Report | None:
+    """A referee payload as a Report; None for anything that is not exactly one. Never raises."""
+    try:
+        if not isinstance(payload, (bytes, bytearray, memoryview)) or len(payload) > MAX_REPORT_BYTES:
+            return None
+        obj = _DECODER.decode(bytes(payload).decode("utf-8"))
+        if type(obj) is not dict or obj.keys() != _KEYS:
+            return None
+        seq = _count(obj["seq"])
+        t0, t1 = _num(obj["t0_s"]), _num(obj["t1_s"])
+        mc, nid = obj["min_clearance_m"], obj["nearest_id"]
+        if mc is None:
+            if nid is not None:
+                return None
+        else:
+            mc = _num(mc)
+            if type(nid) is not str or not 0 < len(nid) <= MAX_ID_CHARS or not nid.isprintable():
+                return None
+        contact, collided = obj["contact"], obj["collided"]
+        if type(contact) is not bool or type(collided) is not bool:
+            return None
+        if contact != (mc is not None and mc < 0.0) or (contact and not collided):
+            return None
+        tilt = _num(obj["max_tilt_deg"], 0.0, 180.0)
+        periods, sat = _count(obj["periods"]), _count(obj["saturated_periods"])
+        p = obj["p_ned_m"]
+        if t1 < t0 or sat > periods or type(p) is not list or len(p) != 3:
+            return None
+        pos = (_num(p[0]), _num(p[1]), _num(p[2]))
+        drops = _count(obj["drops"])
+    except (_BadReportError, ValueError, RecursionError, TypeError):  # JSON, UTF-8, int-digit limit
+        return None
+    return Report(seq, t0, t1, mc, nid, contact, collided, tilt, periods, sat, pos, drops)
