@@ -53,6 +53,11 @@ class WorldPublisher:
         self._obstacles_pub.put(obstacles)
         return seq
 
+    def matched(self) -> bool:
+        """Whether some subscriber (the fc) listens to the target key right now."""
+        pub = self._target_pub
+        return pub is not None and bool(pub.matching_status.matching)
+
     def close(self) -> None:
         """Undeclare the token (subscribers see DELETE) and the publishers; idempotent."""
         for name in ("_token", "_target_pub", "_obstacles_pub"):

@@ -12,6 +12,7 @@ import logging
 import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from fc.schema import ConfigError
@@ -128,11 +129,20 @@ def cmd_up(args: argparse.Namespace) -> int:
         raise ConfigError(f"--speed: must be in (0, 1000], got {args.speed}")
     if not 0 <= args.instance <= 9:
         raise ConfigError("-i/--instance: must be 0..9")
-    return run_up(args.instance, args.speed is None, args.speed)
+    if args.mission is not None:
+        from sim.mission_run import load_checked
+
+        load_checked(args.mission)  # a bad file is a one-line error before anything starts
+    return run_up(args.instance, args.speed is None, args.speed, mission=args.mission,
+                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json)
 
 
 def cmd_process(args: argparse.Namespace) -> int:
-    """`quadsitl sim ...` / `quadsitl fc ...`: the process entry points with their own arguments."""
+    """`quadsitl sim|fc|gcs ...`: the process entry points with their own arguments."""
+    if args.command == "gcs":
+        from gcs.__main__ import main as gcs_main
+
+        return gcs_main(args.rest, prog="quadsitl gcs")
     if args.command == "sim":
         from sim.__main__ import main as sim_main
 
@@ -174,7 +184,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_campaign)
 
-    u = sub.add_parser("up", help="launch the SITL stack (sim + fc processes) and supervise it")
+    u = sub.add_parser("up", help="launch the SITL stack (sim + fc, and with a mission the gcs flying it)")
+    u.add_argument("mission", nargs="?", metavar="MISSION.yaml", help="fly this mission and print its result")
+    u.add_argument("--run-dir", metavar="DIR", help="run folder (default runs/<mission>-<UTC time>-i<N>)")
+    u.add_argument("--json", action="store_true", help="print the mission result as one JSON object")
     clock = u.add_mutually_exclusive_group()
     clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
     clock.add_argument("--speed", type=float, metavar="X", help="real time at X times wall clock")
@@ -182,7 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     u.set_defaults(func=cmd_up)
 
     for name, what in (("sim", "the simulator process alone (see `quadsitl sim -h`)"),
-                       ("fc", "the flight-controller process alone (see `quadsitl fc -h`)")):
+                       ("fc", "the flight-controller process alone (see `quadsitl fc -h`)"),
+                       ("gcs", "the ground station flying MISSION.yaml (see `quadsitl gcs -h`)")):
         pp = sub.add_parser(name, help=what, add_help=False)
         pp.add_argument("rest", nargs=argparse.REMAINDER)
         pp.set_defaults(func=cmd_process)
@@ -196,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] in ("sim", "fc"):  # the process entry points parse their own arguments
+    if argv and argv[0] in ("sim", "fc", "gcs"):  # the process entry points parse their own arguments
         return cmd_process(argparse.Namespace(command=argv[0], rest=argv[1:]))
     parser = build_parser()
     args = parser.parse_args(argv)

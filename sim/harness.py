@@ -14,17 +14,15 @@ import signal
 import socket
 import subprocess
 import sys
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 os.environ["MAVLINK20"] = "1"
-from pymavlink import mavutil
+from gcs.mav_link import MavClient
 
 ROOT = Path(__file__).resolve().parents[1]
-PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK
 
 
 def free_port(kind: int = socket.SOCK_STREAM) -> int:
@@ -98,59 +96,11 @@ class Stack:
         return "\n".join(f"--- {p.name}\n{p.read_text(errors='replace')[-3000:]}" for p in self.tmp.glob("*.log"))
 
 
-class Gcs:
-    """A pymavlink ground station listening where the fc sends (udpin), as QGroundControl does."""
+class Gcs(MavClient):
+    """A pymavlink ground station listening where the fc sends (udpin), as QGroundControl does; sees every system."""
 
     def __init__(self, port: int, sysid: int = 255):
-        self.m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=sysid, source_component=190)
-        self.mav = self.m.mav
-        self.seen: list[Any] = []
-
-    def recv(self, timeout_s: float = 1.0) -> Any | None:
-        """The next message, waiting up to `timeout_s` (0: only what is already there)."""
-        if timeout_s <= 0.0:
-            msg = self.m.recv_match(blocking=False)
-        else:
-            msg = self.m.recv_match(blocking=True, timeout=timeout_s)
-        if msg is not None and msg.get_type() != "BAD_DATA":
-            self.seen.append(msg)
-        return msg
-
-    def wait(self, mtype: str | tuple[str, ...], cond: Callable[[Any], bool] = lambda _m: True,
-             timeout_s: float = 30.0) -> Any:
-        """The first message of that type satisfying `cond` within `timeout_s` of wall time."""
-        types = (mtype,) if isinstance(mtype, str) else mtype
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            msg = self.recv(min(1.0, max(0.01, deadline - time.monotonic())))
-            if msg is not None and msg.get_type() in types and cond(msg):
-                return msg
-        raise TimeoutError(f"no {mtype} within {timeout_s} s")
-
-    def command(self, cmd: int, *params: float, timeout_s: float = 5.0, target: tuple[int, int] = (1, 1)) -> Any:
-        """COMMAND_LONG and its COMMAND_ACK."""
-        p = list(params) + [0.0] * (7 - len(params))
-        self.mav.command_long_send(target[0], target[1], cmd, 0, *p)
-        return self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout_s)
-
-    def drain(self) -> int:
-        """Discard every datagram already waiting (the telemetry backlog); returns how many."""
-        sock = self.m.port
-        sock.setblocking(False)
-        n = 0
-        while True:
-            try:
-                sock.recv(65536)
-            except (BlockingIOError, InterruptedError):
-                return n
-            n += 1
-
-    def wait_armable(self, timeout_s: float = 30.0) -> Any:
-        """SYS_STATUS with the pre-arm check healthy (MAVSDK's `health.is_armable`)."""
-        return self.wait("SYS_STATUS", lambda m: bool(m.onboard_control_sensors_health & PREARM_CHECK), timeout_s)
-
-    def close(self) -> None:
-        self.m.close()
+        super().__init__(f"udpin:127.0.0.1:{port}", sysid=sysid, target_system=None)
 
 
 @contextlib.contextmanager

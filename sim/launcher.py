@@ -1,8 +1,13 @@
-"""`quadsitl up`: start the SITL stack (sim + fc) as child processes and supervise them. I/O shell.
+"""`quadsitl up [MISSION.yaml]`: start sim + fc (and with a mission the gcs) and supervise them. I/O shell.
 
 Prints where a ground station can connect, stops every child cleanly on Ctrl-C or SIGTERM, and if one
 child dies reports which and why, stops the rest and exits non-zero. Children get PR_SET_PDEATHSIG, so
 even a SIGKILLed launcher leaves no orphan behind.
+
+With a mission: the gcs starts first (it listens for Zenoh on 7447+i), then the sim (`--mission --world`:
+spawn, disturbance and the referee) and the fc (`--world`). sim and fc log into the run folder (sim.log,
+fc.log, fc.tlog) beside the gcs's files; the gcs's progress goes to stderr and its result to stdout. When
+the gcs is done the rest is stopped and its exit code is ours. Ctrl-C goes to the gcs first, which lands.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from types import FrameType
 
 log = logging.getLogger("quadsitl.up")
@@ -60,17 +66,28 @@ def child_argv(instance: int, lockstep: bool, speed: float | None, extra_sim: Se
 class Stack:
     """The children of one `quadsitl up`."""
 
-    def __init__(self, argvs: dict[str, list[str]], env: dict[str, str] | None = None):
+    def __init__(self, argvs: dict[str, list[str]], env: dict[str, str] | None = None,
+                 logs: dict[str, Path] | None = None):
         self.argvs = argvs
         self.env = env
+        self.logs = logs or {}
         self.children: list[Child] = []
         self._stopping = False
 
     def start(self) -> None:
         for name, argv in self.argvs.items():
-            proc = subprocess.Popen(argv, preexec_fn=_die_with_parent, env=self.env)
+            path = self.logs.get(name)
+            err = open(path, "ab") if path is not None else None
+            try:
+                proc = subprocess.Popen(argv, preexec_fn=_die_with_parent, env=self.env, stderr=err)
+            finally:
+                if err is not None:
+                    err.close()
             self.children.append(Child(name, proc))
             log.info("started %s (pid %d)", name, proc.pid)
+
+    def child(self, name: str) -> Child | None:
+        return next((c for c in self.children if c.name == name), None)
 
     def stop(self) -> None:
         """SIGTERM every live child (in reverse start order), SIGKILL after a grace period."""
@@ -98,26 +115,56 @@ class Stack:
         return None
 
 
-def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
-           extra_sim: Sequence[str] = (), extra_fc: Sequence[str] = ()) -> int:
-    """Start sim + fc, print the connection points, supervise; returns the exit code."""
-    stack = Stack(child_argv(instance, lockstep, speed, extra_sim, extra_fc))
+def mission_argv(mission: str, instance: int, lockstep: bool, speed: float | None, run_dir: Path,
+                 json_out: bool = False, extra_gcs: Sequence[str] = ()) -> dict[str, list[str]]:
+    """gcs, sim and fc command lines for flying `mission` (the gcs first: it listens for Zenoh)."""
+    base = child_argv(instance, lockstep, speed,
+                      extra_sim=["--mission", mission, "--world", "--log-level", "warning"],
+                      extra_fc=["--world", "--tlog", str(run_dir / "fc.tlog"), "--log-level", "warning"])
+    gcs = [sys.executable, "-m", "gcs", mission, "-i", str(instance), "--run-dir", str(run_dir),
+           "--referee", "required", *(["--json"] if json_out else []), *extra_gcs]
+    return {"gcs": gcs, **base}
 
-    def _on_signal(_sig: int, _frame: FrameType | None) -> None:
+
+def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
+           extra_sim: Sequence[str] = (), extra_fc: Sequence[str] = (), mission: str | None = None,
+           run_dir: Path | None = None, json_out: bool = False) -> int:
+    """Start sim + fc (and the gcs flying `mission`), print the connection points, supervise; the exit code."""
+    if mission is not None:
+        if run_dir is None:
+            run_dir = Path("runs") / f"{Path(mission).stem}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}-i{instance}"
+        run_dir.mkdir(parents=True, exist_ok=True)
+        stack = Stack(mission_argv(mission, instance, lockstep, speed, run_dir, json_out),
+                      logs={"sim": run_dir / "sim.log", "fc": run_dir / "fc.log"})
+    else:
+        stack = Stack(child_argv(instance, lockstep, speed, extra_sim, extra_fc))
+
+    def _on_signal(sig: int, _frame: FrameType | None) -> None:
+        gcs = stack.child("gcs")
+        if gcs is not None and gcs.proc.poll() is None:  # the gcs lands the vehicle, then exits
+            gcs.proc.send_signal(signal.SIGTERM if sig == signal.SIGTERM else signal.SIGINT)
+            return
         stack._stopping = True
 
     old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         stack.start()
         i = instance
-        print(f"quadsitl up: instance {i} ({'lockstep' if lockstep else f'real time x{speed}'}), sysid {i + 1}\n"
+        print(f"quadsitl up: instance {i} ({'lockstep' if lockstep else f'real time x{speed}'}), sysid {i + 1}"
+              + (f", mission {mission}, run folder {run_dir}" if mission else "") + "\n"
               f"  QGroundControl / MAVProxy: udpin 0.0.0.0:14550  (fc sends from udp {18570 + i})\n"
-              f"  MAVSDK / offboard API:     udpin://0.0.0.0:{14540 + i}  (fc sends from udp {14580 + i})\n"
+              f"  MAVSDK / offboard API:     udpin://0.0.0.0:{14540 + i}  (fc sends from udp {14580 + i})"
+              + ("  [the gcs uses it]" if mission else "") + "\n"
               f"  simulator link:            tcp 127.0.0.1:{4560 + i}\n"
-              f"  Ctrl-C stops everything.", file=sys.stderr, flush=True)
+              f"  Ctrl-C {'lands and ' if mission else ''}stops everything.", file=sys.stderr, flush=True)
         dead = stack.wait()
+        if dead is not None and dead.name == "gcs":
+            stack.stop()
+            rc = dead.proc.returncode
+            return rc if rc is not None and rc >= 0 else 1
         if dead is not None:
-            print(f"quadsitl up: {dead.name} {dead.why()}; stopping the rest", file=sys.stderr)
+            where = f" (see {stack.logs[dead.name]})" if dead.name in stack.logs else ""
+            print(f"quadsitl up: {dead.name} {dead.why()}{where}; stopping the rest", file=sys.stderr)
         stack.stop()
         return 1 if dead is not None else 0
     finally:

@@ -8,7 +8,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 IO_MODULES = {"socket", "threading", "zenoh", "pymavlink", "asyncio", "subprocess", "selectors"}
 # Modules allowed to do I/O: links, loops, process entry points and the command line.
-SHELLS = {"__main__.py", "cli.py", "loop.py", "bench.py", "campaign.py", "launcher.py", "report.py", "harness.py"}
+SHELLS = {"__main__.py", "cli.py", "loop.py", "bench.py", "campaign.py", "launcher.py", "report.py", "harness.py",
+          "runner.py"}
 FC_SHARED = {"fc.types", "fc.schema", "fc.geometry", "fc.hil_codec", "fc.world_codec"}
 # Composition roots wire fc, sim and gcs together (pure, but they may import any of fc).
 COMPOSITION_ROOTS = {"inprocess.py", "scenarios.py", "mission_run.py"}

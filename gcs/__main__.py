@@ -1,0 +1,137 @@
+"""`python -m gcs MISSION.yaml` (`quadsitl gcs`): fly a mission file through a running fc + sim. I/O shell.
+
+Composition root of the ground-station script: parses the command line, loads the mission, opens the
+MAVLink connection (default `udpin:0.0.0.0:14540+i`, the fc's API link, so QGroundControl keeps 14550) and
+the Zenoh session (default: peer, LISTENING on tcp/127.0.0.1:7447+i, where the fc and the sim connect),
+runs gcs.runner.MissionRunner, prints the result (`--json`: one object on stdout) and writes the run
+folder (gcs.tlog, result.json, plots). Ctrl-C or SIGTERM lands the vehicle before exiting (exit 130).
+Exit codes: 0 mission flown and passed, 1 flown and failed, 2 bad input or the mission could not be flown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from fc.schema import ConfigError
+
+log = logging.getLogger("gcs")
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
+    from fc.world_link import add_zenoh_arguments
+
+    p = _OneLineParser(prog=prog, description="quadsitl ground station: fly a mission file through a MAVLink fc, "
+                                              "streaming the mission's target and obstacles over Zenoh")
+    p.add_argument("mission", metavar="MISSION.yaml")
+    p.add_argument("-i", "--instance", type=int, default=0, metavar="N",
+                   help="vehicle instance: system id N+1, MAVLink udpin port 14540+N, Zenoh port 7447+N")
+    p.add_argument("--mavlink", metavar="URL", help="pymavlink connection (default udpin:0.0.0.0:14540+N)")
+    p.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the mission's controller")
+    p.add_argument("--referee", choices=("auto", "required", "off"), default="auto",
+                   help="use the sim's truth referee: auto (fall back to telemetry with a warning), required, off")
+    p.add_argument("--connect-timeout", type=float, default=30.0, metavar="S",
+                   help="wall seconds to wait for the fc's heartbeat (default 30)")
+    p.add_argument("--run-dir", metavar="DIR", help="run folder (default runs/<mission>-<UTC time>-i<N>)")
+    p.add_argument("--no-plot", action="store_true", help="do not draw the PNG plots")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
+    p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
+    add_zenoh_arguments(p)
+    return p
+
+
+def format_result(res: dict[str, object]) -> str:
+    def fmt(v: object) -> str:
+        return f"{v:.3f}" if isinstance(v, float) else str(v)
+    return "\n".join(f"{k:<28} {fmt(v)}" for k, v in res.items())
+
+
+def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
+    args = build_parser(prog).parse_args(argv)
+    logging.basicConfig(level=getattr(logging, args.log_level.upper()), stream=sys.stderr,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    if not 0 <= args.instance <= 254:
+        print(f"{prog}: error: --instance must be 0..254, got {args.instance}", file=sys.stderr)
+        return 2
+    from sim.mission_run import load_checked
+
+    try:
+        mission = load_checked(args.mission)
+    except (ConfigError, OSError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    i = args.instance
+    run_dir = Path(args.run_dir) if args.run_dir else (
+        Path("runs") / f"{mission.name}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}-i{i}")
+    import zenoh
+
+    from fc.world_link import config_from_args, default_endpoint
+    from gcs.mav_link import MavClient
+    from gcs.runner import GcsError, MissionRunner, Options, install_interrupt, write_run
+
+    try:
+        conf = config_from_args(args, default_listen=(default_endpoint(i),))
+        session = zenoh.open(conf)
+    except Exception as exc:
+        print(f"{prog}: error: cannot open the Zenoh session ({exc})", file=sys.stderr)
+        return 2
+    url = args.mavlink or f"udpin:0.0.0.0:{14540 + i}"
+    try:
+        client = MavClient(url, target_system=i + 1, tlog=run_dir / "gcs.tlog")
+    except OSError as exc:
+        session.close()
+        print(f"{prog}: error: cannot open {url} ({exc})", file=sys.stderr)
+        return 2
+    client.keep_seen = False
+    opts = Options(vehicle=i + 1, connect_timeout_s=args.connect_timeout, referee=args.referee,
+                   controller=args.controller)
+    runner = MissionRunner(mission, client, session, opts)
+    old = install_interrupt()
+    code = 2
+    result: dict[str, object] | None = None
+    try:
+        log.info("mission %s (%s): MAVLink %s, Zenoh %s, run folder %s", mission.name, mission.source, url,
+                 ", ".join(args.zenoh_listen or args.zenoh_connect or [default_endpoint(i)]), run_dir)
+        runner.connect()
+        result = runner.fly()
+        code = 0 if result["success"] else 1
+    except GcsError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        code = 2
+    except KeyboardInterrupt:
+        log.warning("interrupted: landing the vehicle")
+        code = 130
+        try:
+            if runner.armed:
+                runner.land()
+        except (GcsError, KeyboardInterrupt) as exc:
+            log.error("could not land: %s", exc or "interrupted again")
+        result = runner.result() if runner.t_start_fc_s is not None else None
+    finally:
+        import signal
+
+        for s, h in old.items():
+            signal.signal(s, h)
+        runner.close()
+        client.close()
+        session.close()
+    if result is not None:
+        result["run_dir"] = str(run_dir)
+        files = write_run(run_dir, result, runner.track, mission, plot=not args.no_plot)
+        log.info("run folder %s: %s", run_dir, ", ".join(f.name for f in [run_dir / "gcs.tlog", *files]))
+        print(json.dumps(result) if args.json else format_result(result), flush=True)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

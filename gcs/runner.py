@@ -1,0 +1,410 @@
+"""The gcs mission runner: flies one mission file through a MAVLink fc while streaming its world over Zenoh. I/O shell.
+
+Sequence (`MissionRunner.run`): wait for the fc's heartbeat, for the sim referee's first report and for
+the fc's world subscription; set the mission's parameters (SMC_MODE, APF_*, MIS_TAKEOFF_ALT); stream the
+world frozen at mission time 0; wait for health, arm, take off; when the takeoff height is reached (within
+NAV_MC_ALT_RAD, the fc's own criterion) start the mission clock and switch to Follow-target; at
+`duration_s` land, wait for the disarm and return the mission result of interfaces.md 1.
+
+Clock: the mission clock is the fc's clock (`time_boot_ms` of its telemetry, which is sim time in SITL)
+minus the fc time at the start, so in lockstep it follows sim time at any speed. The world is published
+every 20 ms of that clock (50 Hz), driven by the telemetry itself: no timers, no threads.
+
+Judging: with the sim referee (`quadsitl/v{v}/sim/referee`, sim.referee) the clearance, contact, tilt,
+saturation and the target distance come from the sim's TRUE state, in 20 ms intervals; without one the
+runner falls back (with a warning) to the fc's own position and attitude telemetry.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import signal
+import struct
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fc.modes import Mode
+from fc.params import PARAMS, encode_value
+from fc.types import Vec3
+from gcs.judge import Judge, tilt_deg
+from gcs.mav_link import RESULT_NAMES, MavClient
+from gcs.mission_file import Mission
+from gcs.world_publisher import WorldPublisher
+from gcs.world_script import WorldScript
+from sim.referee import decode_report, referee_key
+
+log = logging.getLogger("gcs")
+
+PUBLISH_PERIOD_S = 0.02  # world stream: 50 Hz of the mission clock
+HEARTBEAT_WALL_S = 1.0
+FC_SILENCE_WALL_S = 5.0  # no message from the fc for this long (wall): the link is lost
+LAND_TIMEOUT_WALL_S = 120.0
+CMD_ARM, CMD_TAKEOFF, CMD_LAND, CMD_DO_SET_MODE, CMD_SET_MESSAGE_INTERVAL = 400, 22, 21, 176, 511
+MSG_LOCAL_POSITION_NED = 32
+MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32 = 6, 9
+ARMED_FLAG = 128
+LANDED_ON_GROUND = 1
+_MODE_NAMES = {m.custom_mode: m.name for m in Mode}
+_SPECS = {s.path: s for s in PARAMS}
+
+
+class GcsError(Exception):
+    """A one-line reason the mission could not be flown (unreachable fc, refused command, ...)."""
+
+
+@dataclass
+class Options:
+    """How the runner talks to the stack."""
+
+    vehicle: int = 1  # MAVLink system id = Zenoh vehicle number
+    connect_timeout_s: float = 30.0  # wall time for the first heartbeat
+    referee: str = "auto"  # required | auto | off
+    referee_timeout_s: float = 10.0
+    subscriber_timeout_s: float = 15.0
+    progress_wall_s: float = 2.0
+    controller: str | None = None  # overrides the mission's
+
+
+@dataclass
+class Track:
+    """What the plots need: vehicle, target and obstacle positions over the mission clock."""
+
+    t_s: list[float] = field(default_factory=list)
+    vehicle: list[Vec3] = field(default_factory=list)
+    target: list[Vec3] = field(default_factory=list)
+    obstacles: list[list[tuple[str, Vec3, float]]] = field(default_factory=list)
+
+
+def mission_params(mission: Mission, controller: str | None = None) -> list[tuple[str, float, int]]:
+    """(name, wire value, MAV_PARAM_TYPE) for the mission's controller, APF overrides, radius and takeoff height."""
+    values: dict[str, Any] = {"controller": controller or mission.controller,
+                              "apf.r_uav_m": mission.vehicle.radius_m,
+                              "nav.takeoff_alt_m": mission.vehicle.takeoff_alt_m}
+    values.update({f"apf.{k}": v for k, v in mission.apf.items()})
+    out = []
+    for path, value in values.items():
+        spec = _SPECS.get(path)
+        if spec is None:
+            raise GcsError(f"{mission.source}: {path} has no fc parameter")
+        if spec.kind == "int32":
+            if spec.enum is None or value not in spec.enum:
+                raise GcsError(f"{mission.source}: {path} = {value!r} is not one of {spec.enum}")
+            out.append((spec.name, encode_value("int32", spec.enum.index(value)), MAV_PARAM_TYPE_INT32))
+        else:
+            out.append((spec.name, encode_value("float", float(value)), MAV_PARAM_TYPE_REAL32))
+    return out
+
+
+def _f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+class MissionRunner:
+    """One mission flown through `client` (MAVLink) with the world published on `session` (Zenoh)."""
+
+    def __init__(self, mission: Mission, client: MavClient, session: Any, opts: Options) -> None:
+        self.mission = mission
+        self.client = client
+        self.opts = opts
+        self.script = WorldScript(mission)
+        self.judge = Judge.for_mission(mission)
+        self.track = Track()
+        self.publisher = WorldPublisher(session, vehicle=opts.vehicle)
+        self._referee_sub: Any = None
+        if opts.referee != "off":
+            import zenoh
+
+            self._referee_sub = session.declare_subscriber(referee_key(opts.vehicle), zenoh.handlers.RingChannel(8192))
+        self.referee_seen = False
+        self.referee_bad = 0
+        self.t_fc_s: float | None = None  # latest fc time from telemetry [s]
+        self.t_start_fc_s: float | None = None
+        self.t_end_fc_s: float | None = None
+        self.streaming = False
+        self._next_pub_fc_s = 0.0
+        self.p_ned_m: Vec3 | None = None
+        self.custom_mode = 0
+        self.armed = False
+        self.landed_state = 0
+        self.statustext = ""
+        self.world_drops: dict[str, int] = {}
+        self._last_fc_wall = time.monotonic()
+        self._hb_due = 0.0
+        self._progress_due = time.monotonic() + opts.progress_wall_s
+        self._last_clearance: tuple[float, str | None] | None = None
+        self.wall0 = time.perf_counter()
+
+    # ------------------------------------------------------------------ telemetry
+    @property
+    def t_mission_s(self) -> float:
+        if self.t_fc_s is None or self.t_start_fc_s is None:
+            return 0.0
+        return self.t_fc_s - self.t_start_fc_s
+
+    @property
+    def mode_name(self) -> str:
+        return _MODE_NAMES.get(self.custom_mode, f"custom_mode {self.custom_mode:#x}")
+
+    def on_message(self, msg: Any) -> None:
+        """Every message from our fc: the clock, the state we show, the world we publish."""
+        self._last_fc_wall = time.monotonic()
+        t = msg.get_type()
+        if t == "HEARTBEAT":
+            if msg.get_srcComponent() == 1:
+                self.custom_mode = msg.custom_mode
+                self.armed = bool(msg.base_mode & ARMED_FLAG)
+        elif t == "LOCAL_POSITION_NED":
+            self.p_ned_m = (msg.x, msg.y, msg.z)
+            self._clock(msg.time_boot_ms * 1e-3)
+            if not self.referee_seen and self.t_start_fc_s is not None and self.t_fc_s is not None:
+                self._judge_from_telemetry(self.p_ned_m)
+        elif t == "ATTITUDE":
+            self._clock(msg.time_boot_ms * 1e-3)
+            if not self.referee_seen and self._in_window(self.t_fc_s):
+                self.judge.attitude(tilt_deg(msg.roll, msg.pitch), 0, 0)
+        elif t == "EXTENDED_SYS_STATE":
+            self.landed_state = msg.landed_state
+        elif t == "STATUSTEXT":
+            self.statustext = msg.text
+            (log.warning if msg.severity <= 4 else log.info)("fc: %s", msg.text)
+        elif t == "NAMED_VALUE_INT" and msg.name.startswith("WD_"):
+            if self.world_drops.get(msg.name) != msg.value:
+                self.world_drops[msg.name] = msg.value
+                if msg.value:
+                    log.warning("fc world link: %s = %d", msg.name, msg.value)
+
+    def _in_window(self, t_fc: float | None) -> bool:
+        return (t_fc is not None and self.t_start_fc_s is not None and t_fc >= self.t_start_fc_s
+                and (self.t_end_fc_s is None or t_fc <= self.t_end_fc_s))
+
+    def _clock(self, t_fc: float) -> None:
+        if self.t_fc_s is not None and t_fc <= self.t_fc_s:
+            return
+        self.t_fc_s = t_fc
+        if self.streaming and t_fc >= self._next_pub_fc_s:
+            self._next_pub_fc_s = max(self._next_pub_fc_s + PUBLISH_PERIOD_S, t_fc)
+            self.publish()
+
+    def publish(self) -> None:
+        """The world at the current mission time (frozen at 0 before the mission clock starts)."""
+        self.publisher.publish(self.script.snapshot(self.t_mission_s))
+
+    def service(self) -> None:
+        """Work that is due whatever arrived: referee reports, our heartbeat, progress, the link watchdog."""
+        self.drain_referee()
+        now = time.monotonic()
+        if now >= self._hb_due:
+            self._hb_due = now + HEARTBEAT_WALL_S
+            self.client.send_heartbeat()
+        if now - self._last_fc_wall > FC_SILENCE_WALL_S:
+            raise GcsError(f"lost the fc: no MAVLink message for {FC_SILENCE_WALL_S:g} s")
+        if now >= self._progress_due:
+            self._progress_due = now + self.opts.progress_wall_s
+            self._progress()
+
+    def pump(self, timeout_s: float = 0.5) -> None:
+        msg = self.client.recv(timeout_s)
+        if msg is not None:
+            self.on_message(msg)
+        self.service()
+
+    def wait(self, what: str, cond: Callable[[], bool], timeout_s: float) -> None:
+        """Pump telemetry until `cond()` or GcsError after `timeout_s` of wall time."""
+        deadline = time.monotonic() + timeout_s
+        while not cond():
+            if time.monotonic() > deadline:
+                raise GcsError(f"timed out after {timeout_s:g} s waiting for {what}")
+            self.pump(0.2)
+
+    # ------------------------------------------------------------------ referee
+    def drain_referee(self) -> None:
+        sub = self._referee_sub
+        if sub is None:
+            return
+        while (s := sub.try_recv()) is not None:
+            rep = decode_report(s.payload.to_bytes())
+            if rep is None:
+                self.referee_bad += 1
+                continue
+            self.referee_seen = True
+            if not self._in_window(rep.t1_s):
+                if rep.contact and self.t_start_fc_s is not None:
+                    log.warning("referee: contact outside the mission window at t = %.2f s", rep.t1_s)
+                continue
+            assert self.t_start_fc_s is not None
+            if rep.min_clearance_m is not None:
+                self.judge.clearance(rep.min_clearance_m, rep.nearest_id)
+                self._last_clearance = (rep.min_clearance_m, rep.nearest_id)
+            if rep.contact:
+                self.judge.contact = True
+            self.judge.attitude(rep.max_tilt_deg, rep.saturated_periods, rep.periods)
+            t_m = rep.t1_s - self.t_start_fc_s
+            self._sample(t_m, rep.p_ned_m)
+
+    def _sample(self, t_m: float, p: Vec3) -> None:
+        tgt = self.script.target_at(t_m).p_ned_m
+        self.judge.target_distance(t_m, math.dist(p, tgt))
+        tr = self.track
+        tr.t_s.append(t_m)
+        tr.vehicle.append(p)
+        tr.target.append(tgt)
+        tr.obstacles.append([(o.id, o.p_ned_m, o.radius_m) for o in self.script.obstacles_at(t_m)])
+
+    def _judge_from_telemetry(self, p: Vec3) -> None:
+        """No referee: the fc's estimate stands in for the truth (a warning said so)."""
+        if not self._in_window(self.t_fc_s):
+            return
+        t_m = self.t_mission_s
+        r = self.mission.vehicle.radius_m
+        best: tuple[float, str | None] = (math.inf, None)
+        for o in self.script.obstacles_at(t_m):
+            c = math.dist(p, o.p_ned_m) - o.radius_m - r
+            if c < best[0]:
+                best = (c, o.id)
+        if best[1] is not None:
+            self.judge.clearance(*best)
+            self._last_clearance = best
+        self._sample(t_m, p)
+
+    # ------------------------------------------------------------------ progress and commands
+    def _progress(self) -> None:
+        parts = [f"{self.mode_name:<13}"]
+        if self.t_start_fc_s is not None:
+            parts.insert(0, f"t {self.t_mission_s:6.1f}/{self.mission.duration_s:g} s")
+            if self.p_ned_m is not None:
+                d = math.dist(self.p_ned_m, self.script.target_at(self.t_mission_s).p_ned_m)
+                parts.append(f"target {d:5.2f} m")
+            if self._last_clearance is not None:
+                c, oid = self._last_clearance
+                parts.append(f"clearance {c:5.2f} m ({oid})")
+        elif self.p_ned_m is not None and self.armed:
+            parts.insert(0, f"taking off, height {self.mission.vehicle.spawn[2] - self.p_ned_m[2]:5.1f} m")
+        else:
+            parts.insert(0, "on the ground, disarmed")
+        dropped = sum(v for k, v in self.world_drops.items() if k != "WD_TOTAL")
+        if dropped:
+            parts.append(f"world drops {dropped}")
+        log.info("%s", "  ".join(parts))
+
+    def command(self, what: str, cmd: int, *params: float) -> None:
+        try:
+            ack = self.client.command(cmd, *params, on_message=self.on_message)
+        except TimeoutError as exc:
+            raise GcsError(f"{what}: no COMMAND_ACK ({exc})") from None
+        if ack.result != 0:
+            why = f": {self.statustext}" if self.statustext else ""
+            raise GcsError(f"{what} refused ({RESULT_NAMES.get(ack.result, ack.result)}){why}")
+
+    def set_params(self) -> None:
+        for name, wire, ptype in mission_params(self.mission, self.opts.controller):
+            try:
+                pv = self.client.param_set(name, wire, ptype, on_message=self.on_message)
+            except TimeoutError as exc:
+                raise GcsError(str(exc)) from None
+            if _f32(pv.param_value) != _f32(wire):
+                why = f": {self.statustext}" if self.statustext else ""
+                raise GcsError(f"the fc refused {name} = {wire!r}{why}")
+        log.info("mission parameters set")
+
+    # ------------------------------------------------------------------ the flight
+    def connect(self) -> None:
+        sysid = self.opts.vehicle
+        try:
+            self.client.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1, self.opts.connect_timeout_s,
+                             self.on_message)
+        except TimeoutError:
+            raise GcsError(f"no heartbeat from system {sysid} within {self.opts.connect_timeout_s:g} s "
+                           f"(is the fc running, and sending to this port?)") from None
+        log.info("fc %d: heartbeat, mode %s", sysid, self.mode_name)
+        if self.opts.referee != "off":
+            try:
+                self.wait("the sim referee", lambda: self.referee_seen, self.opts.referee_timeout_s)
+                log.info("sim referee: reporting")
+            except GcsError:
+                if self.opts.referee == "required":
+                    raise GcsError(f"no report from the sim referee ({referee_key(sysid)}) within "
+                                   f"{self.opts.referee_timeout_s:g} s (is the sim running with --world?)") from None
+                log.warning("no sim referee: clearance and follow figures come from the fc's own estimate")
+        self.wait("the fc's world subscription (fc --world)", self.publisher.matched, self.opts.subscriber_timeout_s)
+        self.streaming = True
+
+    def fly(self) -> dict[str, Any]:
+        """Arm, take off, follow for duration_s, land; returns the mission result."""
+        m = self.mission
+        self.set_params()
+        tol = float(self.client.param_get("NAV_MC_ALT_RAD", on_message=self.on_message).param_value)
+        self.client.command(CMD_SET_MESSAGE_INTERVAL, MSG_LOCAL_POSITION_NED, 1e6 * PUBLISH_PERIOD_S,
+                            on_message=self.on_message)
+        try:
+            self.client.wait_armable(30.0, self.on_message)
+        except TimeoutError:
+            raise GcsError(f"the fc did not become armable in 30 s{': ' + self.statustext if self.statustext else ''}"
+                           ) from None
+        self.command("arm", CMD_ARM, 1)
+        self.command("takeoff", CMD_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, math.nan)
+        z_goal = m.vehicle.spawn[2] - m.vehicle.takeoff_alt_m
+        self.wait("the takeoff height", lambda: self.p_ned_m is not None and abs(self.p_ned_m[2] - z_goal) < tol,
+                  LAND_TIMEOUT_WALL_S)
+        self.t_start_fc_s = self.t_fc_s
+        log.info("takeoff height reached at fc time %.2f s: mission clock started", self.t_start_fc_s)
+        self.command("Follow-target", CMD_DO_SET_MODE, 1, 4, 8)
+        self.wait("the end of the mission", lambda: self.t_mission_s >= m.duration_s, m.duration_s * 100 + 60)
+        assert self.t_start_fc_s is not None
+        self.t_end_fc_s = self.t_start_fc_s + m.duration_s
+        self.drain_referee()
+        result = self.result()
+        self.land()
+        self.drain_referee()
+        return self.result() | {"wall_time_s": result["wall_time_s"]}
+
+    def land(self) -> None:
+        log.info("landing")
+        self.command("land", CMD_LAND)
+        self.wait("the landing and disarm", lambda: not self.armed and self.landed_state in (0, LANDED_ON_GROUND),
+                  LAND_TIMEOUT_WALL_S)
+        log.info("landed and disarmed")
+
+    def result(self) -> dict[str, Any]:
+        started = self.t_start_fc_s is not None
+        sim_time = self.t_end_fc_s if self.t_end_fc_s is not None else (self.t_fc_s or 0.0)
+        res = self.judge.result(self.mission.name, self.opts.controller or self.mission.controller, started=started,
+                                sim_time_s=sim_time, wall_time_s=time.perf_counter() - self.wall0)
+        res.update(takeoff_time_s=self.t_start_fc_s, referee=self.referee_seen,
+                   world_drops=sum(v for k, v in self.world_drops.items() if k != "WD_TOTAL"))
+        return res
+
+    def close(self) -> None:
+        self.publisher.close()
+        if self._referee_sub is not None:
+            try:
+                self._referee_sub.undeclare()
+            except Exception as exc:  # the session closed first (zenoh.ZError)
+                log.debug("referee subscriber: %s", exc)
+            self._referee_sub = None
+
+
+def write_run(run_dir: Path, result: dict[str, Any], track: Track, mission: Mission, plot: bool = True) -> list[Path]:
+    """result.json, and with matplotlib the top-down and 3-D PNGs; returns the files written."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    out = [run_dir / "result.json"]
+    out[0].write_text(json.dumps(result, indent=2) + "\n")
+    if plot and track.t_s:
+        try:
+            from gcs.plots import plot_flight
+        except ImportError:
+            log.info("matplotlib is not installed (pip install quadsitl[plot]): no plots")
+        else:
+            out += plot_flight(run_dir, track, mission)
+    return out
+
+
+def install_interrupt() -> dict[int, Any]:
+    """SIGTERM behaves as Ctrl-C (KeyboardInterrupt), so `kill` lands the vehicle too."""
+    def _raise(_sig: int, _frame: Any) -> None:
+        raise KeyboardInterrupt
+    return {signal.SIGTERM: signal.signal(signal.SIGTERM, _raise)}
