@@ -10,6 +10,14 @@ the SimServer, and runs one of two clocks:
   No wall time enters the physics or the noise: the same commands give the same trajectory at any speed.
 - real time (`--speed X`): periods are paced at period / X of wall time on absolute deadlines; the
   latest actuator message is used, and the motors are cut after 0.5 s of wall time without one.
+
+`--world` (opt-in) adds the referee (sim.referee, sim.referee_link): a Zenoh session (peer, scouting off,
+default connect tcp/127.0.0.1:7447+instance, where the gcs listens) subscribed to the vehicle's obstacle
+stream; after every plant step the TRUE clearance of the TRUE vehicle is measured against those obstacles
+(extrapolated from the sim time they were received), every REPORT_EVERY_PERIODS periods a report goes out
+on `quadsitl/v{i+1}/sim/referee`, and a final one when the sim stops. Contact is logged as a CRASH warning
+once per onset; the physics is not altered. Without --world the period loop is exactly the one above.
+`--mission FILE` takes the spawn, the vehicle radius (for the referee) and the disturbance from a mission.
 """
 
 from __future__ import annotations
@@ -24,14 +32,22 @@ import threading
 import time
 from collections.abc import Sequence
 from types import FrameType
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
 from fc.geometry import quat_from_euler
 from fc.schema import ConfigError, from_dict
+from fc.world_link import add_zenoh_arguments, config_from_args, default_endpoint
+from sim.disturbances import Disturbance, DisturbanceConfig
 from sim.params import load_profile
 from sim.plant import Plant
+from sim.referee import REPORT_EVERY_PERIODS, RefereeMeter, is_saturated
 from sim.sensors import SensorConfig, Sensors
 from sim.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer
+
+if TYPE_CHECKING:
+    import zenoh
+
+    from sim.referee_link import RefereeLink
 
 log = logging.getLogger("sim")
 
@@ -70,7 +86,7 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--rate-hz", type=float, default=500.0, help="HIL_SENSOR = control rate [Hz] (default 500)")
     p.add_argument("--physics-hz", type=float, default=1000.0,
                    help="plant step rate [Hz], an integer multiple of --rate-hz (default 1000)")
-    p.add_argument("--spawn", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("N", "E", "D"),
+    p.add_argument("--spawn", type=float, nargs=3, default=None, metavar=("N", "E", "D"),
                    help="initial position NED [m] (default 0 0 0, on the ground; D < 0 spawns hovering)")
     p.add_argument("--yaw-deg", type=float, default=0.0, help="initial heading [deg], 0 = North, 90 = East")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
@@ -82,7 +98,15 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
                    help="stop after this much sim time [s] (default: run until stopped)")
     p.add_argument("--trajectory", metavar="PATH",
                    help="write the truth of every period (t_us, motors u1..u4, p, v, q, w) as float64 records")
+    p.add_argument("--mission", metavar="FILE",
+                   help="mission YAML: spawn, vehicle radius (referee) and disturbance from it (not with --spawn)")
+    p.add_argument("--radius-m", type=float, default=None, metavar="R",
+                   help="vehicle collision radius for the referee [m] (default: the mission's, else the profile's)")
+    p.add_argument("--world", action="store_true",
+                   help="referee: subscribe to the Zenoh obstacle stream of vehicle i+1, measure the true "
+                        "clearance at physics rate, publish reports on quadsitl/v{i+1}/sim/referee")
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
+    add_zenoh_arguments(p)
     return p
 
 
@@ -120,7 +144,27 @@ class SimSetup:
             raise ConfigError(f"--physics-hz {phys} must be an integer multiple of --rate-hz {rate}")
         self.n_sub: int = n_sub
         self.physics_hz: float = phys
-        spawn = tuple(float(v) for v in args.spawn)
+        self.model = load_profile(args.profile)
+        self.profile: str = args.profile
+        self.disturbance: Disturbance | None = None
+        self.radius_m: float = self.model.radius_m
+        self.mission: str | None = args.mission
+        spawn_arg = args.spawn
+        if args.mission is not None:
+            if spawn_arg is not None:
+                raise ConfigError("--spawn and --mission exclude each other (the mission has the spawn)")
+            from sim.mission_run import load_checked
+
+            mission = load_checked(args.mission)  # ConfigError names the file and the key
+            spawn_arg = mission.vehicle.spawn
+            self.radius_m = mission.vehicle.radius_m
+            cfg = from_dict(DisturbanceConfig, dict(mission.disturbance), source=f"{mission.source}: disturbance")
+            self.disturbance = Disturbance(cfg)
+        if args.radius_m is not None:
+            if not (math.isfinite(args.radius_m) and args.radius_m >= 0.0):
+                raise ConfigError(f"--radius-m must be finite and >= 0, got {args.radius_m}")
+            self.radius_m = float(args.radius_m)
+        spawn = tuple(float(v) for v in (spawn_arg if spawn_arg is not None else (0.0, 0.0, 0.0)))
         if not all(math.isfinite(v) for v in spawn):
             raise ConfigError(f"--spawn must be finite, got {spawn}")
         if spawn[2] > 0.0:
@@ -140,8 +184,13 @@ class SimSetup:
             self.sensors: SensorConfig = from_dict(SensorConfig, sensor_cfg, prefix="sensors")
         except ConfigError as exc:
             raise ConfigError(f"bad sensor option: {exc}") from exc
-        self.model = load_profile(args.profile)
-        self.profile: str = args.profile
+        self.world: bool = args.world
+        self.zenoh_config: zenoh.Config | None = None
+        if self.world:
+            try:
+                self.zenoh_config = config_from_args(args, default_connect=(default_endpoint(args.instance),))
+            except Exception as exc:  # ValueError, zenoh.ZError (a bad endpoint or config file)
+                raise ConfigError(f"bad Zenoh option: {exc}") from exc
 
 
 class SimWorld:
@@ -181,8 +230,8 @@ class SimWorld:
         gps = sensors.gps(p, v) if t_us // gp != (t_us - self.period_us) // gp else None
         return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2]))
 
-    def advance(self, motors: Sequence[float]) -> None:
-        """Hold `motors` (u_1..u_4) over one period of plant steps."""
+    def advance(self, motors: Sequence[float], armed: bool = False) -> None:
+        """Hold `motors` (u_1..u_4) over one period of plant steps (`armed`: for the referee only)."""
         if self.trajectory is not None:
             self.trajectory.write(TRAJECTORY_RECORD.pack(self.k * self.period_us, *motors[:4], *self.plant.raw_state))
         step, dt = self.plant.step, self._dt_phys_s
@@ -191,13 +240,53 @@ class SimWorld:
         self.k += 1
 
 
-def build_world(setup: SimSetup) -> SimWorld:
-    """The plant at the spawn point (hovering if spawned in the air: rotors at hover speed) and its sensors."""
+class RefereeWorld(SimWorld):
+    """SimWorld with the referee: the obstacle stream drained each period, the meter fed after every plant step."""
+
+    __slots__ = ("referee",)
+
+    def __init__(self, plant: Plant, sensors: Sensors, period_us: int, n_sub: int, referee: RefereeLink) -> None:
+        super().__init__(plant, sensors, period_us, n_sub)
+        self.referee = referee
+
+    def advance(self, motors: Sequence[float], armed: bool = False) -> None:
+        """Hold `motors` over one period; measure after every step; a report every REPORT_EVERY_PERIODS."""
+        ref = self.referee
+        meter = ref.meter
+        k, plant = self.k, self.plant
+        t0_s = k * self.period_us / 1e6
+        ref.drain(t0_s)
+        if self.trajectory is not None:
+            self.trajectory.write(TRAJECTORY_RECORD.pack(k * self.period_us, *motors[:4], *plant.raw_state))
+        step, observe, dt = plant.step, meter.observe, self._dt_phys_s
+        for j in range(1, self._n_sub + 1):
+            step(motors, dt)
+            observe(t0_s + j * dt, plant.raw_state)
+        self.k = k = k + 1
+        meter.end_period(k * self.period_us / 1e6, is_saturated(motors, armed))
+        if meter.pending:
+            ref.log_events()
+        if k % REPORT_EVERY_PERIODS == 0:
+            ref.publish()
+
+
+def build_world(setup: SimSetup, referee: RefereeLink | None = None) -> SimWorld:
+    """The plant at the spawn point (hovering if spawned in the air: rotors at hover speed) and its sensors;
+    a RefereeWorld when `referee` is given."""
     model = setup.model
     airborne = setup.spawn_ned_m[2] < 0.0
-    plant = Plant(model, p_ned_m=setup.spawn_ned_m, q_wxyz=quat_from_euler(0.0, 0.0, setup.yaw_rad),
+    plant = Plant(model, setup.disturbance, p_ned_m=setup.spawn_ned_m,
+                  q_wxyz=quat_from_euler(0.0, 0.0, setup.yaw_rad),
                   omega_rad_s=(model.omega_hover_rad_s,) * 4 if airborne else None)
-    return SimWorld(plant, Sensors(setup.sensors, setup.rate_hz), setup.period_us, setup.n_sub)
+    sensors = Sensors(setup.sensors, setup.rate_hz)
+    if referee is not None:
+        return RefereeWorld(plant, sensors, setup.period_us, setup.n_sub, referee)
+    return SimWorld(plant, sensors, setup.period_us, setup.n_sub)
+
+
+def build_meter(setup: SimSetup) -> RefereeMeter:
+    """The referee's meter for this run (vehicle radius, spawn at sim time 0)."""
+    return RefereeMeter(setup.radius_m, setup.spawn_ned_m, 0.0)
 
 
 def _done(world: SimWorld, n_steps: int | None) -> bool:
@@ -248,7 +337,7 @@ def run_lockstep(link: SimServer, world: SimWorld, n_steps: int | None) -> None:
             ans = link.wait_answer(None)
             if ans is None:
                 continue  # disconnected while waiting: keep the state, wait for the next fc
-            world.advance(ans.motors)
+            world.advance(ans.motors, ans.armed)
             frames = world.frames(link)
     finally:
         if ls_k >= 0:
@@ -278,8 +367,10 @@ def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | 
                 break
         now = time.monotonic()
         latest = link.latest
+        armed = False
         if latest is not None and now - latest.wall_s <= ACTUATOR_TIMEOUT_WALL_S:
             motors = latest.motors
+            armed = latest.armed
             if cut:
                 cut = False
                 log.info("real time: motor commands from the fc at t = %.3f s", world.t_us * 1e-6)
@@ -289,7 +380,7 @@ def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | 
                 cut = True
                 log.warning("real time: no HIL_ACTUATOR_CONTROLS for %.1f s (wall): motors cut at t = %.3f s",
                             ACTUATOR_TIMEOUT_WALL_S, world.t_us * 1e-6)
-        world.advance(motors)
+        world.advance(motors, armed)
         if now - deadline > RESYNC_LAG_WALL_S:
             late += 1
             log.warning("real time: %.2f s behind the schedule; re-anchoring (%d times)", now - deadline, late)
@@ -335,6 +426,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     link: SimServer | None = None
     wall0, cpu0 = time.monotonic(), time.process_time()
     world: SimWorld | None = None
+    session: zenoh.Session | None = None
+    referee: RefereeLink | None = None
     try:
         try:
             link = SimServer(setup.host, setup.port, setup.sysid, SIM_COMPID)
@@ -342,7 +435,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{parser.prog}: error: cannot listen on {setup.host}:{setup.port}: {exc.strerror or exc}",
                   file=sys.stderr)
             return 1
-        world = build_world(setup)
+        if setup.world:
+            import zenoh
+
+            from sim.referee_link import RefereeLink
+
+            try:
+                session = zenoh.open(setup.zenoh_config)
+            except Exception as exc:  # zenoh.ZError: e.g. a listen endpoint that is taken
+                print(f"{parser.prog}: error: cannot open the Zenoh session ({exc})", file=sys.stderr)
+                return 1
+            referee = RefereeLink(session, setup.sysid, build_meter(setup))
+        world = build_world(setup, referee)
         if args.trajectory:
             world.trajectory = open(args.trajectory, "wb")
         host, port = link.address
@@ -364,12 +468,32 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(sig, signal.SIG_IGN)
         if world is not None and world.trajectory is not None:
             world.trajectory.close()
+        if referee is not None:
+            _final_report(referee)
+        if session is not None:
+            session.close()
         if link is not None:
             link.close()
             if world is not None:
                 _log_stats(link, world, time.monotonic() - wall0, time.process_time() - cpu0)
         _restore_signals(old)
     return 0
+
+
+def _final_report(referee: RefereeLink) -> None:
+    """Publish the report of the periods since the last one (possibly none), log the summary, undeclare."""
+    try:
+        if referee.meter.pending:
+            referee.log_events()
+        r = referee.publish()
+        if r is not None:
+            log.info("referee: final report %d at t = %.3f s: min clearance %s, collided %s", r.seq, r.t1_s,
+                     "none" if r.min_clearance_m is None else f"{r.min_clearance_m:.3f} m", r.collided)
+        log.info("referee: %s", referee.summary())
+    except Exception as exc:  # zenoh.ZError: the final report is best effort once the session is failing
+        log.warning("referee: final report not sent: %s", exc)
+    finally:
+        referee.close()
 
 
 def _log_stats(link: SimServer, world: SimWorld, wall_s: float, cpu_s: float) -> None:
