@@ -116,7 +116,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
                 runner.land()
         except (GcsError, KeyboardInterrupt) as exc:
             log.error("could not land: %s", exc or "interrupted again")
-        result = runner.result() if runner.t_start_fc_s is not None else None
+        result = runner.result() | {"success": False, "interrupted": True} if runner.t_start_fc_s is not None \
+            else None
     finally:
         import signal
 

@@ -79,6 +79,9 @@ def plot_flight(run_dir: Path, track: Any, mission: Any) -> list[Path]:
                            e[2] + r * np.cos(v), color="0.35", lw=0.4)
     ax3.plot([p[0] for p in tgt], [p[1] for p in tgt], [p[2] for p in tgt], "g--", lw=1.5, label="target")
     ax3.plot([p[0] for p in veh], [p[1] for p in veh], [p[2] for p in veh], "r-", lw=1.5, label="vehicle")
+    xyz = [p for pts in [veh, tgt, *paths.values()] for p in pts]
+    span = [max(p[k] for p in xyz) - min(p[k] for p in xyz) for k in range(3)]
+    ax3.set_box_aspect([max(s, 1.0) for s in span])  # metres look like metres on every axis
     ax3.set_xlabel("East [m]")
     ax3.set_ylabel("North [m]")
     ax3.set_zlabel("Up [m]")

@@ -79,7 +79,9 @@ class Stack:
             path = self.logs.get(name)
             err = open(path, "ab") if path is not None else None
             try:
-                proc = subprocess.Popen(argv, preexec_fn=_die_with_parent, env=self.env, stderr=err)
+                # own process group: a terminal's Ctrl-C reaches only us, and we decide who hears it
+                proc = subprocess.Popen(argv, preexec_fn=_die_with_parent, env=self.env, stderr=err,
+                                        process_group=0)
             finally:
                 if err is not None:
                     err.close()
