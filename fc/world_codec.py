@@ -30,14 +30,31 @@ clock `now_s`, which the caller passes in: the same clock for offers and snapsho
 - STALE, our reading of "older than 1 s by the fc's clock": the publisher's mission clock `t` and the
   fc's clock are different clocks (different processes, lockstep vs wall time), so `t` is never compared
   with `now_s`. Instead each accepted message is stamped with its RECEIVE time on the fc's clock, and
-  `snapshot(now_s)` serves it only while `now_s - rx_s <= stale_after_s`; past that the item is removed
-  and counted as STALE once. A message whose `t` is older than the last accepted `t` of its stream
-  (the mission clock going backwards) is dropped as STALE at offer time; equal `t` is accepted.
+  `snapshot(now_s)` serves it only while `now_s - rx_s <= stale_after_s` (+1 ns, so the float rounding of
+  the difference does not decide); past that the item is removed and counted as STALE once. On the fc's
+  500 Hz grid a sample received at step k is served up to step k + 500 (exactly 1 s old) and gone at
+  k + 501: Follow-target holds 1.002 s after the last sample arrived. A message whose `t` is older than
+  the last accepted `t` of its stream (the mission clock going backwards) is dropped as STALE at offer
+  time; equal `t` is accepted.
 - No extrapolation: obstacles are served as received (position and velocity at their `t`); at 50 Hz the
   age is at most a few tens of ms, and the APF gets the velocity if it wants to predict.
 
 Counters: `drops` maps every `Drop` value to a count (all present from the start); `counters()` adds the
-accepted and expired counts and the sequence gaps.
+accepted, expired and cleared counts, the sequence gaps and whether each stream holds a fresh item.
+`clear_target()` drops the held target at once (the link calls it when the gcs liveliness token goes away;
+obstacles are kept until stale).
+
+Ground-station view of the counters (`named_values()`, sent by fc.gcs_link as NAMED_VALUE_INT, names of
+at most 10 characters, so a gcs can import them from here):
+
+- `WD_OVRSIZE`, `WD_NOTJSON`, `WD_NONFIN`, `WD_TYPE`, `WD_STALE`, `WD_SEQ`: the drop count of each class
+  (oversize, not_json, non_finite, wrong_type, stale, non_increasing_seq), since the fc started;
+- `WD_TOTAL`: their sum;
+- `WORLD_OK`: a bit mask, 1 = the gcs liveliness token is present, 2 = a fresh target is held, 4 = a fresh
+  obstacle set is held (7: all well).
+
+`drop_summary()` is the STATUSTEXT of a change, e.g. `World: 3 dropped (not_json 2, stale 1)` (cumulative,
+the non-zero classes in Drop order; longer than 50 characters it is sent in MAVLink 2 chunks).
 
 Encoders quantise positions, velocities and radii to 0.1 mm (mm/s) and `t` to 1 us to keep payloads
 compact (100-110 bytes per obstacle with realistic values, so about 600 obstacles fit in 64 KiB); they
@@ -49,7 +66,7 @@ from __future__ import annotations
 import enum
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
 from fc.types import Obstacle, Vec3, WorldSnapshot
@@ -64,6 +81,7 @@ MAX_ABS_SPEED_M_S = 1e3
 MAX_RADIUS_M = 1e4
 TARGET_ID = "target"
 DEFAULT_STALE_AFTER_S = 1.0
+CLOCK_EPS_S = 1e-9  # clock differences are rounded floats: "1 s old" on a 2 ms grid must not depend on the digits
 
 _VEC_DECIMALS = 4  # 0.1 mm, 0.1 mm/s
 _T_DECIMALS = 6  # 1 us
@@ -282,7 +300,7 @@ def decode_obstacles(payload: bytes, *, max_bytes: int = MAX_PAYLOAD_BYTES) -> O
 class _Stream:
     """One stream's state: last accepted seq and t (kept across expiry), the held item and its rx stamp."""
 
-    __slots__ = ("accepted", "expired", "item", "last_seq", "last_t", "rx_s", "t_s")
+    __slots__ = ("accepted", "cleared", "expired", "item", "last_seq", "last_t", "rx_s", "t_s")
 
     def __init__(self) -> None:
         self.last_seq = -1
@@ -292,6 +310,7 @@ class _Stream:
         self.rx_s = 0.0
         self.accepted = 0
         self.expired = 0
+        self.cleared = 0
 
 
 class WorldBuffer:
@@ -340,10 +359,20 @@ class WorldBuffer:
         for s in (self._target, self._obstacles):
             s.last_seq, s.last_t = -1, -math.inf
 
+    def clear_target(self) -> bool:
+        """Drop the held target now (its publisher is gone); True if one was held. Obstacles stay until stale."""
+        s = self._target
+        if s.item is None:
+            return False
+        s.item = None
+        s.cleared += 1
+        self._snap = None
+        return True
+
     def _fresh(self, s: _Stream, now_s: float) -> bool:
         if s.item is None:
             return False
-        if now_s - s.rx_s <= self.stale_after_s:
+        if now_s - s.rx_s <= self.stale_after_s + CLOCK_EPS_S:
             return True
         s.item = None
         self._snap = None
@@ -372,8 +401,52 @@ class WorldBuffer:
         return self._snap
 
     def counters(self) -> dict[str, int]:
-        """Every drop class plus accepted / expired counts per stream and the sum of sequence gaps."""
+        """Every drop class, accepted / expired / cleared counts per stream, sequence gaps, held items (0/1).
+
+        `*_held` is as of the last `snapshot()` (an item past its time is removed by the next snapshot).
+        """
+        t, o = self._target, self._obstacles
         return {**self.drops,
-                "target_accepted": self._target.accepted, "obstacles_accepted": self._obstacles.accepted,
-                "target_expired": self._target.expired, "obstacles_expired": self._obstacles.expired,
-                "seq_gaps": self.seq_gaps}
+                "target_accepted": t.accepted, "obstacles_accepted": o.accepted,
+                "target_expired": t.expired, "obstacles_expired": o.expired, "target_cleared": t.cleared,
+                "seq_gaps": self.seq_gaps, "target_held": int(t.item is not None),
+                "obstacles_held": int(o.item is not None)}
+
+
+# --------------------------------------------------------------------------------------------------
+# Ground-station view of the counters (NAMED_VALUE_INT names, STATUSTEXT)
+# --------------------------------------------------------------------------------------------------
+
+DROP_NAMES: dict[Drop, str] = {
+    Drop.OVERSIZE: "WD_OVRSIZE",
+    Drop.NOT_JSON: "WD_NOTJSON",
+    Drop.NON_FINITE: "WD_NONFIN",
+    Drop.WRONG_TYPE: "WD_TYPE",
+    Drop.STALE: "WD_STALE",
+    Drop.NON_INCREASING_SEQ: "WD_SEQ",
+}
+TOTAL_NAME = "WD_TOTAL"
+OK_NAME = "WORLD_OK"
+OK_GCS_ALIVE, OK_TARGET, OK_OBSTACLES = 1, 2, 4
+NAMED_VALUE_NAMES: tuple[str, ...] = (*DROP_NAMES.values(), TOTAL_NAME, OK_NAME)
+
+
+def named_values(counters: Mapping[str, int]) -> dict[str, int]:
+    """The NAMED_VALUE_INT values of a `WorldLink.counters()` / `WorldBuffer.counters()` mapping.
+
+    Missing keys count as 0 (a buffer alone has no `gcs_alive`).
+    """
+    out = {name: int(counters.get(d.value, 0)) for d, name in DROP_NAMES.items()}
+    out[TOTAL_NAME] = sum(out.values())
+    out[OK_NAME] = ((OK_GCS_ALIVE if counters.get("gcs_alive") else 0)
+                    | (OK_TARGET if counters.get("target_held") else 0)
+                    | (OK_OBSTACLES if counters.get("obstacles_held") else 0))
+    return out
+
+
+def drop_summary(counters: Mapping[str, int]) -> str:
+    """`World: 3 dropped (not_json 2, stale 1)`: the total and the non-zero classes, in Drop order."""
+    counts = [(d.value, int(counters.get(d.value, 0))) for d in Drop]
+    total = sum(n for _, n in counts)
+    parts = ", ".join(f"{name} {n}" for name, n in counts if n)
+    return f"World: {total} dropped ({parts})" if parts else "World: 0 dropped"

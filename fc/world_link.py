@@ -18,11 +18,18 @@ drain decodes at most one payload per key whatever the publisher does (a 64 KiB 
 parsing: the bound on the work per tick). A sample that a newer one replaced before the drain is never
 seen; the sequence gap is counted.
 
-Liveliness events are handled before data: PUT (token present: at start-up from history, or a gcs
-(re)starting) sets `gcs_alive` and calls `buffer.reset_sequence()` so a restarted publisher's seq 0 is
-accepted; DELETE (the gcs session closed, died, or lost its lease) clears `gcs_alive`. The held world is
-kept until stale either way. One publisher per vehicle is assumed: two gcs holding the same token would
-confuse both the alive flag and the sequence rule.
+Liveliness events are handled before data, in order: PUT (token present: at start-up from history, or a
+gcs (re)starting) sets `gcs_alive` and calls `buffer.reset_sequence()` so a restarted publisher's seq 0 is
+accepted; DELETE (the gcs session closed, died, or lost its lease) clears `gcs_alive`, drops the held
+target at once (`buffer.clear_target()`, so Follow-target holds on the next step instead of flying to a
+target nobody streams any more) and discards the target sample still waiting in the ring (it predates the
+DELETE; if a new gcs came up in the same drain, its first sample may go with it, the next one counts).
+The obstacle set is kept until stale (an obstacle does not vanish because its reporter did). Target
+samples that arrive without a token are still used (a publisher without one works, staleness guards it).
+One publisher per vehicle is assumed: two gcs holding the same token would confuse both the alive flag
+and the sequence rule.
+
+`counters()` is what the ground station sees (fc.world_codec.named_values: WD_* NAMED_VALUE_INTs).
 """
 
 from __future__ import annotations
@@ -109,7 +116,7 @@ def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("zenoh world stream")
     g.add_argument("--zenoh-mode", choices=MODES, default=None, help="session mode (default: peer)")
     g.add_argument("--zenoh-connect", metavar="ENDPOINT", action="append", default=None,
-                   help=f"endpoint to connect to, e.g. {DEFAULT_ENDPOINT} (repeatable)")
+                   help="endpoint to connect to (repeatable; the fc's default: tcp/127.0.0.1:7447+i)")
     g.add_argument("--zenoh-listen", metavar="ENDPOINT", action="append", default=None,
                    help=f"endpoint to listen on, e.g. {DEFAULT_ENDPOINT} (repeatable)")
     g.add_argument("--zenoh-config", metavar="FILE", default=None,
@@ -120,8 +127,9 @@ def config_from_args(args: argparse.Namespace, default_connect: Sequence[str] = 
                      default_listen: Sequence[str] = ()) -> zenoh.Config:
     """The session config from add_zenoh_arguments' flags; the defaults apply when neither endpoint flag is given.
 
-    Which side listens by default is the caller's choice (e.g. the fc listens on DEFAULT_ENDPOINT and the
-    gcs connects to it). With --zenoh-config and no endpoint flags, the file's endpoints are kept.
+    Which side listens by default is the caller's choice (the gcs of instance i listens on
+    default_endpoint(i) and that instance's fc connects to it). With --zenoh-config and no endpoint flags,
+    the file's endpoints are kept.
     """
     connect, listen = args.zenoh_connect or [], args.zenoh_listen or []
     if not connect and not listen and args.zenoh_config is None:
@@ -140,7 +148,7 @@ class WorldLink:
         self.vehicle = vehicle
         self.buffer = buffer if buffer is not None else WorldBuffer()
         self.gcs_alive = False
-        self.received = {"target": 0, "obstacles": 0, "alive_put": 0, "alive_delete": 0}
+        self.received = {"target": 0, "obstacles": 0, "alive_put": 0, "alive_delete": 0, "target_discarded": 0}
         self._capacity = capacity
         self._max_bytes = max_bytes  # the contract's 64 KiB; raised only by benchmarks
         self._target_sub: Any = None
@@ -178,8 +186,13 @@ class WorldLink:
             else:
                 rx["alive_delete"] += 1
                 if self.gcs_alive:
-                    log.warning("world link: gcs gone (%s)", s.key_expr)
+                    log.warning("world link: gcs gone (%s): target dropped", s.key_expr)
                 self.gcs_alive = False
+                buf.clear_target()
+                for _ in range(cap):  # sent before the DELETE: not used
+                    if self._target_sub.try_recv() is None:
+                        break
+                    rx["target_discarded"] += 1
         for key, sub, decoder, offer in self._streams:
             for _ in range(cap):
                 s = sub.try_recv()

@@ -423,6 +423,53 @@ def test_snapshot_before_the_receive_time_is_fresh():
     assert b.snapshot(9.0).target is not None  # fc clock jumped back: not stale
 
 
+def test_clear_target_drops_the_target_at_once_and_keeps_the_obstacles():
+    b = WorldBuffer()
+    b.offer_target(tmsg(1, 1.0), now_s=0.0)
+    b.offer_obstacles(omsg(1, 1.0), now_s=0.0)
+    s1 = b.snapshot(0.1)
+    assert s1.target is not None and b.counters()["target_held"] == 1
+    assert b.clear_target() is True
+    s2 = b.snapshot(0.1)
+    assert s2 == WorldSnapshot(1.0, None, OBSTACLES)  # obstacles kept until stale
+    c = b.counters()
+    assert c["target_held"] == 0 and c["obstacles_held"] == 1 and c["target_cleared"] == 1
+    assert c["target_expired"] == 0 and c["stale"] == 0  # not a dropped payload
+    assert b.clear_target() is False  # nothing held: nothing counted
+    assert b.snapshot(1.2) is None and b.counters()["obstacles_held"] == 0
+    assert b.offer_target(tmsg(2, 1.1), now_s=1.3) is None  # the stream may come back
+    assert b.snapshot(1.3).target is not None
+
+
+@pytest.mark.parametrize("t_of", [lambda k: k * 0.002, lambda k: k * 2000 * 1e-6], ids=["s", "us"])
+def test_stale_is_older_than_1_s_on_the_control_grid_whatever_the_float_digits(t_of):
+    # At 500 Hz a sample received at step k is served through step k + 500 (exactly 1 s old) and gone at
+    # k + 501, for every k: the rounding of the clock difference never decides
+    for k0 in range(0, 200_000, 997):
+        b = WorldBuffer()
+        b.offer_target(tmsg(1), now_s=t_of(k0))
+        assert b.snapshot(t_of(k0 + 500)) is not None
+        assert b.snapshot(t_of(k0 + 501)) is None
+
+
+def test_named_values_and_the_drop_summary():
+    c = {d.value: 0 for d in Drop}
+    assert wc.named_values(c) == {"WD_OVRSIZE": 0, "WD_NOTJSON": 0, "WD_NONFIN": 0, "WD_TYPE": 0, "WD_STALE": 0,
+                                  "WD_SEQ": 0, "WD_TOTAL": 0, "WORLD_OK": 0}
+    assert tuple(wc.named_values(c)) == wc.NAMED_VALUE_NAMES
+    assert all(len(n) <= 10 for n in wc.NAMED_VALUE_NAMES)  # NAMED_VALUE_INT.name is char[10]
+    assert wc.drop_summary(c) == "World: 0 dropped"
+    c.update(not_json=2, stale=1, gcs_alive=1, target_held=1, obstacles_held=0)
+    v = wc.named_values(c)
+    assert v["WD_NOTJSON"] == 2 and v["WD_STALE"] == 1 and v["WD_TOTAL"] == 3
+    assert v["WORLD_OK"] == wc.OK_GCS_ALIVE | wc.OK_TARGET == 3
+    assert wc.drop_summary(c) == "World: 3 dropped (not_json 2, stale 1)"
+    b = WorldBuffer()  # a buffer's own counters work too (no gcs_alive key)
+    b.record_drop(Drop.OVERSIZE)
+    assert wc.named_values(b.counters())["WD_OVRSIZE"] == 1 and wc.named_values(b.counters())["WORLD_OK"] == 0
+    assert wc.drop_summary(b.counters()) == "World: 1 dropped (oversize 1)"
+
+
 # ---------------------------------------------------------------------------------------------- fuzz
 
 TOKENS = [b"NaN", b"Infinity", b"-Infinity", b"1e400", b"-0", b"true", b"null", b'"', b"[", b"]", b"{", b"}",

@@ -18,6 +18,7 @@ from fc.world_link import (
     WorldLink,
     add_zenoh_arguments,
     config_from_args,
+    default_endpoint,
     zenoh_config,
 )
 from gcs.world_publisher import WorldPublisher
@@ -123,6 +124,17 @@ def test_command_line_flags():
         p.parse_args(["--zenoh-mode", "server"])
 
 
+def test_fc_connects_to_its_own_instance_endpoint_by_default():
+    from fc.__main__ import build_parser, world_config
+
+    for i in (0, 1, 9):
+        c = world_config(build_parser().parse_args(["-i", str(i), "--world"]))
+        assert cfg(c, "connect/endpoints") == [f"tcp/127.0.0.1:{7447 + i}"] == [default_endpoint(i)]
+        assert cfg(c, "listen/endpoints") == [] and cfg(c, "mode") == "peer"
+    c = world_config(build_parser().parse_args(["-i", "1", "--world", "--zenoh-listen", "tcp/127.0.0.1:9000"]))
+    assert cfg(c, "connect/endpoints") == [] and cfg(c, "listen/endpoints") == ["tcp/127.0.0.1:9000"]
+
+
 # ---------------------------------------------------------------------------------------------- delivery
 
 
@@ -188,6 +200,30 @@ def test_liveliness_put_then_delete_when_the_publisher_session_closes(fc_session
     until(lambda: not link.gcs_alive, each=lambda: link.drain(NOW))
     assert link.counters()["rx_alive_delete"] == 1
     pub.close()  # after the session: harmless
+    link.close()
+
+
+def test_gcs_gone_drops_the_target_at_once_and_keeps_the_obstacles(fc_session, endpoint):
+    link = WorldLink(fc_session, vehicle=1)
+    gs = gcs_session(endpoint)
+    pub = WorldPublisher(gs, vehicle=1)
+    st = Stream(pub, link)
+    until(lambda: link.gcs_alive and link.snapshot(NOW) is not None and link.snapshot(NOW).target is not None
+          and link.snapshot(NOW).obstacles, each=st.publish_and_drain)
+    obstacles = link.snapshot(NOW).obstacles
+    gs.close()  # the gcs dies (its session takes the token with it)
+    until(lambda: not link.gcs_alive, each=lambda: link.drain(NOW))
+    snap = link.snapshot(NOW)  # the same fc time: not stale, but the target's publisher is gone
+    assert snap is not None and snap.target is None and snap.obstacles == obstacles
+    c = link.counters()
+    assert c["target_cleared"] == 1 and c["target_held"] == 0 and c["obstacles_held"] == 1 and c["stale"] == 0
+    assert link.snapshot(NOW + 1.01) is None  # the obstacles go when stale, as before
+    pub.close()
+    with gcs_session(endpoint) as gs2, WorldPublisher(gs2, vehicle=1) as pub2:  # a new gcs: the target is back
+        st2 = Stream(pub2, link)
+        until(lambda: link.snapshot(NOW + 2.0) is not None and link.snapshot(NOW + 2.0).target is not None,
+              each=lambda: (pub2.publish(world(st2.k)), setattr(st2, "k", st2.k + 1), link.drain(NOW + 2.0)))
+        assert link.gcs_alive
     link.close()
 
 
