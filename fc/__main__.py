@@ -3,7 +3,9 @@
 Composition root: parse the command line, load the config strictly, build the FlightController, the
 truth estimator, the sim client, both ground-station links and the .tlog, and run the loop until SIGINT
 or SIGTERM. Ports follow PX4 (interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i -> 14550, API UDP
-14580+i -> 14540+i; system id i+1.
+14580+i -> 14540+i; system id i+1. With --world, the Zenoh world stream of vehicle i+1: without endpoint
+flags the fc connects to tcp/127.0.0.1:7447+i (where that instance's gcs listens), so instances never
+share a stream; its counters go to the ground stations (NAMED_VALUE_INT WD_*, WORLD_OK) and --stats-out.
 """
 
 from __future__ import annotations
@@ -13,9 +15,10 @@ import json
 import logging
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 from fc.config import load_config
 from fc.controller import FlightController
@@ -25,7 +28,7 @@ from fc.loop import FcLoop
 from fc.schema import ConfigError
 from fc.sim_link import SimClient
 from fc.types import WorldSnapshot
-from fc.world_link import DEFAULT_ENDPOINT, WorldLink, add_zenoh_arguments, config_from_args
+from fc.world_link import WorldLink, add_zenoh_arguments, config_from_args, default_endpoint
 
 log = logging.getLogger("fc")
 
@@ -69,8 +72,13 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     return p
 
 
-def write_stats(path: str, loop: FcLoop) -> None:
-    """Loop counters and the control-period error |interval - period| percentiles [ms]."""
+def world_config(args: argparse.Namespace) -> Any:
+    """The fc's Zenoh session config: the flags, else connect to default_endpoint(instance) and listen nowhere."""
+    return config_from_args(args, default_connect=(default_endpoint(args.instance),))
+
+
+def write_stats(path: str, loop: FcLoop, world: Mapping[str, int] | None = None) -> None:
+    """Loop counters, the control-period error |interval - period| percentiles [ms], the world counters."""
     st = loop.stats
     period = loop.fc.cfg.control_dt_s
     err = sorted(abs(dt - period) * 1e3 for dt in list(st.intervals_s)[50:])  # skip the start-up
@@ -82,6 +90,7 @@ def write_stats(path: str, loop: FcLoop) -> None:
         "steps": st.steps, "overruns": st.overruns, "late": st.late, "no_state": st.no_state,
         "sim_connects": st.sim_connects, "sim_losses": st.sim_losses,
         "period_error_ms_p50": pct(0.5), "period_error_ms_p99": pct(0.99), "intervals": len(err),
+        "world_errors": st.world_errors, "world": dict(world) if world is not None else None,
     }))
 
 
@@ -117,7 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         import zenoh
 
         try:
-            session = zenoh.open(config_from_args(args, default_connect=(DEFAULT_ENDPOINT,)))
+            session = zenoh.open(world_config(args))
         except Exception as exc:
             print(f"python -m fc: error: cannot open the Zenoh session ({exc})", file=sys.stderr)
             return 2
@@ -129,7 +138,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return world_link.snapshot(t_s)
 
     loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),
-                  GcsServer(fc, [gcs_link, api_link], home, sysid), lockstep=not args.realtime,
+                  GcsServer(fc, [gcs_link, api_link], home, sysid,
+                            world_counters=world_link.counters if world_link is not None else None),
+                  lockstep=not args.realtime,
                   world=world if world_link is not None else None, record_intervals=args.stats_out is not None)
 
     def _stop(_sig: int, _frame: FrameType | None) -> None:
@@ -152,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if session is not None:
             session.close()
         if args.stats_out:
-            write_stats(args.stats_out, loop)
+            write_stats(args.stats_out, loop, world_link.counters() if world_link is not None else None)
         log.info("fc %d stopped after %d steps", i, loop.stats.steps)
     return 0
 

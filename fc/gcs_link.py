@@ -5,6 +5,14 @@ rates; API: 14580+i -> 14540+i, onboard rates), learning the peer's address from
 PX4 does. `GcsServer` answers both: HEARTBEAT at 1 Hz of WALL time (even in lockstep), one COMMAND_ACK
 per COMMAND_LONG / COMMAND_INT addressed to us, telemetry streams on the fc's (sim) clock, STATUSTEXT for
 the controller's events. Every frame in and out goes to the .tlog, flushed per record.
+
+With a world stream (`world_counters`, e.g. fc.world_link.WorldLink.counters) the server also sends the
+world-stream counters as NAMED_VALUE_INT on every link (names in fc.world_codec: WD_OVRSIZE, WD_NOTJSON,
+WD_NONFIN, WD_TYPE, WD_STALE, WD_SEQ, WD_TOTAL and the WORLD_OK bit mask): each one when its value
+changes, and all of them every second of the fc's clock so a late ground station sees them; and a
+STATUSTEXT (NOTICE) `World: N dropped (class n, ...)` when the drop total changes, at most one per second
+of wall time (a change inside that second is told when it ends). A text over 50 characters goes out as
+MAVLink 2 STATUSTEXT chunks (one id, chunk_seq 0, 1, ...), as PX4 does.
 """
 
 from __future__ import annotations
@@ -15,7 +23,7 @@ import os
 import socket
 import struct
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +54,7 @@ from fc.mission_protocol import (
 from fc.modes import CommandResult, Mode
 from fc.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
 from fc.types import Obstacle, OffboardSetpoint, VehicleState
+from fc.world_codec import TOTAL_NAME, drop_summary, named_values
 
 log = logging.getLogger(__name__)
 
@@ -178,6 +187,11 @@ MASK_POS, MASK_VEL, MASK_ACC = 0x7, 0x38, 0x1C0
 MASK_FORCE, MASK_YAW, MASK_YAW_RATE = 0x200, 0x400, 0x800
 FRAME_LOCAL_NED, FRAME_BODY_NED = 1, 8
 FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 129, 1, 10
+STATUSTEXT_CHARS = 50
+WORLD_VALUES_PERIOD_S = 1.0  # every world NAMED_VALUE_INT again, on the fc's clock
+WORLD_TEXT_PERIOD_S = 1.0  # at most one world STATUSTEXT per this much wall time
+SEV_NOTICE = 5
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 
 
 STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS", "MISSION_CURRENT"})
@@ -195,7 +209,7 @@ class GcsServer:
     """PX4-compatible ground-station surface over one or more MAVLink links."""
 
     def __init__(self, fc: FlightController, links: list[MavUdpLink], home: HomeOrigin, sysid: int,
-                 compid: int = 1, hil: bool = True):
+                 compid: int = 1, hil: bool = True, world_counters: Callable[[], Mapping[str, int]] | None = None):
         self.fc = fc
         if home != fc.origin:
             raise ValueError("the link and the controller must share one home origin")
@@ -221,6 +235,12 @@ class GcsServer:
         self.missions = MissionProtocol(fc.mission)
         self._mission_current: tuple[int, int, int] | None = None
         self.params = ParamStore(fc.cfg)
+        self.world_counters = world_counters
+        self._world_sent: dict[str, int] = {}
+        self._world_due_s = 0.0
+        self._world_text_total = 0
+        self._world_text_due = 0.0
+        self._text_id = 0
         self._link_commands = {
             REQUEST_MESSAGE: self._cmd_request_message,
             SET_MESSAGE_INTERVAL: self._cmd_set_message_interval,
@@ -522,6 +542,8 @@ class GcsServer:
             self.battery.update(t, self.fc.armed, st.u[0] if st is not None else 0.0, self.fc.hover_thrust_n)
         else:
             t = now
+        if self.world_counters is not None:
+            self._world_tick(t, now)
         for ls in self.links:
             for s in ls.streams.values():
                 if s.interval_s <= 0.0:
@@ -535,6 +557,44 @@ class GcsServer:
                     m = s.build()
                     if m is not None:
                         ls.link.send(m)
+
+    def _world_tick(self, t: float, now_wall: float) -> None:
+        """World counters: changed NAMED_VALUE_INTs now, all of them each second of `t`; STATUSTEXT on drops."""
+        assert self.world_counters is not None
+        counters = self.world_counters()
+        values = named_values(counters)
+        sent = self._world_sent
+        if t >= self._world_due_s or t < self._world_due_s - 2 * WORLD_VALUES_PERIOD_S:  # due, or the clock changed
+            self._world_due_s = t + WORLD_VALUES_PERIOD_S
+            changed = values
+        else:
+            changed = {k: v for k, v in values.items() if sent.get(k) != v}
+        if changed:
+            ms = self._boot_ms()
+            for name, v in changed.items():
+                m = M.MAVLink_named_value_int_message(ms, name.encode(), max(INT32_MIN, min(INT32_MAX, v)))
+                for ls in self.links:
+                    ls.link.send(m)
+            self._world_sent = values
+        total = values[TOTAL_NAME]
+        if total != self._world_text_total and now_wall >= self._world_text_due:
+            self._world_text_total = total
+            self._world_text_due = now_wall + WORLD_TEXT_PERIOD_S
+            self.statustext(SEV_NOTICE, drop_summary(counters))
+
+    def statustext(self, severity: int, text: str) -> None:
+        """One STATUSTEXT on every link; over 50 characters as MAVLink 2 chunks (id > 0, chunk_seq 0, 1, ...)."""
+        data = text.encode("utf-8", "replace")
+        if len(data) <= STATUSTEXT_CHARS:
+            msgs = [M.MAVLink_statustext_message(severity, data)]
+        else:
+            self._text_id = self._text_id % 65535 + 1
+            n = len(data) // STATUSTEXT_CHARS + 1  # the last chunk is shorter (maybe empty): it ends the text
+            msgs = [M.MAVLink_statustext_message(severity, data[i * STATUSTEXT_CHARS:(i + 1) * STATUSTEXT_CHARS],
+                                                 self._text_id, i) for i in range(n)]
+        for m in msgs:
+            for ls in self.links:
+                ls.link.send(m)
 
     def _boot_ms(self) -> int:
         st = self._state

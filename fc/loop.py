@@ -4,7 +4,9 @@ One thread, one `select`: a HIL_STATE_QUATERNION updates the (truth) estimator; 
 runs exactly one FlightController step on the sim's clock and is answered by exactly one
 HIL_ACTUATOR_CONTROLS (zeros while disarmed), echoing its time_usec. The ground-station links are served
 whenever they are readable and on a wall-clock tick (heartbeat at 1 Hz even when the sim is gone). The
-sim link is retried every 0.5 s of wall time until the sim is up, and again after it drops.
+sim link is retried every 0.5 s of wall time until the sim is up, and again after it drops. The optional
+world source (fc --world: drain the Zenoh rings, then the fresh snapshot) is called once per control step
+on the fc's clock; if it raises, that step runs without a world (counted in `world_errors`).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ class LoopStats:
     no_state: int = 0
     sim_connects: int = 0
     sim_losses: int = 0
+    world_errors: int = 0  # the world source raised (the step went on without a world)
     intervals_s: deque[float] = field(default_factory=lambda: deque(maxlen=200_000))  # wall [s], if recorded
 
 
@@ -148,6 +151,17 @@ class FcLoop:
         if frames and not self._link_was_up:
             self._set_link(True, "Simulator connected")
 
+    def _world(self, t_s: float) -> WorldSnapshot | None:
+        """The world source's snapshot at fc time `t_s`; None (no world this step) if it raises."""
+        assert self.world is not None
+        try:
+            return self.world(t_s)
+        except Exception:
+            self.stats.world_errors += 1
+            if self.stats.world_errors in (1, 10, 100, 1000) or self.stats.world_errors % 10000 == 0:
+                log.exception("world source failed (%d times)", self.stats.world_errors)
+            return None
+
     def _control_step(self, time_usec: int) -> None:
         t0 = time.monotonic()
         st = self.est.state()
@@ -163,7 +177,7 @@ class FcLoop:
             self.stats.no_state += 1
             self.sim.send_actuators(time_usec, (0.0, 0.0, 0.0, 0.0), False, self.lockstep)
             return
-        world = self.world(st.t_s) if self.world is not None else None
+        world = self._world(st.t_s) if self.world is not None else None
         out = self.fc.step(st, world)
         a = out.actuators
         self.sim.send_actuators(time_usec, a.motors, a.armed, self.lockstep)
