@@ -62,6 +62,19 @@ class _Stop(BaseException):
     """Raised by the SIGINT/SIGTERM handler to unwind any blocking call."""
 
 
+class _StopGuard:
+    """While `active`, the signal handler only records the signal; the guarded code raises _Stop after it."""
+
+    __slots__ = ("active", "pending")
+
+    def __init__(self) -> None:
+        self.active = False
+        self.pending: int | None = None
+
+
+_GUARD = _StopGuard()  # the referee's bookkeeping is not interrupted half-way (its final report stays consistent)
+
+
 class _OneLineParser(argparse.ArgumentParser):
     """argparse with a one-line error (exit 2) instead of usage + error."""
 
@@ -259,15 +272,22 @@ class RefereeWorld(SimWorld):
         if self.trajectory is not None:
             self.trajectory.write(TRAJECTORY_RECORD.pack(k * self.period_us, *motors[:4], *plant.raw_state))
         step, observe, dt = plant.step, meter.observe, self._dt_phys_s
-        for j in range(1, self._n_sub + 1):
+        for j in range(1, self._n_sub + 1):  # a stop here leaves the period uncommitted (not reported)
             step(motors, dt)
             observe(t0_s + j * dt, plant.raw_state)
-        self.k = k = k + 1
-        meter.end_period(k * self.period_us / 1e6, is_saturated(motors, armed))
-        if meter.pending:
-            ref.log_events()
-        if k % REPORT_EVERY_PERIODS == 0:
-            ref.publish()
+        guard = _GUARD
+        guard.active = True
+        try:  # the period's bookkeeping and its report: all or nothing
+            self.k = k = k + 1
+            meter.end_period(k * self.period_us / 1e6, is_saturated(motors, armed))
+            if meter.pending:
+                ref.log_events()
+            if k % REPORT_EVERY_PERIODS == 0:
+                ref.publish()
+        finally:
+            guard.active = False
+        if guard.pending is not None:
+            raise _Stop(guard.pending)
 
 
 def build_world(setup: SimSetup, referee: RefereeLink | None = None) -> SimWorld:
@@ -394,6 +414,9 @@ def _install_signals() -> dict[int, object]:
         return {}
 
     def handler(signum: int, frame: FrameType | None) -> None:
+        if _GUARD.active:
+            _GUARD.pending = signum
+            return
         raise _Stop(signum)
 
     old = {}

@@ -85,22 +85,18 @@ class Expiry(NamedTuple):
 
 
 def is_saturated(motors: Sequence[float], armed: bool) -> bool:
-    """Armed and some motor command u_i <= 0 or >= 1 (the sim's clipped commands: NaN is already 0)."""
-    if not armed:
-        return False
-    for u in motors:
-        if not 0.0 < u < 1.0:
-            return True
-    return False
+    """Armed and some motor command u_1..u_4 <= 0 or >= 1 (the sim's clipped commands: NaN is already 0)."""
+    return armed and not (0.0 < motors[0] < 1.0 and 0.0 < motors[1] < 1.0 and 0.0 < motors[2] < 1.0
+                          and 0.0 < motors[3] < 1.0)
 
 
 class RefereeMeter:
     """Clearance, contact, tilt and saturation of the true vehicle, accumulated into report intervals."""
 
-    __slots__ = ("_arr", "_i_cos", "_i_id", "_i_min", "_i_periods", "_i_sat", "_items", "_numpy_above",
-                 "_p1", "_p_cos", "_p_contact", "_p_id", "_p_min", "_r_vehicle", "_stale_s", "_t0", "_t1",
-                 "_t_rx", "_touching", "_x_last", "collided", "contacts", "drops_by_class", "expired",
-                 "obstacle_sets", "pending", "seq")
+    __slots__ = ("_arr", "_i_id", "_i_min", "_i_periods", "_i_sat", "_i_sin2", "_known", "_moving",
+                 "_numpy_above", "_p1", "_p_contact", "_p_id", "_p_min", "_p_sin2", "_r_vehicle", "_stale_s",
+                 "_static", "_t0", "_t1", "_t_rx", "_touching", "_x_last", "collided", "contacts",
+                 "drops_by_class", "expired", "obstacle_sets", "pending", "seq")
 
     def __init__(self, r_vehicle_m: float, p0_ned_m: Vec3 = ZERO3, t0_s: float = 0.0, *,
                  stale_after_s: float = DEFAULT_STALE_AFTER_S, numpy_above: int = NUMPY_ABOVE) -> None:
@@ -112,9 +108,12 @@ class RefereeMeter:
         self._r_vehicle = float(r_vehicle_m)
         self._stale_s = float(stale_after_s)
         self._numpy_above = int(numpy_above)
-        # obstacle truth: plain tuples (id, px, py, pz, vx, vy, vz, r_obstacle + r_vehicle) or numpy arrays
-        self._items: list[tuple[str, float, float, float, float, float, float, float]] | None = None
-        self._arr: tuple[list[str], Any, Any, Any] | None = None  # ids, P (n, 3), V (n, 3), R (n,)
+        # obstacle truth, r = r_obstacle + r_vehicle: static (id, centre, r), moving (id, px, py, pz, vx, vy, vz,
+        # r), or above numpy_above obstacles numpy arrays (ids, P (n, 3), V (n, 3), R (n,))
+        self._known = False
+        self._static: list[tuple[str, Vec3, float]] = []
+        self._moving: list[tuple[str, float, float, float, float, float, float, float]] = []
+        self._arr: tuple[list[str], Any, Any, Any] | None = None
         self._t_rx = 0.0
         self._touching = False
         self._x_last: Sequence[float] | None = None
@@ -133,31 +132,31 @@ class RefereeMeter:
     def _reset_period(self) -> None:
         self._p_min = math.inf
         self._p_id: str | None = None
-        self._p_cos = 1.0  # min cos(tilt)
+        self._p_sin2 = 0.0  # max of qx^2 + qy^2 = sin^2(tilt / 2) (unit quaternion)
         self._p_contact = False
 
     def _reset_interval(self) -> None:
         self._i_min = math.inf
         self._i_id: str | None = None
-        self._i_cos = 1.0
+        self._i_sin2 = 0.0
         self._i_periods = 0
         self._i_sat = 0
 
     # ------------------------------------------------------------------ inputs
-    @property
-    def drops(self) -> int:
-        """Obstacle payloads dropped so far, all classes."""
-        return sum(self.drops_by_class.values())
-
     @property
     def r_vehicle_m(self) -> float:
         """The vehicle's collision radius [m]."""
         return self._r_vehicle
 
     @property
+    def drops(self) -> int:
+        """Obstacle payloads dropped so far, all classes."""
+        return sum(self.drops_by_class.values())
+
+    @property
     def known(self) -> bool:
         """An obstacle set is held (it may be empty)."""
-        return self._items is not None or self._arr is not None
+        return self._known
 
     def record_drop(self, drop: Drop) -> None:
         """Count one obstacle payload that was not accepted."""
@@ -167,55 +166,64 @@ class RefereeMeter:
         """The obstacle truth from now on: `obstacles` as they were at sim time `t_rx_s`."""
         rv = self._r_vehicle
         self._t_rx = float(t_rx_s)
+        self._known = True
         self.obstacle_sets += 1
+        self._static, self._moving, self._arr = [], [], None
         if len(obstacles) > self._numpy_above:
-            self._items = None
             self._arr = ([o.id for o in obstacles], np.array([o.p_ned_m for o in obstacles], dtype=float),
                          np.array([o.v_ned_m_s for o in obstacles], dtype=float),
                          np.array([o.radius_m + rv for o in obstacles], dtype=float))
-        else:
-            self._arr = None
-            self._items = [(o.id, *o.p_ned_m, *o.v_ned_m_s, o.radius_m + rv) for o in obstacles]  # type: ignore[misc]
+            return
+        for o in obstacles:
+            p, v = o.p_ned_m, o.v_ned_m_s
+            if v[0] == 0.0 and v[1] == 0.0 and v[2] == 0.0:
+                self._static.append((o.id, (p[0], p[1], p[2]), o.radius_m + rv))
+            else:
+                self._moving.append((o.id, p[0], p[1], p[2], v[0], v[1], v[2], o.radius_m + rv))
+
+    def _expire(self, t_s: float, age_s: float) -> None:
+        self._known = False
+        self._static, self._moving, self._arr = [], [], None
+        self._touching = False
+        self.expired += 1
+        self.pending.append(Expiry(t_s, age_s))
 
     # ------------------------------------------------------------------ per physics step
     def observe(self, t_s: float, x: Sequence[float]) -> None:
-        """One plant step done: state x (p NED, v NED, q_wxyz, ...) at sim time t_s."""
+        """One plant step done: state x (p NED, v NED, q_wxyz (unit), ...) at sim time t_s."""
         self._x_last = x
-        qw, qx, qy, qz = x[6], x[7], x[8], x[9]
-        c = (qw * qw - qx * qx - qy * qy + qz * qz) / (qw * qw + qx * qx + qy * qy + qz * qz)
-        if c < self._p_cos:
-            self._p_cos = c
-        items = self._items
-        if items is None and self._arr is None:
+        s2 = x[7] * x[7] + x[8] * x[8]  # cos(tilt) = 1 - 2 (qx^2 + qy^2)
+        if s2 > self._p_sin2:
+            self._p_sin2 = s2
+        if not self._known:
             return
         age = t_s - self._t_rx
         if age > self._stale_s:
-            self._items = self._arr = None
-            self._touching = False
-            self.expired += 1
-            self.pending.append(Expiry(t_s, age))
+            self._expire(t_s, age)
             return
-        px, py, pz = x[0], x[1], x[2]
         best = math.inf
         bid: str | None = None
-        if items is not None:
-            sqrt = math.sqrt
-            for oid, ox, oy, oz, vx, vy, vz, rr in items:
-                dx = ox + vx * age - px
-                dy = oy + vy * age - py
-                dz = oz + vz * age - pz
-                d = sqrt(dx * dx + dy * dy + dz * dz) - rr
+        if self._arr is None:
+            p = x[:3]
+            dist = math.dist
+            for oid, c, r in self._static:
+                d = dist(p, c) - r
                 if d < best:
                     best, bid = d, oid
+            if self._moving:
+                px, py, pz = p
+                hypot = math.hypot
+                for oid, ox, oy, oz, vx, vy, vz, r in self._moving:
+                    d = hypot(ox + vx * age - px, oy + vy * age - py, oz + vz * age - pz) - r
+                    if d < best:
+                        best, bid = d, oid
         else:
-            assert self._arr is not None
             ids, P, V, R = self._arr
-            if ids:
-                D = P + V * age
-                D -= (px, py, pz)
-                cl = np.sqrt(np.einsum("ij,ij->i", D, D)) - R
-                i = int(np.argmin(cl))
-                best, bid = float(cl[i]), ids[i]
+            D = P + V * age
+            D -= x[:3]
+            cl = np.sqrt(np.einsum("ij,ij->i", D, D)) - R
+            i = int(np.argmin(cl))
+            best, bid = float(cl[i]), ids[i]
         if bid is None:  # an empty set
             self._touching = False
             return
@@ -232,25 +240,27 @@ class RefereeMeter:
 
     def end_period(self, t1_s: float, saturated: bool) -> None:
         """One control period done (its last step at sim time t1_s): commit its samples to the interval."""
-        if self._p_min < self._i_min:
-            self._i_min, self._i_id = self._p_min, self._p_id
-        if self._p_cos < self._i_cos:
-            self._i_cos = self._p_cos
-        if self._p_contact:
-            self.collided = True
+        if self._p_id is not None:
+            if self._p_min < self._i_min:
+                self._i_min, self._i_id = self._p_min, self._p_id
+            if self._p_contact:
+                self.collided = True
+            self._p_min, self._p_id, self._p_contact = math.inf, None, False
+        if self._p_sin2 > self._i_sin2:
+            self._i_sin2 = self._p_sin2
+        self._p_sin2 = 0.0
         self._i_periods += 1
         if saturated:
             self._i_sat += 1
         x = self._x_last
         if x is not None:
             self._p1 = (x[0], x[1], x[2])
-        self._t1 = float(t1_s)
-        self._reset_period()
+        self._t1 = t1_s
 
     # ------------------------------------------------------------------ output
     def report(self) -> Report:
         """The report of the periods committed since the previous report; the next interval starts at its t1_s."""
-        c = max(-1.0, min(1.0, self._i_cos))
+        c = max(-1.0, min(1.0, 1.0 - 2.0 * self._i_sin2))
         r = Report(self.seq, self._t0, self._t1, None if self._i_id is None else self._i_min, self._i_id,
                    self._i_id is not None and self._i_min < 0.0, self.collided,
                    math.degrees(math.acos(c)), self._i_periods, self._i_sat, self._p1, self.drops)
@@ -266,16 +276,25 @@ class RefereeMeter:
 
 
 def encode_report(report: Report) -> bytes:
-    """The compact JSON payload of a report. Raises ValueError on a non-finite value."""
+    """The compact JSON payload of a report (what json.dumps gives, formatted directly: 5x faster). Raises
+    ValueError on a non-finite value."""
     p = report.p_ned_m
-    obj = {"seq": int(report.seq), "t0_s": float(report.t0_s), "t1_s": float(report.t1_s),
-           "min_clearance_m": None if report.min_clearance_m is None else float(report.min_clearance_m),
-           "nearest_id": report.nearest_id, "contact": bool(report.contact), "collided": bool(report.collided),
-           "max_tilt_deg": round(float(report.max_tilt_deg), _ROUND), "periods": int(report.periods),
-           "saturated_periods": int(report.saturated_periods),
-           "p_ned_m": [round(float(p[0]), _ROUND), round(float(p[1]), _ROUND), round(float(p[2]), _ROUND)],
-           "drops": int(report.drops)}
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode("utf-8")
+    mc = report.min_clearance_m
+    floats = (float(report.t0_s), float(report.t1_s), round(float(report.max_tilt_deg), _ROUND),
+              round(float(p[0]), _ROUND), round(float(p[1]), _ROUND), round(float(p[2]), _ROUND),
+              0.0 if mc is None else float(mc))
+    if not all(map(math.isfinite, floats)):
+        raise ValueError(f"referee report with a non-finite value: {report}")
+    t0, t1, tilt, pn, pe, pd, c = floats
+    nid = report.nearest_id
+    text = (f'{{"seq":{int(report.seq)},"t0_s":{t0!r},"t1_s":{t1!r},'
+            f'"min_clearance_m":{"null" if mc is None else repr(c)},'
+            f'"nearest_id":{"null" if nid is None else json.dumps(nid, ensure_ascii=False)},'
+            f'"contact":{"true" if report.contact else "false"},"collided":{"true" if report.collided else "false"},'
+            f'"max_tilt_deg":{tilt!r},"periods":{int(report.periods)},'
+            f'"saturated_periods":{int(report.saturated_periods)},"p_ned_m":[{pn!r},{pe!r},{pd!r}],'
+            f'"drops":{int(report.drops)}}}')
+    return text.encode("utf-8")
 
 
 class _BadReportError(Exception):

@@ -250,3 +250,17 @@ def test_decode_rejects_non_bytes_and_accepts_integer_numbers():
     assert decode_report(None) is None  # type: ignore[arg-type]
     d = decode_report(_mutated(t0_s=0, t1_s=1, max_tilt_deg=0, p_ned_m=[0, 0, -1]))
     assert d is not None and d.t1_s == 1.0 and type(d.t1_s) is float and d.p_ned_m == (0.0, 0.0, -1.0)
+
+
+def test_encoding_is_what_json_dumps_gives_and_rejects_non_finite():
+    for r in (sample_report(), sample_report(min_clearance_m=None, nearest_id=None, contact=False),
+              sample_report(nearest_id='a"b\\c', p_ned_m=(1e-7, -123456.123456789, 0.0), t1_s=1e-5),
+              sample_report(max_tilt_deg=0.1 + 0.2)):
+        obj = {k: (list(v) if k == "p_ned_m" else v) for k, v in r._asdict().items()}
+        obj["max_tilt_deg"] = round(obj["max_tilt_deg"], 6)
+        obj["p_ned_m"] = [round(v, 6) for v in obj["p_ned_m"]]
+        assert encode_report(r) == json.dumps(obj, separators=(",", ":"), ensure_ascii=False).encode()
+    for bad in (sample_report(min_clearance_m=math.nan), sample_report(t1_s=math.inf),
+                sample_report(p_ned_m=(0.0, -math.inf, 0.0))):
+        with pytest.raises(ValueError):
+            encode_report(bad)
