@@ -10,6 +10,7 @@ it at X or later; Hold happened before the first telemetry that follows the "Tar
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import select
@@ -268,8 +269,9 @@ def bad_payloads(seq: int, t_s: float) -> list[tuple[str, bytes, Drop]]:
 
 def test_bad_payloads_while_following_are_counted_on_mavlink_and_change_nothing(tmp_path):
     ep = f"tcp/127.0.0.1:{free_port()}"
+    stats = tmp_path / "stats.json"
     with zenoh.open(zenoh_config("peer", listen=[ep])) as session, WorldPublisher(session, vehicle=1) as pub, \
-            running_stack(tmp_path, fc_args=fc_args(ep)) as (_stack, gcs):
+            running_stack(tmp_path, fc_args=(*fc_args(ep), "--stats-out", str(stats))) as (_stack, gcs):
         w = Watch(gcs)
         k = [0]
 
@@ -304,9 +306,14 @@ def test_bad_payloads_while_following_are_counted_on_mavlink_and_change_nothing(
         assert w.values["WORLD_OK"] & OK_GCS_ALIVE and w.values["WORLD_OK"] & OK_TARGET
         w.until(lambda m: any(t.startswith("World: ") for t in w.texts[n_texts:]), 30.0,
                 each=on_telemetry(publish), what="World: STATUSTEXT")
-        # and it never stopped following, close to the target
-        assert w.modes[n_modes:] and set(w.modes[n_modes:]) == {FOLLOW}
+        # and it never stopped following, close to the target (heartbeats come at 1 Hz of wall time)
+        w.until(lambda m: len(w.modes) > n_modes, 10.0, each=on_telemetry(publish), what="a heartbeat")
+        assert set(w.modes[n_modes:]) == {FOLLOW}
         assert not any("Target lost" in t for t in w.texts[n_texts:])
         worst = max(math.dist((m.x, m.y, m.z), TARGET) for m in w.positions[n_pos:])
         print(f"\n12 bad payloads while following: worst distance to the target {worst:.3f} m")
         assert worst < 0.5
+    world = json.loads(stats.read_text())["world"]  # the fc's --stats-out at exit has the counters too
+    for drop in Drop:
+        assert world[drop.value] >= 2 if drop is Drop.STALE else world[drop.value] == 2, drop
+    assert world["target_accepted"] > 100 and world["gcs_alive"] == 1
