@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import signal
 import sys
 from collections.abc import Mapping, Sequence
@@ -28,7 +29,13 @@ from fc.loop import FcLoop
 from fc.schema import ConfigError
 from fc.sim_link import SimClient
 from fc.types import WorldSnapshot
-from fc.world_link import WorldLink, add_zenoh_arguments, config_from_args, default_endpoint
+from fc.world_link import (
+    DEFAULT_PACE_LAG_S,
+    WorldLink,
+    add_zenoh_arguments,
+    config_from_args,
+    default_endpoint,
+)
 
 log = logging.getLogger("fc")
 
@@ -66,6 +73,9 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--tlog", help="MAVLink .tlog of both links (default runs/fc-<i>.tlog)")
     p.add_argument("--world", action="store_true",
                    help="subscribe to the Zenoh world stream (target and obstacles) of vehicle i+1")
+    p.add_argument("--world-lag-s", type=float, default=DEFAULT_PACE_LAG_S, metavar="S",
+                   help="lockstep: hold the sim while the world stream is more than S of sim time behind and the "
+                        f"gcs is alive (default {DEFAULT_PACE_LAG_S:g}; 0: never wait)")
     add_zenoh_arguments(p)
     p.add_argument("--stats-out", help="write the loop's counters and control-period jitter as JSON here at exit")
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
@@ -102,6 +112,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not 0 <= i <= 9:
         print("python -m fc: error: --instance must be 0..9", file=sys.stderr)
         return 2
+    if not (math.isfinite(args.world_lag_s) and 0.0 <= args.world_lag_s <= 10.0):
+        print(f"python -m fc: error: --world-lag-s must be in [0, 10], got {args.world_lag_s}", file=sys.stderr)
+        return 2
     try:
         overrides = {"controller": args.controller} if args.controller else None
         cfg = load_config(args.config, overrides)
@@ -132,9 +145,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         world_link = WorldLink(session, vehicle=sysid)
 
+    lag_s = args.world_lag_s if not args.realtime else 0.0
+
     def world(t_s: float) -> WorldSnapshot | None:
         assert world_link is not None
-        world_link.drain(t_s)
+        world_link.pace(t_s, lag_s)
         return world_link.snapshot(t_s)
 
     loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),

@@ -18,6 +18,11 @@ drain decodes at most one payload per key whatever the publisher does (a 64 KiB 
 parsing: the bound on the work per tick). A sample that a newer one replaced before the drain is never
 seen; the sequence gap is counted.
 
+Lockstep pacing (`pace(now_s, lag_s)`, fc --world-lag-s): the gcs streams on the fc's clock but the
+lockstep does not wait for it, so a CPU-starved gcs would let the world go stale in sim time; while the gcs
+is alive the fc holds its control step (and so the sim) until the target stream is at most `lag_s` behind,
+for at most 0.5 s of wall time per episode.
+
 Liveliness events are handled before data, in order: PUT (token present: at start-up from history, or a
 gcs (re)starting) sets `gcs_alive` and calls `buffer.reset_sequence()` so a restarted publisher's seq 0 is
 accepted; DELETE (the gcs session closed, died, or lost its lease) clears `gcs_alive`, drops the held
@@ -37,6 +42,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -63,6 +69,9 @@ MODES = ("peer", "client", "router")
 RX_MAX_MESSAGE_BYTES = 2 * MAX_PAYLOAD_BYTES  # transport cap; the codec's 64 KiB check is the real guard
 LEASE_MS = 2000  # liveliness DELETE within one lease of a frozen / partitioned gcs (reliability-notes 4)
 KEEP_ALIVE = 4  # keep-alives per lease
+PACE_TIMEOUT_WALL_S = 0.5  # lockstep pacing: longest wait for a late world stream [wall s]
+PACE_POLL_WALL_S = 0.0002
+DEFAULT_PACE_LAG_S = 0.06  # lockstep pacing: wait when the target stream is this far behind [fc s]
 RETRY_INIT_MS, RETRY_MAX_MS = 100, 1000  # connect retries (zenoh's 1 s .. 4 s would delay a late listener)
 
 
@@ -149,6 +158,9 @@ class WorldLink:
         self.buffer = buffer if buffer is not None else WorldBuffer()
         self.gcs_alive = False
         self.received = {"target": 0, "obstacles": 0, "alive_put": 0, "alive_delete": 0, "target_discarded": 0}
+        self.pacing = {"waits": 0, "wait_us": 0, "gave_up": 0}
+        self._last_target_rx_s: float | None = None  # fc time of the last accepted target sample
+        self._pace_armed = True
         self._capacity = capacity
         self._max_bytes = max_bytes  # the contract's 64 KiB; raised only by benchmarks
         self._target_sub: Any = None
@@ -202,8 +214,39 @@ class WorldLink:
                 m = _decode(decoder, s, max_bytes)
                 if isinstance(m, Drop):
                     buf.record_drop(m)
-                else:
-                    offer(m, now_s)
+                elif offer(m, now_s) is None and key == "target":
+                    self._last_target_rx_s = now_s
+                    self._pace_armed = True
+
+    def pace(self, now_s: float, lag_s: float, timeout_wall_s: float = PACE_TIMEOUT_WALL_S) -> None:
+        """Lockstep only: hold fc time `now_s` until the target stream is at most `lag_s` behind, then drain.
+
+        In lockstep the sim runs as fast as the fc answers, and the gcs that streams the world on the fc's
+        clock is a third process the lockstep does not wait for: starved of CPU for 0.1 s of wall time it
+        falls a whole second of sim time behind and the world goes stale. So while the gcs is alive and its
+        last target sample is more than `lag_s` of fc time old, this polls the stream (every 0.2 ms of wall
+        time, up to `timeout_wall_s`) before the control step, and the sim waits with us. After a timeout it
+        stops waiting until the next sample (a gcs that stopped streaming gets the normal stale -> Hold).
+        """
+        last = self._last_target_rx_s
+        if (lag_s <= 0.0 or not self._pace_armed or not self.gcs_alive or last is None
+                or now_s - last <= lag_s):
+            self.drain(now_s)
+            return
+        t0 = time.monotonic()
+        self.pacing["waits"] += 1
+        while True:
+            self.drain(now_s)
+            if self._last_target_rx_s != last or not self.gcs_alive:
+                break
+            if time.monotonic() - t0 > timeout_wall_s:
+                self._pace_armed = False
+                self.pacing["gave_up"] += 1
+                log.warning("world link: the target stream is %.2f s of fc time behind; not waiting for it "
+                            "until it catches up", now_s - last)
+                break
+            time.sleep(PACE_POLL_WALL_S)
+        self.pacing["wait_us"] += int((time.monotonic() - t0) * 1e6)
 
     def snapshot(self, now_s: float) -> WorldSnapshot | None:
         """The buffer's fresh world at fc time `now_s` (None when nothing is fresh)."""
@@ -212,7 +255,7 @@ class WorldLink:
     def counters(self) -> dict[str, int]:
         """The buffer's counters, the received sample counts, and gcs_alive (0/1)."""
         return {**self.buffer.counters(), **{f"rx_{k}": v for k, v in self.received.items()},
-                "gcs_alive": int(self.gcs_alive)}
+                **{f"pace_{k}": v for k, v in self.pacing.items()}, "gcs_alive": int(self.gcs_alive)}
 
     def close(self) -> None:
         """Undeclare the subscribers (idempotent; the session stays open, it is the caller's)."""

@@ -95,7 +95,7 @@ class Up:
         return tail
 
 
-def check_against_simulate(name: str, res: dict, max_world_drops: int = 0) -> None:
+def check_against_simulate(name: str, res: dict) -> None:
     ref = simulated(name)
     assert res["mission"] == name
     assert res["referee"] is True
@@ -105,7 +105,7 @@ def check_against_simulate(name: str, res: dict, max_world_drops: int = 0) -> No
     assert res["follow_median_m"] <= 0.5
     assert abs(res["min_clearance_m"] - ref["min_clearance_m"]) <= 0.3, (res, ref)
     assert abs(res["capture_time_s"] - ref["capture_time_s"]) <= 2.0, (res, ref)
-    assert res["world_drops"] <= max_world_drops
+    assert res["world_drops"] == 0  # in lockstep the fc waits for a late stream (fc --world-lag-s)
 
 
 def check_run_folder(run_dir: Path, sysid: int) -> None:
@@ -152,12 +152,11 @@ def test_two_instances_fly_side_by_side_without_crosstalk(tmp_path):
         a.kill()
         b.kill()
     assert res_a is not None and res_b is not None, a.logs() + b.logs()
-    # Each saw its own world only: its figures match its own mission. Six processes on two cores can starve a
-    # gcs long enough for its stream to go stale in sim time (lockstep runs several times faster than real
-    # time); a few such expiries are counted, the mission still flies.
+    # Each saw its own world only: its figures match its own mission. Six processes share two cores: the fc
+    # holds the lockstep when its gcs falls behind, so no world sample goes stale.
     sys.stderr.write("".join(line for line in a.err + b.err if "WD_" in line or "Target" in line))
-    check_against_simulate("paper-m1", res_a, max_world_drops=5)
-    check_against_simulate("paper-m2", res_b, max_world_drops=5)
+    check_against_simulate("paper-m1", res_a)
+    check_against_simulate("paper-m2", res_b)
     assert rc_a == rc_b == 0
     check_run_folder(tmp_path / "a", 4)
     check_run_folder(tmp_path / "b", 5)

@@ -227,6 +227,31 @@ def test_gcs_gone_drops_the_target_at_once_and_keeps_the_obstacles(fc_session, e
     link.close()
 
 
+def test_lockstep_pacing_waits_for_a_late_stream_and_gives_up_on_a_silent_one(fc_session, endpoint):
+    link = WorldLink(fc_session, vehicle=1)
+    gs = gcs_session(endpoint)
+    pub = WorldPublisher(gs, vehicle=1)
+    until(lambda: link.gcs_alive and link.snapshot(0.0) is not None, each=lambda: (pub.publish(world(0)),
+                                                                                   link.drain(0.0)))
+    link.pace(0.05, lag_s=0.06)  # within the lag: no wait
+    assert link.pacing["waits"] == 0
+    pub.publish(world(1))  # in flight: pace at a later fc time holds until it has arrived
+    link.pace(0.5, lag_s=0.06, timeout_wall_s=TIMEOUT_S)
+    assert link.pacing == {"waits": 1, "wait_us": link.pacing["wait_us"], "gave_up": 0}
+    assert link.snapshot(0.5).target is not None
+    link.pace(1.0, lag_s=0.06, timeout_wall_s=0.01)  # a silent publisher: one bounded wait, then no more
+    assert link.pacing["waits"] == 2 and link.pacing["gave_up"] == 1
+    link.pace(1.1, lag_s=0.06, timeout_wall_s=TIMEOUT_S)
+    assert link.pacing["waits"] == 2
+    assert link.snapshot(1.6) is None  # and the world goes stale as usual
+    pub.publish(world(2))  # the stream is back: pacing is armed again on its first sample
+    until(lambda: link.snapshot(2.0) is not None, each=lambda: link.drain(2.0))
+    link.pace(2.01, lag_s=0.0)  # 0 disables it
+    assert link.pacing["waits"] == 2 and link.counters()["pace_gave_up"] == 1
+    gs.close()
+    link.close()
+
+
 def test_liveliness_history_and_a_restarted_publisher(fc_session, endpoint):
     gs = gcs_session(endpoint)
     pub = WorldPublisher(gs, vehicle=1)
