@@ -73,6 +73,7 @@ PACE_TIMEOUT_WALL_S = 0.5  # lockstep pacing: longest wait for a late world stre
 PACE_POLL_WALL_S = 0.0002
 DEFAULT_PACE_LAG_S = 0.06  # lockstep pacing: wait when the target stream is this far behind [fc s]
 RETRY_INIT_MS, RETRY_MAX_MS = 100, 1000  # connect retries (zenoh's 1 s .. 4 s would delay a late listener)
+CLIENT_CONNECT_TIMEOUT_MS = 30000  # client mode: zenoh.open waits this long for its router, then fails
 
 
 def default_endpoint(instance: int = 0) -> str:
@@ -112,6 +113,8 @@ def zenoh_config(mode: str | None = "peer", connect: Sequence[str] = (), listen:
         conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
     if mode is not None:
         conf.insert_json5("mode", json.dumps(mode))
+    if mode == "client" and config_file is None:  # wait for a router that starts after us, within reason
+        conf.insert_json5("connect/timeout_ms", str(CLIENT_CONNECT_TIMEOUT_MS))
     if config_file is not None:
         if connect:
             conf.insert_json5("connect/endpoints", json.dumps(list(connect)))

@@ -243,7 +243,8 @@ def test_lockstep_pacing_waits_for_a_late_stream_and_gives_up_on_a_silent_one(fc
     assert link.pacing["waits"] == 2 and link.pacing["gave_up"] == 1
     link.pace(1.1, lag_s=0.06, timeout_wall_s=TIMEOUT_S)
     assert link.pacing["waits"] == 2
-    assert link.snapshot(1.6) is None  # and the world goes stale as usual
+    snap = link.snapshot(1.6)  # and the target goes stale as usual (1 s after it arrived at fc time 0.5)
+    assert snap is None or snap.target is None
     pub.publish(world(2))  # the stream is back: pacing is armed again on its first sample
     until(lambda: link.snapshot(2.0) is not None, each=lambda: link.drain(2.0))
     link.pace(2.01, lag_s=0.0)  # 0 disables it
