@@ -32,7 +32,7 @@ from fc.modes import Mode
 from fc.params import PARAMS, encode_value
 from fc.types import Vec3
 from gcs.judge import Judge, tilt_deg
-from gcs.mav_link import RESULT_NAMES, MavClient
+from gcs.mav_link import PREARM_CHECK, RESULT_NAMES, MavClient
 from gcs.mission_file import Mission
 from gcs.world_publisher import WorldPublisher
 from gcs.world_script import WorldScript
@@ -130,6 +130,7 @@ class MissionRunner:
         self.p_ned_m: Vec3 | None = None
         self.custom_mode = 0
         self.armed = False
+        self.armable = False
         self.landed_state = 0
         self.statustext = ""
         self.world_drops: dict[str, int] = {}
@@ -167,6 +168,8 @@ class MissionRunner:
             self._clock(msg.time_boot_ms * 1e-3)
             if not self.referee_seen and self._in_window(self.t_fc_s):
                 self.judge.attitude(tilt_deg(msg.roll, msg.pitch), 0, 0)
+        elif t == "SYS_STATUS":
+            self.armable = bool(msg.onboard_control_sensors_health & PREARM_CHECK)
         elif t == "EXTENDED_SYS_STATE":
             self.landed_state = msg.landed_state
         elif t == "STATUSTEXT":
@@ -340,11 +343,7 @@ class MissionRunner:
         tol = float(self.client.param_get("NAV_MC_ALT_RAD", on_message=self.on_message).param_value)
         self.client.command(CMD_SET_MESSAGE_INTERVAL, MSG_LOCAL_POSITION_NED, 1e6 * PUBLISH_PERIOD_S,
                             on_message=self.on_message)
-        try:
-            self.client.wait_armable(30.0, self.on_message)
-        except TimeoutError:
-            raise GcsError(f"the fc did not become armable in 30 s{': ' + self.statustext if self.statustext else ''}"
-                           ) from None
+        self.wait("the fc's pre-arm checks (health)", lambda: self.armable, 30.0)
         self.command("arm", CMD_ARM, 1)
         self.command("takeoff", CMD_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, math.nan)
         z_goal = m.vehicle.spawn[2] - m.vehicle.takeoff_alt_m
