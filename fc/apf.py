@@ -9,7 +9,15 @@ velocity command. Two variants:
 - ``dynamic`` (default, control.md 4.2-4.3): target velocity matching, velocity-aware braking distance,
   predictive closest-approach virtual obstacles, goal weight ``w_g = min(|p_T - p| / rho_0, 1)``, a
   tangential term weighted by ``max(0, -u_T . n)`` with a tangent latched per obstacle id, and local-minimum
-  detection with a 3 s escape towards a latched sub-goal to the right of the goal line.
+  detection with a 3 s escape towards a latched sub-goal to the right of the goal line. On top of that field
+  (``vo_t_h_s > 0``, the default) a velocity-obstacle **sidestep and brake** (`ApfPlanner._sidestep`): every
+  obstacle whose predicted closest approach (the measured velocity for the response lag, then the command)
+  comes within ``r + r_uav + vo_margin_m`` inside the horizon gets a velocity across its relative path that
+  opens the miss distance in the time left, and the approach speed to any obstacle is limited to what the lag
+  and ``a_max`` can stop within the clearance. The Khatib terms then only serve as a last-resort floor, with
+  the gain ``vo_eta_m3_s`` (0.1) instead of ``eta_m3_s``: with eta 4 their push along n (ahead of a crossing
+  obstacle) took the vehicle out of the 2 m follow band, and the goal weight w_g ~ 0 near the target left it
+  defenceless there (grazing collisions in the paper-m3/m4 campaign).
 
 Cost is O(N) in obstacles. Below `numpy_min_obstacles` the obstacles are walked as plain floats; above it
 (or whenever an `ObstacleArrays` is passed) a vectorised numpy prefilter computes every distance, the
@@ -44,6 +52,7 @@ log = logging.getLogger(__name__)
 
 _EPS_M = 1e-9  # lengths below this are "zero" for normalisation [m]
 _EPS_V2 = 1e-12  # squared relative speeds below this are "no relative motion" [m^2/s^2]
+_TINY = 1e-300  # added to divisors that may be 0 when their numerator is then 0 too
 NO_OBSTACLE_RHO_M = 1.0e6  # `min_rho_m` reported when no obstacle is seen (finite on purpose) [m]
 
 
@@ -81,6 +90,14 @@ class ApfConfig:
     escape_s: float = num(3.0, lo=0.0, hi=60.0, unit="s", doc="escape duration (0 disables escapes)")
     escape_offset_m: float = num(5.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="sub-goal offset")
     rate_hz: float = num(50.0, lo=0.0, lo_open=True, hi=1000.0, unit="Hz", doc="planner rate")
+    vo_t_h_s: float = num(4.0, lo=0.0, hi=60.0, unit="s",
+                          doc="sidestep horizon: closest approaches within this are acted on (dynamic; 0: off)")
+    vo_margin_m: float = num(0.5, lo=0.0, hi=10.0, unit="m", doc="sidestep: miss distance aimed at beyond r + r_uav")
+    vo_k: float = num(1.0, lo=0.0, hi=10.0, doc="sidestep gain on (missing miss distance) / (time to closest approach)")
+    vo_lag_s: float = num(1.0, lo=0.0, hi=10.0, unit="s",
+                          doc="sidestep: the measured velocity is kept this long (reference generator lag 2/w_r)")
+    vo_eta_m3_s: float = num(0.1, lo=0.0, hi=1000.0, unit="m^3/s",
+                             doc="repulsion gain of the dynamic field while the sidestep is on (a last-resort floor)")
 
     def validate(self) -> None:
         if not self.rho_min_m < self.rho_0_m:
@@ -136,12 +153,56 @@ class ObstacleArrays:
         return len(self.ids)
 
 
+class _ArrayCache:
+    """What the numpy path keeps per `ObstacleArrays` (by identity): views, r + r_uav, largest radius and
+    speed, and preallocated scratch buffers (so an update allocates only on the few rows near the vehicle)."""
+
+    __slots__ = ("arr", "buf", "ccol", "d2", "data", "n", "pcol", "pos", "rr", "rr_max", "rr_reach", "rs2", "vcol",
+                 "vob_max")
+
+    def __init__(self, arr: ObstacleArrays, cfg: ApfConfig, reach_m: float) -> None:
+        self.arr = arr
+        data = arr.data
+        self.data = data
+        self.n = n = data.shape[1]
+        self.pos = data[0:3]
+        self.rr = rr = data[6] + cfg.r_uav_m
+        self.rr_reach = rr + reach_m  # predicted term: |q| + kappa t* < rr + reach
+        rs = rr + (cfg.vo_margin_m + 1e-6)
+        self.rs2 = rs * rs  # sidestep: |q|^2 < (rr + margin)^2
+        self.rr_max = float(self.rr.max()) if n else 0.0
+        self.vob_max = float(np.sqrt((data[3:6] * data[3:6]).sum(axis=0)).max()) if n else 0.0
+        self.buf = np.empty((3, n))
+        self.d2 = np.empty(n)
+        self.pcol = np.empty((3, 1))
+        self.vcol = np.empty((3, 1))
+        self.ccol = np.empty((3, 1))
+
+
 def _unit_e3_cross(ax: float, ay: float) -> Vec3:
     """unit(e3 x a) = unit(-a_y, a_x, 0); East when a is vertical or zero."""
     h = math.hypot(ax, ay)
     if h > _EPS_M:
         return (-ay / h, ax / h, 0.0)
     return (0.0, 1.0, 0.0)
+
+
+def _add_priority(bx: float, by: float, bz: float, sx: float, sy: float, sz: float, v_max: float,
+                  vz_max: float) -> Vec3:
+    """b + s within the limits, s first: the horizontal part of b is shrunk (never s) to keep |v_h| <= v_max;
+    if s alone exceeds the limits it is saturated itself. Vertical: clamped to +-vz_max."""
+    s2 = sx * sx + sy * sy
+    if s2 >= v_max * v_max:
+        return saturate_velocity(sx, sy, sz + bz, v_max, vz_max)
+    hx, hy = bx + sx, by + sy
+    if hx * hx + hy * hy > v_max * v_max:
+        # largest k in [0, 1] with |k b_h + s_h| = v_max
+        bb = bx * bx + by * by
+        bs = bx * sx + by * sy
+        k = (-bs + math.sqrt(max(bs * bs - bb * (s2 - v_max * v_max), 0.0))) / bb
+        hx, hy = k * bx + sx, k * by + sy
+    vz = bz + sz
+    return hx, hy, (vz_max if vz > vz_max else -vz_max if vz < -vz_max else vz)
 
 
 def _finite3(v: Sequence[float]) -> bool:
@@ -170,6 +231,20 @@ class ApfPlanner:
         # an obstacle whose clearance, less what relative motion can remove within T_h or a braking
         # distance, is above this cannot contribute (the margin absorbs rounding between paths)
         self._reach = c.rho_0_m + 1e-6
+        self._vo = self._dynamic and c.vo_t_h_s > 0.0
+        self._eta = c.vo_eta_m3_s if self._vo else c.eta_m3_s  # the Khatib terms' gain
+        # the command is saturated before the sidestep, so |v_cmd - v_ob| <= v_lim + |v_ob|
+        # the base command is saturated before the sidestep: |c| <= v_lim
+        self._v_lim = math.hypot(c.v_max_m_s, c.vz_max_m_s)
+        lag = min(c.vo_lag_s, c.vo_t_h_s)
+        self._vo_far = self._v_lim * (c.vo_t_h_s - lag)  # what the command can close after the lag [m]
+        # the brake can act only where v_b(rho) < v_lim: rho < rho_brake
+        self._rho_brake = 0.5 * c.a_max_m_s2 * ((self._v_lim / c.a_max_m_s2 + c.vo_lag_s) ** 2 - c.vo_lag_s ** 2)
+        self._cache: _ArrayCache | None = None
+        self._vo_rows: tuple[np.ndarray, ...] | None = None  # rows near the vehicle, for `_threats_numpy`
+        self._vo_ids: tuple[str, ...] = ()
+        self._threats: list[tuple[str, float, float, float, float, float, float, float]] = []
+        self._vo_side: dict[str, Vec3] = {}  # latched sidestep direction per obstacle id (head-on encounters)
         self._tangent: dict[str, Vec3] = {}  # latched tangent per obstacle id (real obstacles)
         self._tangent_pred: dict[str, Vec3] = {}  # ... and per predicted virtual obstacle
         self._packed: tuple[object, ObstacleArrays] | None = None
@@ -186,6 +261,7 @@ class ApfPlanner:
         """Forget latches, detector timers, escape and the escape count."""
         self._tangent.clear()
         self._tangent_pred.clear()
+        self._vo_side.clear()
         self._packed = None
         self._escapes = 0
         self._last_t = None
@@ -255,6 +331,8 @@ class ApfPlanner:
                 ux = uy = uz = 0.0
             w_g = (dist * self._inv_rho0 if dist < c.rho_0_m else 1.0) if self._dynamic else 1.0
 
+        self._threats.clear()
+        self._vo_rows = None
         if isinstance(obstacles, ObstacleArrays):
             fx, fy, fz, min_rho, n_active = self._field_numpy(px, py, pz, vx, vy, vz, ux, uy, uz, obstacles)
         elif len(obstacles) >= self.numpy_min_obstacles:
@@ -269,6 +347,10 @@ class ApfPlanner:
             fx, fy, fz, min_rho, n_active = self._field_float(px, py, pz, vx, vy, vz, ux, uy, uz, obstacles)
 
         cx, cy, cz = saturate_velocity(ax + w_g * fx, ay + w_g * fy, az + w_g * fz, c.v_max_m_s, c.vz_max_m_s)
+        if self._vo_rows is not None:
+            self._threats_numpy(cx, cy, cz)
+        if self._threats:
+            cx, cy, cz = self._sidestep(vx, vy, vz, cx, cy, cz)
         if not math.isfinite(cx + cy + cz):
             log.warning("apf: non-finite command (bad obstacle data?), commanding zero velocity")
             cx = cy = cz = 0.0
@@ -341,7 +423,7 @@ class ApfPlanner:
         (dx, dy, dz) = p - c, d = its norm, rr = r + r_uav, rho = d - rr, w = v - v_ob, dv2 = |w|^2.
         """
         c = self.cfg
-        rho_0, rho_min, eta, inv_rho0 = c.rho_0_m, c.rho_min_m, c.eta_m3_s, self._inv_rho0
+        rho_0, rho_min, eta, inv_rho0 = c.rho_0_m, c.rho_min_m, self._eta, self._inv_rho0
         dynamic = self._dynamic
         if d > _EPS_M:
             inv = 1.0 / d
@@ -396,6 +478,10 @@ class ApfPlanner:
         dynamic = self._dynamic
         sqrt = math.sqrt
         contrib = self._contrib
+        vo, vo_margin, vo_t, threats, rho_brake = self._vo, c.vo_margin_m, c.vo_t_h_s, self._threats, self._rho_brake
+        # what the vehicle can close on a static point within the horizon: measured speed for the lag, then
+        # the (saturated) command; an obstacle adds |v_ob| T_h (a conservative bound of `_sidestep`)
+        vo_reach = sqrt(vx * vx + vy * vy + vz * vz) * min(c.vo_lag_s, vo_t) + self._vo_far
         fx = fy = fz = 0.0
         min_rho = math.inf
         n_active = 0
@@ -412,6 +498,9 @@ class ApfPlanner:
                 n_active += 1
             if dynamic:
                 ovx, ovy, ovz = o.v_ned_m_s
+                if vo and (rho - vo_margin < sqrt(ovx * ovx + ovy * ovy + ovz * ovz) * vo_t + vo_reach
+                           or rho < rho_brake):
+                    threats.append((o.id, dx, dy, dz, ovx, ovy, ovz, rr))
                 wx, wy, wz = vx - ovx, vy - ovy, vz - ovz
                 if not rho < reach:
                     # beyond rho_0 only approaching obstacles, (p - c).(v - v_ob) < 0, can act (braking
@@ -440,64 +529,238 @@ class ApfPlanner:
         return fx, fy, fz, min_rho, n_active
 
     # ------------------------------------------------------------------ numpy field
+    def _cache_of(self, arr: ObstacleArrays) -> _ArrayCache:
+        cache = self._cache
+        if cache is None or cache.arr is not arr:
+            cache = _ArrayCache(arr, self.cfg, self._reach)
+            self._cache = cache
+        return cache
+
     def _field_numpy(self, px: float, py: float, pz: float, vx: float, vy: float, vz: float,
                      ux: float, uy: float, uz: float,
                      arr: ObstacleArrays) -> tuple[float, float, float, float, int]:
-        """Vectorised prefilter (distances, clearance, candidates), then the candidates' field."""
+        """Vectorised prefilter, then the candidates' field (scalar for few, vectorised for many).
+
+        1. squared distances of all obstacles in preallocated buffers against one radius R (the largest
+           reach of any term: field, prediction, sidestep, brake; from the cached largest radius and speed);
+        2. on the few inside R, exact (conservative by 1e-6) activity tests of the real and predicted terms;
+        3. the scalar `_contrib` on the active ones (the same float operations as `_field_float`).
+        The clearance minimum is taken on the rows inside R when that is provably the global one.
+        The rows inside R are kept for the sidestep (`_threats_numpy`).
+        """
         c = self.cfg
-        data = arr.data
-        n = data.shape[1]
+        cache = self._cache_of(arr)
+        n = cache.n
         if n == 0:
             return 0.0, 0.0, 0.0, math.inf, 0
-        rho_0, r_uav = c.rho_0_m, c.r_uav_m
         dynamic = self._dynamic
-        minimum = np.minimum.reduce
-        rows = 6 if dynamic else 3
-        sq = data[:rows] - np.array(((px,), (py,), (pz,), (vx,), (vy,), (vz,))[:rows])
-        sq *= sq
-        d = sq[0] + sq[1]
-        d += sq[2]
-        np.sqrt(d, out=d)
-        rho = d - (data[6] + r_uav)
-        min_rho = float(minimum(rho))
-        if dynamic:
-            dvn = sq[3] + sq[4]
-            dvn += sq[5]
-            np.sqrt(dvn, out=dvn)
-            # the bound of `_field_float` (without its cheap receding test)
-            rho -= dvn * np.maximum(dvn * self._inv_2a, c.t_h_s)
-        # every obstacle within rho_0 is a candidate (the bound is >= 0), so n_active is counted on them
-        idx = np.flatnonzero(rho < self._reach)
-        k = idx.size
-        if k == 0:
-            return 0.0, 0.0, 0.0, min_rho, 0
-        ids = arr.ids
-        if k >= self.vector_min_candidates:
-            f = self._contrib_vector(idx, ids, data[:, idx], px, py, pz, vx, vy, vz, ux, uy, uz)
-            return f[0], f[1], f[2], min_rho, f[3]
-        # few candidates: the scalar code on their raw rows (the same float operations as `_field_float`)
-        contrib = self._contrib
+        pcol = cache.pcol
+        pcol[0, 0] = px
+        pcol[1, 0] = py
+        pcol[2, 0] = pz
+        buf, d2 = cache.buf, cache.d2
+        np.subtract(cache.pos, pcol, out=buf)
+        np.multiply(buf, buf, out=buf)
+        np.add(buf[0], buf[1], out=d2)
+        d2 += buf[2]
         reach = self._reach
+        minimum = np.minimum.reduce
+        if dynamic:
+            s_max = math.sqrt(vx * vx + vy * vy + vz * vz) + cache.vob_max
+            r_max = reach + s_max * max(s_max * self._inv_2a, c.t_h_s)
+            if self._vo:
+                lag = min(c.vo_lag_s, c.vo_t_h_s)
+                r_max = max(r_max, c.vo_margin_m + s_max * lag + self._vo_far + cache.vob_max * (c.vo_t_h_s - lag),
+                            self._rho_brake)
+        else:
+            r_max = reach
+        r_out = r_max + cache.rr_max + 1e-6
+        near = np.flatnonzero(d2 < r_out * r_out)
+        k = near.size
+        if k == 0:
+            return 0.0, 0.0, 0.0, self._min_rho_all(cache), 0
+        rows = cache.data.take(near, axis=1)
+        d2k = d2.take(near)
+        rr = cache.rr.take(near)
+        d = np.sqrt(d2k)
+        rho = d - rr
+        min_rho = float(minimum(rho))
+        if not min_rho <= r_out - cache.rr_max:  # an obstacle outside R might be closer (to its surface)
+            min_rho = self._min_rho_all(cache)
+        n_active = int(np.count_nonzero(rho < c.rho_0_m))
+        ids = arr.ids
+        if dynamic:
+            vcol = cache.vcol
+            vcol[0, 0] = vx
+            vcol[1, 0] = vy
+            vcol[2, 0] = vz
+            dp = pcol - rows[0:3]  # p - c
+            w = vcol - rows[3:6]  # v - v_ob
+            dot = (dp * w).sum(axis=0)
+            dv2 = (w * w).sum(axis=0)
+            # real term: rho_eff = rho - v_ro^2 / (2 a) >= rho - |dv|^2 / (2 a)
+            act = rho - dv2 * self._inv_2a < reach
+            # predicted term: 0 < t* < T_h, t* = -dot / dv2, |dp + dv t*|^2 = d^2 + t* dot (t* > 0 also
+            # stands for dv2 > 0: the supersets are decided by the scalar code)
+            ts = dot / (-dv2 - _TINY)
+            dq2 = d2k + ts * dot
+            moving = ts > 0.0
+            act |= moving & (ts < c.t_h_s + 1e-9) & (
+                np.sqrt(np.abs(dq2)) + c.kappa_m_s * ts < cache.rr_reach.take(near))
+            if self._vo:
+                self._vo_rows = (near, rows, dp, w, rho, rr, ts, dq2, moving)
+                self._vo_ids = ids
+            sel = act.nonzero()[0]
+        else:
+            sel = (rho < reach).nonzero()[0]
+        if sel.size == 0:
+            return 0.0, 0.0, 0.0, min_rho, n_active
+        if sel.size >= self.vector_min_candidates:
+            f = self._contrib_vector(near[sel], ids, rows[:, sel], px, py, pz, vx, vy, vz, ux, uy, uz)
+            return f[0], f[1], f[2], min_rho, n_active
+        contrib = self._contrib
+        r_uav = c.r_uav_m
         fx = fy = fz = 0.0
         w1 = w2 = w3 = v2 = 0.0
-        n_active = 0
-        for i, (cx, cy, cz, ovx, ovy, ovz, r) in zip(idx.tolist(), data[:, idx].T.tolist()):
+        for i, (cx, cy, cz, ovx, ovy, ovz, r) in zip(near[sel].tolist(), rows[:, sel].T.tolist()):
             a, b, e = px - cx, py - cy, pz - cz
             di = math.sqrt(a * a + b * b + e * e)
-            rr = r + r_uav
-            rho = di - rr
-            if rho < rho_0:
-                n_active += 1
+            rri = r + r_uav
             if dynamic:
                 w1, w2, w3 = vx - ovx, vy - ovy, vz - ovz
                 v2 = w1 * w1 + w2 * w2 + w3 * w3
-                if not rho < reach and a * w1 + b * w2 + e * w3 >= 0.0:
-                    continue  # receding and beyond rho_0: no term can act (see `_field_float`)
-            gx, gy, gz = contrib(ids[i], a, b, e, di, rho, rr, w1, w2, w3, v2, ux, uy, uz)
+                if not v2 < math.inf:  # as `_field_float` (unreachable: packing zeroes bad velocities)
+                    w1, w2, w3 = vx, vy, vz
+                    v2 = vx * vx + vy * vy + vz * vz
+            gx, gy, gz = contrib(ids[i], a, b, e, di, di - rri, rri, w1, w2, w3, v2, ux, uy, uz)
             fx += gx
             fy += gy
             fz += gz
         return fx, fy, fz, min_rho, n_active
+
+    def _min_rho_all(self, cache: _ArrayCache) -> float:
+        """min(|p - c| - r - r_uav) over every row, from the squared distances in the cache's buffer."""
+        d2 = cache.d2
+        np.sqrt(d2, out=d2)
+        d2 -= cache.rr
+        return float(d2.min())
+
+    def _threats_numpy(self, cx: float, cy: float, cz: float) -> None:
+        """Append to the threat list the rows near enough (`_field_numpy`) that `_sidestep` can act on them.
+
+        A conservative vector form (1e-6 slack) of `_sidestep`'s tests, for the command `c` [m/s]: a closest
+        approach inside the lag window within R, a closing approach after the lag within the horizon and
+        within R, or a clearance where the brake can act.
+        """
+        assert self._vo_rows is not None
+        near, rows, dp, w, rho, rr, ts, dq2, moving = self._vo_rows
+        c = self.cfg
+        cache = self._cache
+        assert cache is not None
+        lag = c.vo_lag_s
+        r_s2 = cache.rs2.take(near)
+        threat = moving & (ts < lag) & (dq2 < r_s2)  # closest approach inside the lag window
+        # after the lag: e = dp + (v - v_ob) lag, w_c = c - v_ob; closing when e.w_c < 0
+        e = dp + w * lag
+        ccol = cache.ccol
+        ccol[0, 0] = cx
+        ccol[1, 0] = cy
+        ccol[2, 0] = cz
+        wc = ccol - rows[3:6]
+        be = (e * wc).sum(axis=0)
+        t_c = be / (-(wc * wc).sum(axis=0) - _TINY)  # > 0: closing (then w_c != 0)
+        threat |= (t_c > 0.0) & (t_c <= c.vo_t_h_s - lag + 1e-6) & ((e * e).sum(axis=0) + t_c * be < r_s2)
+        threat |= rho < self._rho_brake + 1e-6
+        sel = threat.nonzero()[0]
+        if sel.size:
+            ids = self._vo_ids
+            self._threats.extend(zip([ids[i] for i in near[sel].tolist()], *dp[:, sel].tolist(),
+                                     *rows[3:6, sel].tolist(), rr[sel].tolist()))
+
+    def _sidestep(self, vx: float, vy: float, vz: float, cx: float, cy: float, cz: float) -> Vec3:
+        """Velocity-obstacle sidestep added to the (saturated) command `c` [m/s] for the collected threats.
+
+        The vehicle is predicted to keep its measured velocity `v` for the response lag tau = vo_lag_s and
+        to fly `c` afterwards. Per obstacle (dp = p - c_ob, moving at v_ob): the offset after the lag is
+        dp' = dp + (v - v_ob) tau and the closest approach from there, with w = c - v_ob, is q = dp' + w t*
+        at t* = -(dp'.w)/|w|^2 after the lag. If that approach is closing, comes within
+        vo_t_h_s of now and misses by less than R = r + r_uav + vo_margin, the command gets
+        vo_k (R - |q|) / max(t*, t_min) along unit(q): the miss is opened to R across the relative path,
+        not along it. (A closest approach already inside the lag window counts with t* = t_min.)
+        Head-on (|q| ~ 0): a latched horizontal normal of w. The sidesteps add up and keep priority in
+        the speed limits (`_add_priority`).
+        """
+        c = self.cfg
+        sqrt = math.sqrt
+        margin, horizon, k, lag = c.vo_margin_m, c.vo_t_h_s, c.vo_k, c.vo_lag_s
+        t_min = 0.1
+        sx = sy = sz = 0.0
+        for key, dx, dy, dz, ovx, ovy, ovz, rr in self._threats:
+            r_s = rr + margin
+            # lag phase: the measured relative velocity
+            ux, uy, uz = vx - ovx, vy - ovy, vz - ovz
+            u2 = ux * ux + uy * uy + uz * uz
+            t1 = -(dx * ux + dy * uy + dz * uz) / u2 if u2 > _EPS_V2 else 0.0
+            if 0.0 < t1 < lag:
+                qx, qy, qz = dx + ux * t1, dy + uy * t1, dz + uz * t1
+                q2 = qx * qx + qy * qy + qz * qz
+                if q2 < r_s * r_s:
+                    # closest approach inside the lag window: as urgent as it gets
+                    self._push_side(key, qx, qy, qz, q2, ux, uy, uz)
+                    ex, ey, ez = self._vo_side[key]
+                    dv = k * (r_s - sqrt(q2)) / t_min
+                    sx, sy, sz = sx + dv * ex, sy + dv * ey, sz + dv * ez
+                    continue
+            ex, ey, ez = dx + ux * lag, dy + uy * lag, dz + uz * lag
+            wx, wy, wz = cx - ovx, cy - ovy, cz - ovz
+            w2 = wx * wx + wy * wy + wz * wz
+            if not w2 > _EPS_V2:
+                continue
+            b = -(ex * wx + ey * wy + ez * wz)
+            if b <= 0.0:
+                continue  # not closing after the lag
+            t_c = b / w2
+            if t_c + lag > horizon:
+                continue
+            qx, qy, qz = ex + wx * t_c, ey + wy * t_c, ez + wz * t_c
+            q2 = qx * qx + qy * qy + qz * qz
+            if q2 >= r_s * r_s:
+                continue
+            self._push_side(key, qx, qy, qz, q2, wx, wy, wz)
+            side = self._vo_side[key]
+            dv = k * (r_s - sqrt(q2)) / (t_c if t_c > t_min else t_min)
+            sx, sy, sz = sx + dv * side[0], sy + dv * side[1], sz + dv * side[2]
+        if not (sx == 0.0 and sy == 0.0 and sz == 0.0):
+            cx, cy, cz = _add_priority(cx, cy, cz, sx, sy, sz, c.v_max_m_s, c.vz_max_m_s)
+        # brake: never fly at an obstacle faster than the lag and a_max can stop within the clearance
+        # (plus what a receding obstacle opens by itself)
+        a_b = c.a_max_m_s2
+        for _, dx, dy, dz, ovx, ovy, ovz, rr in self._threats:
+            d = sqrt(dx * dx + dy * dy + dz * dz)
+            if not d > _EPS_M:
+                continue
+            nx, ny, nz = dx / d, dy / d, dz / d
+            approach = -(cx * nx + cy * ny + cz * nz)
+            if approach <= 0.0:
+                continue
+            rho = d - rr
+            v_b = a_b * (sqrt(lag * lag + 2.0 * rho / a_b) - lag) if rho > 0.0 else 0.0
+            recede = -(ovx * nx + ovy * ny + ovz * nz)
+            if recede > 0.0:
+                v_b += recede
+            if approach > v_b:
+                cut = approach - v_b
+                cx, cy, cz = cx + cut * nx, cy + cut * ny, cz + cut * nz
+        return cx, cy, cz
+
+    def _push_side(self, key: str, qx: float, qy: float, qz: float, q2: float, wx: float, wy: float,
+                   wz: float) -> None:
+        """Latch unit(q) as the sidestep direction of `key`; keep the latch (first: unit(e3 x w)) if q ~ 0."""
+        if q2 > 1e-6:
+            inv = 1.0 / math.sqrt(q2)
+            self._vo_side[key] = (qx * inv, qy * inv, qz * inv)
+        elif key not in self._vo_side:
+            self._vo_side[key] = _unit_e3_cross(wx, wy)
 
     def _tangents_vector(self, latch: dict[str, Vec3], idx: np.ndarray, ids: tuple[str, ...],
                          sel: np.ndarray, nx: np.ndarray, ny: np.ndarray, nz: np.ndarray,
@@ -575,7 +838,7 @@ class ApfPlanner:
         c = self.cfg
         rp = np.maximum(rho, c.rho_min_m)
         act = use & (rp < c.rho_0_m)
-        m = np.where(act, c.eta_m3_s * (1.0 / rp - self._inv_rho0) / (rp * rp), 0.0)
+        m = np.where(act, self._eta * (1.0 / rp - self._inv_rho0) / (rp * rp), 0.0)
         gx, gy, gz = nx, ny, nz
         if tangential:
             un = ux * nx + uy * ny + uz * nz

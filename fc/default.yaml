@@ -57,7 +57,13 @@ nav:                           # mode behaviour; PX4 parameter names in fc/confi
   max_tilt_arm_deg: 30.0
   state_timeout_s: 0.5
 
-apf: {}                        # avoidance field: defaults of control.md 4.3 in fc/apf.py ApfConfig
+apf:                           # avoidance field: defaults of control.md 4.3 in fc/apf.py ApfConfig, plus the
+                               # velocity-obstacle sidestep and brake of the dynamic variant (fc/apf.py docstring)
+  vo_t_h_s: 4.0                # APF_VO_TH: sidestep horizon [s]; 0 = off (the field of control.md 4.3 alone)
+  vo_margin_m: 0.5             # APF_VO_MARGIN: miss distance aimed at beyond r + r_uav [m]
+  vo_k: 1.0                    # APF_VO_K: gain on (missing miss distance) / (time to closest approach)
+  vo_lag_s: 1.0                # APF_VO_LAG: response lag [s] (reference generator 2 / w_r)
+  vo_eta_m3_s: 0.1             # APF_VO_ETA: Khatib gain while the sidestep is on [m^3/s] (eta_m3_s otherwise)
 refgen: {}                     # APF -> SMC reference generator: control.md 4.4 in fc/apf.py RefGenConfig
 
 failsafe:                      # link-loss failsafes; PX4 parameter names in fc/config.py FailsafeConfig

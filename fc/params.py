@@ -215,6 +215,11 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("APF_ESC_T", "apf.escape_s", "Local-minimum escape duration (0 disables escapes)"),
     _p("APF_ESC_OFS", "apf.escape_offset_m", "Local-minimum escape sub-goal offset"),
     _p("APF_RATE_HZ", "apf.rate_hz", "Planner rate (runs every round(SMC_RATE_HZ / APF_RATE_HZ) steps)"),
+    _p("APF_VO_TH", "apf.vo_t_h_s", "Sidestep horizon: closest approaches within this are acted on (0: off)"),
+    _p("APF_VO_MARGIN", "apf.vo_margin_m"),
+    _p("APF_VO_K", "apf.vo_k"),
+    _p("APF_VO_LAG", "apf.vo_lag_s"),
+    _p("APF_VO_ETA", "apf.vo_eta_m3_s"),
     # APF -> SMC reference generator (control.md 4.4)
     _p("REF_WR", "refgen.w_r_rad_s", "Reference generator natural frequency"),
     _p("REF_AMAX", "refgen.a_max_m_s2", "Reference generator |a_d| limit (norm)"),

@@ -28,6 +28,7 @@ from gcs.world_script import WorldScript
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 P0: Vec3 = (0.0, 0.0, -12.0)
+FIELD = ApfConfig(vo_t_h_s=0.0)  # the dynamic field alone: no sidestep, so its repulsion gain is eta_m3_s
 
 
 def _finite(out: ApfOutput) -> bool:
@@ -98,7 +99,7 @@ def test_far_target_saturates_horizontal_norm_and_vertical() -> None:
 
 
 def test_no_target_holds_position_but_still_repels() -> None:
-    planner = ApfPlanner()
+    planner = ApfPlanner(FIELD)
     assert planner.update(0.0, P0, ZERO3, None, ()).v_cmd_ned_m_s == (0.0, 0.0, 0.0)
     obstacle = Obstacle("o", (3.0, 0.0, -12.0), radius_m=0.5)  # clearance 2.1 m, North of the vehicle
     out = planner.update(0.02, P0, ZERO3, None, (obstacle,))
@@ -200,7 +201,7 @@ def test_degenerate_geometry_gives_finite_output(variant: str, p: Vec3, v: Vec3,
 
 def test_vehicle_at_obstacle_centre_is_pushed_sideways_of_the_goal_line() -> None:
     target = Obstacle("target", (20.0, 0.0, -12.0))
-    out = ApfPlanner().update(0.0, P0, ZERO3, target, (Obstacle("o", P0, radius_m=1.0),))
+    out = ApfPlanner(FIELD).update(0.0, P0, ZERO3, target, (Obstacle("o", P0, radius_m=1.0),))
     assert out.v_cmd_ned_m_s[1] == pytest.approx(3.0, rel=1e-6)  # East = right of a northbound goal line
     assert out.min_rho_m == pytest.approx(-1.4)
 
@@ -277,7 +278,7 @@ def test_dynamic_goal_weight_fades_repulsion_near_the_target_khatib_does_not() -
     cfg = dict(v_max_m_s=50.0, vz_max_m_s=50.0)
     target = Obstacle("target", (0.0, 1.0, -12.0))  # 1 m away: w_g = 1/5
     obstacle = (Obstacle("o", (-3.0, 0.0, -12.0), radius_m=0.5),)  # behind the vehicle, no tangential
-    dyn = ApfPlanner(ApfConfig(**cfg)).update(0.0, P0, ZERO3, target, obstacle).v_cmd_ned_m_s
+    dyn = ApfPlanner(ApfConfig(vo_t_h_s=0.0, **cfg)).update(0.0, P0, ZERO3, target, obstacle).v_cmd_ned_m_s
     kh = ApfPlanner(ApfConfig(variant="khatib", **cfg)).update(0.0, P0, ZERO3, target, obstacle).v_cmd_ned_m_s
     assert dyn[0] == pytest.approx(kh[0] / 5.0)
 
@@ -291,7 +292,7 @@ def test_dynamic_adds_a_tangential_push_round_an_obstacle_ahead() -> None:
 
 
 def test_tangent_is_latched_when_the_obstacle_is_dead_ahead() -> None:
-    planner = ApfPlanner()
+    planner = ApfPlanner(FIELD)
     target = Obstacle("target", (20.0, 0.0, -12.0))
     obstacle = (Obstacle("o", (4.0, 0.0, -12.0), radius_m=1.0),)
     first = planner.update(0.0, P0, ZERO3, target, obstacle)
@@ -300,6 +301,62 @@ def test_tangent_is_latched_when_the_obstacle_is_dead_ahead() -> None:
     # a tiny offset to the East keeps the latched tangent (|u - (u.n)n| < 0.2) instead of flipping
     second = planner.update(0.02, (0.0, 0.05, -12.0), ZERO3, target, obstacle)
     assert second.v_cmd_ned_m_s[1] < 0.0
+
+
+# ---------------------------------------------------------------------- sidestep (velocity obstacle)
+def test_sidestep_moves_across_an_oncoming_obstacle_where_the_field_alone_does_nothing() -> None:
+    # GIVEN a vehicle hovering on its target and a sphere coming from the North at 2.5 m/s, centre 0.5 m West
+    target = Obstacle("target", P0)
+    obstacle = (Obstacle("o", (8.0, -0.5, -12.0), (-2.5, 0.0, 0.0), 2.0),)
+    v = ApfPlanner().update(0.0, P0, ZERO3, target, obstacle).v_cmd_ned_m_s
+    # THEN it steps East, across the obstacle's path, not South along it: miss 0.5 m -> R = 2.9 m,
+    # closest approach 2.2 s after the 1 s lag: (2.9 - 0.5) / 2.2 m/s
+    assert v[1] == pytest.approx(2.4 / 2.2) and v[0] == pytest.approx(0.0, abs=1e-12) and v[2] == 0.0
+    # while the field alone, its goal weight zero on the target, does not move at all
+    assert ApfPlanner(FIELD).update(0.0, P0, ZERO3, target, obstacle).v_cmd_ned_m_s == (0.0, 0.0, 0.0)
+
+
+def test_sidestep_head_on_uses_a_horizontal_normal_and_is_latched() -> None:
+    planner = ApfPlanner()
+    target = Obstacle("target", P0)
+    obstacle = (Obstacle("o", (8.0, 0.0, -12.0), (-2.5, 0.0, 0.0), 2.0),)
+    v = planner.update(0.0, P0, ZERO3, target, obstacle).v_cmd_ned_m_s
+    assert v[1] > 1.0 and v[0] == pytest.approx(0.0, abs=1e-12)  # unit(e3 x w) = East
+    assert planner._vo_side["o"] == pytest.approx((0.0, 1.0, 0.0))
+
+
+def test_sidestep_ignores_obstacles_that_pass_wide_or_recede() -> None:
+    target = Obstacle("target", P0)
+    wide = Obstacle("w", (8.0, -3.5, -12.0), (-2.5, 0.0, 0.0), 2.0)  # miss 3.5 m > R = 2.9 m
+    away = Obstacle("a", (-3.0, 0.0, -12.0), (-2.5, 0.0, 0.0), 0.5)  # behind and leaving
+    for ob in (wide, away):
+        assert ApfPlanner().update(0.0, P0, ZERO3, target, (ob,)).v_cmd_ned_m_s == pytest.approx(
+            ApfPlanner(FIELD).update(0.0, P0, ZERO3, target, (ob,)).v_cmd_ned_m_s, abs=1e-12)
+
+
+def test_brake_limits_the_approach_speed_to_what_can_be_stopped() -> None:
+    # flying North at 3 m/s at a static sphere 1 m ahead (surface), target far beyond it
+    target = Obstacle("target", (40.0, 0.0, -12.0))
+    obstacle = (Obstacle("o", (3.4, 0.0, -12.0), radius_m=2.0),)
+    v = ApfPlanner().update(0.0, P0, (3.0, 0.0, 0.0), target, obstacle).v_cmd_ned_m_s
+    a, lag, rho = 4.0, 1.0, 1.0
+    assert v[0] <= a * (math.sqrt(lag * lag + 2.0 * rho / a) - lag) + 1e-9
+
+
+def test_obstacle_crossing_the_target_is_dodged_within_the_follow_band() -> None:
+    # GIVEN a target hovering at P0 and a 2 m sphere crossing it at 2.5 m/s, centre passing 1.2 m from it
+    target = Obstacle("target", P0)
+
+    def world(t: float) -> WorldSnapshot:
+        return WorldSnapshot(t, target, (Obstacle("o", (25.0 - 2.5 * t, 1.2, -12.0), (-2.5, 0.0, 0.0), 2.0),))
+
+    res = _fly(ApfPlanner(), world, (0.0, 0.0, -12.0), 20.0)
+    # THEN the point keeps its clearance and stays within the 2 m band (the target is 1.2 m inside the
+    # 2.4 m keep-out sphere, so it must move at least 1.2 m)
+    assert res["min_clear"] is not None and res["min_clear"] > 0.2
+    assert res["follow_max"] is not None and 1.2 < res["follow_max"] <= 2.0
+    # while the field alone (goal weight ~0 near the target) is hit
+    assert _fly(ApfPlanner(FIELD), world, (0.0, 0.0, -12.0), 20.0)["min_clear"] < 0.0
 
 
 @pytest.mark.parametrize("mission", ["paper-m1", "paper-m2"])
