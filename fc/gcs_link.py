@@ -35,6 +35,7 @@ from fc.battery import Battery
 from fc.controller import FlightController
 from fc.estimator import HomeOrigin
 from fc.geometry import euler_from_quat, ned_to_geodetic
+from fc.hil_codec import FastFrame
 from fc.mav_commands import (
     REQUEST_AUTOPILOT_CAPABILITIES,
     REQUEST_MESSAGE,
@@ -138,7 +139,10 @@ class MavUdpLink:
                     out.append(m)
 
     def send(self, msg: Any) -> None:
-        buf = msg.pack(self.mav)
+        self.send_frame(msg.pack(self.mav))
+
+    def send_frame(self, buf: bytes) -> None:
+        """Send one packed frame (and log it)."""
         try:
             self.sock.sendto(buf, self.peer)
         except OSError as exc:
@@ -158,6 +162,8 @@ class Stream:
     interval_s: float
     build: Callable[[], Any | None]
     due_s: float = 0.0
+    fast: FastFrame | None = None  # with `values`: packed without a pymavlink message object (same bytes)
+    values: Callable[[], tuple[Any, ...]] | None = None  # the payload in wire order
 
 
 # Default stream rates [Hz] per link kind, from PX4's mavlink_main.cpp (normal, onboard).
@@ -193,6 +199,11 @@ WORLD_TEXT_PERIOD_S = 1.0  # at most one world STATUSTEXT per this much wall tim
 SEV_NOTICE = 5
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 
+
+# Streams packed by fc.hil_codec.FastFrame from `_vals_<name>` (the hot ones; byte-identical to pymavlink).
+FAST_STREAMS = {name: FastFrame(getattr(M, f"MAVLink_{name.lower()}_message"))
+                for name in ("ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT",
+                             "ALTITUDE")}
 
 STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS", "MISSION_CURRENT"})
 
@@ -249,7 +260,9 @@ class GcsServer:
         for ls in self.links:
             for name, (normal, onboard) in DEFAULT_RATES.items():
                 hz = onboard if ls.link.onboard else normal
-                ls.streams[name] = Stream(name, 1.0 / hz, getattr(self, f"_msg_{name.lower()}"))
+                ls.streams[name] = Stream(name, 1.0 / hz, getattr(self, f"_msg_{name.lower()}"),
+                                          fast=FAST_STREAMS.get(name),
+                                          values=getattr(self, f"_vals_{name.lower()}", None))
 
     # ------------------------------------------------------------------ input
     def fds(self) -> list[int]:
@@ -545,18 +558,26 @@ class GcsServer:
         if self.world_counters is not None:
             self._world_tick(t, now)
         for ls in self.links:
+            link = ls.link
+            mav = link.mav
+            plain = not mav.signing.sign_outgoing
             for s in ls.streams.values():
-                if s.interval_s <= 0.0:
+                interval = s.interval_s
+                if interval <= 0.0:
                     continue
-                if t < s.due_s - s.interval_s:  # the clock changed (sim <-> wall): restart the schedule
-                    s.due_s = t
-                if t >= s.due_s:
-                    s.due_s = t + s.interval_s if t - s.due_s > s.interval_s else s.due_s + s.interval_s
+                due = s.due_s
+                if t < due - interval:  # the clock changed (sim <-> wall): restart the schedule
+                    due = s.due_s = t
+                if t >= due:
+                    s.due_s = t + interval if t - due > interval else due + interval
                     if state is None and s.name not in STATE_FREE:
+                        continue
+                    if s.fast is not None and s.values is not None and plain:
+                        link.send_frame(s.fast.frame(mav.seq, mav.srcSystem, mav.srcComponent, *s.values()))
                         continue
                     m = s.build()
                     if m is not None:
-                        ls.link.send(m)
+                        link.send(m)
 
     def _world_tick(self, t: float, now_wall: float) -> None:
         """World counters: changed NAMED_VALUE_INTs now, all of them each second of `t`; STATUSTEXT on drops."""
@@ -616,26 +637,37 @@ class GcsServer:
         return M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, fc.mode.custom_mode,
                                            status, 3)
 
-    def _msg_attitude(self) -> Any:
+    # `_vals_<name>`: a stream's payload in wire order (FAST_STREAMS); `_msg_<name>` builds the message from it
+    def _vals_attitude(self) -> tuple[Any, ...]:
         st = self._state
         assert st is not None
         phi, theta, psi = euler_from_quat(st.q_wxyz)
         p, q, r = st.w_frd_rad_s
-        return M.MAVLink_attitude_message(self._boot_ms(), phi, theta, psi, p, q, r)
+        return self._boot_ms(), phi, theta, psi, p, q, r
 
-    def _msg_attitude_quaternion(self) -> Any:
+    def _msg_attitude(self) -> Any:
+        return M.MAVLink_attitude_message(*self._vals_attitude())
+
+    def _vals_attitude_quaternion(self) -> tuple[Any, ...]:
         st = self._state
         assert st is not None
         w, x, y, z = st.q_wxyz
         p, q, r = st.w_frd_rad_s
-        return M.MAVLink_attitude_quaternion_message(self._boot_ms(), w, x, y, z, p, q, r, [0.0, 0.0, 0.0, 0.0])
+        return self._boot_ms(), w, x, y, z, p, q, r, 0.0, 0.0, 0.0, 0.0
 
-    def _msg_local_position_ned(self) -> Any:
+    def _msg_attitude_quaternion(self) -> Any:
+        v = self._vals_attitude_quaternion()
+        return M.MAVLink_attitude_quaternion_message(*v[:8], list(v[8:]))
+
+    def _vals_local_position_ned(self) -> tuple[Any, ...]:
         st = self._state
         assert st is not None
-        return M.MAVLink_local_position_ned_message(self._boot_ms(), *st.p_ned_m, *st.v_ned_m_s)
+        return self._boot_ms(), *st.p_ned_m, *st.v_ned_m_s
 
-    def _msg_global_position_int(self) -> Any:
+    def _msg_local_position_ned(self) -> Any:
+        return M.MAVLink_local_position_ned_message(*self._vals_local_position_ned())
+
+    def _vals_global_position_int(self) -> tuple[Any, ...]:
         st = self._state
         assert st is not None
         h = self.home
@@ -645,9 +677,11 @@ class GcsServer:
         _, _, psi = euler_from_quat(st.q_wxyz)
         hdg = round(math.degrees(psi) % 360.0 * 100) % 36000
         v = st.v_ned_m_s
-        return M.MAVLink_global_position_int_message(
-            self._boot_ms(), round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
-            round(rel * 1000), _i16(v[0] * 100), _i16(v[1] * 100), _i16(v[2] * 100), hdg)
+        return (self._boot_ms(), round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
+                round(rel * 1000), _i16(v[0] * 100), _i16(v[1] * 100), _i16(v[2] * 100), hdg)
+
+    def _msg_global_position_int(self) -> Any:
+        return M.MAVLink_global_position_int_message(*self._vals_global_position_int())
 
     def _msg_extended_sys_state(self) -> Any:
         ls = self.fc.landed_state()
@@ -698,14 +732,16 @@ class GcsServer:
         return M.MAVLink_gps_raw_int_message(int(st.t_s * 1e6), 3, round(lat * 1e7), round(lon * 1e7),
                                              round(alt * 1000), 70, 100, round(gs * 100), cog, 10)
 
-    def _msg_altitude(self) -> Any:
+    def _vals_altitude(self) -> tuple[Any, ...]:
         st = self._state
         assert st is not None
         home = self.fc.home_ned_m or (0.0, 0.0, 0.0)
         amsl = self.home.alt_m - st.p_ned_m[2]
         rel = home[2] - st.p_ned_m[2]
-        return M.MAVLink_altitude_message(int(st.t_s * 1e6), amsl, amsl, -st.p_ned_m[2], rel, float("nan"),
-                                          -st.p_ned_m[2])
+        return int(st.t_s * 1e6), amsl, amsl, -st.p_ned_m[2], rel, float("nan"), -st.p_ned_m[2]
+
+    def _msg_altitude(self) -> Any:
+        return M.MAVLink_altitude_message(*self._vals_altitude())
 
     def _msg_vfr_hud(self) -> Any:
         st = self._state

@@ -135,6 +135,31 @@ def _frame(body: bytes, extra: bytes) -> bytes:
     return _STX + body + _CRC.pack(_mcrf4xx(body + extra, 0xFFFF))
 
 
+class FastFrame:
+    """Byte-identical MAVLink 2 packing (unsigned) of one pymavlink message class from its payload values.
+
+    `cls` is a generated pymavlink message class (e.g. `MAVLink_attitude_message`); `frame(seq, sysid,
+    compid, *values)` takes the payload in wire order (`cls.ordered_fieldnames`, arrays flattened), as
+    `cls.unpacker.pack` does, and returns what `cls(...).pack(mav)` would with mav.seq = seq, about five
+    times faster: no message object, one pack for header and payload.
+    """
+
+    __slots__ = ("_body", "_extra", "_hi", "_len", "_lo", "msgid")
+
+    def __init__(self, cls: type) -> None:
+        fmt = cls.unpacker.format  # type: ignore[attr-defined]
+        self._body = struct.Struct(_HDR + (fmt.decode() if isinstance(fmt, bytes) else fmt)[1:])
+        self._extra = bytes((cls.crc_extra,))  # type: ignore[attr-defined]
+        self.msgid: int = cls.id  # type: ignore[attr-defined]
+        self._lo = self.msgid & 0xFFFF
+        self._hi = self.msgid >> 16
+        self._len = cls.unpacker.size  # type: ignore[attr-defined]
+
+    def frame(self, seq: int, sysid: int, compid: int, *values: object) -> bytes:
+        body = self._body.pack(self._len, 0, 0, seq & 0xFF, sysid, compid, self._lo, self._hi, *values)
+        return _frame(body, self._extra)
+
+
 def encode_hil_sensor(
     seq: int, sysid: int, compid: int, time_usec: int,
     xacc: float, yacc: float, zacc: float, xgyro: float, ygyro: float, zgyro: float,

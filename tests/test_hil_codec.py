@@ -648,3 +648,68 @@ def test_fuzz_mutated_streams() -> None:
     items = mixed_stream(rng, 50)
     parser = hc.HilStreamParser()
     check_recovered(feed_all(parser, chunks(rng, b"".join(f for f, _ in items))), items)
+
+
+# ------------------------------------------------------------------------------------------ FastFrame (telemetry)
+
+FAST_CLASSES = (
+    mavlink2.MAVLink_attitude_message, mavlink2.MAVLink_attitude_quaternion_message,
+    mavlink2.MAVLink_local_position_ned_message, mavlink2.MAVLink_global_position_int_message,
+    mavlink2.MAVLink_altitude_message, mavlink2.MAVLink_hil_sensor_message,
+    mavlink2.MAVLink_setup_signing_message,  # msgid 256 (> 255), a uint8 array
+)  # fmt: skip
+
+
+def wire_values(cls: type, rng: random.Random) -> tuple[dict[str, Any], list[Any]]:
+    """Random constructor arguments (name -> value) and the same payload flattened in wire order."""
+    types = dict(zip(cls.fieldnames, cls.fieldtypes))
+    vals: dict[str, Any] = {}
+    for name in cls.fieldnames:
+        alen = array_length(cls, name)
+        ftype = types[name].split("[")[0]
+        zero = rng.random() < 0.3  # zero tails: MAVLink 2 truncation
+        draw = [(0.0 if ftype == "float" else 0) if zero else random_scalar(rng, ftype) for _ in range(alen or 1)]
+        vals[name] = draw if alen else draw[0]
+    wire: list[Any] = []
+    for name in cls.ordered_fieldnames:
+        v = vals[name]
+        wire.extend(v if isinstance(v, list) else [v])
+    return vals, wire
+
+
+@pytest.mark.parametrize("cls", FAST_CLASSES, ids=lambda c: c.msgname)
+def test_fast_frame_byte_identical_to_pymavlink(cls: type) -> None:
+    rng = random.Random(cls.id)
+    fast = hc.FastFrame(cls)
+    for _ in range(300):
+        vals, wire = wire_values(cls, rng)
+        seq, sysid, compid = rng.randrange(256), rng.randrange(256), rng.randrange(256)
+        ref = cls(*(vals[n] for n in cls.fieldnames)).pack(pymav(sysid, compid, seq))
+        assert fast.frame(seq, sysid, compid, *wire) == ref
+
+
+def test_fast_telemetry_streams_equal_the_pymavlink_messages() -> None:
+    # The gcs link's fast streams send exactly what packing its `_msg_<name>` message would
+    from fc.config import load_config
+    from fc.controller import FlightController
+    from fc.estimator import HomeOrigin
+    from fc.gcs_link import FAST_STREAMS, GcsServer, MavUdpLink
+    from fc.types import VehicleState
+
+    cfg = load_config()
+    link = MavUdpLink("api", ("127.0.0.1", 0), ("127.0.0.1", 9), 3, onboard=True)
+    try:
+        gcs = GcsServer(FlightController(cfg, HomeOrigin()), [link], HomeOrigin(), 3)
+        rng = random.Random(7)
+        for _ in range(50):
+            gcs._state = VehicleState(rng.uniform(0.0, 5e3), tuple(rng.uniform(-1e3, 1e3) for _ in range(3)),
+                                      tuple(rng.uniform(-50.0, 50.0) for _ in range(3)), (0.6, 0.0, 0.8, 0.0),
+                                      tuple(rng.uniform(-3.0, 3.0) for _ in range(3)))
+            link.mav.seq = rng.randrange(256)
+            for name, fast in FAST_STREAMS.items():
+                s = gcs.links[0].streams[name]
+                assert s.values is not None and s.fast is fast
+                ours = fast.frame(link.mav.seq, link.mav.srcSystem, link.mav.srcComponent, *s.values())
+                assert ours == s.build().pack(link.mav), name
+    finally:
+        link.close()
