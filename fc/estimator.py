@@ -11,9 +11,13 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from fc.geometry import geodetic_to_ned
+from fc.geometry import EARTH_RADIUS_M
 from fc.schema import num
 from fc.types import VehicleState
+
+_isfinite = math.isfinite
+_radians = math.radians
+_sqrt = math.sqrt
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,10 +38,15 @@ class Estimator(Protocol):
 class TruthEstimator:
     """The simulator's truth as the FC's state (named so: it is not an estimate)."""
 
-    __slots__ = ("_home", "_state", "rejected")
+    __slots__ = ("_alt0", "_cos_lat0", "_home", "_lat0", "_lon0", "_state", "rejected")
 
     def __init__(self, home: HomeOrigin):
         self._home = home
+        # geodetic_to_ned around home, hoisted (the same operations in the same order: bit-identical)
+        self._lat0 = home.lat_deg
+        self._lon0 = home.lon_deg
+        self._alt0 = home.alt_m
+        self._cos_lat0 = math.cos(math.radians(home.lat_deg))
         self._state: VehicleState | None = None
         self.rejected = 0
 
@@ -47,18 +56,25 @@ class TruthEstimator:
     def update_hil_state(self, time_usec: int, q: tuple[float, float, float, float], rates: tuple[float, float, float],
                          lat_e7: int, lon_e7: int, alt_mm: int, v_cm_s: tuple[int, int, int]) -> bool:
         """Take one HIL_STATE_QUATERNION; a non-finite or non-unit quaternion is rejected (counted)."""
-        n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
-        if not (abs(n2 - 1.0) < 1e-3 and all(math.isfinite(r) for r in rates)):
+        return self.update_hil_fields((time_usec, q, rates[0], rates[1], rates[2], lat_e7, lon_e7, alt_mm,
+                                       v_cm_s[0], v_cm_s[1], v_cm_s[2]))
+
+    def update_hil_fields(self, f: tuple) -> bool:
+        """`update_hil_state` from the decoded HIL_STATE_QUATERNION fields (fc.hil_codec, fieldnames order)."""
+        time_usec, q, r0, r1, r2, lat_e7, lon_e7, alt_mm, vx, vy, vz = f[:11]
+        q0, q1, q2, q3 = q
+        n2 = q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
+        if not (abs(n2 - 1.0) < 1e-3 and _isfinite(r0) and _isfinite(r1) and _isfinite(r2)):
             self.rejected += 1
             return False
-        h = self._home
-        p = geodetic_to_ned(lat_e7 * 1e-7, lon_e7 * 1e-7, alt_mm * 1e-3, h.lat_deg, h.lon_deg, h.alt_m)
-        k = 1.0 / math.sqrt(n2)
+        k = 1.0 / _sqrt(n2)
         self._state = VehicleState(
             time_usec * 1e-6,
-            p,
-            (v_cm_s[0] * 0.01, v_cm_s[1] * 0.01, v_cm_s[2] * 0.01),
-            (q[0] * k, q[1] * k, q[2] * k, q[3] * k),
-            (float(rates[0]), float(rates[1]), float(rates[2])),
+            (_radians(lat_e7 * 1e-7 - self._lat0) * EARTH_RADIUS_M,
+             _radians(lon_e7 * 1e-7 - self._lon0) * EARTH_RADIUS_M * self._cos_lat0,
+             self._alt0 - alt_mm * 1e-3),
+            (vx * 0.01, vy * 0.01, vz * 0.01),
+            (q0 * k, q1 * k, q2 * k, q3 * k),
+            (float(r0), float(r1), float(r2)),
         )
         return True

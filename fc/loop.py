@@ -22,7 +22,7 @@ from fc.controller import SEV_CRITICAL, SEV_INFO, FlightController
 from fc.estimator import TruthEstimator
 from fc.gcs_link import GcsServer
 from fc.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
-from fc.sim_link import SimClient
+from fc.sim_link import SimClient, SpinPolicy
 from fc.types import WorldSnapshot
 
 log = logging.getLogger(__name__)
@@ -64,6 +64,7 @@ class FcLoop:
         self._next_connect = 0.0
         self._last_sensor_wall: float | None = None
         self._link_was_up = False
+        self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
         self.stopped = False
 
     def stop(self) -> None:
@@ -104,7 +105,7 @@ class FcLoop:
                     self.gcs.tick(self.est.state() if self._link_was_up else None)
                 continue
             if self.sim.connected:
-                self._serve_sim(GCS_PERIOD_S)
+                self._serve_sim(GCS_PERIOD_S, self.spin)
                 if not self.lockstep and self._last_sensor_wall is not None:
                     if time.monotonic() - self._last_sensor_wall > SIM_TIMEOUT_S:
                         self._set_link(False, "Simulator link lost (timeout)")
@@ -133,8 +134,8 @@ class FcLoop:
         self._link_was_up = up
         self.gcs.sim_link_ok = up
 
-    def _serve_sim(self, timeout_s: float) -> None:
-        frames = self.sim.recv(timeout_s)
+    def _serve_sim(self, timeout_s: float, spin: SpinPolicy | None = None) -> None:
+        frames = self.sim.recv(timeout_s, spin)
         if frames is None:
             self._set_link(False, "Simulator link lost")
             self._last_sensor_wall = None
@@ -144,8 +145,7 @@ class FcLoop:
             if f.fields is None:
                 continue
             if f.msgid == MSG_ID_HIL_STATE_QUATERNION:
-                v = f.fields
-                est.update_hil_state(v[0], v[1], (v[2], v[3], v[4]), v[5], v[6], v[7], (v[8], v[9], v[10]))
+                est.update_hil_fields(f.fields)
             elif f.msgid == MSG_ID_HIL_SENSOR and f.fields[-1] == 0:
                 self._control_step(f.fields[0])
         if frames and not self._link_was_up:

@@ -3,6 +3,11 @@
 PX4's `simulator_mavlink` connects out to the simulator and retries until it is up; so does this. The
 fast HIL codec frames the stream; HIL_STATE_QUATERNION, HIL_SENSOR and HIL_GPS come back decoded, the
 rest raw. One HIL_ACTUATOR_CONTROLS answers each HIL_SENSOR (id 0), echoing its time_usec.
+
+The socket stays in blocking mode: a wait is one recv() bounded by SO_RCVTIMEO (no poll() before it, as a
+Python socket timeout would do), a poll is recv(MSG_DONTWAIT). In lockstep a `SpinPolicy` may busy-poll
+briefly before blocking, which saves the sleep/wake-up when the peer answers within microseconds on
+another core, and turns itself off while spinning does not pay (the peer shares our core).
 """
 
 from __future__ import annotations
@@ -11,6 +16,8 @@ import errno
 import logging
 import os
 import socket
+import struct
+import time
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink2
@@ -23,6 +30,65 @@ MODE_CUSTOM = 1
 MODE_ARMED = 128
 FLAG_LOCKSTEP = 1
 _PAD12 = (0.0,) * 12
+RECV_BYTES = 65536
+SEND_TIMEOUT_S = 1.0  # a send blocked this long (the sim stopped reading) drops the link
+SPIN_MAX_S = 0.0002  # lockstep: busy-poll at most this long before blocking [s wall]
+SPIN_BACKOFF_MAX = 4096  # after misses, stop spinning for up to this many waits (doubling per miss)
+_DONTWAIT = socket.MSG_DONTWAIT
+_perf = time.perf_counter
+
+
+def _timeval(seconds: float) -> bytes:
+    """struct timeval of a timeout > 0 (at least 1 us: an all-zero timeval means no timeout at all)."""
+    sec = int(seconds)
+    return struct.pack("@ll", sec, max(int((seconds - sec) * 1e6), 0 if sec else 1))
+
+
+class SpinPolicy:
+    """When to busy-poll a lockstep socket before blocking, and for how long: learned from the outcomes.
+
+    A wait that the peer's data ended within the spin is a hit; one that had to block is a miss. After a
+    miss the spin is off for 1, 2, 4, ... SPIN_BACKOFF_MAX waits (a peer on our own core cannot answer
+    while we spin); a hit resets the back-off. So spinning costs at most max_s per back-off round when it
+    does not pay, and a third process (the gcs) keeps its share of the CPU.
+    """
+
+    __slots__ = ("_backoff", "_skip", "hits", "max_s", "misses")
+
+    def __init__(self, max_s: float = SPIN_MAX_S) -> None:
+        self.max_s = max_s
+        self._backoff = 0
+        self._skip = 0
+        self.hits = 0
+        self.misses = 0
+
+    def budget_s(self) -> float:
+        """How long to spin on this wait (0: block at once)."""
+        if self._skip > 0:
+            self._skip -= 1
+            return 0.0
+        return self.max_s
+
+    def hit(self) -> None:
+        self.hits += 1
+        self._backoff = 0
+
+    def miss(self) -> None:
+        self.misses += 1
+        self._backoff = min(2 * self._backoff or 1, SPIN_BACKOFF_MAX)
+        self._skip = self._backoff
+
+
+def spin_recv(sock: socket.socket, nbytes: int, budget_s: float) -> bytes | None:
+    """recv(MSG_DONTWAIT) until data (returned, b"" at EOF) or budget_s has passed (None)."""
+    end = _perf() + budget_s
+    recv = sock.recv
+    while True:
+        try:
+            return recv(nbytes, _DONTWAIT)
+        except (BlockingIOError, InterruptedError):
+            if _perf() >= end:
+                return None
 
 
 class SimClient:
@@ -36,7 +102,7 @@ class SimClient:
         self.sock: socket.socket | None = None
         self.parser = HilStreamParser()
         self._seq = 0
-        self._timeout = 0.0
+        self._rcvtimeo = -1.0  # the SO_RCVTIMEO set on the socket [s] (-1: none yet)
         self.connects = 0
 
     @property
@@ -54,14 +120,16 @@ class SimClient:
             s = socket.create_connection((self.host, self.port), timeout=timeout_s)
         except OSError:
             return False
-        s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        try:  # PX4 sends one HEARTBEAT at start: some plants (Gazebo, jMAVSim) wait for it before streaming
+        try:
+            s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            # PX4 sends one HEARTBEAT at start: some plants (Gazebo, jMAVSim) wait for it before streaming
             s.sendall(self._heartbeat())
+            s.settimeout(None)  # blocking; the kernel timeouts bound every wait
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_SNDTIMEO, _timeval(SEND_TIMEOUT_S))
         except OSError:
             s.close()
             return False
-        s.setblocking(False)
-        self._timeout = 0.0
+        self._rcvtimeo = -1.0
         self.sock = s
         self.parser.reset()
         self.connects += 1
@@ -80,37 +148,53 @@ class SimClient:
             finally:
                 self.sock = None
 
-    def recv(self, timeout_s: float = 0.0) -> list[Frame] | None:
-        """Frames that arrive within `timeout_s` (0: those available now); None when the sim closed the link."""
+    def recv(self, timeout_s: float = 0.0, spin: SpinPolicy | None = None) -> list[Frame] | None:
+        """Frames of one read within `timeout_s` (0: those available now; [] if none came); None when the
+        sim closed the link. `spin` (lockstep): busy-poll up to its budget before blocking."""
         s = self.sock
         if s is None:
             return None
-        out: list[Frame] = []
-        if timeout_s != self._timeout:
-            s.settimeout(timeout_s if timeout_s > 0.0 else None)
+        try:
+            data = self._read(s, timeout_s, spin)
+        except OSError as exc:
+            if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
+                return []
+            log.warning("sim link error: %s", exc)
+            self.close()
+            return None
+        if data is None:
+            return []
+        if not data:
+            self.close()
+            return None
+        return self.parser.feed(data)
+
+    def _read(self, s: socket.socket, timeout_s: float, spin: SpinPolicy | None) -> bytes | None:
+        """One recv: at once if data is waiting, else after a spin and/or a blocking wait; None on timeout."""
+        try:
+            return s.recv(RECV_BYTES, _DONTWAIT)
+        except (BlockingIOError, InterruptedError):
             if timeout_s <= 0.0:
-                s.setblocking(False)
-            self._timeout = timeout_s
-        while True:
-            try:
-                data = s.recv(65536)
-            except (BlockingIOError, TimeoutError):
-                return out
-            except OSError as exc:
-                if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
-                    return out
-                log.warning("sim link error: %s", exc)
-                self.close()
                 return None
-            if not data:
-                self.close()
-                return None
-            out.extend(self.parser.feed(data))
-            return out
+        if spin is not None:
+            budget = spin.budget_s()
+            if budget > 0.0:
+                data = spin_recv(s, RECV_BYTES, budget if budget < timeout_s else timeout_s)
+                if data is not None:
+                    spin.hit()
+                    return data
+                spin.miss()
+        if timeout_s != self._rcvtimeo:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, _timeval(timeout_s))
+            self._rcvtimeo = timeout_s
+        try:
+            return s.recv(RECV_BYTES)
+        except (BlockingIOError, InterruptedError, TimeoutError):
+            return None
 
     def send_actuators(self, time_usec: int, motors: tuple[float, float, float, float], armed: bool,
                        lockstep: bool) -> bool:
-        """One HIL_ACTUATOR_CONTROLS; False if the link dropped."""
+        """One HIL_ACTUATOR_CONTROLS; False if the link dropped (also when the sim stopped reading)."""
         s = self.sock
         if s is None:
             return False
@@ -121,14 +205,7 @@ class SimClient:
         self._seq = (self._seq + 1) & 0xFF
         try:
             s.sendall(frame)
-        except (BlockingIOError, TimeoutError):
-            timeout = s.gettimeout()
-            s.settimeout(1.0)
-            try:
-                s.sendall(frame)
-            finally:
-                s.settimeout(timeout)
-        except OSError as exc:
+        except OSError as exc:  # BlockingIOError: SEND_TIMEOUT_S passed with the sim not reading
             log.warning("sim link error: %s", exc)
             self.close()
             return False

@@ -8,8 +8,9 @@ the SimServer, and runs one of two clocks:
   rate_hz plant steps, and advances t by one period. Until the first actuator message of a connection it
   "freewheels" as PX4's plants do (paced at real time, motors 0); with no fc connected time stands still.
   No wall time enters the physics or the noise: the same commands give the same trajectory at any speed.
-- real time (`--speed X`): periods are paced at period / X of wall time on absolute deadlines; the
-  latest actuator message is used, and the motors are cut after 0.5 s of wall time without one.
+- real time (`--speed X`): periods are paced at period / X of wall time on absolute deadlines (select
+  with microsecond timeouts, then a short busy poll before each deadline); the latest actuator message
+  is used, and the motors are cut after 0.5 s of wall time without one.
 
 `--world` (opt-in) adds the referee (sim.referee, sim.referee_link): a Zenoh session (peer, scouting off,
 default connect tcp/127.0.0.1:7447+instance, where the gcs listens) subscribed to the vehicle's obstacle
@@ -52,6 +53,7 @@ if TYPE_CHECKING:
 log = logging.getLogger("sim")
 
 ACTUATOR_TIMEOUT_WALL_S = 0.5  # real time: cut the motors after this long without HIL_ACTUATOR_CONTROLS
+REALTIME_SPIN_WALL_S = 0.0003  # real time: poll (no blocking) for the last this much of a period (<= 15 %)
 RESYNC_LAG_WALL_S = 1.0  # real time: re-anchor the schedule when this far behind (e.g. the process was stopped)
 
 
@@ -364,9 +366,28 @@ def run_lockstep(link: SimServer, world: SimWorld, n_steps: int | None) -> None:
             _log_lockstep(world.k - ls_k, time.monotonic() - ls_wall, world.period_s)
 
 
+def _pace(link: SimServer, deadline: float, spin_s: float) -> None:
+    """Serve the link until the time.monotonic() `deadline`: block (select, microsecond timeouts) until
+    spin_s before it, then poll without blocking, so the period ends on time even when a timer wake-up is
+    late; one last poll at or after the deadline."""
+    monotonic = time.monotonic
+    while True:
+        remaining = deadline - monotonic()
+        if remaining > spin_s:
+            if not link.wait_readable(remaining - spin_s):
+                continue
+        if link.connected:
+            link.receive(0.0)
+        else:
+            link.accept(0.0)
+        if remaining <= 0.0:
+            return
+
+
 def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | None) -> None:
     """Real-time clock at `speed` times wall clock (module docstring); returns after n_steps periods."""
     dt_wall = world.period_s / speed
+    spin_s = min(REALTIME_SPIN_WALL_S, 0.15 * dt_wall)
     t0 = time.monotonic()
     k0 = world.k
     cut = True
@@ -376,15 +397,7 @@ def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | 
         if link.connected:
             link.send(frames, world.t_us)
         deadline = t0 + (world.k - k0 + 1) * dt_wall
-        while True:
-            remaining = deadline - time.monotonic()
-            timeout = remaining if remaining > 0.0 else 0.0
-            if link.connected:
-                link.receive(timeout)
-            else:
-                link.accept(timeout)
-            if remaining <= 0.0:
-                break
+        _pace(link, deadline, spin_s)
         now = time.monotonic()
         latest = link.latest
         armed = False
@@ -527,6 +540,8 @@ def _log_stats(link: SimServer, world: SimWorld, wall_s: float, cpu_s: float) ->
              world.k, sim_s, wall_s, sim_s / wall_s if wall_s > 0 else 0.0,
              cpu_s / world.k * 1e6 if world.k else 0.0, st.connections, st.actuator_msgs, st.stale_answers,
              st.other_msgs, link.dropped_frames(), link.drops())
+    if link.spin is not None and link.spin.hits + link.spin.misses:
+        log.info("lockstep spin: %d waits answered while polling, %d blocked", link.spin.hits, link.spin.misses)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ ONE `sendall`, so the fc holds the state of the same instant when the HIL_SENSOR
 It receives HIL_ACTUATOR_CONTROLS with the fast codec (fc.hil_codec) and anything else through
 pymavlink's `MAVLink.parse_buffer` (HEARTBEAT, COMMAND_LONG: logged and otherwise ignored).
 
-Answers (lockstep): `send` records the time_usec of the HIL_SENSOR just sent; an actuator message is its
+Lockstep waits busy-poll briefly before blocking (`spin`, fc.sim_link.SpinPolicy: off while it does not
+pay). Answers (lockstep): `send` records the time_usec of the HIL_SENSOR just sent; an actuator message is its
 answer when it echoes that time or a later one, as PX4 does (its clock is the last HIL_SENSOR time).
 Older echoes are stale answers to HIL_SENSORs sent while freewheeling and are counted, not used. An fc
 whose time_usec is not the sim's clock at all (below the first time sent on the connection) is answered
@@ -20,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import select
 import socket
 import struct
 import time
@@ -36,6 +38,7 @@ from fc.hil_codec import (
     encode_hil_sensor,
     encode_hil_state_quaternion,
 )
+from fc.sim_link import SpinPolicy, spin_recv
 from sim.sensors import HIL_SENSOR_FIELDS_UPDATED, GpsSample, ImuSample, TruthSample
 
 log = logging.getLogger(__name__)
@@ -115,6 +118,7 @@ class SimServer:
         self._mav.robust_parsing = True
         self._seq = 0
         self.stats = LinkStats()
+        self.spin: SpinPolicy | None = SpinPolicy()  # lockstep waits busy-poll first (None: block at once)
         self._reset_connection_state()
 
     def _reset_connection_state(self) -> None:
@@ -258,7 +262,10 @@ class SimServer:
             conn.settimeout(timeout_s)
             self._conn_timeout = timeout_s
         try:
-            data = conn.recv(self._recv_bytes)
+            if timeout_s is None and self.spin is not None:
+                data = self._spin_read(conn, self.spin)
+            else:
+                data = conn.recv(self._recv_bytes)
         except (TimeoutError, BlockingIOError, InterruptedError):
             return True
         except OSError as exc:
@@ -275,6 +282,31 @@ class SimServer:
             elif f is None:
                 self._on_other(fr.raw)
         return True
+
+    def _spin_read(self, conn: socket.socket, spin: SpinPolicy) -> bytes:
+        """A blocking read, after busy-polling for up to the spin budget when nothing is waiting yet."""
+        n = self._recv_bytes
+        try:
+            return conn.recv(n, socket.MSG_DONTWAIT)
+        except (BlockingIOError, InterruptedError):
+            pass
+        budget = spin.budget_s()
+        if budget > 0.0:
+            data = spin_recv(conn, n, budget)
+            if data is not None:
+                spin.hit()
+                return data
+            spin.miss()
+        return conn.recv(n)
+
+    def wait_readable(self, timeout_s: float) -> bool:
+        """Block up to timeout_s [s] (microsecond resolution, unlike a socket timeout's poll() in whole
+        milliseconds) until the fc connection (the listener while none) is readable; True if it is."""
+        sock = self._conn if self._conn is not None else self._listener
+        try:
+            return bool(select.select((sock,), (), (), timeout_s if timeout_s > 0.0 else 0.0)[0])
+        except (OSError, ValueError):  # closed under us: let receive/accept find out
+            return True
 
     def wait_answer(self, deadline_s: float | None = None) -> ActuatorInput | None:
         """Block until the answer to the last HIL_SENSOR arrives (returned), the time.monotonic() deadline
