@@ -52,6 +52,7 @@ log = logging.getLogger(__name__)
 
 _EPS_M = 1e-9  # lengths below this are "zero" for normalisation [m]
 _EPS_V2 = 1e-12  # squared relative speeds below this are "no relative motion" [m^2/s^2]
+vecdot = np.vecdot if hasattr(np, "vecdot") else (lambda a, b, axis=-1: (a * b).sum(axis=axis))
 _TINY = 1e-300  # added to divisors that may be 0 when their numerator is then 0 too
 NO_OBSTACLE_RHO_M = 1.0e6  # `min_rho_m` reported when no obstacle is seen (finite on purpose) [m]
 
@@ -153,11 +154,22 @@ class ObstacleArrays:
         return len(self.ids)
 
 
+class _Consts:
+    """Named 0-d float arrays."""
+
+    def __init__(self, **values: float) -> None:
+        for k, v in values.items():
+            setattr(self, k, np.array(v))
+
+    def __getattr__(self, name: str) -> np.ndarray:  # for type checkers; set in __init__
+        raise AttributeError(name)
+
+
 class _ArrayCache:
     """What the numpy path keeps per `ObstacleArrays` (by identity): views, r + r_uav, largest radius and
     speed, and preallocated scratch buffers (so an update allocates only on the few rows near the vehicle)."""
 
-    __slots__ = ("arr", "buf", "ccol", "d2", "data", "n", "pcol", "pos", "rr", "rr_max", "rr_reach", "rs2", "vcol",
+    __slots__ = ("arr", "buf", "d2", "data", "g2", "n", "pcol", "pos", "pv", "rr", "rr_max", "rr_reach", "rs2",
                  "vob_max")
 
     def __init__(self, arr: ObstacleArrays, cfg: ApfConfig, reach_m: float) -> None:
@@ -175,8 +187,8 @@ class _ArrayCache:
         self.buf = np.empty((3, n))
         self.d2 = np.empty(n)
         self.pcol = np.empty((3, 1))
-        self.vcol = np.empty((3, 1))
-        self.ccol = np.empty((3, 1))
+        self.pv = np.empty((6, 1))
+        self.g2 = np.zeros((2, 6))
 
 
 def _unit_e3_cross(ax: float, ay: float) -> Vec3:
@@ -241,8 +253,14 @@ class ApfPlanner:
         # the brake can act only where v_b(rho) < v_lim: rho < rho_brake
         self._rho_brake = 0.5 * c.a_max_m_s2 * ((self._v_lim / c.a_max_m_s2 + c.vo_lag_s) ** 2 - c.vo_lag_s ** 2)
         self._cache: _ArrayCache | None = None
+        # constants of the numpy path as 0-d arrays (a Python float operand costs a conversion per operation)
+        self._k = _Consts(zero=0.0, tiny=_TINY, rho_0=c.rho_0_m, reach=self._reach, inv_2a=self._inv_2a,
+                          tn_min=-c.t_h_s - 1e-9, kappa=c.kappa_m_s, lag=c.vo_lag_s, neg_lag=-c.vo_lag_s,
+                          tc_min=c.vo_lag_s - c.vo_t_h_s - 1e-6, rho_brake=self._rho_brake + 1e-6)
         self._vo_rows: tuple[np.ndarray, ...] | None = None  # rows near the vehicle, for `_threats_numpy`
         self._vo_ids: tuple[str, ...] = ()
+        self._v_now: Vec3 = ZERO3
+        self._p_now: Vec3 = ZERO3
         self._threats: list[tuple[str, float, float, float, float, float, float, float]] = []
         self._vo_side: dict[str, Vec3] = {}  # latched sidestep direction per obstacle id (head-on encounters)
         self._tangent: dict[str, Vec3] = {}  # latched tangent per obstacle id (real obstacles)
@@ -348,6 +366,8 @@ class ApfPlanner:
 
         cx, cy, cz = saturate_velocity(ax + w_g * fx, ay + w_g * fy, az + w_g * fz, c.v_max_m_s, c.vz_max_m_s)
         if self._vo_rows is not None:
+            self._v_now = (vx, vy, vz)
+            self._p_now = (px, py, pz)
             self._threats_numpy(cx, cy, cz)
         if self._threats:
             cx, cy, cz = self._sidestep(vx, vy, vz, cx, cy, cz)
@@ -575,7 +595,7 @@ class ApfPlanner:
         else:
             r_max = reach
         r_out = r_max + cache.rr_max + 1e-6
-        near = np.flatnonzero(d2 < r_out * r_out)
+        near = (d2 < np.array(r_out * r_out)).nonzero()[0]
         k = near.size
         if k == 0:
             return 0.0, 0.0, 0.0, self._min_rho_all(cache), 0
@@ -587,45 +607,46 @@ class ApfPlanner:
         min_rho = float(minimum(rho))
         if not min_rho <= r_out - cache.rr_max:  # an obstacle outside R might be closer (to its surface)
             min_rho = self._min_rho_all(cache)
-        n_active = int(np.count_nonzero(rho < c.rho_0_m))
+        kk = self._k
         ids = arr.ids
         if dynamic:
-            vcol = cache.vcol
-            vcol[0, 0] = vx
-            vcol[1, 0] = vy
-            vcol[2, 0] = vz
-            dp = pcol - rows[0:3]  # p - c
-            w = vcol - rows[3:6]  # v - v_ob
-            dot = (dp * w).sum(axis=0)
-            dv2 = (w * w).sum(axis=0)
+            pv = cache.pv
+            pv[0, 0], pv[1, 0], pv[2, 0], pv[3, 0], pv[4, 0], pv[5, 0] = px, py, pz, vx, vy, vz
+            dw = pv - rows[0:6]  # (p - c; v - v_ob)
+            dp, w = dw[0:3], dw[3:6]
+            dot = vecdot(dp, w, axis=0)  # (p - c).(v - v_ob)
+            dv2 = vecdot(w, w, axis=0)
             # real term: rho_eff = rho - v_ro^2 / (2 a) >= rho - |dv|^2 / (2 a)
-            act = rho - dv2 * self._inv_2a < reach
-            # predicted term: 0 < t* < T_h, t* = -dot / dv2, |dp + dv t*|^2 = d^2 + t* dot (t* > 0 also
-            # stands for dv2 > 0: the supersets are decided by the scalar code)
-            ts = dot / (-dv2 - _TINY)
-            dq2 = d2k + ts * dot
-            moving = ts > 0.0
-            act |= moving & (ts < c.t_h_s + 1e-9) & (
-                np.sqrt(np.abs(dq2)) + c.kappa_m_s * ts < cache.rr_reach.take(near))
+            act = rho - dv2 * kk.inv_2a < kk.reach
+            # predicted term at t* = -tn: tn = dot / dv2 < 0 (which also stands for dv2 > 0; the supersets
+            # are decided by the scalar code), t* < T_h, |dp + dv t*|^2 = d^2 - tn dot
+            tn = dot / (dv2 + kk.tiny)
+            dq2 = d2k - tn * dot
+            closing = tn < kk.zero
+            act |= closing & (tn > kk.tn_min) & (np.sqrt(np.abs(dq2)) - kk.kappa * tn < cache.rr_reach.take(near))
             if self._vo:
-                self._vo_rows = (near, rows, dp, w, rho, rr, ts, dq2, moving)
+                self._vo_rows = (near, rows, dw, d2k, dot, dv2, rho, rr, tn, dq2, closing)
                 self._vo_ids = ids
             sel = act.nonzero()[0]
         else:
-            sel = (rho < reach).nonzero()[0]
+            sel = (rho < kk.reach).nonzero()[0]
+        # every obstacle within rho_0 is selected (rho < reach), so n_active is counted on the selection
         if sel.size == 0:
-            return 0.0, 0.0, 0.0, min_rho, n_active
+            return 0.0, 0.0, 0.0, min_rho, 0
         if sel.size >= self.vector_min_candidates:
             f = self._contrib_vector(near[sel], ids, rows[:, sel], px, py, pz, vx, vy, vz, ux, uy, uz)
-            return f[0], f[1], f[2], min_rho, n_active
+            return f[0], f[1], f[2], min_rho, f[3]
         contrib = self._contrib
-        r_uav = c.r_uav_m
+        r_uav, rho_0 = c.r_uav_m, c.rho_0_m
         fx = fy = fz = 0.0
         w1 = w2 = w3 = v2 = 0.0
-        for i, (cx, cy, cz, ovx, ovy, ovz, r) in zip(near[sel].tolist(), rows[:, sel].T.tolist()):
+        n_active = 0
+        for i, (cx, cy, cz, ovx, ovy, ovz, r) in zip(near.take(sel).tolist(), rows.take(sel, axis=1).T.tolist()):
             a, b, e = px - cx, py - cy, pz - cz
             di = math.sqrt(a * a + b * b + e * e)
             rri = r + r_uav
+            if di - rri < rho_0:
+                n_active += 1
             if dynamic:
                 w1, w2, w3 = vx - ovx, vy - ovy, vz - ovz
                 v2 = w1 * w1 + w2 * w2 + w3 * w3
@@ -653,29 +674,36 @@ class ApfPlanner:
         within R, or a clearance where the brake can act.
         """
         assert self._vo_rows is not None
-        near, rows, dp, w, rho, rr, ts, dq2, moving = self._vo_rows
-        c = self.cfg
+        near, rows, dw, d2k, dot, dv2, rho, _, tn, dq2, closing = self._vo_rows
         cache = self._cache
         assert cache is not None
-        lag = c.vo_lag_s
+        kk = self._k
         r_s2 = cache.rs2.take(near)
-        threat = moving & (ts < lag) & (dq2 < r_s2)  # closest approach inside the lag window
-        # after the lag: e = dp + (v - v_ob) lag, w_c = c - v_ob; closing when e.w_c < 0
-        e = dp + w * lag
-        ccol = cache.ccol
-        ccol[0, 0] = cx
-        ccol[1, 0] = cy
-        ccol[2, 0] = cz
-        wc = ccol - rows[3:6]
-        be = (e * wc).sum(axis=0)
-        t_c = be / (-(wc * wc).sum(axis=0) - _TINY)  # > 0: closing (then w_c != 0)
-        threat |= (t_c > 0.0) & (t_c <= c.vo_t_h_s - lag + 1e-6) & ((e * e).sum(axis=0) + t_c * be < r_s2)
-        threat |= rho < self._rho_brake + 1e-6
+        threat = closing & (tn > kk.neg_lag) & (dq2 < r_s2)  # closest approach inside the lag window
+        # after the lag: e = dp + w lag with w = v - v_ob, and w_c = c - v_ob = g + w with g = c - v, so
+        # e.w_c, |w_c|^2 and |e|^2 follow from dp.g and w.g (one product) and the dots already known;
+        # closing when e.w_c < 0, at -tc
+        gx, gy, gz = cx - self._v_now[0], cy - self._v_now[1], cz - self._v_now[2]
+        g2 = cache.g2  # [[g, 0], [0, g]]: one product gives dp.g and w.g
+        g2[0, 0] = g2[1, 3] = gx
+        g2[0, 1] = g2[1, 4] = gy
+        g2[0, 2] = g2[1, 5] = gz
+        pg, wg = g2 @ dw
+        wwc = wg + dv2  # w.w_c
+        be = pg + dot + wwc * kk.lag
+        tc = be / (wwc + wwc - dv2 + np.array(gx * gx + gy * gy + gz * gz + _TINY))  # |w_c|^2 = g.g + 2 w.g + w.w
+        e2 = d2k + (dot + dot + dv2 * kk.lag) * kk.lag
+        threat |= (tc < kk.zero) & (tc >= kk.tc_min) & (e2 - tc * be < r_s2)
+        threat |= rho < kk.rho_brake
         sel = threat.nonzero()[0]
         if sel.size:
             ids = self._vo_ids
-            self._threats.extend(zip([ids[i] for i in near[sel].tolist()], *dp[:, sel].tolist(),
-                                     *rows[3:6, sel].tolist(), rr[sel].tolist()))
+            px, py, pz = self._p_now
+            r_uav = self.cfg.r_uav_m
+            append = self._threats.append
+            # the float operations of `_field_float` on the raw rows
+            for i, (ox, oy, oz, ovx, ovy, ovz, r) in zip(near[sel].tolist(), rows.take(sel, axis=1).T.tolist()):
+                append((ids[i], px - ox, py - oy, pz - oz, ovx, ovy, ovz, r + r_uav))
 
     def _sidestep(self, vx: float, vy: float, vz: float, cx: float, cy: float, cz: float) -> Vec3:
         """Velocity-obstacle sidestep added to the (saturated) command `c` [m/s] for the collected threats.
