@@ -7,7 +7,7 @@ rest raw. One HIL_ACTUATOR_CONTROLS answers each HIL_SENSOR (id 0), echoing its 
 The socket stays in blocking mode: a wait is one recv() bounded by SO_RCVTIMEO (no poll() before it, as a
 Python socket timeout would do), a poll is recv(MSG_DONTWAIT). In lockstep a `SpinPolicy` may busy-poll
 briefly before blocking, which saves the sleep/wake-up when the peer answers within microseconds on
-another core, and turns itself off while spinning does not pay (the peer shares our core).
+another core, and turns itself off while spinning does not pay (no idle core, or the peer shares ours).
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ SEND_TIMEOUT_S = 1.0  # a send blocked this long (the sim stopped reading) drops
 # lockstep: busy-poll at most this long before blocking [s wall]; QUADSITL_SPIN_US=0 turns it off (sim and fc)
 SPIN_MAX_S = float(os.environ.get("QUADSITL_SPIN_US", "200")) * 1e-6
 SPIN_BACKOFF_MAX = 4096  # after misses, stop spinning for up to this many waits (doubling per miss)
+SPIN_CHECK_EVERY = 500  # waits between looks at how many tasks are runnable
 _DONTWAIT = socket.MSG_DONTWAIT
 _perf = time.perf_counter
 
@@ -45,26 +46,48 @@ def _timeval(seconds: float) -> bytes:
     return struct.pack("@ll", sec, max(int((seconds - sec) * 1e6), 0 if sec else 1))
 
 
+def _runnable_tasks() -> int | None:
+    """Tasks runnable on the machine right now (Linux /proc/loadavg, ourselves included); None if unknown."""
+    try:
+        with open("/proc/loadavg", "rb") as f:
+            return int(f.read().split()[3].split(b"/")[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 class SpinPolicy:
     """When to busy-poll a lockstep socket before blocking, and for how long: learned from the outcomes.
 
-    A wait that the peer's data ended within the spin is a hit; one that had to block is a miss. After a
-    miss the spin is off for 1, 2, 4, ... SPIN_BACKOFF_MAX waits (a peer on our own core cannot answer
-    while we spin); a hit resets the back-off. So spinning costs at most max_s per back-off round when it
-    does not pay, and a third process (the gcs) keeps its share of the CPU.
+    Spinning pays only when the peer runs on another core that would otherwise idle: then the answer
+    comes without a sleep and a wake-up. So there is no spin while the machine is crowded (more tasks
+    runnable than cores, sampled from /proc/loadavg every SPIN_CHECK_EVERY waits: the spin would take a
+    core from someone), and after a miss (the spin ran out; e.g. the peer shares our core) none for 1, 2,
+    4, ... SPIN_BACKOFF_MAX waits; a hit resets the back-off. A third process (the gcs) keeps its share.
     """
 
-    __slots__ = ("_backoff", "_skip", "hits", "max_s", "misses")
+    __slots__ = ("_backoff", "_check_in", "_cores", "_crowded", "_skip", "hits", "max_s", "misses")
 
     def __init__(self, max_s: float = SPIN_MAX_S) -> None:
         self.max_s = max_s
         self._backoff = 0
         self._skip = 0
+        self._check_in = 0
+        self._cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+        self._crowded = True
         self.hits = 0
         self.misses = 0
 
     def budget_s(self) -> float:
         """How long to spin on this wait (0: block at once)."""
+        if self.max_s <= 0.0:
+            return 0.0
+        self._check_in -= 1
+        if self._check_in <= 0:
+            self._check_in = SPIN_CHECK_EVERY
+            running = _runnable_tasks()
+            self._crowded = self._cores < 2 or running is None or running > self._cores
+        if self._crowded:
+            return 0.0
         if self._skip > 0:
             self._skip -= 1
             return 0.0
@@ -171,11 +194,12 @@ class SimClient:
         return self.parser.feed(data)
 
     def _read(self, s: socket.socket, timeout_s: float, spin: SpinPolicy | None) -> bytes | None:
-        """One recv: at once if data is waiting, else after a spin and/or a blocking wait; None on timeout."""
-        try:
-            return s.recv(RECV_BYTES, _DONTWAIT)
-        except (BlockingIOError, InterruptedError):
-            if timeout_s <= 0.0:
+        """One recv: a poll (timeout_s <= 0), else a spin (from `spin`'s budget, starting with a poll) and
+        then a blocking wait bounded by SO_RCVTIMEO; None if nothing came."""
+        if timeout_s <= 0.0:
+            try:
+                return s.recv(RECV_BYTES, _DONTWAIT)
+            except (BlockingIOError, InterruptedError):
                 return None
         if spin is not None:
             budget = spin.budget_s()

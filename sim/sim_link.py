@@ -286,12 +286,8 @@ class SimServer:
     def _spin_read(self, conn: socket.socket, spin: SpinPolicy) -> bytes:
         """A blocking read, after busy-polling for up to the spin budget when nothing is waiting yet."""
         n = self._recv_bytes
-        try:
-            return conn.recv(n, socket.MSG_DONTWAIT)
-        except (BlockingIOError, InterruptedError):
-            pass
         budget = spin.budget_s()
-        if budget > 0.0:
+        if budget > 0.0:  # (backing off: one blocking recv, no failed poll first)
             data = spin_recv(conn, n, budget)
             if data is not None:
                 spin.hit()
