@@ -169,8 +169,7 @@ class _ArrayCache:
     """What the numpy path keeps per `ObstacleArrays` (by identity): views, r + r_uav, largest radius and
     speed, and preallocated scratch buffers (so an update allocates only on the few rows near the vehicle)."""
 
-    __slots__ = ("arr", "buf", "d2", "data", "g2", "n", "pcol", "pos", "pv", "rr", "rr_max", "rr_reach", "rs2",
-                 "vob_max")
+    __slots__ = ("arr", "buf", "d2", "data", "n", "pcol", "pos", "pv", "rr", "rr_max", "rr_reach", "vob_max")
 
     def __init__(self, arr: ObstacleArrays, cfg: ApfConfig, reach_m: float) -> None:
         self.arr = arr
@@ -180,15 +179,12 @@ class _ArrayCache:
         self.pos = data[0:3]
         self.rr = rr = data[6] + cfg.r_uav_m
         self.rr_reach = rr + reach_m  # predicted term: |q| + kappa t* < rr + reach
-        rs = rr + (cfg.vo_margin_m + 1e-6)
-        self.rs2 = rs * rs  # sidestep: |q|^2 < (rr + margin)^2
         self.rr_max = float(self.rr.max()) if n else 0.0
         self.vob_max = float(np.sqrt((data[3:6] * data[3:6]).sum(axis=0)).max()) if n else 0.0
         self.buf = np.empty((3, n))
         self.d2 = np.empty(n)
         self.pcol = np.empty((3, 1))
         self.pv = np.empty((6, 1))
-        self.g2 = np.zeros((2, 6))
 
 
 def _unit_e3_cross(ax: float, ay: float) -> Vec3:
@@ -255,8 +251,9 @@ class ApfPlanner:
         self._cache: _ArrayCache | None = None
         # constants of the numpy path as 0-d arrays (a Python float operand costs a conversion per operation)
         self._k = _Consts(zero=0.0, tiny=_TINY, rho_0=c.rho_0_m, reach=self._reach, inv_2a=self._inv_2a,
-                          tn_min=-c.t_h_s - 1e-9, kappa=c.kappa_m_s, lag=c.vo_lag_s, neg_lag=-c.vo_lag_s,
-                          tc_min=c.vo_lag_s - c.vo_t_h_s - 1e-6, rho_brake=self._rho_brake + 1e-6)
+                          kappa=c.kappa_m_s, neg_t_h=-c.t_h_s - 1e-9,
+                          neg_t_clip=-max(c.t_h_s, c.vo_t_h_s, c.vo_lag_s) - 1e-9, rho_brake=self._rho_brake + 1e-6)
+        self._vo_after = max(c.vo_t_h_s - c.vo_lag_s, 0.0)
         self._vo_rows: tuple[np.ndarray, ...] | None = None  # rows near the vehicle, for `_threats_numpy`
         self._vo_ids: tuple[str, ...] = ()
         self._v_now: Vec3 = ZERO3
@@ -613,19 +610,20 @@ class ApfPlanner:
             pv = cache.pv
             pv[0, 0], pv[1, 0], pv[2, 0], pv[3, 0], pv[4, 0], pv[5, 0] = px, py, pz, vx, vy, vz
             dw = pv - rows[0:6]  # (p - c; v - v_ob)
-            dp, w = dw[0:3], dw[3:6]
-            dot = vecdot(dp, w, axis=0)  # (p - c).(v - v_ob)
+            w = dw[3:6]
+            dot = vecdot(dw[0:3], w, axis=0)  # (p - c).(v - v_ob)
             dv2 = vecdot(w, w, axis=0)
             # real term: rho_eff = rho - v_ro^2 / (2 a) >= rho - |dv|^2 / (2 a)
             act = rho - dv2 * kk.inv_2a < kk.reach
-            # predicted term at t* = -tn: tn = dot / dv2 < 0 (which also stands for dv2 > 0; the supersets
-            # are decided by the scalar code), t* < T_h, |dp + dv t*|^2 = d^2 - tn dot
-            tn = dot / (dv2 + kk.tiny)
-            dq2 = d2k - tn * dot
-            closing = tn < kk.zero
-            act |= closing & (tn > kk.tn_min) & (np.sqrt(np.abs(dq2)) - kk.kappa * tn < cache.rr_reach.take(near))
+            # predicted term: t* = -dot / dv2 in (0, T_h), |dp + dv t*| - rr + kappa t* < rho_0. With t the
+            # closest time clipped to [0, T] (T >= T_h), m2 = |dp + dv t|^2 <= that distance^2 whenever
+            # t* is in range, so sqrt(m2) + kappa t < rr + reach is a superset (decided by the scalar code)
+            x = dot / (dv2 + kk.tiny)  # -t*
+            tn = np.maximum(np.minimum(x, kk.zero), kk.neg_t_clip)  # -t
+            m2 = d2k - tn * (dot + dot - tn * dv2)
+            act |= (x < kk.zero) & (x > kk.neg_t_h) & (np.sqrt(np.abs(m2)) - kk.kappa * tn < cache.rr_reach.take(near))
             if self._vo:
-                self._vo_rows = (near, rows, dw, d2k, dot, dv2, rho, rr, tn, dq2, closing)
+                self._vo_rows = (near, rows, rho, rr, m2)
                 self._vo_ids = ids
             sel = act.nonzero()[0]
         else:
@@ -667,33 +665,21 @@ class ApfPlanner:
         return float(d2.min())
 
     def _threats_numpy(self, cx: float, cy: float, cz: float) -> None:
-        """Append to the threat list the rows near enough (`_field_numpy`) that `_sidestep` can act on them.
+        """Append to the threat list the rows near enough (`_field_numpy`) that `_sidestep` may act on them.
 
-        A conservative vector form (1e-6 slack) of `_sidestep`'s tests, for the command `c` [m/s]: a closest
-        approach inside the lag window within R, a closing approach after the lag within the horizon and
-        within R, or a clearance where the brake can act.
+        A superset, from the measured relative motion dp + w t (w = v - v_ob) only: `_sidestep` acts on an
+        approach inside the lag window closer than R = r + r_uav + vo_margin (on that line), or on one after
+        the lag along e + w_c t with w_c = w + g, g = c - v, whose point at t_c <= T_h - lag is |g| t_c from
+        the measured line's point at lag + t_c. So the measured line's closest point over
+        [0, max(T_h, lag)] is within R + |g| max(T_h - lag, 0) for every obstacle it can act on; the brake
+        adds the clearances below `_rho_brake`.
         """
         assert self._vo_rows is not None
-        near, rows, dw, d2k, dot, dv2, rho, _, tn, dq2, closing = self._vo_rows
-        cache = self._cache
-        assert cache is not None
+        near, rows, rho, rr, m2 = self._vo_rows
         kk = self._k
-        r_s2 = cache.rs2.take(near)
-        threat = closing & (tn > kk.neg_lag) & (dq2 < r_s2)  # closest approach inside the lag window
-        # after the lag: e = dp + w lag with w = v - v_ob, and w_c = c - v_ob = g + w with g = c - v, so
-        # e.w_c, |w_c|^2 and |e|^2 follow from dp.g and w.g (one product) and the dots already known;
-        # closing when e.w_c < 0, at -tc
         gx, gy, gz = cx - self._v_now[0], cy - self._v_now[1], cz - self._v_now[2]
-        g2 = cache.g2  # [[g, 0], [0, g]]: one product gives dp.g and w.g
-        g2[0, 0] = g2[1, 3] = gx
-        g2[0, 1] = g2[1, 4] = gy
-        g2[0, 2] = g2[1, 5] = gz
-        pg, wg = g2 @ dw
-        wwc = wg + dv2  # w.w_c
-        be = pg + dot + wwc * kk.lag
-        tc = be / (wwc + wwc - dv2 + np.array(gx * gx + gy * gy + gz * gz + _TINY))  # |w_c|^2 = g.g + 2 w.g + w.w
-        e2 = d2k + (dot + dot + dv2 * kk.lag) * kk.lag
-        threat |= (tc < kk.zero) & (tc >= kk.tc_min) & (e2 - tc * be < r_s2)
+        r = rr + np.array(self.cfg.vo_margin_m + 1e-6 + math.sqrt(gx * gx + gy * gy + gz * gz) * self._vo_after)
+        threat = m2 < r * r  # m2: the measured line's closest point over [0, T], T >= max(T_h_vo, lag)
         threat |= rho < kk.rho_brake
         sel = threat.nonzero()[0]
         if sel.size:

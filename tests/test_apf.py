@@ -254,6 +254,37 @@ def test_numpy_and_float_paths_agree(variant: str, seed: int) -> None:
     assert outs[0].n_active > 0  # the scenes do exercise repulsion
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_numpy_and_float_paths_agree_with_the_sidestep_at_real_speeds(seed: int) -> None:
+    # GIVEN the default limits (saturated command: the numpy path prefilters the sidestep's threats) and
+    # obstacles up to 5 m/s around a vehicle flying through the cloud
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(50, 600))
+    _, _, target, obstacles = random_scene(n, seed)
+    k = float(rng.uniform(1.0, 6.0))
+    obstacles = tuple(dataclasses.replace(o, v_ned_m_s=tuple(k * x for x in o.v_ned_m_s)) for o in obstacles)
+    c0 = obstacles[int(rng.integers(n))].p_ned_m
+    p0 = np.array(c0) + rng.uniform(-6.0, 6.0, 3)
+    at = np.array(c0) - p0  # flying roughly at that obstacle
+    v = tuple((2.5 * at / np.linalg.norm(at) + rng.uniform(-0.5, 0.5, 3)).tolist())
+    planners = [ApfPlanner(numpy_min_obstacles=10**9), ApfPlanner(numpy_min_obstacles=0),
+                ApfPlanner(numpy_min_obstacles=0, vector_min_candidates=0)]
+    acted = 0
+    for step in range(15):
+        p = tuple((p0 + np.array(v) * 0.1 * step).tolist())
+        outs = [pl.update(0.02 * step, p, v, target, obstacles) for pl in planners]
+        acted += bool(planners[0]._vo_side)
+        for out in outs[1:]:
+            assert out.v_cmd_ned_m_s == pytest.approx(outs[0].v_cmd_ned_m_s, abs=1e-9, rel=1e-12)
+            assert out.min_rho_m == pytest.approx(outs[0].min_rho_m, abs=1e-9)
+            assert out.n_active == outs[0].n_active
+        for pl in planners[1:]:
+            assert pl._vo_side.keys() == planners[0]._vo_side.keys()
+            for key, side in planners[0]._vo_side.items():
+                assert pl._vo_side[key] == pytest.approx(side, abs=1e-9)
+    assert acted  # the scenes do exercise the sidestep
+
+
 def test_packing_is_cached_for_the_same_sequence() -> None:
     _, v, target, obstacles = random_scene(300, seed=1)
     planner = ApfPlanner()
