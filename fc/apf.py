@@ -169,7 +169,8 @@ class _ArrayCache:
     """What the numpy path keeps per `ObstacleArrays` (by identity): views, r + r_uav, largest radius and
     speed, and preallocated scratch buffers (so an update allocates only on the few rows near the vehicle)."""
 
-    __slots__ = ("arr", "buf", "d2", "data", "n", "pcol", "pos", "pv", "rr", "rr_max", "rr_reach", "vob_max")
+    __slots__ = ("arr", "buf", "c2", "c2_max", "d2", "data", "m2p", "n", "pcol", "pos", "rr", "rr_max",
+                 "rr_reach", "vcol", "vob_max")
 
     def __init__(self, arr: ObstacleArrays, cfg: ApfConfig, reach_m: float) -> None:
         self.arr = arr
@@ -184,7 +185,10 @@ class _ArrayCache:
         self.buf = np.empty((3, n))
         self.d2 = np.empty(n)
         self.pcol = np.empty((3, 1))
-        self.pv = np.empty((6, 1))
+        self.m2p = np.empty(3)
+        self.c2 = (data[0:3] * data[0:3]).sum(axis=0)  # |c|^2 per row, for the cull
+        self.c2_max = float(self.c2.max()) if n else 0.0
+        self.vcol = np.empty((3, 1))
 
 
 def _unit_e3_cross(ax: float, ay: float) -> Vec3:
@@ -571,15 +575,14 @@ class ApfPlanner:
         if n == 0:
             return 0.0, 0.0, 0.0, math.inf, 0
         dynamic = self._dynamic
-        pcol = cache.pcol
-        pcol[0, 0] = px
-        pcol[1, 0] = py
-        pcol[2, 0] = pz
-        buf, d2 = cache.buf, cache.d2
-        np.subtract(cache.pos, pcol, out=buf)
-        np.multiply(buf, buf, out=buf)
-        np.add(buf[0], buf[1], out=d2)
-        d2 += buf[2]
+        # the cull: q = |c|^2 - 2 p.c = |p - c|^2 - |p|^2 from one matrix product and the cached |c|^2
+        # (cancellation is covered by a slack; the near rows then get exact distances)
+        m2p = cache.m2p
+        m2p[0], m2p[1], m2p[2] = -2.0 * px, -2.0 * py, -2.0 * pz
+        q = cache.d2
+        np.matmul(m2p, cache.pos, out=q)
+        q += cache.c2
+        p2 = px * px + py * py + pz * pz
         reach = self._reach
         minimum = np.minimum.reduce
         if dynamic:
@@ -592,26 +595,33 @@ class ApfPlanner:
         else:
             r_max = reach
         r_out = r_max + cache.rr_max + 1e-6
-        near = (d2 < np.array(r_out * r_out)).nonzero()[0]
+        slack = 1e-9 * (p2 + cache.c2_max) + 1e-6
+        near = (q < np.array(r_out * r_out - p2 + slack)).nonzero()[0]
         k = near.size
         if k == 0:
-            return 0.0, 0.0, 0.0, self._min_rho_all(cache), 0
+            return 0.0, 0.0, 0.0, self._min_rho_all(cache, px, py, pz), 0
         rows = cache.data.take(near, axis=1)
-        d2k = d2.take(near)
+        pcol = cache.pcol
+        pcol[0, 0] = px
+        pcol[1, 0] = py
+        pcol[2, 0] = pz
+        dpk = pcol - rows[0:3]
+        d2k = vecdot(dpk, dpk, axis=0)
         rr = cache.rr.take(near)
         d = np.sqrt(d2k)
         rho = d - rr
         min_rho = float(minimum(rho))
         if not min_rho <= r_out - cache.rr_max:  # an obstacle outside R might be closer (to its surface)
-            min_rho = self._min_rho_all(cache)
+            min_rho = self._min_rho_all(cache, px, py, pz)
         kk = self._k
         ids = arr.ids
         if dynamic:
-            pv = cache.pv
-            pv[0, 0], pv[1, 0], pv[2, 0], pv[3, 0], pv[4, 0], pv[5, 0] = px, py, pz, vx, vy, vz
-            dw = pv - rows[0:6]  # (p - c; v - v_ob)
-            w = dw[3:6]
-            dot = vecdot(dw[0:3], w, axis=0)  # (p - c).(v - v_ob)
+            vcol = cache.vcol
+            vcol[0, 0] = vx
+            vcol[1, 0] = vy
+            vcol[2, 0] = vz
+            w = vcol - rows[3:6]  # v - v_ob
+            dot = vecdot(dpk, w, axis=0)  # (p - c).(v - v_ob)
             dv2 = vecdot(w, w, axis=0)
             # real term: rho_eff = rho - v_ro^2 / (2 a) >= rho - |dv|^2 / (2 a)
             act = rho - dv2 * kk.inv_2a < kk.reach
@@ -657,9 +667,16 @@ class ApfPlanner:
             fz += gz
         return fx, fy, fz, min_rho, n_active
 
-    def _min_rho_all(self, cache: _ArrayCache) -> float:
-        """min(|p - c| - r - r_uav) over every row, from the squared distances in the cache's buffer."""
-        d2 = cache.d2
+    def _min_rho_all(self, cache: _ArrayCache, px: float, py: float, pz: float) -> float:
+        """min(|p - c| - r - r_uav) over every row (exact differences, in the cache's buffers)."""
+        pcol, buf, d2 = cache.pcol, cache.buf, cache.d2
+        pcol[0, 0] = px
+        pcol[1, 0] = py
+        pcol[2, 0] = pz
+        np.subtract(cache.pos, pcol, out=buf)
+        np.multiply(buf, buf, out=buf)
+        np.add(buf[0], buf[1], out=d2)
+        d2 += buf[2]
         np.sqrt(d2, out=d2)
         d2 -= cache.rr
         return float(d2.min())
