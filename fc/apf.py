@@ -20,10 +20,11 @@ velocity command. Two variants:
   defenceless there (grazing collisions in the paper-m3/m4 campaign).
 
 Cost is O(N) in obstacles. Below `numpy_min_obstacles` the obstacles are walked as plain floats; above it
-(or whenever an `ObstacleArrays` is passed) a vectorised numpy prefilter computes every distance, the
-clearance and the candidate set at once, and the field of the candidates is evaluated by the same scalar
-code (few candidates) or vectorised (many). All paths compute the same expressions (the vectorised sums
-may differ in the last bits).
+(or whenever an `ObstacleArrays` is passed) the numpy path culls every row against the largest reach of
+any term with one matrix product (cached |c|^2, preallocated buffers), tests the few near rows exactly
+(conservatively) for an active real or predicted term and for a possible sidestep or brake, and evaluates
+the selected ones with the same scalar code (or vectorised, when many). All paths compute the same
+expressions (the vectorised sums may differ in the last bits); tests check that they agree.
 
 Packing 1,000 `Obstacle` objects into arrays costs several updates (~0.4 ms in CPython here), so a caller
 with a large obstacle set should build `ObstacleArrays` once per received world, or straight from its wire
