@@ -9,8 +9,8 @@ the SimServer, and runs one of two clocks:
   "freewheels" as PX4's plants do (paced at real time, motors 0); with no fc connected time stands still.
   No wall time enters the physics or the noise: the same commands give the same trajectory at any speed.
 - real time (`--speed X`): periods are paced at period / X of wall time on absolute deadlines (select
-  with microsecond timeouts, then a short busy poll before each deadline); the latest actuator message
-  is used, and the motors are cut after 0.5 s of wall time without one.
+  with microsecond timeouts, then a short busy poll before each deadline unless the machine is crowded);
+  the latest actuator message is used, and the motors are cut after 0.5 s of wall time without one.
 
 `--world` (opt-in) adds the referee (sim.referee, sim.referee_link): a Zenoh session (peer, scouting off,
 default connect tcp/127.0.0.1:7447+instance, where the gcs listens) subscribed to the vehicle's obstacle
@@ -43,7 +43,7 @@ from sim.params import load_profile
 from sim.plant import Plant
 from sim.referee import REPORT_EVERY_PERIODS, RefereeMeter, is_saturated
 from sim.sensors import SensorConfig, Sensors
-from sim.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer
+from sim.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer, SpinPolicy
 
 if TYPE_CHECKING:
     import zenoh
@@ -387,7 +387,7 @@ def _pace(link: SimServer, deadline: float, spin_s: float) -> None:
 def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | None) -> None:
     """Real-time clock at `speed` times wall clock (module docstring); returns after n_steps periods."""
     dt_wall = world.period_s / speed
-    spin_s = min(REALTIME_SPIN_WALL_S, 0.15 * dt_wall)
+    spin = SpinPolicy(min(REALTIME_SPIN_WALL_S, 0.15 * dt_wall))  # no spin while the machine is crowded
     t0 = time.monotonic()
     k0 = world.k
     cut = True
@@ -397,7 +397,7 @@ def run_realtime(link: SimServer, world: SimWorld, speed: float, n_steps: int | 
         if link.connected:
             link.send(frames, world.t_us)
         deadline = t0 + (world.k - k0 + 1) * dt_wall
-        _pace(link, deadline, spin_s)
+        _pace(link, deadline, spin.budget_s())
         now = time.monotonic()
         latest = link.latest
         armed = False
