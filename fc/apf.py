@@ -520,9 +520,13 @@ class ApfPlanner:
                 n_active += 1
             if dynamic:
                 ovx, ovy, ovz = o.v_ned_m_s
-                if vo and (rho - vo_margin < sqrt(ovx * ovx + ovy * ovy + ovz * ovz) * vo_t + vo_reach
-                           or rho < rho_brake):
-                    threats.append((o.id, dx, dy, dz, ovx, ovy, ovz, rr))
+                if vo:
+                    sv = ovx * ovx + ovy * ovy + ovz * ovz
+                    if sv < math.inf:
+                        if rho - vo_margin < sqrt(sv) * vo_t + vo_reach or rho < rho_brake:
+                            threats.append((o.id, dx, dy, dz, ovx, ovy, ovz, rr))
+                    elif rho - vo_margin < vo_reach or rho < rho_brake:  # bad velocity: taken as static
+                        threats.append((o.id, dx, dy, dz, 0.0, 0.0, 0.0, rr))
                 wx, wy, wz = vx - ovx, vy - ovy, vz - ovz
                 if not rho < reach:
                     # beyond rho_0 only approaching obstacles, (p - c).(v - v_ob) < 0, can act (braking

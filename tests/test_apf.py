@@ -199,6 +199,17 @@ def test_degenerate_geometry_gives_finite_output(variant: str, p: Vec3, v: Vec3,
             assert abs(out.v_cmd_ned_m_s[2]) <= cfg.vz_max_m_s
 
 
+def test_obstacle_with_a_non_finite_velocity_is_avoided_as_a_static_one() -> None:
+    # the sidestep and brake take it as static, as the field does (not a zero command for the whole world)
+    target = Obstacle("target", (20.0, 0.0, -12.0))
+    bad = Obstacle("b", (4.0, 0.0, -12.0), (math.inf, math.nan, 0.0), 1.0)
+    good = dataclasses.replace(bad, v_ned_m_s=ZERO3)
+    for v in (ZERO3, (2.0, 0.0, 0.0)):
+        out = ApfPlanner().update(0.0, P0, v, target, (bad,))
+        assert out.v_cmd_ned_m_s == ApfPlanner().update(0.0, P0, v, target, (good,)).v_cmd_ned_m_s
+        assert out.v_cmd_ned_m_s != (0.0, 0.0, 0.0)
+
+
 def test_vehicle_at_obstacle_centre_is_pushed_sideways_of_the_goal_line() -> None:
     target = Obstacle("target", (20.0, 0.0, -12.0))
     out = ApfPlanner(FIELD).update(0.0, P0, ZERO3, target, (Obstacle("o", P0, radius_m=1.0),))
