@@ -441,3 +441,92 @@ def test_stale_answers_are_not_taken_for_the_current_one_and_other_messages_go_t
     finally:
         client.close()
         link.close()
+
+
+# ------------------------------------------------------------------------------------------ lockstep busy-poll
+
+
+def test_spin_policy_backs_off_after_misses_resets_on_a_hit_and_never_spins_when_crowded(monkeypatch):
+    # Given a policy on an uncrowded two-core machine, when waits miss, then it stops spinning for 1, 2,
+    # 4, ... waits; a hit brings the spin back at once; a crowded machine (more runnable tasks than
+    # cores) or a one-core one gets no spin at all
+    import fc.sim_link as fsl
+
+    running = [1]
+    monkeypatch.setattr(fsl, "_runnable_tasks", lambda: running[0])
+    pol = fsl.SpinPolicy(1e-4)
+    pol._cores = 2
+    assert pol.budget_s() == 1e-4
+    skipped = []
+    for _ in range(4):
+        pol.miss()
+        n = 0
+        while pol.budget_s() == 0.0:
+            n += 1
+        skipped.append(n)
+    assert skipped == [1, 2, 4, 8]
+    pol.hit()  # the back-off restarts: the next miss skips one wait again
+    pol.miss()
+    assert [pol.budget_s() for _ in range(2)] == [0.0, 1e-4]
+    assert (pol.hits, pol.misses) == (1, 5)
+    running[0] = 3  # crowded: seen at the next check
+    pol._check_in = 0
+    assert all(pol.budget_s() == 0.0 for _ in range(fsl.SPIN_CHECK_EVERY))
+    running[0] = 2
+    pol._check_in = 0
+    assert pol.budget_s() == 1e-4
+    pol._cores = 1
+    pol._check_in = 0
+    assert pol.budget_s() == 0.0
+    assert fsl.SpinPolicy(0.0).budget_s() == 0.0
+
+
+def test_spin_recv_returns_waiting_data_eof_or_none_when_the_budget_runs_out():
+    from fc.sim_link import spin_recv
+
+    a, b = socket.socketpair()
+    try:
+        assert spin_recv(a, 100, 1e-4) is None
+        b.sendall(b"xyz")
+        assert spin_recv(a, 100, 0.0) == b"xyz"  # already waiting: found by the first poll
+        b.close()
+        assert spin_recv(a, 100, IO_TIMEOUT_S) == b""
+    finally:
+        a.close()
+        b.close()
+
+
+def test_the_fc_link_reads_with_and_without_a_spin_and_sees_eof():
+    # SimClient (the fc's end) against a SimServer: a wait with a spin policy, a plain poll, EOF
+    from fc.sim_link import SimClient, SpinPolicy
+
+    server = SimServer("127.0.0.1", 0, 1)
+    client = SimClient(*server.address, 1)
+    try:
+        assert client.try_connect(IO_TIMEOUT_S) and server.accept(IO_TIMEOUT_S)
+        assert client.recv(0.0) == []  # nothing yet: a poll returns at once
+        pol = SpinPolicy(1e-4)
+        for k in range(3):
+            server.send(server.encode(k * 2000, *_ideal_samples()), k * 2000)
+            frames: list[Frame] = []
+            while not any(f.msgid == MSG_ID_HIL_SENSOR for f in frames):
+                got = client.recv(IO_TIMEOUT_S, pol)
+                assert got is not None
+                frames += got
+            assert client.send_actuators(k * 2000, (HOVER,) * 4, True, True)
+            ans = server.wait_answer(time.monotonic() + IO_TIMEOUT_S)
+            assert ans is not None and ans.time_usec == k * 2000 and ans.armed
+        server.disconnect("test")
+        while client.connected:
+            assert client.recv(IO_TIMEOUT_S) in ([], None)
+    finally:
+        client.close()
+        server.close()
+
+
+def _ideal_samples() -> tuple:
+    from sim.sensors import SensorConfig, Sensors
+
+    s = Sensors(SensorConfig(enabled=False), 500.0)
+    q, w, f = (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, -9.80665)
+    return s.truth((0.0, 0.0, -10.0), (0.0, 0.0, 0.0), q, w, f), None, s.imu(q, w, f, 498.0)
