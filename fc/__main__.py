@@ -24,10 +24,11 @@ from typing import Any
 from fc.config import load_config
 from fc.controller import FlightController
 from fc.estimator import HomeOrigin, TruthEstimator
-from fc.gcs_link import GcsServer, MavUdpLink, TlogWriter
+from fc.gcs_link import GcsServer, MavUdpLink
 from fc.loop import FcLoop
 from fc.schema import ConfigError
 from fc.sim_link import SimClient
+from fc.tlog import TlogWriter
 from fc.types import WorldSnapshot
 from fc.world_link import (
     DEFAULT_PACE_LAG_S,

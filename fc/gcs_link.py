@@ -21,11 +21,9 @@ import logging
 import math
 import os
 import socket
-import struct
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
@@ -54,6 +52,7 @@ from fc.mission_protocol import (
 )
 from fc.modes import CommandResult, Mode
 from fc.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
+from fc.tlog import TlogWriter
 from fc.types import Obstacle, OffboardSetpoint, VehicleState
 from fc.world_codec import TOTAL_NAME, drop_summary, named_values
 
@@ -66,21 +65,6 @@ MAV_MODE_FLAG_GUIDED_ENABLED = 8
 MAV_MODE_FLAG_STABILIZE_ENABLED = 16
 MAV_MODE_FLAG_HIL_ENABLED = 32
 MAV_MODE_FLAG_SAFETY_ARMED = 128
-
-
-class TlogWriter:
-    """MAVLink telemetry log: per record an 8-byte big-endian UNIX time in us, then the raw frame."""
-
-    def __init__(self, path: str | Path):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = open(self.path, "ab", buffering=0)
-
-    def write(self, frame: bytes) -> None:
-        self._f.write(struct.pack(">Q", int(time.time() * 1e6)) + frame)
-
-    def close(self) -> None:
-        self._f.close()
 
 
 class MavUdpLink:
@@ -142,7 +126,9 @@ class MavUdpLink:
         self.send_frame(msg.pack(self.mav))
 
     def send_frame(self, buf: bytes) -> None:
-        """Send one packed frame (and log it)."""
+        """Send one frame packed with `self.mav.seq` (and log it); the link's sequence number moves on by one."""
+        mav = self.mav
+        mav.seq = (mav.seq + 1) & 0xFF  # MAVLink.send would; pack() alone does not
         try:
             self.sock.sendto(buf, self.peer)
         except OSError as exc:
@@ -182,7 +168,7 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "MISSION_CURRENT": (1.0, 1.0),
 }
 # Messages REQUEST_MESSAGE can produce besides the streams.
-ON_REQUEST = ("AUTOPILOT_VERSION", "PROTOCOL_VERSION")
+ON_REQUEST = ("AUTOPILOT_VERSION",)  # PROTOCOL_VERSION (300) is not in pymavlink's dialects: UNSUPPORTED
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255  # reported as PX4 v1.16.0 release (QGC decodes it)
 CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
@@ -717,9 +703,6 @@ class GcsServer:
         uid = 0x5155_4144_0000_0000 | self.sysid  # "QUAD" + instance
         return M.MAVLink_autopilot_version_message(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8,
                                                    [0] * 8, 0, 0, uid, [0] * 18)
-
-    def _msg_protocol_version(self) -> Any:
-        return M.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8)
 
     def _msg_gps_raw_int(self) -> Any:
         st = self._state

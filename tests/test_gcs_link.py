@@ -1,5 +1,6 @@
 """The PX4-like ground-station surface over real UDP sockets, the controller in process (no sim process)."""
 
+import itertools
 import math
 
 import pytest
@@ -277,12 +278,23 @@ def test_follow_target_message_is_tracked(bench):
     assert math.dist(bench.sim.state().p_ned_m, (6.0, -3.0, -4.0)) < 0.3
 
 
+def test_every_frame_on_a_link_takes_the_next_sequence_number(bench):
+    bench.gcs.drain()
+    seqs = []
+    for _ in range(1000):  # 2 s of the fc's clock
+        bench.pump(1)
+        while (m := bench.gcs.recv(0.0)) is not None:
+            seqs.append(m.get_seq())
+    assert len(seqs) > 50  # streams, fast-packed and pymavlink-packed alike
+    assert all(b == (a + 1) % 256 for a, b in itertools.pairwise(seqs)), seqs
+
+
 def test_tlog_is_readable_by_pymavlink_and_flushed(tmp_path):
     # Given a link that logs, when messages go both ways, then the file parses with pymavlink record by
     # record, without closing it (flushed per record: a killed process leaves a readable log)
     from pymavlink import mavutil
 
-    from fc.gcs_link import TlogWriter
+    from fc.tlog import TlogWriter
 
     tlog = TlogWriter(tmp_path / "x.tlog")
     client_port = free_port(2)
