@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -62,6 +63,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     if not 0 <= args.instance <= 254:
         print(f"{prog}: error: --instance must be 0..254, got {args.instance}", file=sys.stderr)
+        return 2
+    if not (math.isfinite(args.connect_timeout) and 0.0 < args.connect_timeout <= 3600.0):
+        print(f"{prog}: error: --connect-timeout must be in (0, 3600] s, got {args.connect_timeout}", file=sys.stderr)
         return 2
     from sim.mission_run import load_checked
 
