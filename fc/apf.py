@@ -170,8 +170,8 @@ class _ArrayCache:
     """What the numpy path keeps per `ObstacleArrays` (by identity): views, r + r_uav, largest radius and
     speed, and preallocated scratch buffers (so an update allocates only on the few rows near the vehicle)."""
 
-    __slots__ = ("arr", "buf", "c2", "c2_max", "d2", "data", "m2p", "n", "pcol", "pos", "rr", "rr_max",
-                 "rr_reach", "vcol", "vob_max")
+    __slots__ = ("arr", "buf", "c2", "c2_max", "cull", "d2", "data", "m2p", "n", "pcol", "pos", "rows", "rr",
+                 "rr_max", "vcol", "vob_max")
 
     def __init__(self, arr: ObstacleArrays, cfg: ApfConfig, reach_m: float) -> None:
         self.arr = arr
@@ -180,15 +180,18 @@ class _ArrayCache:
         self.n = n = data.shape[1]
         self.pos = data[0:3]
         self.rr = rr = data[6] + cfg.r_uav_m
-        self.rr_reach = rr + reach_m  # predicted term: |q| + kappa t* < rr + reach
         self.rr_max = float(self.rr.max()) if n else 0.0
         self.vob_max = float(np.sqrt((data[3:6] * data[3:6]).sum(axis=0)).max()) if n else 0.0
         self.buf = np.empty((3, n))
         self.d2 = np.empty(n)
         self.pcol = np.empty((3, 1))
-        self.m2p = np.empty(3)
-        self.c2 = (data[0:3] * data[0:3]).sum(axis=0)  # |c|^2 per row, for the cull
+        self.c2 = c2 = (data[0:3] * data[0:3]).sum(axis=0)  # |c|^2 per row, for the cull
         self.c2_max = float(self.c2.max()) if n else 0.0
+        # the cull's matrix: x, y, z, |c|^2 (with m2p = (-2p, 1): |c|^2 - 2 p.c in one product)
+        self.cull = np.ascontiguousarray(np.vstack((data[0:3], c2)))
+        self.m2p = np.ones(4)
+        # the data rows and r + r_uav, taken together for the rows near the vehicle
+        self.rows = np.ascontiguousarray(np.vstack((data, rr)))
         self.vcol = np.empty((3, 1))
 
 
@@ -585,8 +588,7 @@ class ApfPlanner:
         m2p = cache.m2p
         m2p[0], m2p[1], m2p[2] = -2.0 * px, -2.0 * py, -2.0 * pz
         q = cache.d2
-        np.matmul(m2p, cache.pos, out=q)
-        q += cache.c2
+        np.matmul(m2p, cache.cull, out=q)
         p2 = px * px + py * py + pz * pz
         reach = self._reach
         minimum = np.minimum.reduce
@@ -605,14 +607,14 @@ class ApfPlanner:
         k = near.size
         if k == 0:
             return 0.0, 0.0, 0.0, self._min_rho_all(cache, px, py, pz), 0
-        rows = cache.data.take(near, axis=1)
+        rows = cache.rows.take(near, axis=1)  # data rows, then r + r_uav
         pcol = cache.pcol
         pcol[0, 0] = px
         pcol[1, 0] = py
         pcol[2, 0] = pz
         dpk = pcol - rows[0:3]
         d2k = vecdot(dpk, dpk, axis=0)
-        rr = cache.rr.take(near)
+        rr = rows[7]
         d = np.sqrt(d2k)
         rho = d - rr
         min_rho = float(minimum(rho))
@@ -633,12 +635,16 @@ class ApfPlanner:
             # predicted term: t* = -dot / dv2 in (0, T_h), |dp + dv t*| - rr + kappa t* < rho_0. With t the
             # closest time clipped to [0, T] (T >= T_h), m2 = |dp + dv t|^2 <= that distance^2 whenever
             # t* is in range, so sqrt(m2) + kappa t < rr + reach is a superset (decided by the scalar code)
+            # (t* <= 0 needs no test of its own: then t = 0 and the test is rho < reach, as the real term's)
             x = dot / (dv2 + kk.tiny)  # -t*
-            tn = np.maximum(np.minimum(x, kk.zero), kk.neg_t_clip)  # -t
+            tn = np.minimum(x, kk.zero)
+            np.maximum(tn, kk.neg_t_clip, out=tn)  # -t
             m2 = d2k - tn * (dot + dot - tn * dv2)
-            act |= (x < kk.zero) & (x > kk.neg_t_h) & (np.sqrt(np.abs(m2)) - kk.kappa * tn < cache.rr_reach.take(near))
+            mq = np.sqrt(np.abs(m2))
+            mq -= rr  # clearance of the measured line's closest point over [0, T]
+            act |= (x > kk.neg_t_h) & (mq - kk.kappa * tn < kk.reach)
             if self._vo:
-                self._vo_rows = (near, rows, rho, rr, m2)
+                self._vo_rows = (near, rows, rho, mq)
                 self._vo_ids = ids
             sel = act.nonzero()[0]
         else:
@@ -647,14 +653,14 @@ class ApfPlanner:
         if sel.size == 0:
             return 0.0, 0.0, 0.0, min_rho, 0
         if sel.size >= self.vector_min_candidates:
-            f = self._contrib_vector(near[sel], ids, rows[:, sel], px, py, pz, vx, vy, vz, ux, uy, uz)
+            f = self._contrib_vector(near[sel], ids, rows[0:7, sel], px, py, pz, vx, vy, vz, ux, uy, uz)
             return f[0], f[1], f[2], min_rho, f[3]
         contrib = self._contrib
         r_uav, rho_0 = c.r_uav_m, c.rho_0_m
         fx = fy = fz = 0.0
         w1 = w2 = w3 = v2 = 0.0
         n_active = 0
-        for i, (cx, cy, cz, ovx, ovy, ovz, r) in zip(near.take(sel).tolist(), rows.take(sel, axis=1).T.tolist()):
+        for i, (cx, cy, cz, ovx, ovy, ovz, r, _) in zip(near.take(sel).tolist(), rows.take(sel, axis=1).T.tolist()):
             a, b, e = px - cx, py - cy, pz - cz
             di = math.sqrt(a * a + b * b + e * e)
             rri = r + r_uav
@@ -697,11 +703,11 @@ class ApfPlanner:
         adds the clearances below `_rho_brake`.
         """
         assert self._vo_rows is not None
-        near, rows, rho, rr, m2 = self._vo_rows
+        near, rows, rho, mq = self._vo_rows
         kk = self._k
         gx, gy, gz = cx - self._v_now[0], cy - self._v_now[1], cz - self._v_now[2]
-        r = rr + np.array(self.cfg.vo_margin_m + 1e-6 + math.sqrt(gx * gx + gy * gy + gz * gz) * self._vo_after)
-        threat = m2 < r * r  # m2: the measured line's closest point over [0, T], T >= max(T_h_vo, lag)
+        # mq: clearance of the measured line's closest point over [0, T], T >= max(T_h_vo, lag)
+        threat = mq < np.array(self.cfg.vo_margin_m + 1e-6 + math.sqrt(gx * gx + gy * gy + gz * gz) * self._vo_after)
         threat |= rho < kk.rho_brake
         sel = threat.nonzero()[0]
         if sel.size:
@@ -710,7 +716,7 @@ class ApfPlanner:
             r_uav = self.cfg.r_uav_m
             append = self._threats.append
             # the float operations of `_field_float` on the raw rows
-            for i, (ox, oy, oz, ovx, ovy, ovz, r) in zip(near[sel].tolist(), rows.take(sel, axis=1).T.tolist()):
+            for i, (ox, oy, oz, ovx, ovy, ovz, r, _) in zip(near.take(sel).tolist(), rows.take(sel, axis=1).T.tolist()):
                 append((ids[i], px - ox, py - oy, pz - oz, ovx, ovy, ovz, r + r_uav))
 
     def _sidestep(self, vx: float, vy: float, vz: float, cx: float, cy: float, cz: float) -> Vec3:
