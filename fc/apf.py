@@ -171,7 +171,7 @@ class _ArrayCache:
     speed, and preallocated scratch buffers (so an update allocates only on the few rows near the vehicle)."""
 
     __slots__ = ("arr", "buf", "c2", "c2_max", "cull", "d2", "data", "m2p", "n", "pcol", "pos", "rows", "rr",
-                 "rr_max", "vcol", "vob_max")
+                 "rr_max", "vob_max")
 
     def __init__(self, arr: ObstacleArrays, cfg: ApfConfig, reach_m: float) -> None:
         self.arr = arr
@@ -184,7 +184,7 @@ class _ArrayCache:
         self.vob_max = float(np.sqrt((data[3:6] * data[3:6]).sum(axis=0)).max()) if n else 0.0
         self.buf = np.empty((3, n))
         self.d2 = np.empty(n)
-        self.pcol = np.empty((3, 1))
+        self.pcol = np.empty((6, 1))  # p, v as a column
         self.c2 = c2 = (data[0:3] * data[0:3]).sum(axis=0)  # |c|^2 per row, for the cull
         self.c2_max = float(self.c2.max()) if n else 0.0
         # the cull's matrix: x, y, z, |c|^2 (with m2p = (-2p, 1): |c|^2 - 2 p.c in one product)
@@ -192,7 +192,6 @@ class _ArrayCache:
         self.m2p = np.ones(4)
         # the data rows and r + r_uav, taken together for the rows near the vehicle
         self.rows = np.ascontiguousarray(np.vstack((data, rr)))
-        self.vcol = np.empty((3, 1))
 
 
 def _unit_e3_cross(ax: float, ay: float) -> Vec3:
@@ -588,10 +587,9 @@ class ApfPlanner:
         m2p = cache.m2p
         m2p[0], m2p[1], m2p[2] = -2.0 * px, -2.0 * py, -2.0 * pz
         q = cache.d2
-        np.matmul(m2p, cache.cull, out=q)
+        np.dot(m2p, cache.cull, out=q)
         p2 = px * px + py * py + pz * pz
         reach = self._reach
-        minimum = np.minimum.reduce
         if dynamic:
             s_max = math.sqrt(vx * vx + vy * vy + vz * vz) + cache.vob_max
             r_max = reach + s_max * max(s_max * self._inv_2a, c.t_h_s)
@@ -612,35 +610,38 @@ class ApfPlanner:
         pcol[0, 0] = px
         pcol[1, 0] = py
         pcol[2, 0] = pz
-        dpk = pcol - rows[0:3]
-        d2k = vecdot(dpk, dpk, axis=0)
+        pcol[3, 0] = vx
+        pcol[4, 0] = vy
+        pcol[5, 0] = vz
+        dpw = (pcol - rows[0:6]).reshape(2, 3, k)  # p - c, v - v_ob
+        dpk = dpw[0]
+        gram = vecdot(dpw[:, None], dpw[None, :], axis=2)  # (dp.dp, dp.w), (w.dp, w.w)
+        d2k = gram[0, 0]
         rr = rows[7]
         d = np.sqrt(d2k)
         rho = d - rr
-        min_rho = float(minimum(rho))
+        min_rho = min(rho.tolist())
         if not min_rho <= r_out - cache.rr_max:  # an obstacle outside R might be closer (to its surface)
             min_rho = self._min_rho_all(cache, px, py, pz)
         kk = self._k
         ids = arr.ids
         if dynamic:
-            vcol = cache.vcol
-            vcol[0, 0] = vx
-            vcol[1, 0] = vy
-            vcol[2, 0] = vz
-            w = vcol - rows[3:6]  # v - v_ob
-            dot = vecdot(dpk, w, axis=0)  # (p - c).(v - v_ob)
-            dv2 = vecdot(w, w, axis=0)
+            w = dpw[1]  # v - v_ob
+            dot = gram[0, 1]  # (p - c).(v - v_ob)
+            dv2 = gram[1, 1]
             # real term: rho_eff = rho - v_ro^2 / (2 a) >= rho - |dv|^2 / (2 a)
             act = rho - dv2 * kk.inv_2a < kk.reach
             # predicted term: t* = -dot / dv2 in (0, T_h), |dp + dv t*| - rr + kappa t* < rho_0. With t the
-            # closest time clipped to [0, T] (T >= T_h), m2 = |dp + dv t|^2 <= that distance^2 whenever
-            # t* is in range, so sqrt(m2) + kappa t < rr + reach is a superset (decided by the scalar code)
+            # closest time clipped to [0, T] (T >= T_h), |dp + dv t| <= that distance whenever t* is in
+            # range, so |dp + dv t| - rr + kappa t < reach is a superset (decided by the scalar code)
             # (t* <= 0 needs no test of its own: then t = 0 and the test is rho < reach, as the real term's)
             x = dot / (dv2 + kk.tiny)  # -t*
             tn = np.minimum(x, kk.zero)
             np.maximum(tn, kk.neg_t_clip, out=tn)  # -t
-            m2 = d2k - tn * (dot + dot - tn * dv2)
-            mq = np.sqrt(np.abs(m2))
+            qv = w * tn
+            np.subtract(dpk, qv, out=qv)  # dp + dv t
+            mq = vecdot(qv, qv, axis=0)
+            np.sqrt(mq, out=mq)
             mq -= rr  # clearance of the measured line's closest point over [0, T]
             act |= (x > kk.neg_t_h) & (mq - kk.kappa * tn < kk.reach)
             if self._vo:
@@ -680,7 +681,7 @@ class ApfPlanner:
 
     def _min_rho_all(self, cache: _ArrayCache, px: float, py: float, pz: float) -> float:
         """min(|p - c| - r - r_uav) over every row (exact differences, in the cache's buffers)."""
-        pcol, buf, d2 = cache.pcol, cache.buf, cache.d2
+        pcol, buf, d2 = cache.pcol[0:3], cache.buf, cache.d2
         pcol[0, 0] = px
         pcol[1, 0] = py
         pcol[2, 0] = pz
