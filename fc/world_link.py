@@ -71,6 +71,7 @@ LEASE_MS = 2000  # liveliness DELETE within one lease of a frozen / partitioned 
 KEEP_ALIVE = 4  # keep-alives per lease
 PACE_TIMEOUT_WALL_S = 0.5  # lockstep pacing: longest wait for a late world stream [wall s]
 PACE_POLL_WALL_S = 0.0002
+PACE_INTERVALS = 3.0  # a slow publisher is waited for only when this many of its intervals late
 DEFAULT_PACE_LAG_S = 0.06  # lockstep pacing: wait when the target stream is this far behind [fc s]
 RETRY_INIT_MS, RETRY_MAX_MS = 100, 1000  # connect retries (zenoh's 1 s .. 4 s would delay a late listener)
 CLIENT_CONNECT_TIMEOUT_MS = 30000  # client mode: zenoh.open waits this long for its router, then fails
@@ -163,6 +164,7 @@ class WorldLink:
         self.received = {"target": 0, "obstacles": 0, "alive_put": 0, "alive_delete": 0, "target_discarded": 0}
         self.pacing = {"waits": 0, "wait_us": 0, "gave_up": 0}
         self._last_target_rx_s: float | None = None  # fc time of the last accepted target sample
+        self._target_interval_s = 0.0  # fc time between the last two accepted target samples
         self._pace_armed = True
         self._capacity = capacity
         self._max_bytes = max_bytes  # the contract's 64 KiB; raised only by benchmarks
@@ -218,6 +220,9 @@ class WorldLink:
                 if isinstance(m, Drop):
                     buf.record_drop(m)
                 elif offer(m, now_s) is None and key == "target":
+                    last = self._last_target_rx_s
+                    if last is not None and now_s > last:
+                        self._target_interval_s = now_s - last
                     self._last_target_rx_s = now_s
                     self._pace_armed = True
 
@@ -227,13 +232,14 @@ class WorldLink:
         In lockstep the sim runs as fast as the fc answers, and the gcs that streams the world on the fc's
         clock is a third process the lockstep does not wait for: starved of CPU for 0.1 s of wall time it
         falls a whole second of sim time behind and the world goes stale. So while the gcs is alive and its
-        last target sample is more than `lag_s` of fc time old, this polls the stream (every 0.2 ms of wall
+        last target sample is more than `lag_s` of fc time old (or, for a publisher slower than the gcs's
+        50 Hz, more than PACE_INTERVALS of its own sample intervals), this polls the stream (every 0.2 ms of wall
         time, up to `timeout_wall_s`) before the control step, and the sim waits with us. After a timeout it
         stops waiting until the next sample (a gcs that stopped streaming gets the normal stale -> Hold).
         """
         last = self._last_target_rx_s
         if (lag_s <= 0.0 or not self._pace_armed or not self.gcs_alive or last is None
-                or now_s - last <= lag_s):
+                or now_s - last <= max(lag_s, PACE_INTERVALS * self._target_interval_s)):
             self.drain(now_s)
             return
         t0 = time.monotonic()

@@ -15,11 +15,14 @@ import json
 import logging
 import math
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fc.schema import ConfigError
+
+if TYPE_CHECKING:
+    from gcs.runner import MissionRunner
 
 log = logging.getLogger("gcs")
 
@@ -75,13 +78,13 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     i = args.instance
-    run_dir = Path(args.run_dir) if args.run_dir else (
-        Path("runs") / f"{mission.name}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}-i{i}")
     import zenoh
 
     from fc.world_link import config_from_args, default_endpoint
     from gcs.mav_link import MavClient
-    from gcs.runner import GcsError, MissionRunner, Options, install_interrupt, write_run
+    from gcs.runner import GcsError, MissionRunner, Options, default_run_dir, install_interrupt, write_run
+
+    run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 
     try:
         conf = config_from_args(args, default_listen=(default_endpoint(i),))
@@ -112,16 +115,11 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     except GcsError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         code = 2
+        result = _land_after_abort(runner, "error")
     except KeyboardInterrupt:
         log.warning("interrupted: landing the vehicle")
         code = 130
-        try:
-            if runner.armed:
-                runner.land()
-        except (GcsError, KeyboardInterrupt) as exc:
-            log.error("could not land: %s", exc or "interrupted again")
-        result = runner.result() | {"success": False, "interrupted": True} if runner.t_start_fc_s is not None \
-            else None
+        result = _land_after_abort(runner, "interrupted")
     finally:
         import signal
 
@@ -132,10 +130,26 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
         session.close()
     if result is not None:
         result["run_dir"] = str(run_dir)
+        print(json.dumps(result) if args.json else format_result(result), flush=True)
         files = write_run(run_dir, result, runner.track, mission, plot=not args.no_plot)
         log.info("run folder %s: %s", run_dir, ", ".join(f.name for f in [run_dir / "gcs.tlog", *files]))
-        print(json.dumps(result) if args.json else format_result(result), flush=True)
     return code
+
+
+def _land_after_abort(runner: MissionRunner, why: str) -> dict[str, object] | None:
+    """After an error or Ctrl-C: land an armed vehicle (best effort); the partial result once the mission began."""
+    from gcs.runner import GcsError
+
+    try:
+        if runner.armed:
+            if why == "error":
+                log.warning("landing the vehicle after the error")
+            runner.land()
+    except (GcsError, KeyboardInterrupt) as exc:
+        log.error("could not land: %s", exc or "interrupted again")
+    if runner.t_start_fc_s is None:
+        return None
+    return runner.result() | {"success": False, why: True}
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import statistics
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,6 +48,19 @@ class Judge:
             self.nearest_id = obstacle_id
         if c_m < 0.0:
             self.contact = True
+
+    def obstacles(self, p_ned_m: Sequence[float], obstacles: Iterable[Any], r_vehicle_m: float
+                  ) -> tuple[float, str | None] | None:
+        """Clearance of a vehicle at p to the nearest of `obstacles` (fc.types.Obstacle), recorded; None if none."""
+        c_min, nearest = math.inf, None
+        for o in obstacles:
+            c = math.dist(p_ned_m, o.p_ned_m) - o.radius_m - r_vehicle_m
+            if c < c_min:
+                c_min, nearest = c, o.id
+        if nearest is None:
+            return None
+        self.clearance(c_min, nearest)
+        return c_min, nearest
 
     def target_distance(self, t_s: float, d_m: float) -> None:
         """Distance from the vehicle to the target at mission time t_s."""

@@ -113,20 +113,22 @@ class MavClient:
                   retries: int = 3, on_message: Callable[[Any], None] | None = None) -> Any:
         """PARAM_SET until the PARAM_VALUE echo (the value the vehicle holds: equal to ours unless refused)."""
         ts, tc = self.target
-        for _ in range(retries):
-            self.mav.param_set_send(ts, tc, name.encode(), float(wire_value), param_type)
-            try:
-                return self.wait("PARAM_VALUE", lambda m: m.param_id == name, timeout_s / retries, on_message)
-            except TimeoutError:
-                continue
-        raise TimeoutError(f"no PARAM_VALUE for {name} within {timeout_s:g} s")
+        return self._param_exchange(
+            name, lambda: self.mav.param_set_send(ts, tc, name.encode(), float(wire_value), param_type),
+            timeout_s, retries, on_message)
 
     def param_get(self, name: str, timeout_s: float = 5.0, retries: int = 3,
                   on_message: Callable[[Any], None] | None = None) -> Any:
         """PARAM_REQUEST_READ until its PARAM_VALUE."""
         ts, tc = self.target
+        return self._param_exchange(name, lambda: self.mav.param_request_read_send(ts, tc, name.encode(), -1),
+                                    timeout_s, retries, on_message)
+
+    def _param_exchange(self, name: str, send: Callable[[], None], timeout_s: float, retries: int,
+                        on_message: Callable[[Any], None] | None) -> Any:
+        """`send()` up to `retries` times until a PARAM_VALUE for `name` comes back (UDP may lose either)."""
         for _ in range(retries):
-            self.mav.param_request_read_send(ts, tc, name.encode(), -1)
+            send()
             try:
                 return self.wait("PARAM_VALUE", lambda m: m.param_id == name, timeout_s / retries, on_message)
             except TimeoutError:

@@ -100,6 +100,11 @@ def mission_params(mission: Mission, controller: str | None = None) -> list[tupl
     return out
 
 
+def default_run_dir(mission_name: str, instance: int) -> Path:
+    """runs/<mission>-<UTC time>-i<N>: one folder per flight."""
+    return Path("runs") / f"{mission_name}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}-i{instance}"
+
+
 def _f32(x: float) -> float:
     return struct.unpack("<f", struct.pack("<f", x))[0]
 
@@ -190,7 +195,8 @@ class MissionRunner:
             return
         self.t_fc_s = t_fc
         if self.streaming and t_fc >= self._next_pub_fc_s:
-            self._next_pub_fc_s = max(self._next_pub_fc_s + PUBLISH_PERIOD_S, t_fc)
+            nxt = self._next_pub_fc_s + PUBLISH_PERIOD_S
+            self._next_pub_fc_s = nxt if nxt > t_fc else t_fc + PUBLISH_PERIOD_S  # after a gap: 50 Hz from now
             self.publish()
 
     def publish(self) -> None:
@@ -235,16 +241,14 @@ class MissionRunner:
                 self.referee_bad += 1
                 continue
             self.referee_seen = True
-            if not self._in_window(rep.t1_s):
+            if not self._in_window(0.5 * (rep.t0_s + rep.t1_s)):  # the interval counts where its middle falls
                 if rep.contact and self.t_start_fc_s is not None:
                     log.warning("referee: contact outside the mission window at t = %.2f s", rep.t1_s)
                 continue
             assert self.t_start_fc_s is not None
-            if rep.min_clearance_m is not None:
+            if rep.min_clearance_m is not None:  # contact <=> clearance < 0 (decode_report checks it)
                 self.judge.clearance(rep.min_clearance_m, rep.nearest_id)
                 self._last_clearance = (rep.min_clearance_m, rep.nearest_id)
-            if rep.contact:
-                self.judge.contact = True
             self.judge.attitude(rep.max_tilt_deg, rep.saturated_periods, rep.periods)
             t_m = rep.t1_s - self.t_start_fc_s
             self._sample(t_m, rep.p_ned_m)
@@ -263,14 +267,8 @@ class MissionRunner:
         if not self._in_window(self.t_fc_s):
             return
         t_m = self.t_mission_s
-        r = self.mission.vehicle.radius_m
-        best: tuple[float, str | None] = (math.inf, None)
-        for o in self.script.obstacles_at(t_m):
-            c = math.dist(p, o.p_ned_m) - o.radius_m - r
-            if c < best[0]:
-                best = (c, o.id)
-        if best[1] is not None:
-            self.judge.clearance(*best)
+        best = self.judge.obstacles(p, self.script.obstacles_at(t_m), self.mission.vehicle.radius_m)
+        if best is not None:
             self._last_clearance = best
         self._sample(t_m, p)
 
@@ -340,9 +338,12 @@ class MissionRunner:
         """Arm, take off, follow for duration_s, land; returns the mission result."""
         m = self.mission
         self.set_params()
-        tol = float(self.client.param_get("NAV_MC_ALT_RAD", on_message=self.on_message).param_value)
-        self.client.command(CMD_SET_MESSAGE_INTERVAL, MSG_LOCAL_POSITION_NED, 1e6 * PUBLISH_PERIOD_S,
-                            on_message=self.on_message)
+        try:
+            tol = float(self.client.param_get("NAV_MC_ALT_RAD", on_message=self.on_message).param_value)
+        except TimeoutError as exc:
+            raise GcsError(str(exc)) from None
+        self.command("LOCAL_POSITION_NED at 50 Hz", CMD_SET_MESSAGE_INTERVAL, MSG_LOCAL_POSITION_NED,
+                     1e6 * PUBLISH_PERIOD_S)
         self.wait("the fc's pre-arm checks (health)", lambda: self.armable, 30.0)
         self.command("arm", CMD_ARM, 1)
         self.command("takeoff", CMD_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, math.nan)
@@ -398,7 +399,10 @@ def write_run(run_dir: Path, result: dict[str, Any], track: Track, mission: Miss
         except ImportError:
             log.info("matplotlib is not installed (pip install quadsitl[plot]): no plots")
         else:
-            out += plot_flight(run_dir, track, mission)
+            try:
+                out += plot_flight(run_dir, track, mission)
+            except Exception as exc:  # a plot must never cost the run its result
+                log.error("plotting failed: %s", exc)
     return out
 
 

@@ -134,7 +134,10 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
     """Start sim + fc (and the gcs flying `mission`), print the connection points, supervise; the exit code."""
     if mission is not None:
         if run_dir is None:
-            run_dir = Path("runs") / f"{Path(mission).stem}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}-i{instance}"
+            from gcs.mission_file import load_mission
+            from gcs.runner import default_run_dir
+
+            run_dir = default_run_dir(load_mission(mission).name, instance)
         run_dir.mkdir(parents=True, exist_ok=True)
         stack = Stack(mission_argv(mission, instance, lockstep, speed, run_dir, json_out),
                       logs={"sim": run_dir / "sim.log", "fc": run_dir / "fc.log"})

@@ -38,13 +38,7 @@ def load_checked(path: str) -> Mission:
 def observe(judge: Judge, t_mission_s: float, p: Any, q: Any, world: WorldSnapshot, r_uav_m: float,
             saturated: bool) -> None:
     """One control step of truth for the judge: clearance to every obstacle, target distance, tilt."""
-    c_min, nearest = math.inf, None
-    for o in world.obstacles:
-        c = math.dist(p, o.p_ned_m) - o.radius_m - r_uav_m
-        if c < c_min:
-            c_min, nearest = c, o.id
-    if nearest is not None:
-        judge.clearance(c_min, nearest)
+    judge.obstacles(p, world.obstacles, r_uav_m)
     if world.target is not None:
         judge.target_distance(t_mission_s, math.dist(p, world.target.p_ned_m))
     phi, theta, _ = euler_from_quat(q)

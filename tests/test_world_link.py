@@ -231,24 +231,41 @@ def test_lockstep_pacing_waits_for_a_late_stream_and_gives_up_on_a_silent_one(fc
     link = WorldLink(fc_session, vehicle=1)
     gs = gcs_session(endpoint)
     pub = WorldPublisher(gs, vehicle=1)
-    until(lambda: link.gcs_alive and link.snapshot(0.0) is not None, each=lambda: (pub.publish(world(0)),
-                                                                                   link.drain(0.0)))
+    until(lambda: link.gcs_alive, each=lambda: link.drain(0.0))
+    pub.publish(world(0))  # one sample at a time, so none is still in flight when the next test step runs
+    until(lambda: link.counters()["rx_target"] == 1, each=lambda: link.drain(0.0))
     link.pace(0.05, lag_s=0.06)  # within the lag: no wait
     assert link.pacing["waits"] == 0
     pub.publish(world(1))  # in flight: pace at a later fc time holds until it has arrived
-    link.pace(0.5, lag_s=0.06, timeout_wall_s=TIMEOUT_S)
+    link.pace(0.1, lag_s=0.06, timeout_wall_s=TIMEOUT_S)
     assert link.pacing == {"waits": 1, "wait_us": link.pacing["wait_us"], "gave_up": 0}
-    assert link.snapshot(0.5).target is not None
-    link.pace(1.0, lag_s=0.06, timeout_wall_s=0.01)  # a silent publisher: one bounded wait, then no more
+    assert link.snapshot(0.1).target is not None
+    link.pace(0.5, lag_s=0.06, timeout_wall_s=0.01)  # a silent publisher: one bounded wait, then no more
     assert link.pacing["waits"] == 2 and link.pacing["gave_up"] == 1
-    link.pace(1.1, lag_s=0.06, timeout_wall_s=TIMEOUT_S)
+    link.pace(0.55, lag_s=0.06, timeout_wall_s=TIMEOUT_S)
     assert link.pacing["waits"] == 2
-    snap = link.snapshot(1.6)  # and the target goes stale as usual (1 s after it arrived at fc time 0.5)
+    snap = link.snapshot(1.2)  # and the target goes stale as usual (1 s after it arrived at fc time 0.1)
     assert snap is None or snap.target is None
     pub.publish(world(2))  # the stream is back: pacing is armed again on its first sample
     until(lambda: link.snapshot(2.0) is not None, each=lambda: link.drain(2.0))
     link.pace(2.01, lag_s=0.0)  # 0 disables it
     assert link.pacing["waits"] == 2 and link.counters()["pace_gave_up"] == 1
+    gs.close()
+    link.close()
+
+
+def test_lockstep_pacing_leaves_a_slow_publisher_alone_between_its_samples(fc_session, endpoint):
+    link = WorldLink(fc_session, vehicle=1)
+    gs = gcs_session(endpoint)
+    pub = WorldPublisher(gs, vehicle=1)
+    for k, t in enumerate((0.0, 0.1, 0.2)):  # a 10 Hz publisher
+        pub.publish(world(k))
+        until(lambda t=t, k=k: link.snapshot(t) is not None and link.snapshot(t).target is not None
+              and link.counters()["rx_target"] == k + 1, each=lambda t=t: link.drain(t))
+    link.pace(0.45, lag_s=0.06, timeout_wall_s=TIMEOUT_S)  # 0.25 s < 3 intervals of 0.1 s: no wait
+    assert link.pacing["waits"] == 0
+    link.pace(0.55, lag_s=0.06, timeout_wall_s=0.01)  # 0.35 s: three of its intervals late, waited for
+    assert link.pacing["waits"] == 1
     gs.close()
     link.close()
 
