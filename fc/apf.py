@@ -777,9 +777,14 @@ class ApfPlanner:
             cx, cy, cz = _add_priority(cx, cy, cz, sx, sy, sz, c.v_max_m_s, c.vz_max_m_s)
         # brake: never fly at an obstacle faster than the lag and a_max can stop within the clearance
         # (plus what a receding obstacle opens by itself)
-        a_b = c.a_max_m_s2
+        # (beyond rho_brake v_b >= v_lim >= |c| >= the approach speed: no cut; 1 mm spare for rounding)
+        a_b, rho_brake = c.a_max_m_s2, self._rho_brake + 1e-3
         for _, dx, dy, dz, ovx, ovy, ovz, rr in self._threats:
-            d = sqrt(dx * dx + dy * dy + dz * dz)
+            d2 = dx * dx + dy * dy + dz * dz
+            r_b = rr + rho_brake
+            if d2 >= r_b * r_b:
+                continue
+            d = sqrt(d2)
             if not d > _EPS_M:
                 continue
             nx, ny, nz = dx / d, dy / d, dz / d
