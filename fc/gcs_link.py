@@ -279,7 +279,7 @@ class GcsServer:
         key = f"{what}: {why}"
         self.rejected[key] = self.rejected.get(key, 0) + 1
         if self.rejected[key] == 1:
-            self.fc.events.append((4, f"Rejected {key}"[:50]))
+            self.fc.events.append((4, f"Rejected {key}"))
 
     def _on_heartbeat(self, ls: LinkState, msg: Any) -> None:
         """A ground station's heartbeat keeps the GCS link alive (the failsafe runs on the wall clock)."""
@@ -304,7 +304,7 @@ class GcsServer:
         for o in outs:
             m = _mission_message(o)
             if m is None:
-                self.fc.events.append((o.severity, o.text[:50]))
+                self.fc.events.append((o.severity, o.text))
             elif isinstance(o, OutCurrent):
                 for other in self.links:
                     other.link.send(m)
@@ -399,7 +399,7 @@ class GcsServer:
             cfg = self.params.set(name, value)
             self.fc.reconfigure(cfg)
         except (ParamError, ValueError) as exc:
-            self.fc.events.append((4, f"{name}: {exc}"[:50]))
+            self.fc.events.append((4, f"{name}: {exc}"))
         for other in self.links:  # PX4 broadcasts the new value on every link
             other.link.send(self._param_value(name))
 
@@ -529,10 +529,7 @@ class GcsServer:
             for ls in self.links:
                 ls.link.send(m)
         while self.fc.events:
-            sev, text = self.fc.events.popleft()
-            st = M.MAVLink_statustext_message(sev, text[:50].encode())
-            for ls in self.links:
-                ls.link.send(st)
+            self.statustext(*self.fc.events.popleft())
         # Streams run on the fc's (sim) clock; with the sim gone the state-free ones go on by the wall clock.
         if state is not None:
             self._state = state

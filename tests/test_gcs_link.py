@@ -322,7 +322,6 @@ def test_tlog_is_readable_by_pymavlink_and_flushed(tmp_path):
 
 def test_gcs_heartbeat_loss_is_detected_on_the_wall_clock(bench):
     # Given a ground station that sent heartbeats and an armed vehicle in the air
-    import time as _time
 
     assert bench.command(ARM, 1).result == 0
     assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
@@ -339,4 +338,4 @@ def test_gcs_heartbeat_loss_is_detected_on_the_wall_clock(bench):
     bench.gcs.mav.heartbeat_send(6, 8, 0, 0, 4)
     bench.pump(2)
     assert bench.fc.failsafe is None
-    assert _time.monotonic() >= seen
+    assert bench.server._gcs_heartbeat_wall > seen  # the new heartbeat was taken
