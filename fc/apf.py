@@ -190,8 +190,8 @@ class _ArrayCache:
         # the cull's matrix: x, y, z, |c|^2 (with m2p = (-2p, 1): |c|^2 - 2 p.c in one product)
         self.cull = np.ascontiguousarray(np.vstack((data[0:3], c2)))
         self.m2p = np.ones(4)
-        # the data rows and r + r_uav, taken together for the rows near the vehicle
-        self.rows = np.ascontiguousarray(np.vstack((data, rr)))
+        # the data rows, r + r_uav and the row index (exact as a float), taken together for the near rows
+        self.rows = np.ascontiguousarray(np.vstack((data, rr, np.arange(n, dtype=float))))
 
 
 def _unit_e3_cross(ax: float, ay: float) -> Vec3:
@@ -261,6 +261,7 @@ class ApfPlanner:
                           kappa=c.kappa_m_s, neg_t_h=-c.t_h_s - 1e-9,
                           neg_t_clip=-max(c.t_h_s, c.vo_t_h_s, c.vo_lag_s) - 1e-9, rho_brake=self._rho_brake + 1e-6)
         self._vo_after = max(c.vo_t_h_s - c.vo_lag_s, 0.0)
+        self._vo_miss = c.vo_margin_m + 1e-6  # the threat prefilter's miss distance beyond r + r_uav
         self._vo_rows: tuple[np.ndarray, ...] | None = None  # rows near the vehicle, for `_threats_numpy`
         self._vo_ids: tuple[str, ...] = ()
         self._v_now: Vec3 = ZERO3
@@ -605,7 +606,7 @@ class ApfPlanner:
         k = near.size
         if k == 0:
             return 0.0, 0.0, 0.0, self._min_rho_all(cache, px, py, pz), 0
-        rows = cache.rows.take(near, axis=1)  # data rows, then r + r_uav
+        rows = cache.rows.take(near, axis=1)  # data rows, r + r_uav, index
         pcol = cache.pcol
         pcol[0, 0] = px
         pcol[1, 0] = py
@@ -645,7 +646,7 @@ class ApfPlanner:
             mq -= rr  # clearance of the measured line's closest point over [0, T]
             act |= (x > kk.neg_t_h) & (mq - kk.kappa * tn < kk.reach)
             if self._vo:
-                self._vo_rows = (near, rows, rho, mq)
+                self._vo_rows = (rows, rho, mq)
                 self._vo_ids = ids
             sel = act.nonzero()[0]
         else:
@@ -661,7 +662,7 @@ class ApfPlanner:
         fx = fy = fz = 0.0
         w1 = w2 = w3 = v2 = 0.0
         n_active = 0
-        for i, (cx, cy, cz, ovx, ovy, ovz, r, _) in zip(near.take(sel).tolist(), rows.take(sel, axis=1).T.tolist()):
+        for cx, cy, cz, ovx, ovy, ovz, r, _, i in rows.take(sel, axis=1).T.tolist():
             a, b, e = px - cx, py - cy, pz - cz
             di = math.sqrt(a * a + b * b + e * e)
             rri = r + r_uav
@@ -673,7 +674,7 @@ class ApfPlanner:
                 if not v2 < math.inf:  # as `_field_float` (unreachable: packing zeroes bad velocities)
                     w1, w2, w3 = vx, vy, vz
                     v2 = vx * vx + vy * vy + vz * vz
-            gx, gy, gz = contrib(ids[i], a, b, e, di, di - rri, rri, w1, w2, w3, v2, ux, uy, uz)
+            gx, gy, gz = contrib(ids[int(i)], a, b, e, di, di - rri, rri, w1, w2, w3, v2, ux, uy, uz)
             fx += gx
             fy += gy
             fz += gz
@@ -704,11 +705,11 @@ class ApfPlanner:
         adds the clearances below `_rho_brake`.
         """
         assert self._vo_rows is not None
-        near, rows, rho, mq = self._vo_rows
+        rows, rho, mq = self._vo_rows
         kk = self._k
         gx, gy, gz = cx - self._v_now[0], cy - self._v_now[1], cz - self._v_now[2]
         # mq: clearance of the measured line's closest point over [0, T], T >= max(T_h_vo, lag)
-        threat = mq < np.array(self.cfg.vo_margin_m + 1e-6 + math.sqrt(gx * gx + gy * gy + gz * gz) * self._vo_after)
+        threat = mq < np.array(self._vo_miss + math.sqrt(gx * gx + gy * gy + gz * gz) * self._vo_after)
         threat |= rho < kk.rho_brake
         sel = threat.nonzero()[0]
         if sel.size:
@@ -717,8 +718,8 @@ class ApfPlanner:
             r_uav = self.cfg.r_uav_m
             append = self._threats.append
             # the float operations of `_field_float` on the raw rows
-            for i, (ox, oy, oz, ovx, ovy, ovz, r, _) in zip(near.take(sel).tolist(), rows.take(sel, axis=1).T.tolist()):
-                append((ids[i], px - ox, py - oy, pz - oz, ovx, ovy, ovz, r + r_uav))
+            for ox, oy, oz, ovx, ovy, ovz, r, _, i in rows.take(sel, axis=1).T.tolist():
+                append((ids[int(i)], px - ox, py - oy, pz - oz, ovx, ovy, ovz, r + r_uav))
 
     def _sidestep(self, vx: float, vy: float, vz: float, cx: float, cy: float, cz: float) -> Vec3:
         """Velocity-obstacle sidestep added to the (saturated) command `c` [m/s] for the collected threats.
