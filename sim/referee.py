@@ -36,6 +36,7 @@ from fc.types import ZERO3, Obstacle, Vec3
 from fc.world_codec import Drop
 
 REPORT_EVERY_PERIODS = 10  # one report per 10 control periods (20 ms at 500 Hz)
+MAX_LATENCY_S = 0.5  # an estimated latency beyond this is not believed (extrapolate from arrival instead)
 DEFAULT_STALE_AFTER_S = 1.0  # sim time without a new obstacle set before it is dropped
 NUMPY_ABOVE = 50  # obstacle count above which the numpy path is used
 MAX_REPORT_BYTES = 4096  # a report is about 250 bytes; anything much bigger is not one
@@ -95,8 +96,8 @@ class RefereeMeter:
 
     __slots__ = ("_arr", "_i_id", "_i_min", "_i_periods", "_i_sat", "_i_sin2", "_known", "_moving",
                  "_numpy_above", "_p1", "_p_contact", "_p_id", "_p_min", "_p_sin2", "_r_vehicle", "_stale_s",
-                 "_static", "_t0", "_t1", "_t_rx", "_touching", "_x_last", "collided", "contacts",
-                 "drops_by_class", "expired", "obstacle_sets", "pending", "seq")
+                 "_static", "_t0", "_t1", "_t_rx", "_t_ref", "_offset", "_t_msg", "_touching", "_x_last",
+                 "collided", "contacts", "drops_by_class", "expired", "obstacle_sets", "pending", "seq")
 
     def __init__(self, r_vehicle_m: float, p0_ned_m: Vec3 = ZERO3, t0_s: float = 0.0, *,
                  stale_after_s: float = DEFAULT_STALE_AFTER_S, numpy_above: int = NUMPY_ABOVE) -> None:
@@ -114,7 +115,10 @@ class RefereeMeter:
         self._static: list[tuple[str, Vec3, float]] = []
         self._moving: list[tuple[str, float, float, float, float, float, float, float]] = []
         self._arr: tuple[list[str], Any, Any, Any] | None = None
-        self._t_rx = 0.0
+        self._t_rx = 0.0  # sim time the current set arrived (staleness)
+        self._t_ref = 0.0  # sim time the current set describes (extrapolation)
+        self._offset: float | None = None  # sim time - publisher's clock: min over advancing samples
+        self._t_msg: float | None = None
         self._touching = False
         self._x_last: Sequence[float] | None = None
         self._p1: Vec3 = (float(p0_ned_m[0]), float(p0_ned_m[1]), float(p0_ned_m[2]))
@@ -162,10 +166,28 @@ class RefereeMeter:
         """Count one obstacle payload that was not accepted."""
         self.drops_by_class[drop.value] += 1
 
-    def set_obstacles(self, obstacles: Sequence[Obstacle], t_rx_s: float) -> None:
-        """The obstacle truth from now on: `obstacles` as they were at sim time `t_rx_s`."""
+    def set_obstacles(self, obstacles: Sequence[Obstacle], t_rx_s: float, t_msg_s: float | None = None) -> None:
+        """The obstacle truth from now on: `obstacles`, received at sim time `t_rx_s`, stamped `t_msg_s`.
+
+        The stamp is the publisher's (mission) clock. Its offset to sim time is estimated as the smallest
+        `t_rx_s - t_msg_s` over the samples whose stamp advanced (a frozen or restarted clock resets it), so
+        the obstacles are extrapolated from the instant they describe, not from their arrival: the
+        transport latency does not bias the clearance. Without a stamp (or a usable offset) from arrival.
+        """
         rv = self._r_vehicle
-        self._t_rx = float(t_rx_s)
+        t_rx = self._t_rx = float(t_rx_s)
+        self._t_ref = t_rx
+        if t_msg_s is not None and math.isfinite(t_msg_s):
+            last = self._t_msg
+            if last is None or t_msg_s < last:
+                self._offset = None  # first sample, or the publisher's clock restarted
+            elif t_msg_s > last:
+                off = t_rx - t_msg_s
+                if self._offset is None or off < self._offset:
+                    self._offset = off
+            self._t_msg = t_msg_s
+            if self._offset is not None and t_msg_s > 0.0:
+                self._t_ref = min(t_rx, max(t_rx - MAX_LATENCY_S, t_msg_s + self._offset))
         self._known = True
         self.obstacle_sets += 1
         self._static, self._moving, self._arr = [], [], None
@@ -197,10 +219,10 @@ class RefereeMeter:
             self._p_sin2 = s2
         if not self._known:
             return
-        age = t_s - self._t_rx
-        if age > self._stale_s:
-            self._expire(t_s, age)
+        if t_s - self._t_rx > self._stale_s:
+            self._expire(t_s, t_s - self._t_rx)
             return
+        age = t_s - self._t_ref
         best = math.inf
         bid: str | None = None
         if self._arr is None:

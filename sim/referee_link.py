@@ -70,7 +70,7 @@ class RefereeLink:
             return
         if not meter.known:
             log.info("referee: obstacle set of %d obstacles at t = %.3f s (seq %d)", len(m.obstacles), t_s, m.seq)
-        meter.set_obstacles(m.obstacles, t_s)
+        meter.set_obstacles(m.obstacles, t_s, m.t_s)
 
     def log_events(self) -> None:
         """Log and clear the meter's pending events (contact onsets, expired obstacle sets)."""

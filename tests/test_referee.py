@@ -80,6 +80,26 @@ def test_obstacles_are_extrapolated_with_their_velocity_from_the_receive_time():
     assert r.min_clearance_m == pytest.approx(9.0 - 1.0, abs=1e-9)
 
 
+def test_stamped_obstacles_are_extrapolated_from_the_instant_they_describe_not_their_arrival():
+    m = RefereeMeter(0.0)
+    mover = [Obstacle("mover", (10.0, 0.0, 0.0), (-2.0, 0.0, 0.0), 1.0)]
+    m.set_obstacles(mover, 0.5, 0.0)  # the frozen clock of the takeoff (stamp 0): no offset, from arrival
+    # mission clock = sim time - 0.4; samples arrive 30 ms late, one of them only 10 ms: offset 0.4 + 0.01
+    for t_msg, latency in ((0.1, 0.03), (0.12, 0.01), (0.14, 0.03)):
+        m.set_obstacles([Obstacle("mover", (10.0 - 2.0 * t_msg, 0.0, 0.0), (-2.0, 0.0, 0.0), 1.0)],
+                        0.4 + t_msg + latency, t_msg)
+    for k in range(290, 300):  # t = 0.58 .. 0.6 s
+        period(m, k, (0.0, 0.0, 0.0))
+    r = m.report()
+    # at t = 0.6 s the mission clock is 0.2 s: the centre is at 10 - 2 * 0.2 = 9.6 m (within the 10 ms latency
+    # the offset kept); from the arrival time it would have been 10 - 2 * (0.14 + 0.6 - 0.57) = 9.66 m
+    assert r.min_clearance_m == pytest.approx(9.6 - 1.0 + 2.0 * 0.01, abs=1e-9)
+    m.set_obstacles(mover, 0.7, 0.0)  # the publisher's clock restarted: the offset is forgotten
+    for k in range(350, 360):  # t = 0.7 .. 0.72 s
+        period(m, k, (0.0, 0.0, 0.0))
+    assert m.report().min_clearance_m == pytest.approx(10.0 - 2.0 * 0.02 - 1.0, abs=1e-9)
+
+
 def test_a_set_not_refreshed_for_one_second_is_dropped_once():
     m = RefereeMeter(0.0, stale_after_s=1.0)
     m.set_obstacles([Obstacle("o1", (2.0, 0.0, 0.0), radius_m=0.5)], 0.0)
