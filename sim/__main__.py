@@ -245,10 +245,15 @@ class SimWorld:
         gps = sensors.gps(p, v) if t_us // gp != (t_us - self.period_us) // gp else None
         return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2]))
 
+    def record(self, motors: Sequence[float]) -> None:
+        """--trajectory: this period's record (time, motors, the state before the period)."""
+        assert self.trajectory is not None
+        self.trajectory.write(TRAJECTORY_RECORD.pack(self.k * self.period_us, *motors[:4], *self.plant.raw_state))
+
     def advance(self, motors: Sequence[float], armed: bool = False) -> None:
         """Hold `motors` (u_1..u_4) over one period of plant steps (`armed`: for the referee only)."""
         if self.trajectory is not None:
-            self.trajectory.write(TRAJECTORY_RECORD.pack(self.k * self.period_us, *motors[:4], *self.plant.raw_state))
+            self.record(motors)
         step, dt = self.plant.step, self._dt_phys_s
         for _ in range(self._n_sub):
             step(motors, dt)
@@ -272,7 +277,7 @@ class RefereeWorld(SimWorld):
         t0_s = k * self.period_us / 1e6
         ref.drain(t0_s)
         if self.trajectory is not None:
-            self.trajectory.write(TRAJECTORY_RECORD.pack(k * self.period_us, *motors[:4], *plant.raw_state))
+            self.record(motors)
         step, observe, dt = plant.step, meter.observe, self._dt_phys_s
         for j in range(1, self._n_sub + 1):  # a stop here leaves the period uncommitted (not reported)
             step(motors, dt)
