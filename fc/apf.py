@@ -253,6 +253,8 @@ class ApfPlanner:
         self._v_lim = math.hypot(c.v_max_m_s, c.vz_max_m_s)
         lag = min(c.vo_lag_s, c.vo_t_h_s)
         self._vo_far = self._v_lim * (c.vo_t_h_s - lag)  # what the command can close after the lag [m]
+        # the numpy cull's sidestep reach: margin + |v|_max lag + vo_far + |v_ob|_max (T_h - lag)
+        self._vo_lag, self._vo_ob_t, self._vo_cull = lag, c.vo_t_h_s - lag, c.vo_margin_m + self._vo_far
         # the brake can act only where v_b(rho) < v_lim: rho < rho_brake
         self._rho_brake = 0.5 * c.a_max_m_s2 * ((self._v_lim / c.a_max_m_s2 + c.vo_lag_s) ** 2 - c.vo_lag_s ** 2)
         self._cache: _ArrayCache | None = None
@@ -578,7 +580,9 @@ class ApfPlanner:
         The rows inside R are kept for the sidestep (`_threats_numpy`).
         """
         c = self.cfg
-        cache = self._cache_of(arr)
+        cache = self._cache
+        if cache is None or cache.arr is not arr:
+            cache = self._cache_of(arr)
         n = cache.n
         if n == 0:
             return 0.0, 0.0, 0.0, math.inf, 0
@@ -595,8 +599,7 @@ class ApfPlanner:
             s_max = math.sqrt(vx * vx + vy * vy + vz * vz) + cache.vob_max
             r_max = reach + s_max * max(s_max * self._inv_2a, c.t_h_s)
             if self._vo:
-                lag = min(c.vo_lag_s, c.vo_t_h_s)
-                r_max = max(r_max, c.vo_margin_m + s_max * lag + self._vo_far + cache.vob_max * (c.vo_t_h_s - lag),
+                r_max = max(r_max, self._vo_cull + s_max * self._vo_lag + cache.vob_max * self._vo_ob_t,
                             self._rho_brake)
         else:
             r_max = reach
