@@ -266,8 +266,6 @@ class ApfPlanner:
         self._vo_miss = c.vo_margin_m + 1e-6  # the threat prefilter's miss distance beyond r + r_uav
         self._vo_rows: tuple[np.ndarray, ...] | None = None  # rows near the vehicle, for `_threats_numpy`
         self._vo_ids: tuple[str, ...] = ()
-        self._v_now: Vec3 = ZERO3
-        self._p_now: Vec3 = ZERO3
         self._threats: list[tuple[str, float, float, float, float, float, float, float]] = []
         self._vo_side: dict[str, Vec3] = {}  # latched sidestep direction per obstacle id (head-on encounters)
         self._tangent: dict[str, Vec3] = {}  # latched tangent per obstacle id (real obstacles)
@@ -373,9 +371,7 @@ class ApfPlanner:
 
         cx, cy, cz = saturate_velocity(ax + w_g * fx, ay + w_g * fy, az + w_g * fz, c.v_max_m_s, c.vz_max_m_s)
         if self._vo_rows is not None:
-            self._v_now = (vx, vy, vz)
-            self._p_now = (px, py, pz)
-            self._threats_numpy(cx, cy, cz)
+            self._threats_numpy(cx, cy, cz, px, py, pz, vx, vy, vz)
         if self._threats:
             cx, cy, cz = self._sidestep(vx, vy, vz, cx, cy, cz)
         if not math.isfinite(cx + cy + cz):
@@ -697,7 +693,8 @@ class ApfPlanner:
         d2 -= cache.rr
         return float(d2.min())
 
-    def _threats_numpy(self, cx: float, cy: float, cz: float) -> None:
+    def _threats_numpy(self, cx: float, cy: float, cz: float, px: float, py: float, pz: float, vx: float, vy: float,
+                       vz: float) -> None:
         """Append to the threat list the rows near enough (`_field_numpy`) that `_sidestep` may act on them.
 
         A superset, from the measured relative motion dp + w t (w = v - v_ob) only: `_sidestep` acts on an
@@ -710,14 +707,13 @@ class ApfPlanner:
         assert self._vo_rows is not None
         rows, rho, mq = self._vo_rows
         kk = self._k
-        gx, gy, gz = cx - self._v_now[0], cy - self._v_now[1], cz - self._v_now[2]
+        gx, gy, gz = cx - vx, cy - vy, cz - vz
         # mq: clearance of the measured line's closest point over [0, T], T >= max(T_h_vo, lag)
         threat = mq < np.array(self._vo_miss + math.sqrt(gx * gx + gy * gy + gz * gz) * self._vo_after)
         threat |= rho < kk.rho_brake
         sel = threat.nonzero()[0]
         if sel.size:
             ids = self._vo_ids
-            px, py, pz = self._p_now
             r_uav = self.cfg.r_uav_m
             append = self._threats.append
             # the float operations of `_field_float` on the raw rows
