@@ -618,8 +618,8 @@ class ApfPlanner:
         gram = vecdot(dpw[:, None], dpw[None, :], axis=2)  # (dp.dp, dp.w), (w.dp, w.w)
         d2k = gram[0, 0]
         rr = rows[7]
-        d = np.sqrt(d2k)
-        rho = d - rr
+        rho = np.sqrt(d2k)
+        rho -= rr
         min_rho = min(rho.tolist())
         if not min_rho <= r_out - cache.rr_max:  # an obstacle outside R might be closer (to its surface)
             min_rho = self._min_rho_all(cache, px, py, pz)
