@@ -65,11 +65,14 @@ from __future__ import annotations
 
 import enum
 import json
+import logging
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
 from fc.types import Obstacle, Vec3, WorldSnapshot
+
+log = logging.getLogger(__name__)
 
 MAX_PAYLOAD_BYTES = 65536  # interfaces.md 5: "> 64 KiB" is oversize
 MAX_OBSTACLES = 2000  # defence in depth: 64 KiB already limits a message to about 1000 minimal obstacles
@@ -450,3 +453,18 @@ def drop_summary(counters: Mapping[str, int]) -> str:
     total = sum(n for _, n in counts)
     parts = ", ".join(f"{name} {n}" for name, n in counts if n)
     return f"World: {total} dropped ({parts})" if parts else "World: 0 dropped"
+
+
+def undeclare_all(owner: Any, names: Sequence[str], what: str) -> None:
+    """Undeclare the Zenoh entities held in `owner`'s attributes `names` and set them to None (idempotent).
+
+    A session closed first has already undeclared them; that error (zenoh.ZError) is logged at debug.
+    """
+    for name in names:
+        obj = getattr(owner, name)
+        setattr(owner, name, None)
+        if obj is not None:
+            try:
+                obj.undeclare()
+            except Exception as exc:
+                log.debug("%s: undeclare %s: %s", what, name, exc)

@@ -59,6 +59,7 @@ from fc.world_codec import (
     decode_target,
     obstacles_key,
     target_key,
+    undeclare_all,
 )
 
 log = logging.getLogger(__name__)
@@ -268,14 +269,7 @@ class WorldLink:
 
     def close(self) -> None:
         """Undeclare the subscribers (idempotent; the session stays open, it is the caller's)."""
-        for name in ("_target_sub", "_obstacles_sub", "_alive_sub"):
-            sub = getattr(self, name)
-            setattr(self, name, None)
-            if sub is not None:
-                try:
-                    sub.undeclare()
-                except zenoh.ZError as e:  # the session was closed first: already undeclared
-                    log.debug("world link: undeclare %s: %s", name, e)
+        undeclare_all(self, ("_target_sub", "_obstacles_sub", "_alive_sub"), "world link")
 
     def __enter__(self) -> WorldLink:
         return self

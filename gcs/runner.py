@@ -31,6 +31,7 @@ from typing import Any
 from fc.modes import Mode
 from fc.params import PARAMS, encode_value
 from fc.types import Vec3
+from fc.world_codec import undeclare_all
 from gcs.judge import Judge, tilt_deg
 from gcs.mav_link import PREARM_CHECK, RESULT_NAMES, MavClient
 from gcs.mission_file import Mission
@@ -380,12 +381,7 @@ class MissionRunner:
 
     def close(self) -> None:
         self.publisher.close()
-        if self._referee_sub is not None:
-            try:
-                self._referee_sub.undeclare()
-            except Exception as exc:  # the session closed first (zenoh.ZError)
-                log.debug("referee subscriber: %s", exc)
-            self._referee_sub = None
+        undeclare_all(self, ("_referee_sub",), "gcs")
 
 
 def write_run(run_dir: Path, result: dict[str, Any], track: Track, mission: Mission, plot: bool = True) -> list[Path]:

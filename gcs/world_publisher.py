@@ -17,7 +17,7 @@ import logging
 from typing import Any
 
 from fc.types import WorldSnapshot
-from fc.world_codec import alive_key, encode_obstacles, encode_target, obstacles_key, target_key
+from fc.world_codec import alive_key, encode_obstacles, encode_target, obstacles_key, target_key, undeclare_all
 
 log = logging.getLogger(__name__)
 
@@ -60,14 +60,7 @@ class WorldPublisher:
 
     def close(self) -> None:
         """Undeclare the token (subscribers see DELETE) and the publishers; idempotent."""
-        for name in ("_token", "_target_pub", "_obstacles_pub"):
-            obj = getattr(self, name)
-            setattr(self, name, None)
-            if obj is not None:
-                try:
-                    obj.undeclare()
-                except Exception as e:  # the session was closed first: already undeclared (zenoh.ZError)
-                    log.debug("world publisher: undeclare %s: %s", name, e)
+        undeclare_all(self, ("_token", "_target_pub", "_obstacles_pub"), "world publisher")
 
     def __enter__(self) -> WorldPublisher:
         return self

@@ -18,7 +18,7 @@ from typing import Any
 
 import zenoh
 
-from fc.world_codec import MAX_PAYLOAD_BYTES, Drop, decode_obstacles, obstacles_key
+from fc.world_codec import MAX_PAYLOAD_BYTES, Drop, decode_obstacles, obstacles_key, undeclare_all
 from sim.referee import Crash, RefereeMeter, Report, encode_report, referee_key
 
 log = logging.getLogger(__name__)
@@ -95,14 +95,7 @@ class RefereeLink:
 
     def close(self) -> None:
         """Undeclare the subscriber and the publisher (idempotent; the session is the caller's)."""
-        for name in ("_sub", "_pub"):
-            obj = getattr(self, name)
-            setattr(self, name, None)
-            if obj is not None:
-                try:
-                    obj.undeclare()
-                except zenoh.ZError as e:  # the session was closed first: already undeclared
-                    log.debug("referee: undeclare %s: %s", name, e)
+        undeclare_all(self, ("_sub", "_pub"), "referee")
 
     def summary(self) -> str:
         """One line of counters for the final log."""
