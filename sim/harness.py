@@ -10,10 +10,13 @@ from __future__ import annotations
 
 import contextlib
 import os
+import queue
 import signal
 import socket
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -94,6 +97,47 @@ class Stack:
 
     def logs(self) -> str:
         return "\n".join(f"--- {p.name}\n{p.read_text(errors='replace')[-3000:]}" for p in self.tmp.glob("*.log"))
+
+
+class LineReader:
+    """A child's text stream (stderr) pumped line by line by a daemon thread; waits are bounded by wall time."""
+
+    def __init__(self, stream: Any) -> None:
+        self.seen: list[str] = []
+        self._q: queue.Queue[str | None] = queue.Queue()
+
+        def pump() -> None:
+            for line in stream:
+                self._q.put(line)
+            self._q.put(None)
+
+        threading.Thread(target=pump, daemon=True).start()
+
+    def wait_line(self, needle: str, timeout_s: float) -> str:
+        """The next line containing `needle`; AssertionError (with the last lines) on timeout or end of stream."""
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            try:
+                line = self._q.get(timeout=remaining)
+            except queue.Empty:
+                break
+            if line is None:
+                raise AssertionError(f"the stream ended before {needle!r}; got:\n{self.tail()}")
+            self.seen.append(line)
+            if needle in line:
+                return line
+        raise AssertionError(f"no {needle!r} within {timeout_s:g} s; got:\n{self.tail()}")
+
+    def rest(self, timeout_s: float) -> list[str]:
+        """Every further line until the stream ends."""
+        out = []
+        while (line := self._q.get(timeout=timeout_s)) is not None:
+            out.append(line)
+        self.seen.extend(out)
+        return out
+
+    def tail(self, n: int = 40) -> str:
+        return "".join(self.seen[-n:])
 
 
 class Gcs(MavClient):

@@ -8,15 +8,12 @@ from __future__ import annotations
 
 import json
 import os
-import queue
 import signal
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
-from sim.harness import Gcs, Stack, free_port
+from sim.harness import Gcs, LineReader, Stack, free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 M1 = ROOT / "missions" / "paper-m1.yaml"
@@ -24,34 +21,13 @@ FOLLOW, HOLD = (4 << 16) | (8 << 24), (4 << 16) | (3 << 24)
 WALL_S = 240.0
 
 
-def start_gcs(mission: Path, stack: Stack, zport: int, run_dir: Path) -> tuple[subprocess.Popen[str], queue.Queue]:
+def start_gcs(mission: Path, stack: Stack, zport: int, run_dir: Path) -> tuple[subprocess.Popen[str], LineReader]:
     proc = subprocess.Popen([sys.executable, "-m", "gcs", str(mission), "--mavlink",
                              f"udpin:127.0.0.1:{stack.ports.api_remote}", "--zenoh-listen",
                              f"tcp/127.0.0.1:{zport}", "--run-dir", str(run_dir), "--referee", "required", "--json"],
                             cwd=stack.tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"})
-    lines: queue.Queue[str | None] = queue.Queue()
-
-    def pump() -> None:
-        assert proc.stderr is not None
-        for line in proc.stderr:
-            lines.put(line)
-        lines.put(None)
-
-    threading.Thread(target=pump, daemon=True).start()
-    return proc, lines
-
-
-def wait_line(lines: queue.Queue, needle: str, seen: list[str]) -> None:
-    deadline = time.monotonic() + WALL_S
-    while (remaining := deadline - time.monotonic()) > 0:
-        line = lines.get(timeout=remaining)
-        if line is None:
-            break
-        seen.append(line)
-        if needle in line:
-            return
-    raise AssertionError(f"no {needle!r}; got:\n{''.join(seen[-30:])}")
+    return proc, LineReader(proc.stderr)
 
 
 def stack_for(tmp_path: Path, mission: Path, zport: int) -> Stack:
@@ -64,12 +40,11 @@ def test_killing_the_gcs_gives_hold_within_1_s_of_fc_time(tmp_path):
     stack = stack_for(tmp_path, M1, zport)
     watcher = Gcs(stack.ports.gcs_remote)
     gcs, lines = None, None
-    seen: list[str] = []
     try:
         stack.start_sim()
         stack.start_fc()
         gcs, lines = start_gcs(M1, stack, zport, tmp_path / "run")
-        wait_line(lines, "mission clock started", seen)
+        lines.wait_line("mission clock started", WALL_S)
         watcher.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.custom_mode == FOLLOW, 60.0)
         watcher.drain()
         t_kill = watcher.wait("LOCAL_POSITION_NED", timeout_s=10.0).time_boot_ms * 1e-3
@@ -80,7 +55,7 @@ def test_killing_the_gcs_gives_hold_within_1_s_of_fc_time(tmp_path):
         assert t_hold - t_kill <= 1.0, (t_kill, t_hold)
         watcher.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.custom_mode == HOLD, 30.0)
     except BaseException:
-        sys.stderr.write("".join(seen[-30:]) + stack.logs())
+        sys.stderr.write((lines.tail() if lines is not None else "") + stack.logs())
         raise
     finally:
         if gcs is not None and gcs.poll() is None:

@@ -10,12 +10,9 @@ from __future__ import annotations
 
 import json
 import os
-import queue
 import signal
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -23,6 +20,7 @@ import pytest
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
+from sim.harness import LineReader
 from sim.mission_run import load_checked, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,38 +45,20 @@ class Up:
              "--run-dir", str(run_dir), "--json", *extra],
             cwd=run_dir.parent, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
             env={**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"})
-        self.lines: queue.Queue[str | None] = queue.Queue()
-        self.err: list[str] = []
-        threading.Thread(target=self._pump, daemon=True).start()
-
-    def _pump(self) -> None:
-        assert self.proc.stderr is not None
-        for line in self.proc.stderr:
-            self.lines.put(line)
-        self.lines.put(None)
+        self.reader = LineReader(self.proc.stderr)
+        self.err = self.reader.seen
 
     def wait_line(self, needle: str, timeout_s: float = RUN_TIMEOUT_S) -> str:
-        deadline = time.monotonic() + timeout_s
-        while (remaining := deadline - time.monotonic()) > 0:
-            try:
-                line = self.lines.get(timeout=remaining)
-            except queue.Empty:
-                break
-            if line is None:
-                break
-            self.err.append(line)
-            if needle in line:
-                return line
-        raise AssertionError(f"no {needle!r} on stderr; got:\n{''.join(self.err[-40:])}")
+        return self.reader.wait_line(needle, timeout_s)
 
     def result(self) -> tuple[int, dict | None]:
         try:
-            out, _ = self.proc.communicate(timeout=RUN_TIMEOUT_S)
+            self.proc.wait(timeout=RUN_TIMEOUT_S)  # stderr is the reader's; stdout holds one JSON line
         finally:
             self.kill()
-        while (line := self.lines.get(timeout=10)) is not None:
-            self.err.append(line)
-        text = out.strip()
+        self.reader.rest(10)
+        assert self.proc.stdout is not None
+        text = self.proc.stdout.read().strip()
         return self.proc.returncode, json.loads(text) if text else None
 
     def kill(self) -> None:
@@ -87,7 +67,7 @@ class Up:
             self.proc.wait(timeout=10)
 
     def logs(self) -> str:
-        tail = "".join(self.err[-40:])
+        tail = self.reader.tail()
         for name in ("sim.log", "fc.log"):
             p = self.run_dir / name
             if p.exists():

@@ -10,12 +10,10 @@ from __future__ import annotations
 import itertools
 import math
 import os
-import queue
 import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -31,6 +29,7 @@ from fc.hil_codec import (
     HilStreamParser,
     encode_hil_actuator_controls,
 )
+from sim.harness import LineReader
 from sim.sim_link import MOTORS_OFF, SimServer, motors_from_controls
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,35 +47,22 @@ Q_TIME, Q_ALT, Q_VZ = 0, 7, 10
 class SimProcess:
     """A running `python -m sim` child and its stderr lines."""
 
-    def __init__(self, proc: subprocess.Popen[str], lines: queue.Queue[str | None]) -> None:
+    def __init__(self, proc: subprocess.Popen[str]) -> None:
         self.proc = proc
-        self.lines = lines
+        assert proc.stderr is not None
+        self.reader = LineReader(proc.stderr)
         self.port = 0
-        self.log: list[str] = []
+
+    @property
+    def log(self) -> list[str]:
+        return self.reader.seen
 
     def wait_line(self, needle: str, timeout_s: float = IO_TIMEOUT_S) -> str:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise AssertionError(f"no log line with {needle!r}; got {self.log}")
-            try:
-                line = self.lines.get(timeout=remaining)
-            except queue.Empty:
-                continue
-            if line is None:
-                raise AssertionError(f"sim exited before logging {needle!r}; got {self.log}")
-            self.log.append(line)
-            if needle in line:
-                return line
+        return self.reader.wait_line(needle, timeout_s)
 
     def rest(self, timeout_s: float = IO_TIMEOUT_S) -> list[str]:
         """All further stderr lines until the process closed stderr."""
-        out = []
-        while (line := self.lines.get(timeout=timeout_s)) is not None:
-            out.append(line)
-        self.log.extend(out)
-        return out
+        return self.reader.rest(timeout_s)
 
 
 @contextmanager
@@ -84,16 +70,7 @@ def sim_process(*args: str) -> Iterator[SimProcess]:
     cmd = [sys.executable, "-m", "sim", "--port", "0", "--log-level", "info", *args]
     proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    lines: queue.Queue[str | None] = queue.Queue()
-
-    def pump() -> None:
-        assert proc.stderr is not None
-        for line in proc.stderr:
-            lines.put(line)
-        lines.put(None)
-
-    threading.Thread(target=pump, daemon=True).start()
-    sim = SimProcess(proc, lines)
+    sim = SimProcess(proc)
     try:
         line = sim.wait_line("listening on")
         sim.port = int(line.split("listening on ", 1)[1].split(" ", 1)[0].rsplit(":", 1)[1])
