@@ -26,7 +26,9 @@ clock `now_s`, which the caller passes in: the same clock for offers and snapsho
 
 - NON_INCREASING_SEQ: each stream (target, obstacles) keeps its last accepted `seq`; a message with
   `seq <=` it is dropped. Gaps are allowed (counted in `seq_gaps`). `reset_sequence()` forgets both, for a
-  publisher restart (the link calls it when the gcs liveliness token (re)appears).
+  publisher restart (the link calls it when the gcs liveliness token (re)appears). A restart whose token
+  PUT was missed still recovers: RESTART_RUN (25) consecutive dropped samples that are in order among
+  themselves (seq increasing, t not decreasing) are taken as a new publisher (counted in `restarts`).
 - STALE, our reading of "older than 1 s by the fc's clock": the publisher's mission clock `t` and the
   fc's clock are different clocks (different processes, lockstep vs wall time), so `t` is never compared
   with `now_s`. Instead each accepted message is stamped with its RECEIVE time on the fc's clock, and
@@ -84,6 +86,7 @@ MAX_ABS_SPEED_M_S = 1e3
 MAX_RADIUS_M = 1e4
 TARGET_ID = "target"
 DEFAULT_STALE_AFTER_S = 1.0
+RESTART_RUN = 25  # this many rejected samples in order among themselves (0.5 s at 50 Hz): a restarted publisher
 CLOCK_EPS_S = 1e-9  # clock differences are rounded floats: "1 s old" on a 2 ms grid must not depend on the digits
 
 _VEC_DECIMALS = 4  # 0.1 mm, 0.1 mm/s
@@ -303,11 +306,15 @@ def decode_obstacles(payload: bytes, *, max_bytes: int = MAX_PAYLOAD_BYTES) -> O
 class _Stream:
     """One stream's state: last accepted seq and t (kept across expiry), the held item and its rx stamp."""
 
-    __slots__ = ("accepted", "cleared", "expired", "item", "last_seq", "last_t", "rx_s", "t_s")
+    __slots__ = ("accepted", "cleared", "expired", "item", "last_seq", "last_t", "run", "run_seq", "run_t", "rx_s",
+                 "t_s")
 
     def __init__(self) -> None:
         self.last_seq = -1
         self.last_t = -math.inf
+        self.run = 0  # consecutive rejected samples that are increasing among themselves (a restarted publisher?)
+        self.run_seq = -1
+        self.run_t = -math.inf
         self.item: Any = None
         self.t_s = 0.0
         self.rx_s = 0.0
@@ -325,6 +332,7 @@ class WorldBuffer:
         self.stale_after_s = float(stale_after_s)
         self.drops: dict[str, int] = {d.value: 0 for d in Drop}
         self.seq_gaps = 0
+        self.restarts = 0  # streams taken as a restarted publisher without its liveliness PUT (RESTART_RUN)
         self._target = _Stream()
         self._obstacles = _Stream()
         self._snap: WorldSnapshot | None = None  # the last snapshot, reused until an offer or an expiry
@@ -334,11 +342,22 @@ class WorldBuffer:
         self.drops[drop.value] += 1
 
     def _offer(self, s: _Stream, seq: int, t_s: float, item: Any, now_s: float) -> Drop | None:
+        drop: Drop | None = None
         if seq <= s.last_seq:
             drop = Drop.NON_INCREASING_SEQ
         elif t_s < s.last_t:
             drop = Drop.STALE
-        else:
+        if drop is not None:  # a publisher restarted without its token PUT reaching us looks like this, steadily
+            s.run = s.run + 1 if seq > s.run_seq and t_s >= s.run_t else 1
+            s.run_seq, s.run_t = seq, t_s
+            if s.run >= RESTART_RUN:
+                self.restarts += 1
+                log.warning("world stream: %d consecutive samples behind the last accepted one, in order among "
+                            "themselves: taken as a restarted publisher", s.run)
+                s.last_seq, s.last_t = -1, -math.inf
+                drop = None
+        if drop is None:
+            s.run = 0
             if s.last_seq >= 0:
                 self.seq_gaps += seq - s.last_seq - 1
             s.last_seq, s.last_t = seq, t_s
@@ -412,7 +431,7 @@ class WorldBuffer:
         return {**self.drops,
                 "target_accepted": t.accepted, "obstacles_accepted": o.accepted,
                 "target_expired": t.expired, "obstacles_expired": o.expired, "target_cleared": t.cleared,
-                "seq_gaps": self.seq_gaps, "target_held": int(t.item is not None),
+                "seq_gaps": self.seq_gaps, "restarts": self.restarts, "target_held": int(t.item is not None),
                 "obstacles_held": int(o.item is not None)}
 
 

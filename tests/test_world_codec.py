@@ -11,6 +11,7 @@ from fc import world_codec as wc
 from fc.types import Obstacle, WorldSnapshot
 from fc.world_codec import (
     MAX_PAYLOAD_BYTES,
+    RESTART_RUN,
     Drop,
     ObstaclesMsg,
     TargetMsg,
@@ -565,3 +566,19 @@ def test_fuzz_20k_payloads_never_raise():
     # the fuzzer reaches every decode-time class and some payloads survive mutation
     assert {Drop.NOT_JSON, Drop.NON_FINITE, Drop.WRONG_TYPE} <= set(outcomes) and outcomes.get("ok", 0) > 0
     assert sum(b.drops.values()) >= sum(v for k, v in outcomes.items() if k != "ok")
+
+
+def test_a_restarted_publisher_whose_token_put_was_missed_is_taken_after_a_steady_run():
+    buf = WorldBuffer()
+    for k in range(100, 110):
+        assert buf.offer_target(tmsg(k, k / 50), 10.0) is None
+    # a new publisher from seq 0 and mission time 0, with no liveliness PUT seen: dropped while it could be a
+    # replay or noise, taken as a restart after RESTART_RUN samples in order among themselves
+    results = [buf.offer_target(tmsg(k, k / 50, (1.0, 0.0, 0.0)), 10.0) for k in range(RESTART_RUN)]
+    assert results[:-1] == [Drop.NON_INCREASING_SEQ] * (RESTART_RUN - 1) and results[-1] is None
+    assert buf.restarts == 1 and buf.snapshot(10.0).target.p_ned_m == (1.0, 0.0, 0.0)
+    assert buf.offer_target(tmsg(RESTART_RUN, 1.0), 10.0) is None  # and on it goes
+    # out-of-order garbage behind the stream never builds a run
+    for k in range(3 * RESTART_RUN):
+        assert buf.offer_target(tmsg(k % 2, 0.0), 10.0) is Drop.NON_INCREASING_SEQ
+    assert buf.restarts == 1
