@@ -199,16 +199,24 @@ def fc_args(endpoint: str) -> tuple[str, ...]:
     return ("--world", "--zenoh-connect", endpoint)
 
 
+class TargetStream:
+    """Calling it publishes the fixed target one 20 ms step of mission time later than the previous call."""
+
+    def __init__(self, pub: WorldPublisher) -> None:
+        self.pub = pub
+        self.t_s = 0.0
+
+    def __call__(self) -> None:
+        self.t_s += 0.02
+        self.pub.publish(WorldSnapshot(self.t_s, Obstacle("target", TARGET)))
+
+
 def test_stream_stops_with_the_token_kept_hold_after_1_s_of_fc_time_then_resume(tmp_path):
     ep = f"tcp/127.0.0.1:{free_port()}"
     with zenoh.open(zenoh_config("peer", listen=[ep])) as session, WorldPublisher(session, vehicle=1) as pub, \
             running_stack(tmp_path, fc_args=fc_args(ep)) as (_stack, gcs):
         w = Watch(gcs)
-        k = [0]
-
-        def publish() -> None:
-            k[0] += 1
-            pub.publish(WorldSnapshot(k[0] * 0.02, Obstacle("target", TARGET)))
+        publish = TargetStream(pub)
 
         take_off_and_follow(gcs, w, publish)
         x = w.fresh_position()
@@ -273,11 +281,7 @@ def test_bad_payloads_while_following_are_counted_on_mavlink_and_change_nothing(
     with zenoh.open(zenoh_config("peer", listen=[ep])) as session, WorldPublisher(session, vehicle=1) as pub, \
             running_stack(tmp_path, fc_args=(*fc_args(ep), "--stats-out", str(stats))) as (_stack, gcs):
         w = Watch(gcs)
-        k = [0]
-
-        def publish() -> None:
-            k[0] += 1
-            pub.publish(WorldSnapshot(k[0] * 0.02, Obstacle("target", TARGET)))
+        publish = TargetStream(pub)
 
         take_off_and_follow(gcs, w, publish)
         # the values as they are now: every name comes at least once a second of fc time
@@ -287,7 +291,7 @@ def test_bad_payloads_while_following_are_counted_on_mavlink_and_change_nothing(
         n_modes, n_texts, n_pos = len(w.modes), len(w.texts), len(w.positions)
         injected = dict.fromkeys(DROP_NAMES.values(), 0)
         for i in range(12):
-            key, payload, drop = bad_payloads(pub.seq, k[0] * 0.02)[i]  # built on the stream as it is now
+            key, payload, drop = bad_payloads(pub.seq, publish.t_s)[i]  # built on the stream as it is now
             name = DROP_NAMES[drop]
             # BLOCK: under load a large put with the default DROP may be lost before it leaves this process
             session.put(key, payload, congestion_control=zenoh.CongestionControl.BLOCK)
