@@ -176,9 +176,11 @@ def test_malformed_payloads_are_dropped_and_counted_while_good_ones_flow(fc_sess
             (obstacles_key(1), b"\xff\xfe\x00", "not_json"),
         ]
         for key, payload, drop in bad:
+            # put again until counted: the publisher's samples are express and may still be in flight, and
+            # with a ring of one a good sample landing after a bad one replaces it before the drain sees it
             before = link.counters()[drop]
-            gs.put(key, payload)
-            until(lambda d=drop, n=before: link.counters()[d] == n + 1, each=lambda: link.drain(NOW))
+            until(lambda d=drop, n=before: link.counters()[d] >= n + 1,
+                  each=lambda k=key, p=payload: (gs.put(k, p), link.drain(NOW)))
             assert link.snapshot(NOW).target == good  # the last good world is kept
         accepted = link.counters()["target_accepted"]
         until(lambda: link.counters()["target_accepted"] >= accepted + 3,
@@ -286,10 +288,17 @@ def test_liveliness_history_and_a_restarted_publisher(fc_session, endpoint):
     # a new gcs process: seq starts at 0 again, accepted because the token re-appeared
     with gcs_session(endpoint) as gs2, WorldPublisher(gs2, vehicle=1) as pub2:
         assert pub2.seq == 0
-        st2 = Stream(pub2, link)
-        until(lambda: link.snapshot(NOW).t_s < 1.0 and link.snapshot(NOW).target.p_ned_m == (7.0, 7.0, 7.0),
-              each=lambda: st2.publish_and_drain(target=(7.0, 7.0, 7.0)))
-        assert link.gcs_alive and link.counters()["rx_alive_put"] == 2
+        # its mission clock stays at t = 0, behind the old publisher's t >= 4 s as its seq is behind 200:
+        # whenever the token PUT lands (or the restart rule fires), a (7, 7, 7) served can only be its sample
+        def publish_t0_and_drain():
+            pub2.publish(world(0, target=(7.0, 7.0, 7.0)))
+            link.drain(NOW)
+
+        def served_from_restart():
+            target = link.snapshot(NOW).target
+            return target is not None and target.p_ned_m == (7.0, 7.0, 7.0)
+        until(served_from_restart, each=publish_t0_and_drain)
+        until(lambda: link.gcs_alive and link.counters()["rx_alive_put"] == 2, each=publish_t0_and_drain)
     link.close()
 
 
