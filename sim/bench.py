@@ -110,6 +110,53 @@ def sitl_lockstep_steps_per_s(wall_s: float = 5.0) -> float:
     return (m1.time_boot_ms - m0.time_boot_ms) * 1e-3 / (w1 - w0) * 500.0
 
 
+_ECHO_CHILD = """
+import socket, sys
+sys.path.insert(0, sys.argv[2])
+from fc.sim_link import spin_recv
+s = socket.create_connection(("127.0.0.1", int(sys.argv[1])))
+s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+answer = bytes(60)
+while spin_recv(s, 4096, 1.0) not in (None, b""):
+    s.sendall(answer)
+"""
+
+
+def loopback_rtt_us(rounds: int = 20_000) -> tuple[float, float]:
+    """p50 / p99 [us] of a lockstep period's transport alone: 150 bytes out, 60 back, over loopback TCP.
+
+    Two processes, TCP_NODELAY, both busy-polling as the lockstep does (fc.sim_link.spin_recv), no work in
+    between: the floor under `sitl_lockstep_steps_per_s` that no codec or control speed-up can lower.
+    """
+    import socket
+    import subprocess
+    import sys
+
+    from fc.sim_link import spin_recv
+
+    root = str(Path(__file__).resolve().parent.parent)
+    with socket.create_server(("127.0.0.1", 0)) as srv:
+        child = subprocess.Popen([sys.executable, "-c", _ECHO_CHILD, str(srv.getsockname()[1]), root])
+        try:
+            srv.settimeout(30.0)
+            conn, _ = srv.accept()
+            with conn:
+                conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                frame, clock = bytes(150), time.perf_counter_ns
+                samples = np.empty(rounds)
+                for i in range(rounds + 500):
+                    t0 = clock()
+                    conn.sendall(frame)
+                    if not spin_recv(conn, 4096, 5.0):
+                        raise RuntimeError("bench: the echo process went away")
+                    if i >= 500:  # warm-up rounds left out
+                        samples[i - 500] = clock() - t0
+        finally:
+            child.wait(timeout=10)
+    us = samples / 1000.0
+    return float(np.percentile(us, 50)), float(np.percentile(us, 99))
+
+
 def realtime_jitter_ms_p99(wall_s: float = 5.0) -> float:
     """The fc's control-period error p99 [ms] at 500 Hz in real time (sim --speed 1), hovering."""
     from sim.harness import running_stack
@@ -194,7 +241,9 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
     if sitl:
         lock = sitl_lockstep_steps_per_s(2.0 if quick else 5.0)
         a50, a99 = command_ack_ms(50 if quick else 200)
+        r50, r99 = loopback_rtt_us(4_000 if quick else 20_000)
         out = {"sitl_lockstep_steps_per_s": lock, "sitl_rtf_500hz": lock / 500.0,
+               "loopback_rtt_us_p50": r50, "loopback_rtt_us_p99": r99,
                "realtime_jitter_ms_p99": realtime_jitter_ms_p99(2.0 if quick else 5.0),
                "command_ack_ms_p50": a50, "command_ack_ms_p99": a99}
         healthy = mavsdk_healthy_s()
