@@ -122,6 +122,23 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    try:
+        import matplotlib  # noqa: F401  (the `plot` extra)
+    except ImportError:
+        raise ConfigError("report needs matplotlib: install quadsitl[plot] (pip install 'quadsitl[plot]')") from None
+    from sim.report import DEFAULT_MISSIONS, DEFAULT_OUT, DEFAULT_SCENARIOS, build_report
+
+    res = build_report(Path(args.out) if args.out else DEFAULT_OUT, jobs=args.jobs,
+                       scenarios=args.scenarios or DEFAULT_SCENARIOS,
+                       missions=DEFAULT_MISSIONS if args.missions is None else args.missions)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(f"wrote {res['report']} and {len(res['figures'])} figures in {res['wall_time_s']:.1f} s")
+    return 0
+
+
 def cmd_up(args: argparse.Namespace) -> int:
     from sim.launcher import run_up
 
@@ -200,6 +217,16 @@ def build_parser() -> argparse.ArgumentParser:
         pp = sub.add_parser(name, help=what, add_help=False)
         pp.add_argument("rest", nargs=argparse.REMAINDER)
         pp.set_defaults(func=cmd_process)
+
+    r = sub.add_parser("report", help="reproduce the paper's figures (PNG) and tables (report.md)")
+    r.add_argument("--out", metavar="DIR", help="output folder (default runs/report; created if missing)")
+    r.add_argument("--jobs", type=int, default=1, metavar="J", help="parallel processes (default 1)")
+    r.add_argument("--scenarios", nargs="+", metavar="S", choices=("S1", "S2", "S3", "S2:ideal", "S3:ideal"),
+                   help="a subset of S1 S2 S3 S2:ideal S3:ideal (default all; Figs 1-12 from S3)")
+    r.add_argument("--missions", nargs="*", metavar="MISSION.yaml",
+                   help="missions to fly (default missions/paper-m1..m4.yaml; none: no mission section)")
+    r.add_argument("--json", action="store_true", help="print one JSON object: the files written and the tables")
+    r.set_defaults(func=cmd_report)
 
     b = sub.add_parser("bench", help="performance figures (interfaces.md 7)")
     b.add_argument("--json", action="store_true", help="print one JSON object")

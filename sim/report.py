@@ -43,19 +43,30 @@ DEFAULT_OUT = Path("runs") / "report"
 RECORD_EVERY = 10  # mission track rows kept for the pictures: every 10th control step (50 Hz)
 WINDOW_S = 10.0  # the time axis of the surface, command and attitude figures (the t_conv window)
 
-# (figure number, file stem, what is drawn, the paper's caption) for each controller's scenario figures.
-_SCENARIO_FIGS: dict[str, list[tuple[int, str, str, str]]] = {
-    ctrl: [
-        (base + 1, "position_surfaces", "position sliding variables s_x, s_y, s_z",
-         f"The sliding surface of the quadrotor position using {name}"),
-        (base + 2, "attitude_surfaces", "attitude sliding variables s_roll, s_pitch, s_yaw",
-         f"The sliding surface of the quadrotor attitude using {name}"),
-        (base + 3, "thrust_U1", "collective thrust U1", f"Quadrotor control commands using {name}"),
-        (base + 4, "torques_U2_U4", "torques U2, U3, U4", f"Quadrotor control commands using {name}"),
-        (base + 5, "attitude", "roll, pitch, yaw and their commands", f"The attitude of the quadrotor using {name}"),
-        (base + 6, "position_3d", "3-D position and reference", f"The position of the quadrotor in 3D using {name}"),
-    ]
-    for ctrl, base, name in (("st_smc", 0, "the ST-SMC"), ("nt_st_smc", 6, "the nonsingular terminal ST-SMC"))
+# The paper's captions of Figs 1-12, verbatim.
+PAPER_CAPTIONS = {
+    1: "The sliding surface of the quadrotor position using ST-SMC",
+    2: "The sliding surface of the quadrotor attitude using ST-SMC",
+    3: "Quadrotor control commands using the ST-SMC",
+    4: "Quadrotor control commands using the ST-SMC",
+    5: "The attitude of the quadrotor using the ST-SMC",
+    6: "The position of the quadrotor using the ST-SMC in 3D",
+    7: "The sliding surface of the quadrotor position using nonsingular terminal ST-SMC",
+    8: "The sliding surface of the quadrotor attitude using nonsingular terminal ST-SMC",
+    9: "Quadrotor control commands using the nonsingular terminal ST-SMC",
+    10: "Quadrotor control commands using the nonsingular terminal ST-SMC",
+    11: "The attitude of the quadrotor using the nonsingular terminal ST-SMC",
+    12: "The position of the quadrotor in 3D using the nonsingular terminal ST-SMC",
+}
+# (figure number, file stem, what is drawn) for each controller's scenario figures: ST Figs 1-6, NT Figs 7-12.
+_SCENARIO_FIGS: dict[str, list[tuple[int, str, str]]] = {
+    ctrl: [(base + 1, "position_surfaces", "position sliding variables s_x, s_y, s_z"),
+           (base + 2, "attitude_surfaces", "attitude sliding variables s_roll, s_pitch, s_yaw"),
+           (base + 3, "thrust_U1", "collective thrust U1"),
+           (base + 4, "torques_U2_U4", "torques U2, U3, U4"),
+           (base + 5, "attitude", "roll, pitch, yaw and their commands"),
+           (base + 6, "position_3d", "3-D position and reference")]
+    for ctrl, base in (("st_smc", 0), ("nt_st_smc", 6))
 }
 
 _PATH_CAPTIONS = ("The path of the quadrotor through obstacles in two dimensions",
@@ -166,7 +177,7 @@ def scenario_figures(out: Path, tr: Any, controller: str, run_label: str) -> lis
     figs = []
     t = tr.t
     colours = ("tab:red", "tab:green", "tab:blue", "tab:purple")
-    for num, stem, what, caption in _SCENARIO_FIGS[controller]:
+    for num, stem, what in _SCENARIO_FIGS[controller]:
         path = out / f"fig{num:02d}_{controller}_{stem}.png"
         title = f"Fig {num} (ours): {what}, {LABEL[controller]}, {run_label}"
         if stem == "position_surfaces":
@@ -187,7 +198,7 @@ def scenario_figures(out: Path, tr: Any, controller: str, run_label: str) -> lis
             _time_plot(path, t, series, "angle [rad, FRD]", title, refs)
         else:
             _position_3d(path, tr, title)
-        figs.append({"figure": num, "file": path.name, "caption": caption,
+        figs.append({"figure": num, "file": path.name, "caption": PAPER_CAPTIONS[num],
                      "ours": f"{what}, {LABEL[controller]}, {run_label}"})
     return figs
 

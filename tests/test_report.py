@@ -1,0 +1,185 @@
+"""quadsitl report: the figures are valid PNGs named after the paper's figures, report.md shows every one and puts
+the paper's numbers beside ours, the JSON is the compare result, parallel equals serial, and bad input exits 2."""
+
+import json
+import re
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sim.cli import main
+from sim.report import DEFAULT_OUT, MISSIONS_DIR, _f, check_out_dir, parse_scenario_key
+from sim.scenarios import compare
+
+ROOT = Path(__file__).resolve().parents[1]
+M1 = str(MISSIONS_DIR / "paper-m1.yaml")
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+SCENARIO_FIGS = [f"fig{n:02d}_{c}_{stem}.png" for c, base in (("st_smc", 0), ("nt_st_smc", 6))
+                 for n, stem in enumerate(("position_surfaces", "attitude_surfaces", "thrust_U1", "torques_U2_U4",
+                                           "attitude", "position_3d"), start=base + 1)]
+
+
+def png_size(path):
+    """(width, height) of a well-formed PNG: signature, IHDR first, IEND last."""
+    data = Path(path).read_bytes()
+    assert data[:8] == PNG_SIGNATURE, f"{path} is not a PNG"
+    length, kind = struct.unpack(">I4s", data[8:16])
+    assert kind == b"IHDR" and length == 13
+    assert data[-12:] == b"\x00\x00\x00\x00IEND\xaeB`\x82", f"{path} is truncated"
+    return struct.unpack(">II", data[16:24])
+
+
+def links(md):
+    return re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+
+
+def row_of(md, first_cell, after=None):
+    """The cells of the first table row starting with `first_cell` (after the heading `after`, if given)."""
+    text = md if after is None else md[md.index(after):]
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("|") and cells[0] == first_cell:
+            return cells
+    raise AssertionError(f"no row {first_cell!r}")
+
+
+@pytest.fixture(scope="module")
+def cli_report(tmp_path_factory):
+    """The real command line, in parallel, on a subset: S1 for both controllers and mission 1 for both."""
+    pytest.importorskip("matplotlib")
+    out = tmp_path_factory.mktemp("rep") / "new" / "report"  # missing parents are created
+    proc = subprocess.run([sys.executable, "-m", "sim.cli", "report", "--out", str(out), "--jobs", "2",
+                           "--scenarios", "S1", "--missions", M1, "--json"],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1, "--json prints exactly one JSON object"
+    return out, json.loads(lines[0])
+
+
+def test_writes_valid_pngs_named_after_the_paper_figures(cli_report):
+    out, res = cli_report
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == sorted([*SCENARIO_FIGS, "fig14_paper-m1_top_down.png", "fig15_paper-m1_3d.png"])
+    assert sorted(res["files"]) == sorted([str(out / p) for p in pngs] + [str(out / "report.md")])
+    for p in pngs:
+        w, h = png_size(out / p)
+        assert w > 300 and h > 200
+    assert not [p for p in out.iterdir() if p.is_dir()], "no temporary plot folders are left behind"
+    assert res["out"] == str(out) and res["report"] == str(out / "report.md")
+    assert res["figure_scenario"] == "S1"  # S3 not selected: the figures come from the first scenario
+
+
+def test_report_md_shows_every_png_with_relative_links(cli_report):
+    out, _res = cli_report
+    md = (out / "report.md").read_text()
+    linked = links(md)
+    assert sorted(linked) == sorted(p.name for p in out.glob("*.png"))
+    assert all("/" not in link for link in linked)
+    for n in (*range(1, 13), 14, 15):
+        assert f"**Figure {n}** (paper: *" in md
+    assert "*The sliding surface of the quadrotor position using nonsingular terminal ST-SMC*" in md
+
+
+def test_report_md_tables_put_the_paper_numbers_beside_ours(cli_report):
+    out, res = cli_report
+    md = (out / "report.md").read_text()
+    st = res["scenarios"]["S1"]["controllers"]["st_smc"]
+    nt = res["scenarios"]["S1"]["controllers"]["nt_st_smc"]
+    ratio = res["scenarios"]["S1"]["nt_over_st"]
+    # the paper's NT figures (Figs 7-8 text and Table 3) and ours, side by side
+    assert row_of(md, "s_y") == ["s_y", "all < 0.8 (Figs 1-2)", "-", "0.0145", "1", "-", "-"]  # x, y off in S1
+    assert row_of(md, "s_pitch") == ["s_pitch", "all < 0.8 (Figs 1-2)", _f(st["surface_convergence_s"]["pitch"]),
+                                     "0.23", "0.701", _f(nt["surface_convergence_s"]["pitch"]),
+                                     _f(ratio["surface_convergence_s"]["pitch"])]
+    roll = row_of(md, "roll")
+    assert roll[:6] == ["roll", "all < 2 (Fig 5)", _f(st["attitude_convergence_s"]["roll"]), "1",
+                        _f(nt["attitude_convergence_s"]["roll"]), _f(ratio["attitude_convergence_s"]["roll"])]
+    assert roll[6:] == ["< 5 (Fig 5)", _f(st["overshoot_pct"]["roll"]), _f(nt["overshoot_pct"]["roll"])]
+    tv = row_of(md, "total variation U3 [N m/s]")
+    assert tv[1:4] == [_f(st["control_tv_per_s"]["U3"]), _f(nt["control_tv_per_s"]["U3"]),
+                       _f(ratio["control_tv_per_s"]["U3"])]
+    assert row_of(md, "position RMS [m]")[1] == _f(st["position_rms_m"])
+    assert "NT/ST convergence time, geometric mean" in md and "control.md 2.9" in md
+    assert "control-research.md 3" in md
+    # the missions: both controllers, success, clearance, capture, follow, beside what the paper reports
+    assert [(m["mission"], m["controller"]) for m in res["missions"]] == [("paper-m1", "st_smc"),
+                                                                        ("paper-m1", "nt_st_smc")]
+    mission_rows = [line for line in md.splitlines() if line.startswith("| paper-m1 |")]
+    assert len(mission_rows) == 2
+    for m, line in zip(res["missions"], mission_rows):
+        r = m["result"]
+        assert r["success"] and not r["collided"] and r["min_clearance_m"] > 0.2
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert cells[2:6] == ["yes", "no", _f(r["min_clearance_m"], " m"), _f(r["capture_time_s"], " s")]
+        assert cells[7:9] == [_f(r["follow_median_m"], " m"), _f(r["follow_max_m"], " m")]
+        assert "(20, 43)" in cells[-1]  # the paper's capture point of mission 1
+        e, n = m["capture_point_enu"]
+        assert abs(n - 43.0) < 0.01 and abs(e - 20.0) < 0.01  # fixed target: captured where the paper says
+
+
+def test_json_scenarios_are_the_compare_results(cli_report):
+    _out, res = cli_report
+    assert res["scenarios"]["S1"] == json.loads(json.dumps(compare("S1")))
+
+
+def test_serial_default_out_equals_parallel(cli_report, tmp_path, monkeypatch, capsys):
+    """jobs 1 (default) gives the same numbers as jobs 2; the default folder is runs/report under the cwd."""
+    _out, par = cli_report
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "--scenarios", "S1", "--missions", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    out = tmp_path / DEFAULT_OUT
+    assert res["out"] == str(DEFAULT_OUT) and (out / "report.md").is_file()
+    assert res["scenarios"] == par["scenarios"]
+    assert res["missions"] == [] and sorted(p.name for p in out.glob("*.png")) == sorted(SCENARIO_FIGS)
+    md = (out / "report.md").read_text()
+    assert "## Obstacle-avoidance missions" not in md and sorted(links(md)) == sorted(SCENARIO_FIGS)
+
+
+def one_line_error(capsys, argv):
+    assert main(argv) == 2
+    cap = capsys.readouterr()
+    assert cap.out == ""
+    err = cap.err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("quadsitl: error: ") and "Traceback" not in cap.err
+    return err[0]
+
+
+def test_out_that_is_a_file_exits_2(tmp_path, capsys):
+    f = tmp_path / "taken"
+    f.write_text("x")
+    assert "is not a directory" in one_line_error(capsys, ["report", "--out", str(f)])
+    assert "cannot create" in one_line_error(capsys, ["report", "--out", str(f / "sub")])
+    assert f.read_text() == "x"
+
+
+def test_bad_jobs_and_bad_mission_exit_2(tmp_path, capsys):
+    assert "--jobs" in one_line_error(capsys, ["report", "--out", str(tmp_path / "a"), "--jobs", "0"])
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nbogus_key: 1\n")
+    assert "bad.yaml" in one_line_error(capsys, ["report", "--out", str(tmp_path / "b"), "--missions", str(bad)])
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()  # nothing is written on bad input
+
+
+def test_unknown_scenario_is_a_usage_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["report", "--out", str(tmp_path), "--scenarios", "S9"])
+    assert exc.value.code == 2 and "S9" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="S4"):
+        parse_scenario_key("S4")
+
+
+def test_without_matplotlib_exits_2_naming_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib now raises ImportError
+    assert "quadsitl[plot]" in one_line_error(capsys, ["report", "--out", str(tmp_path / "r")])
+    assert not (tmp_path / "r").exists()
+
+
+def test_check_out_dir_creates_missing_parents(tmp_path):
+    out = check_out_dir(tmp_path / "a" / "b")
+    assert out.is_dir()
+    assert check_out_dir(out) == out  # an existing folder is fine
