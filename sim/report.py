@@ -413,6 +413,9 @@ Why our numbers differ from the paper's (the design notes are in `../shared/desi
   paper's setting.
 - "NT about 5 % faster, smaller disturbance effect" holds only for ideal-loop position settling; in the physical
   loop ST settles and rejects the disturbance better (control.md 2.9). We report the NT/ST ratios instead.
+- In S2 and S3 the attitude error is taken against the position loop's moving raw command (sim/scenarios.py),
+  so its "overshoot" there is a tracking excursion, not the step overshoot of the paper's Fig 5; S1 (regulation
+  to zero) is the like-for-like case.
 - The equations themselves are taken from control.md, not from the paper's garbled formulas (U3 and U4 change sign
   in FRD, no 1/l on U2 and U3, the discrete super-twisting patches of control.md 2.1; README "Where we differ").
 - Missions: the paper prints no clearance, capture time or follow error, only pictures and capture points; the
