@@ -258,9 +258,10 @@ def metrics(sc: Scenario, tr: Trace) -> dict[str, Any]:
     }
 
 
-def _ratio(a: Any, b: Any) -> Any:
+def ratio(a: Any, b: Any) -> Any:
+    """a / b through nested dicts: None where either is None, or b is 0 and a is not (0 / 0 is 1)."""
     if isinstance(a, dict):
-        return {k: _ratio(a[k], b[k]) for k in a}
+        return {k: ratio(a[k], b[k]) for k in a}
     if a is None or b is None:
         return None
     if b == 0.0:
@@ -278,5 +279,5 @@ def compare(name: str, inner_loop: str = "physical", profile: str = "paper") -> 
         "profile": profile,
         "paper": PAPER,
         "controllers": ms,
-        "nt_over_st": _ratio(ms["nt_st_smc"], ms["st_smc"]),
+        "nt_over_st": ratio(ms["nt_st_smc"], ms["st_smc"]),
     }
