@@ -24,7 +24,7 @@ import signal
 import struct
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +35,7 @@ from fc.world_codec import undeclare_all
 from gcs.judge import Judge, tilt_deg
 from gcs.mav_link import PREARM_CHECK, RESULT_NAMES, MavClient
 from gcs.mission_file import Mission
+from gcs.track import Track
 from gcs.world_publisher import WorldPublisher
 from gcs.world_script import WorldScript
 from sim.referee import decode_report, referee_key
@@ -69,16 +70,6 @@ class Options:
     subscriber_timeout_s: float = 15.0
     progress_wall_s: float = 2.0
     controller: str | None = None  # overrides the mission's
-
-
-@dataclass
-class Track:
-    """What the plots need: vehicle, target and obstacle positions over the mission clock."""
-
-    t_s: list[float] = field(default_factory=list)
-    vehicle: list[Vec3] = field(default_factory=list)
-    target: list[Vec3] = field(default_factory=list)
-    obstacles: list[list[tuple[str, Vec3, float]]] = field(default_factory=list)
 
 
 def mission_params(mission: Mission, controller: str | None = None) -> list[tuple[str, float, int]]:

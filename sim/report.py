@@ -21,14 +21,13 @@ import shutil
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fc.schema import ConfigError
-from fc.types import Vec3
+from gcs.track import Track
 
 log = logging.getLogger("quadsitl.report")
 
@@ -84,16 +83,6 @@ PAPER_MISSIONS: dict[str, dict[str, Any]] = {
     "paper-m4": {"figures": (27, 28), "captions": _PATH_CAPTIONS,
                  "paper": "capture at (35, 43) (Fig 25) or (30, 43) (Fig 27), end at (25, 43) (Figs 24-28)"},
 }
-
-
-@dataclass
-class FlightTrack:
-    """What gcs.plots.plot_flight needs: vehicle, target and obstacle positions (NED) over the mission clock."""
-
-    t_s: list[float] = field(default_factory=list)
-    vehicle: list[Vec3] = field(default_factory=list)
-    target: list[Vec3] = field(default_factory=list)
-    obstacles: list[list[tuple[str, Vec3, float]]] = field(default_factory=list)
 
 
 def parse_scenario_key(key: str) -> tuple[str, str]:
@@ -203,7 +192,7 @@ def scenario_figures(out: Path, tr: Any, controller: str, run_label: str) -> lis
     return figs
 
 
-def mission_figures(out: Path, track: FlightTrack, mission: Any) -> list[dict[str, Any]]:
+def mission_figures(out: Path, track: Track, mission: Any) -> list[dict[str, Any]]:
     """The mission's top-down and 3-D pictures (gcs.plots), named after the paper's figure numbers."""
     from gcs.plots import plot_flight
 
@@ -246,8 +235,8 @@ def scenario_job(key: str, controller: str, out: str | None, profile: str = "pap
     return res
 
 
-def _track(record: list[dict[str, Any]], ids: Sequence[str], every: int = RECORD_EVERY) -> FlightTrack:
-    tr = FlightTrack()
+def _track(record: list[dict[str, Any]], ids: Sequence[str], every: int = RECORD_EVERY) -> Track:
+    tr = Track()
     for row in record[::every]:
         if row["target"] is None:
             continue
