@@ -6,7 +6,8 @@ What it runs (all in process, deterministic, in a process pool with `jobs` > 1):
   Figs 1-12 come from S3 in the physical loop: the paper's spiral "with disturbance" (Figs 6 and 12,
   control.md 3); without S3 in the selection, from the first scenario selected.
 - the paper missions (missions/paper-m1..m4.yaml) for both controllers; the top-down and 3-D pictures
-  (gcs/plots.py) of the run with the mission's own controller are the paper's Figs 14-17, 22-23, 27-28.
+  (gcs/plots.py) of the run with the mission's own controller are the paper's Figs 14-17, 22-23, 27-28, and
+  its top-down snapshots at chosen moments (`snapshot_moments`) the paper's Figs 18-21 and 24-26.
 Writes into `out`: one PNG per figure, named after the paper's figure number, and `report.md` that shows
 every figure and puts the paper's numbers beside ours. Pictures are drawn in East / North / Up for people
 (labelled); the data are NED / FRD.
@@ -68,6 +69,8 @@ _SCENARIO_FIGS: dict[str, list[tuple[int, str, str]]] = {
     for ctrl, base in (("st_smc", 0), ("nt_st_smc", 6))
 }
 
+_REACH_CAPTION = "Obstacle avoidance with dynamic obstacles and moving target when the quadrotor reaches the target"
+_WITH_TARGET_CAPTION = "Crossing the obstacles and moving the quadrotor with the target"
 _PATH_CAPTIONS = ("The path of the quadrotor through obstacles in two dimensions",
                   "The path of the quadrotor through obstacles in three dimensions")
 # The paper's mission figures (2-D, 3-D) and what it reports for each mission (control.md 5, [P] section 4).
@@ -79,10 +82,40 @@ PAPER_MISSIONS: dict[str, dict[str, Any]] = {
                                                    "Obstacle avoidance with static obstacles and moving target in 3D"),
                  "paper": "reaches the target at (10, 43), moves with it to (5, 43) (Figs 16-17)"},
     "paper-m3": {"figures": (22, 23), "captions": _PATH_CAPTIONS,
-                 "paper": "capture at (36, 43), end at (27, 43) (Figs 18-23)"},
+                 "paper": "capture at (36, 43), end at (27, 43) (Figs 18-23)",
+                 "snapshots": (
+                     (18, "start", "Obstacle avoidance with dynamic obstacles and moving target at the beginning "
+                                   "of the mission",
+                      "the initial positions: the quadrotor at (-10, -20), the target at (45, 43)"),
+                     (19, "crossing", "Obstacle avoidance with dynamic obstacles and moving target while crossing "
+                                      "obstacles",
+                      "the quadrotor after passing the obstacles, the target moved to (38, 43)"),
+                     (20, "capture", _REACH_CAPTION,
+                      "the moment of reaching the target: the target and the quadrotor at (36, 43)"),
+                     (21, "end", _WITH_TARGET_CAPTION,
+                      "the quadrotor moving with the target at the end of the flight, both at (27, 43)"))},
     "paper-m4": {"figures": (27, 28), "captions": _PATH_CAPTIONS,
-                 "paper": "capture at (35, 43) (Fig 25) or (30, 43) (Fig 27), end at (25, 43) (Figs 24-28)"},
+                 "paper": "capture at (35, 43) (Fig 25) or (30, 43) (Fig 27), end at (25, 43) (Figs 24-28)",
+                 "snapshots": (
+                     (24, "crossing", "Obstacle avoidance with dynamic and static obstacles and moving target "
+                                      "while crossing obstacles",
+                      "the quadrotor crossing obstacles at (10, 0), the target at (40, 43) (its text says "
+                      "\"Figure 23\")"),
+                     (25, "capture", _REACH_CAPTION,
+                      "the moment of reaching the target: the quadrotor and the target at (35, 43)"),
+                     (26, "end", _WITH_TARGET_CAPTION,
+                      "crossing the obstacles and moving with the target (the text gives no point; the target "
+                      "ends at (25, 43))"))},
 }
+# What each snapshot moment is, in our run (snapshot_moments).
+MOMENTS = {
+    "start": "the mission start (takeoff height reached)",
+    "crossing": "the tightest pass of a moving obstacle before capture (the argmin of its surface distance)",
+    "capture": "the capture (the result's capture_time_s)",
+    "end": "the end of the mission",
+}
+_MOMENT_TITLES = {"start": "mission start", "crossing": "tightest pass of a moving obstacle", "capture": "capture",
+                  "end": "end of the mission"}
 
 
 def parse_scenario_key(key: str) -> tuple[str, str]:
@@ -192,8 +225,90 @@ def scenario_figures(out: Path, tr: Any, controller: str, run_label: str) -> lis
     return figs
 
 
-def mission_figures(out: Path, track: Track, mission: Any) -> list[dict[str, Any]]:
-    """The mission's top-down and 3-D pictures (gcs.plots), named after the paper's figure numbers."""
+def _moving(track: Track) -> set[str]:
+    """The obstacles whose centre moves during the track."""
+    first = {oid: c for oid, c, _r in track.obstacles[0]} if track.obstacles else {}
+    return {oid for obs in track.obstacles for oid, c, _r in obs if math.dist(c, first[oid]) > 1e-6}
+
+
+def snapshot_moments(track: Track, capture_time_s: float | None,
+                     kinds: Sequence[str] = tuple(MOMENTS)) -> dict[str, tuple[int, str | None]]:
+    """The track sample of each snapshot moment (MOMENTS) and the obstacle it is about, if any.
+
+    start = the first sample, end = the last, capture = the first sample at or after capture_time_s;
+    crossing = the argmin, over the moving obstacles (all of them when none moves) and the samples up to the
+    capture (the whole track without one), of the obstacle's surface distance to the vehicle's centre. A
+    moment that does not exist (no capture, no obstacle, an empty track) is left out.
+    """
+    from gcs.plots import closest_approach
+
+    n = len(track.t_s)
+    k_cap = None
+    if capture_time_s is not None:
+        k_cap = next((k for k, t in enumerate(track.t_s) if t >= capture_time_s - 1e-9), None)
+    found: dict[str, tuple[int, str | None]] = {}
+    for kind in kinds if n else ():
+        if kind == "start":
+            found[kind] = (0, None)
+        elif kind == "end":
+            found[kind] = (n - 1, None)
+        elif kind == "capture" and k_cap is not None:
+            found[kind] = (k_cap, None)
+        elif kind == "crossing":
+            closest = closest_approach(track, None if k_cap is None else k_cap + 1)
+            moving = _moving(track) or set(closest)
+            passes = [(d, k, oid) for oid, (k, _c, _r, d) in closest.items() if oid in moving]
+            if passes:
+                _d, k, oid = min(passes)
+                found[kind] = (k, oid)
+    return found
+
+
+def closest_table(track: Track, vehicle_radius_m: float) -> list[dict[str, Any]]:
+    """Each obstacle's closest approach over the whole track: when, the clearance (surface distance minus the
+    vehicle radius), where the vehicle and the target were (East, North), whether the obstacle moves."""
+    from gcs.plots import closest_approach
+
+    moving = _moving(track)
+    return [{"id": oid, "moving": oid in moving, "t_s": track.t_s[k], "clearance_m": d - vehicle_radius_m,
+             "vehicle_enu": list(enu(track.vehicle[k])[:2]), "target_enu": list(enu(track.target[k])[:2])}
+            for oid, (k, _c, _r, d) in closest_approach(track).items()]
+
+
+def _snapshot_figures(out: Path, track: Track, mission: Any, capture_time_s: float | None) -> list[dict[str, Any]]:
+    """The paper's snapshot figures of the mission (PAPER_MISSIONS "snapshots"), one PNG per moment found."""
+    from gcs.plots import plot_snapshot
+
+    specs = PAPER_MISSIONS.get(mission.name, {}).get("snapshots", ())
+    moments = snapshot_moments(track, capture_time_s, [kind for _n, kind, _c, _s in specs])
+    ctrl = LABEL.get(mission.controller, mission.controller)
+    figs = []
+    for num, kind, caption, shows in specs:
+        if kind not in moments:
+            log.warning("%s: no %s moment, Fig %d not drawn", mission.name, kind, num)
+            continue
+        k, oid = moments[kind]
+        t = track.t_s[k]
+        veh, tgt = enu(track.vehicle[k]), enu(track.target[k])
+        what, short = MOMENTS[kind], _MOMENT_TITLES[kind]
+        if oid is not None:
+            d = next(math.dist(track.vehicle[k], c) - r for i, c, r in track.obstacles[k] if i == oid)
+            passed = f": {oid}, clearance {d - mission.vehicle.radius_m:.2f} m"
+            what, short = what + passed, short + passed
+        name = f"fig{num:02d}_{mission.name}_t{t:.1f}s.png"
+        plot_snapshot(out / name, track, k, f"Fig {num} (ours): {mission.name}, {ctrl}, t = {t:.1f} s\n{short}",
+                      highlight=oid)
+        figs.append({"figure": num, "file": name, "caption": caption, "moment": kind, "t_s": t, "obstacle": oid,
+                     "ours": f"{mission.name}, {ctrl}, top-down at t = {t:.1f} s, {what}; the vehicle at "
+                             f"({veh[0]:.1f}, {veh[1]:.1f}), the target at ({tgt[0]:.1f}, {tgt[1]:.1f})",
+                     "paper_shows": shows})
+    return figs
+
+
+def mission_figures(out: Path, track: Track, mission: Any,
+                    capture_time_s: float | None = None) -> list[dict[str, Any]]:
+    """The mission's top-down and 3-D pictures (gcs.plots), named after the paper's figure numbers, and for
+    the moving-obstacle missions the snapshots at the moments of snapshot_moments (capture at capture_time_s)."""
     from gcs.plots import plot_flight
 
     paper = PAPER_MISSIONS.get(mission.name)
@@ -213,9 +328,9 @@ def mission_figures(out: Path, track: Track, mission: Any) -> list[dict[str, Any
             figs.append({"figure": num, "file": name, "caption": caption,
                          "ours": f"{mission.name}, {LABEL.get(mission.controller, mission.controller)}, "
                                  f"{'top-down (East/North)' if k == 0 else '3-D (East/North/Up)'}"})
-        return figs
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    return figs + _snapshot_figures(out, track, mission, capture_time_s)
 
 
 # ---- the jobs (top-level functions: they run in worker processes) -------------------------------------------
@@ -266,13 +381,15 @@ def mission_job(path: str, controller: str, out: str | None) -> dict[str, Any]:
     record: list[dict[str, Any]] = []
     res = simulate(mission, controller=controller, record=record)
     row: dict[str, Any] = {"path": path, "mission": mission.name, "controller": controller, "result": res,
-                           "capture_point_enu": capture_point_enu(record, res["capture_time_s"]), "figures": []}
+                           "capture_point_enu": capture_point_enu(record, res["capture_time_s"]), "figures": [],
+                           "closest_approach": None}
     if out is not None:
         import dataclasses
 
         flown = dataclasses.replace(mission, controller=controller)
         track = _track(record, [it.id for it in mission.obstacles.items])
-        row["figures"] = mission_figures(Path(out), track, flown)
+        row["figures"] = mission_figures(Path(out), track, flown, res["capture_time_s"])
+        row["closest_approach"] = closest_table(track, mission.vehicle.radius_m)
     log.info("%s %s: %.1f s", mission.name, controller, res["wall_time_s"])
     return row
 
@@ -463,10 +580,25 @@ def render_markdown(data: dict[str, Any]) -> str:
                          _f(r["max_tilt_deg"], " deg"), paper.get("paper", "-")])
         lines += _table(["mission", "controller", "success", "collided", "min clearance", "capture time",
                          "capture point (E, N)", "follow median", "follow max", "max tilt", "paper"], rows)
+        pictured = [m for m in data["missions"] if m.get("closest_approach")]
+        if pictured:
+            lines += ["Closest approach to each obstacle in the pictured runs (the 50 Hz track of the pictures; "
+                      "clearance as above). The snapshots (Figs 18-21, 24-26) are top-down pictures at one "
+                      "moment each: the paths flown so far, every obstacle where it was then (its path so far "
+                      "faint; the one passed in orange), the time in the title. The crossing snapshot is the "
+                      "tightest pass of a moving obstacle before capture, the others the start, the capture "
+                      "and the end; the paper's own moments are quoted beside each.", ""]
+            rows = [[m["mission"], LABEL.get(m["controller"], m["controller"]), c["id"], _f(c["moving"]),
+                     f"{c['t_s']:.1f} s", _f(c["clearance_m"], " m"),
+                     "({:.1f}, {:.1f})".format(*c["vehicle_enu"]), "({:.1f}, {:.1f})".format(*c["target_enu"])]
+                    for m in pictured for c in m["closest_approach"]]
+            lines += _table(["mission", "controller", "obstacle", "moves", "time", "clearance", "vehicle (E, N)",
+                             "target (E, N)"], rows)
         for f in by_num:
             if f["figure"] is None or f["figure"] > 12:
                 label = f"Figure {f['figure']}" if f["figure"] is not None else f["file"]
-                lines += [f"**{label}** (paper: *{f['caption']}*). Ours: {f['ours']}.", "",
+                shows = f" The paper shows {f['paper_shows']}." if f.get("paper_shows") else ""
+                lines += [f"**{label}** (paper: *{f['caption']}*). Ours: {f['ours']}.{shows}", "",
                           f"![{label}]({f['file']})", ""]
     return "\n".join(lines).rstrip() + "\n"
 
@@ -509,7 +641,8 @@ def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[
         "figures": figures,
         "figure_scenario": fig_key,
         "scenarios": scen,
-        "missions": [{k: r[k] for k in ("mission", "controller", "path", "result", "capture_point_enu")}
+        "missions": [{k: r[k] for k in ("mission", "controller", "path", "result", "capture_point_enu",
+                                        "closest_approach")}
                      for r in ms_res],
         "jobs": jobs,
         "profile": profile,

@@ -1,5 +1,6 @@
 """quadsitl report: the figures are valid PNGs named after the paper's figures, report.md shows every one and puts
-the paper's numbers beside ours, the JSON is the compare result, parallel equals serial, and bad input exits 2."""
+the paper's numbers beside ours, the snapshots are at the moments claimed, the JSON is the compare result,
+parallel equals serial, and bad input exits 2."""
 
 import json
 import re
@@ -8,14 +9,27 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from gcs.track import Track
 from sim.cli import main
-from sim.report import DEFAULT_OUT, MISSIONS_DIR, _f, check_out_dir, parse_scenario_key
+from sim.report import (
+    DEFAULT_OUT,
+    MISSIONS_DIR,
+    PAPER_MISSIONS,
+    _f,
+    _track,
+    check_out_dir,
+    parse_scenario_key,
+    snapshot_moments,
+)
 from sim.scenarios import compare
 
 ROOT = Path(__file__).resolve().parents[1]
 M1 = str(MISSIONS_DIR / "paper-m1.yaml")
+M3 = str(MISSIONS_DIR / "paper-m3.yaml")
+M3_SNAPSHOT = re.compile(r"fig(18|19|20|21)_paper-m3_t\d+\.\ds\.png")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SCENARIO_FIGS = [f"fig{n:02d}_{c}_{stem}.png" for c, base in (("st_smc", 0), ("nt_st_smc", 6))
                  for n, stem in enumerate(("position_surfaces", "attitude_surfaces", "thrust_U1", "torques_U2_U4",
@@ -48,11 +62,11 @@ def row_of(md, first_cell, after=None):
 
 @pytest.fixture(scope="module")
 def cli_report(tmp_path_factory):
-    """The real command line, in parallel, on a subset: S1 for both controllers and mission 1 for both."""
+    """The real command line, in parallel, on a subset: S1 for both controllers and missions 1 and 3 for both."""
     pytest.importorskip("matplotlib")
     out = tmp_path_factory.mktemp("rep") / "new" / "report"  # missing parents are created
     proc = subprocess.run([sys.executable, "-m", "sim.cli", "report", "--out", str(out), "--jobs", "2",
-                           "--scenarios", "S1", "--missions", M1, "--json"],
+                           "--scenarios", "S1", "--missions", M1, M3, "--json"],
                           capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
@@ -63,7 +77,11 @@ def cli_report(tmp_path_factory):
 def test_writes_valid_pngs_named_after_the_paper_figures(cli_report):
     out, res = cli_report
     pngs = sorted(p.name for p in out.glob("*.png"))
-    assert pngs == sorted([*SCENARIO_FIGS, "fig14_paper-m1_top_down.png", "fig15_paper-m1_3d.png"])
+    snapshots = [p for p in pngs if M3_SNAPSHOT.fullmatch(p)]
+    assert [p[:5] for p in snapshots] == ["fig18", "fig19", "fig20", "fig21"]  # one per paper snapshot figure
+    assert pngs == sorted([*SCENARIO_FIGS, "fig14_paper-m1_top_down.png", "fig15_paper-m1_3d.png",
+                           "fig22_paper-m3_top_down.png", "fig23_paper-m3_3d.png", *snapshots])
+    assert sorted(f["file"] for f in res["figures"]) == pngs  # the JSON lists the snapshots like the others
     assert sorted(res["files"]) == sorted([str(out / p) for p in pngs] + [str(out / "report.md")])
     for p in pngs:
         w, h = png_size(out / p)
@@ -79,9 +97,17 @@ def test_report_md_shows_every_png_with_relative_links(cli_report):
     linked = links(md)
     assert sorted(linked) == sorted(p.name for p in out.glob("*.png"))
     assert all("/" not in link for link in linked)
-    for n in (*range(1, 13), 14, 15):
+    for n in (*range(1, 13), 14, 15, *range(18, 24)):
         assert f"**Figure {n}** (paper: *" in md
     assert "*The sliding surface of the quadrotor position using nonsingular terminal ST-SMC*" in md
+    # the snapshots: the paper's captions verbatim, our moment and what the paper shows, in the mission section
+    missions_md = md[md.index("## Obstacle-avoidance missions"):]
+    for num, _kind, caption, shows in PAPER_MISSIONS["paper-m3"]["snapshots"]:
+        para = next(line for line in missions_md.splitlines() if line.startswith(f"**Figure {num}**"))
+        assert f"(paper: *{caption}*). Ours: paper-m3, NT-ST-SMC, top-down at t = " in para
+        assert para.endswith(f"The paper shows {shows}.")
+    assert "*Obstacle avoidance with dynamic obstacles and moving target at the beginning of the mission*" in md
+    assert "tightest pass of a moving obstacle before capture" in md and "the target moved to (38, 43)" in md
 
 
 def test_report_md_tables_put_the_paper_numbers_beside_ours(cli_report):
@@ -106,11 +132,12 @@ def test_report_md_tables_put_the_paper_numbers_beside_ours(cli_report):
     assert "NT/ST convergence time, geometric mean" in md and "control.md 2.9" in md
     assert "control-research.md 3" in md
     # the missions: both controllers, success, clearance, capture, follow, beside what the paper reports
-    assert [(m["mission"], m["controller"]) for m in res["missions"]] == [("paper-m1", "st_smc"),
-                                                                        ("paper-m1", "nt_st_smc")]
-    mission_rows = [line for line in md.splitlines() if line.startswith("| paper-m1 |")]
+    assert [(m["mission"], m["controller"]) for m in res["missions"]] == [
+        ("paper-m1", "st_smc"), ("paper-m1", "nt_st_smc"), ("paper-m3", "st_smc"), ("paper-m3", "nt_st_smc")]
+    results_md, closest_md = md.split("Closest approach to each obstacle in the pictured runs")
+    mission_rows = [line for line in results_md.splitlines() if line.startswith("| paper-m1 |")]
     assert len(mission_rows) == 2
-    for m, line in zip(res["missions"], mission_rows):
+    for m, line in zip(res["missions"][:2], mission_rows):
         r = m["result"]
         assert r["success"] and not r["collided"] and r["min_clearance_m"] > 0.2
         cells = [c.strip() for c in line.strip("|").split("|")]
@@ -119,6 +146,97 @@ def test_report_md_tables_put_the_paper_numbers_beside_ours(cli_report):
         assert "(20, 43)" in cells[-1]  # the paper's capture point of mission 1
         e, n = m["capture_point_enu"]
         assert abs(n - 43.0) < 0.01 and abs(e - 20.0) < 0.01  # fixed target: captured where the paper says
+    # each obstacle's closest approach, for the pictured run of each mission (its own controller, NT-ST-SMC)
+    for m in (res["missions"][1], res["missions"][3]):
+        for c in m["closest_approach"]:
+            assert (f"| {m['mission']} | NT-ST-SMC | {c['id']} | {_f(c['moving'])} | {c['t_s']:.1f} s | "
+                    f"{_f(c['clearance_m'], ' m')} |") in closest_md
+    assert res["missions"][0]["closest_approach"] is None  # not pictured: no table rows
+
+
+def test_snapshots_are_at_the_moments_claimed(cli_report):
+    """Re-fly the pictured mission-3 run and find the moments independently: the start, the argmin of the surface
+    distance over the moving obstacles up to capture, the capture sample, the end; and each obstacle's closest
+    approach in the table is the argmin of its distance."""
+    from sim.mission_run import load_checked, simulate
+
+    _out, res = cli_report
+    mission = load_checked(M3)
+    record = []
+    result = simulate(mission, controller="nt_st_smc", record=record)
+    pictured = next(m for m in res["missions"] if m["mission"] == "paper-m3" and m["controller"] == "nt_st_smc")
+    assert pictured["result"]["capture_time_s"] == result["capture_time_s"]  # the same (deterministic) flight
+    tr = _track(record, [it.id for it in mission.obstacles.items])
+    t = np.array(tr.t_s)
+    veh = np.array(tr.vehicle)
+    cen = np.array([[c for _i, c, _r in obs] for obs in tr.obstacles])  # sample, obstacle, xyz
+    rad = np.array([[r for _i, _c, r in obs] for obs in tr.obstacles])
+    ids = [i for i, _c, _r in tr.obstacles[0]]
+    dist = np.linalg.norm(cen - veh[:, None, :], axis=2) - rad  # surface distance to the vehicle's centre
+    k_cap = int(np.argmax(t >= result["capture_time_s"] - 1e-9))
+    assert t[k_cap] - result["capture_time_s"] < 0.021  # the first 50 Hz sample at or after the capture
+    moving = np.ptp(cen, axis=0).max(axis=1) > 1e-6
+    assert moving.all()  # every obstacle of mission 3 moves
+    k_x, j_x = np.unravel_index(np.argmin(dist[: k_cap + 1]), dist[: k_cap + 1].shape)
+    figs = {f["figure"]: f for f in res["figures"] if f.get("moment")}
+    expect = {18: ("start", 0, None), 19: ("crossing", k_x, ids[j_x]), 20: ("capture", k_cap, None),
+              21: ("end", len(t) - 1, None)}
+    for num, (kind, k, oid) in expect.items():
+        f = figs[num]
+        assert (f["moment"], f["t_s"], f["obstacle"]) == (kind, t[k], oid)
+        assert f["file"] == f"fig{num}_paper-m3_t{t[k]:.1f}s.png"
+    assert t[-1] > mission.duration_s - 0.05 and 0.0 < t[k_x] < t[k_cap]
+    clearance = dist[k_x, j_x] - mission.vehicle.radius_m
+    assert f"{ids[j_x]}, clearance {clearance:.2f} m" in figs[19]["ours"]
+    table = {c["id"]: c for c in pictured["closest_approach"]}
+    for j, oid in enumerate(ids):
+        k = int(np.argmin(dist[:, j]))
+        assert table[oid]["t_s"] == t[k] and table[oid]["moving"]
+        assert table[oid]["clearance_m"] == pytest.approx(dist[k, j] - mission.vehicle.radius_m)
+    assert min(c["clearance_m"] for c in table.values()) >= result["min_clearance_m"] - 1e-9
+
+
+def synthetic_track():
+    """Two seconds at 10 Hz: the vehicle flies north along x; a static obstacle s comes within 0.5 m at 1.0 s,
+    a moving one m, 2 m below, within 1.0 m at 0.5 s (its centre crosses from east to west)."""
+    tr = Track()
+    for k in range(21):
+        tt = 0.1 * k
+        p = (float(k), 0.0, -5.0)
+        tr.t_s.append(tt)
+        tr.vehicle.append(p)
+        tr.target.append((30.0, 10.0 - tt, -5.0))
+        tr.obstacles.append([("s", (10.0, 1.5, -5.0), 1.0), ("m", (5.0, 10.0 - 20.0 * tt, -7.0), 1.0)])
+    return tr
+
+
+def test_snapshot_moments_on_a_synthetic_track():
+    tr = synthetic_track()
+    m = snapshot_moments(tr, capture_time_s=1.55)
+    # the closer static obstacle is passed over: the crossing is the moving one's closest sample, 0.5 s
+    assert m == {"start": (0, None), "crossing": (5, "m"), "capture": (16, None), "end": (20, None)}
+    early = snapshot_moments(tr, capture_time_s=0.3)  # only the samples up to the capture count for the crossing
+    assert early["crossing"] == (3, "m") and early["capture"] == (3, None)
+    none = snapshot_moments(tr, capture_time_s=None, kinds=("capture", "crossing", "end"))
+    assert none == {"crossing": (5, "m"), "end": (20, None)}  # no capture: no capture moment
+    static = synthetic_track()
+    static.obstacles = [[obs[0]] for obs in static.obstacles]
+    assert snapshot_moments(static, None, ("crossing",)) == {"crossing": (10, "s")}  # nothing moves: any obstacle
+    assert snapshot_moments(Track(), 1.0) == {}
+
+
+def test_plot_snapshot_writes_a_png_and_checks_the_sample(tmp_path):
+    pytest.importorskip("matplotlib")
+    from gcs.plots import plot_snapshot
+
+    tr = synthetic_track()
+    path = plot_snapshot(tmp_path / "snap.png", tr, 5, "t = 0.5 s", highlight="m")
+    assert path == tmp_path / "snap.png"
+    w, h = png_size(path)
+    assert w > 300 and h > 300
+    with pytest.raises(ValueError, match="outside the track"):
+        plot_snapshot(tmp_path / "bad.png", tr, 21, "x")
+    assert not (tmp_path / "bad.png").exists()
 
 
 def test_json_scenarios_are_the_compare_results(cli_report):
