@@ -20,12 +20,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from fc.types import Vec3
+from gcs.track import ned_to_enu
 
 Enu = tuple[float, float, float]
-
-
-def _enu(p: Vec3) -> Enu:
-    return (p[1], p[0], -p[2])
 
 
 def closest_approach(track: Any, end: int | None = None) -> dict[str, tuple[int, Vec3, float, float]]:
@@ -43,7 +40,7 @@ def closest_approach(track: Any, end: int | None = None) -> dict[str, tuple[int,
 def _paths(track: Any, end: int | None = None) -> dict[str, list[Enu]]:
     """Each obstacle's centre path (East, North, Up) over the samples before `end` (all by default)."""
     ids = [oid for oid, _c, _r in track.obstacles[0]] if track.obstacles else []
-    return {oid: [_enu(obs[j][1]) for obs in track.obstacles[:end]] for j, oid in enumerate(ids)}
+    return {oid: [ned_to_enu(obs[j][1]) for obs in track.obstacles[:end]] for j, oid in enumerate(ids)}
 
 
 def _top_down(ax: Any, veh: list[Enu], tgt: list[Enu], paths: dict[str, list[Enu]],
@@ -75,8 +72,8 @@ def _save(fig: Any, path: Path) -> Path:
 
 def plot_flight(run_dir: Path, track: Any, mission: Any) -> list[Path]:
     """Write top_down.png and flight_3d.png into run_dir; returns their paths."""
-    veh = [_enu(p) for p in track.vehicle]
-    tgt = [_enu(p) for p in track.target]
+    veh = [ned_to_enu(p) for p in track.vehicle]
+    tgt = [ned_to_enu(p) for p in track.target]
     paths = _paths(track)
     closest = closest_approach(track)
     title = f"{mission.name}: vehicle (red), target (dashed green), obstacles at closest approach"
@@ -86,7 +83,7 @@ def plot_flight(run_dir: Path, track: Any, mission: Any) -> list[Path]:
     for oid, pts in paths.items():
         s, r = pts[0], closest[oid][2]
         ax.add_patch(plt.Circle((s[0], s[1]), r, fill=False, color="0.5", ls=":", lw=0.8))
-    _top_down(ax, veh, tgt, paths, {oid: (_enu(c), r) for oid, (_k, c, r, _d) in closest.items()}, title)
+    _top_down(ax, veh, tgt, paths, {oid: (ned_to_enu(c), r) for oid, (_k, c, r, _d) in closest.items()}, title)
     ax.legend(loc="best")
     out.append(_save(fig, run_dir / "top_down.png"))
 
@@ -96,7 +93,7 @@ def plot_flight(run_dir: Path, track: Any, mission: Any) -> list[Path]:
     for oid, pts in paths.items():
         ax3.plot([p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts], color="0.6", lw=0.8)
         _k, c, r, _d = closest[oid]
-        e = _enu(c)
+        e = ned_to_enu(c)
         ax3.plot_wireframe(e[0] + r * np.cos(u) * np.sin(v), e[1] + r * np.sin(u) * np.sin(v),
                            e[2] + r * np.cos(v), color="0.35", lw=0.4)
     ax3.plot([p[0] for p in tgt], [p[1] for p in tgt], [p[2] for p in tgt], "g--", lw=1.5, label="target")
@@ -119,15 +116,15 @@ def plot_snapshot(path: Path, track: Any, k: int, title: str, highlight: str | N
     the target marked where they are. Axes cover the whole mission, so a mission's snapshots line up."""
     if not 0 <= k < len(track.t_s):
         raise ValueError(f"snapshot sample {k} outside the track (0..{len(track.t_s) - 1})")
-    veh = [_enu(p) for p in track.vehicle[: k + 1]]
-    tgt = [_enu(p) for p in track.target[: k + 1]]
-    bodies = {oid: (_enu(c), r) for oid, c, r in track.obstacles[k]}
+    veh = [ned_to_enu(p) for p in track.vehicle[: k + 1]]
+    tgt = [ned_to_enu(p) for p in track.target[: k + 1]]
+    bodies = {oid: (ned_to_enu(c), r) for oid, c, r in track.obstacles[k]}
     fig, ax = plt.subplots(figsize=(8, 8))
     _top_down(ax, veh, tgt, _paths(track, k + 1), bodies, title, path_colour="0.8", highlight=highlight)
     ax.plot(tgt[-1][0], tgt[-1][1], "g*", ms=11, label="target now")
     ax.plot(veh[-1][0], veh[-1][1], "o", color="red", mec="black", ms=7, label="vehicle now")
     r_max = max((r for _oid, _c, r in track.obstacles[k]), default=0.0)
-    pts = [_enu(p) for p in track.vehicle + track.target] + [p for ps in _paths(track).values() for p in ps]
+    pts = [ned_to_enu(p) for p in track.vehicle + track.target] + [p for ps in _paths(track).values() for p in ps]
     lo = [min(p[i] for p in pts) - r_max - 1.0 for i in (0, 1)]
     hi = [max(p[i] for p in pts) + r_max + 1.0 for i in (0, 1)]
     ax.set_xlim(lo[0], hi[0])

@@ -7,6 +7,11 @@ from dataclasses import dataclass, field
 from fc.types import Vec3
 
 
+def ned_to_enu(p: Vec3) -> tuple[float, float, float]:
+    """(East, North, Up) of a NED vector: for the pictures only (the code stays NED)."""
+    return (float(p[1]), float(p[0]), -float(p[2]))
+
+
 @dataclass
 class Track:
     """What gcs.plots.plot_flight needs: vehicle, target and obstacle positions (NED) over the mission clock."""

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from fc.schema import ConfigError
-from gcs.track import Track
+from gcs.track import Track, ned_to_enu
 
 log = logging.getLogger("quadsitl.report")
 
@@ -139,11 +139,6 @@ def check_out_dir(out: Path) -> Path:
     return out
 
 
-def enu(p: Any) -> tuple[float, float, float]:
-    """NED -> (East, North, Up), for the pictures."""
-    return (float(p[1]), float(p[0]), -float(p[2]))
-
-
 # ---- figures (matplotlib imported lazily: the `plot` extra) -------------------------------------------------
 
 def _pyplot() -> Any:
@@ -177,8 +172,8 @@ def _time_plot(path: Path, t: Any, series: Sequence[tuple[str, Any, str]], ylabe
 
 def _position_3d(path: Path, tr: Any, title: str) -> Path:
     plt = _pyplot()
-    p = np.array([enu(x) for x in tr.p])
-    pd = np.array([enu(x) for x in tr.p_d])
+    p = np.array([ned_to_enu(x) for x in tr.p])
+    pd = np.array([ned_to_enu(x) for x in tr.p_d])
     fig = plt.figure(figsize=(8, 6.5))
     ax: Any = fig.add_subplot(projection="3d")
     ax.plot(pd[:, 0], pd[:, 1], pd[:, 2], "g--", lw=1.2, label="reference p_d")
@@ -271,7 +266,7 @@ def closest_table(track: Track, vehicle_radius_m: float) -> list[dict[str, Any]]
 
     moving = _moving(track)
     return [{"id": oid, "moving": oid in moving, "t_s": track.t_s[k], "clearance_m": d - vehicle_radius_m,
-             "vehicle_enu": list(enu(track.vehicle[k])[:2]), "target_enu": list(enu(track.target[k])[:2])}
+             "vehicle_enu": list(ned_to_enu(track.vehicle[k])[:2]), "target_enu": list(ned_to_enu(track.target[k])[:2])}
             for oid, (k, _c, _r, d) in closest_approach(track).items()]
 
 
@@ -289,7 +284,7 @@ def _snapshot_figures(out: Path, track: Track, mission: Any, capture_time_s: flo
             continue
         k, oid = moments[kind]
         t = track.t_s[k]
-        veh, tgt = enu(track.vehicle[k]), enu(track.target[k])
+        veh, tgt = ned_to_enu(track.vehicle[k]), ned_to_enu(track.target[k])
         what, short = MOMENTS[kind], _MOMENT_TITLES[kind]
         if oid is not None:
             d = next(math.dist(track.vehicle[k], c) - r for i, c, r in track.obstacles[k] if i == oid)
@@ -368,7 +363,7 @@ def capture_point_enu(record: list[dict[str, Any]], capture_time_s: float | None
         return None
     for row in record:
         if row["t"] >= capture_time_s - 1e-9 and row["target"] is not None:
-            e, n, _u = enu(row["target"])
+            e, n, _u = ned_to_enu(row["target"])
             return [e, n]
     return None
 
