@@ -401,13 +401,11 @@ def run_jobs(tasks: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], jobs: 
 # ---- assembling the results --------------------------------------------------------------------------------
 
 def assemble_compare(key: str, ms: dict[str, dict[str, Any]], profile: str = "paper") -> dict[str, Any]:
-    """The compare JSON object (sim.scenarios.compare) from the two controllers' metrics."""
-    from sim.scenarios import PAPER, ratio
+    """The compare JSON object (sim.scenarios.compare) of scenario key `key` from the two controllers' metrics."""
+    from sim.scenarios import compare_result
 
     name, inner = parse_scenario_key(key)
-    return {"scenario": name, "inner_loop": inner, "profile": profile, "paper": PAPER,
-            "controllers": {c: ms[c] for c in CONTROLLERS},
-            "nt_over_st": ratio(ms["nt_st_smc"], ms["st_smc"])}
+    return compare_result(name, inner, profile, ms)
 
 
 def _f(v: Any, unit: str = "", digits: int = 3) -> str:

@@ -258,10 +258,10 @@ def metrics(sc: Scenario, tr: Trace) -> dict[str, Any]:
     }
 
 
-def ratio(a: Any, b: Any) -> Any:
+def _ratio(a: Any, b: Any) -> Any:
     """a / b through nested dicts: None where either is None, or b is 0 and a is not (0 / 0 is 1)."""
     if isinstance(a, dict):
-        return {k: ratio(a[k], b[k]) for k in a}
+        return {k: _ratio(a[k], b[k]) for k in a}
     if a is None or b is None:
         return None
     if b == 0.0:
@@ -269,15 +269,20 @@ def ratio(a: Any, b: Any) -> Any:
     return a / b
 
 
-def compare(name: str, inner_loop: str = "physical", profile: str = "paper") -> dict[str, Any]:
-    """The compare JSON object of interfaces.md 1: both controllers on one scenario, the paper beside."""
-    sc = scenario(name)
-    ms = {c: metrics(sc, run(sc, c, inner_loop, profile)) for c in ("st_smc", "nt_st_smc")}
+def compare_result(name: str, inner_loop: str, profile: str, ms: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The compare JSON object of interfaces.md 1 from both controllers' `metrics` (keys st_smc, nt_st_smc)."""
     return {
         "scenario": name,
         "inner_loop": inner_loop,
         "profile": profile,
         "paper": PAPER,
-        "controllers": ms,
-        "nt_over_st": ratio(ms["nt_st_smc"], ms["st_smc"]),
+        "controllers": {c: ms[c] for c in ("st_smc", "nt_st_smc")},
+        "nt_over_st": _ratio(ms["nt_st_smc"], ms["st_smc"]),
     }
+
+
+def compare(name: str, inner_loop: str = "physical", profile: str = "paper") -> dict[str, Any]:
+    """The compare JSON object of interfaces.md 1: both controllers on one scenario, the paper beside."""
+    sc = scenario(name)
+    return compare_result(name, inner_loop, profile,
+                          {c: metrics(sc, run(sc, c, inner_loop, profile)) for c in ("st_smc", "nt_st_smc")})
