@@ -21,6 +21,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from fc.cli_args import OneLineParser
 from fc.config import load_config
 from fc.controller import FlightController
 from fc.estimator import HomeOrigin, TruthEstimator
@@ -41,11 +42,6 @@ from fc.world_link import (
 log = logging.getLogger("fc")
 
 
-class _OneLineParser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def _hostport(text: str) -> tuple[str, int]:
     host, _, port = text.rpartition(":")
     try:
@@ -55,7 +51,7 @@ def _hostport(text: str) -> tuple[str, int]:
 
 
 def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
-    p = _OneLineParser(prog="python -m fc", add_help=add_help,
+    p = OneLineParser(prog="python -m fc", add_help=add_help,
                        description="quadsitl flight controller: ST-SMC / NT-ST-SMC + APF, PX4-compatible MAVLink")
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
     p.add_argument("--config", help="YAML overrides of fc/default.yaml")

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from fc.cli_args import OneLineParser
 from fc.schema import ConfigError
 
 if TYPE_CHECKING:
@@ -27,15 +28,10 @@ if TYPE_CHECKING:
 log = logging.getLogger("gcs")
 
 
-class _OneLineParser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
     from fc.world_link import add_zenoh_arguments
 
-    p = _OneLineParser(prog=prog, description="quadsitl ground station: fly a mission file through a MAVLink fc, "
+    p = OneLineParser(prog=prog, description="quadsitl ground station: fly a mission file through a MAVLink fc, "
                                               "streaming the mission's target and obstacles over Zenoh")
     p.add_argument("mission", metavar="MISSION.yaml")
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N",

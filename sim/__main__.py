@@ -35,6 +35,7 @@ from collections.abc import Sequence
 from types import FrameType
 from typing import TYPE_CHECKING, BinaryIO
 
+from fc.cli_args import OneLineParser
 from fc.geometry import quat_from_euler
 from fc.schema import ConfigError, from_dict
 from fc.world_link import add_zenoh_arguments, config_from_args, default_endpoint
@@ -77,16 +78,9 @@ class _StopGuard:
 _GUARD = _StopGuard()  # the referee's bookkeeping is not interrupted half-way (its final report stays consistent)
 
 
-class _OneLineParser(argparse.ArgumentParser):
-    """argparse with a one-line error (exit 2) instead of usage + error."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     """The simulator's command line (reused by `quadsitl sim`)."""
-    p = _OneLineParser(prog="python -m sim", add_help=add_help,
+    p = OneLineParser(prog="python -m sim", add_help=add_help,
                        description="quadsitl simulator: quadrotor plant + sensors, PX4 simulator MAVLink API "
                                    "(TCP server; the fc connects)")
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N",

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from fc.cli_args import OneLineParser
 from fc.schema import ConfigError
 
 log = logging.getLogger("quadsitl")
@@ -170,7 +171,7 @@ def cmd_process(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="quadsitl", description="MAVLink SITL quadrotor: ST-SMC / NT-ST-SMC + APF")
+    p = OneLineParser(prog="quadsitl", description="MAVLink SITL quadrotor: ST-SMC / NT-ST-SMC + APF")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
