@@ -9,7 +9,6 @@ data are NED and converted here, for the picture only.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -19,22 +18,9 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from fc.types import Vec3
-from gcs.track import ned_to_enu
+from gcs.track import closest_approach, ned_to_enu
 
 Enu = tuple[float, float, float]
-
-
-def closest_approach(track: Any, end: int | None = None) -> dict[str, tuple[int, Vec3, float, float]]:
-    """For each obstacle, over the samples before `end` (all by default): (sample index, centre, radius,
-    surface distance to the vehicle's centre) where it came closest to the vehicle; the first such sample."""
-    best: dict[str, tuple[float, int, Vec3, float]] = {}
-    for k, (p, obs) in enumerate(zip(track.vehicle[:end], track.obstacles[:end], strict=True)):
-        for oid, c, r in obs:
-            d = math.dist(p, c) - r
-            if oid not in best or d < best[oid][0]:
-                best[oid] = (d, k, c, r)
-    return {oid: (k, c, r, d) for oid, (d, k, c, r) in best.items()}
 
 
 def _paths(track: Any, end: int | None = None) -> dict[str, list[Enu]]:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from fc.schema import ConfigError
-from gcs.track import Track, ned_to_enu
+from gcs.track import Track, closest_approach, moving_obstacles, ned_to_enu
 
 log = logging.getLogger("quadsitl.report")
 
@@ -200,10 +200,10 @@ def scenario_figures(out: Path, tr: Any, controller: str, run_label: str) -> lis
         if stem == "position_surfaces":
             series = [(f"s_{c} ({n})", tr.s[:, i], colours[i])
                       for i, (c, n) in enumerate((("x", "North"), ("y", "East"), ("z", "Down")))]
-            _time_plot(path, t, series, "s (m, NED)", title)
+            _time_plot(path, t, series, f"s [{_SURFACE_UNITS[controller][0]}, NED]", title)
         elif stem == "attitude_surfaces":
             series = [(f"s_{a}", tr.s[:, 3 + i], colours[i]) for i, a in enumerate(("roll", "pitch", "yaw"))]
-            _time_plot(path, t, series, "s (rad, FRD)", title)
+            _time_plot(path, t, series, f"s [{_SURFACE_UNITS[controller][1]}, FRD]", title)
         elif stem == "thrust_U1":
             _time_plot(path, t, [("U1 thrust", tr.u[:, 0], colours[0])], "U1 [N]", title)
         elif stem == "torques_U2_U4":
@@ -220,10 +220,8 @@ def scenario_figures(out: Path, tr: Any, controller: str, run_label: str) -> lis
     return figs
 
 
-def _moving(track: Track) -> set[str]:
-    """The obstacles whose centre moves during the track."""
-    first = {oid: c for oid, c, _r in track.obstacles[0]} if track.obstacles else {}
-    return {oid for obs in track.obstacles for oid, c, _r in obs if math.dist(c, first[oid]) > 1e-6}
+# Sliding-variable units (control.md 2): ST s = e_dot + lam e is a rate; NT s = e + sig(e_dot)^gamma / lam is not
+_SURFACE_UNITS = {"st_smc": ("m/s", "rad/s"), "nt_st_smc": ("m", "rad")}
 
 
 def snapshot_moments(track: Track, capture_time_s: float | None,
@@ -235,8 +233,6 @@ def snapshot_moments(track: Track, capture_time_s: float | None,
     capture (the whole track without one), of the obstacle's surface distance to the vehicle's centre. A
     moment that does not exist (no capture, no obstacle, an empty track) is left out.
     """
-    from gcs.plots import closest_approach
-
     n = len(track.t_s)
     k_cap = None
     if capture_time_s is not None:
@@ -251,7 +247,7 @@ def snapshot_moments(track: Track, capture_time_s: float | None,
             found[kind] = (k_cap, None)
         elif kind == "crossing":
             closest = closest_approach(track, None if k_cap is None else k_cap + 1)
-            moving = _moving(track) or set(closest)
+            moving = moving_obstacles(track) or set(closest)
             passes = [(d, k, oid) for oid, (k, _c, _r, d) in closest.items() if oid in moving]
             if passes:
                 _d, k, oid = min(passes)
@@ -262,9 +258,7 @@ def snapshot_moments(track: Track, capture_time_s: float | None,
 def closest_table(track: Track, vehicle_radius_m: float) -> list[dict[str, Any]]:
     """Each obstacle's closest approach over the whole track: when, the clearance (surface distance minus the
     vehicle radius), where the vehicle and the target were (East, North), whether the obstacle moves."""
-    from gcs.plots import closest_approach
-
-    moving = _moving(track)
+    moving = moving_obstacles(track)
     return [{"id": oid, "moving": oid in moving, "t_s": track.t_s[k], "clearance_m": d - vehicle_radius_m,
              "vehicle_enu": list(ned_to_enu(track.vehicle[k])[:2]), "target_enu": list(ned_to_enu(track.target[k])[:2])}
             for oid, (k, _c, _r, d) in closest_approach(track).items()]
@@ -277,6 +271,7 @@ def _snapshot_figures(out: Path, track: Track, mission: Any, capture_time_s: flo
     specs = PAPER_MISSIONS.get(mission.name, {}).get("snapshots", ())
     moments = snapshot_moments(track, capture_time_s, [kind for _n, kind, _c, _s in specs])
     ctrl = LABEL.get(mission.controller, mission.controller)
+    moving = moving_obstacles(track)
     figs = []
     for num, kind, caption, shows in specs:
         if kind not in moments:
@@ -286,6 +281,8 @@ def _snapshot_figures(out: Path, track: Track, mission: Any, capture_time_s: flo
         t = track.t_s[k]
         veh, tgt = ned_to_enu(track.vehicle[k]), ned_to_enu(track.target[k])
         what, short = MOMENTS[kind], _MOMENT_TITLES[kind]
+        if oid is not None and oid not in moving:  # snapshot_moments fell back to the static obstacles
+            what, short = (x.replace("a moving obstacle", "an obstacle (none moves)") for x in (what, short))
         if oid is not None:
             d = next(math.dist(track.vehicle[k], c) - r for i, c, r in track.obstacles[k] if i == oid)
             passed = f": {oid}, clearance {d - mission.vehicle.radius_m:.2f} m"
@@ -304,6 +301,9 @@ def mission_figures(out: Path, track: Track, mission: Any,
                     capture_time_s: float | None = None) -> list[dict[str, Any]]:
     """The mission's top-down and 3-D pictures (gcs.plots), named after the paper's figure numbers, and for
     the moving-obstacle missions the snapshots at the moments of snapshot_moments (capture at capture_time_s)."""
+    if not track.t_s:  # the mission clock never started (e.g. the takeoff timed out): nothing to draw
+        log.warning("%s: no mission track, no pictures", mission.name)
+        return []
     from gcs.plots import plot_flight
 
     paper = PAPER_MISSIONS.get(mission.name)
@@ -473,9 +473,10 @@ def scenario_tables(cmp: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _geomean(xs: Sequence[float | None]) -> float | None:
+def _geomean(xs: Sequence[float | None]) -> tuple[float | None, int]:
+    """Geometric mean of the positive values, and how many were left out (None, or a ratio of 0)."""
     v = [x for x in xs if x is not None and x > 0.0]
-    return math.exp(sum(math.log(x) for x in v) / len(v)) if v else None
+    return (math.exp(sum(math.log(x) for x in v) / len(v)) if v else None), len(xs) - len(v)
 
 
 def observations(scenarios: dict[str, dict[str, Any]]) -> list[str]:
@@ -486,10 +487,11 @@ def observations(scenarios: dict[str, dict[str, Any]]) -> list[str]:
         s_st = [v for v in st["surface_convergence_s"].values() if v is not None]
         slow = [ch for ch, v in st["surface_convergence_s"].items() if v is not None and v >= 0.8]
         verdict = "holds" if not slow else f"does not hold for {', '.join('s_' + c for c in slow)}"
-        g = _geomean(list(r["surface_convergence_s"].values()) + list(r["attitude_convergence_s"].values()))
+        g, left_out = _geomean(list(r["surface_convergence_s"].values()) + list(r["attitude_convergence_s"].values()))
+        excluded = f", {left_out} left out (undefined, or 0 where NT converged at once)" if left_out else ""
         ov = max(max(st["overshoot_pct"].values()), max(nt["overshoot_pct"].values()))
         text = (f"**{key}**: ST surfaces settle by {max(s_st):.2f} s (paper < 0.8 s: {verdict}); "
-                f"NT/ST convergence time, geometric mean over surfaces and angles: {_f(g)} "
+                f"NT/ST convergence time, geometric mean over surfaces and angles: {_f(g)}{excluded} "
                 f"(paper: NT about 5 % shorter, i.e. 0.95); largest attitude overshoot {ov:.1f} % (paper < 5 %)")
         if st["disturbance_peak_m"] is not None:
             text += (f"; disturbance peak NT/ST {_f(r['disturbance_peak_m'])}, RMS after 20 s NT/ST "
@@ -507,11 +509,13 @@ Why our numbers differ from the paper's (the design notes are in `../shared/desi
   gamma = 4/3 with the 1/lambda surface, and its reaching-time formula (eq. 21) has a factor 3 where 4 belongs
   (control-research.md 3). Table 3's times are sliding-phase times t_s after s = 0, not the t_conv of s we measure.
 - The tabulated position gains diverge in the full cascade on the 6-DOF plant: the physical loop scales them by
-  c_pos = 0.1 (control.md 2.7), which makes position surfaces settle in seconds, not the paper's 0.02-0.09 s.
+  c_pos = 0.1 (control.md 2.7), which makes position surfaces settle in seconds, not the paper's 0.0145-0.09 s.
   The `ideal` rows (the paper-reproduction harness: an instant inner loop, unscaled gains) are the closest to the
   paper's setting.
-- "NT about 5 % faster, smaller disturbance effect" holds only for ideal-loop position settling; in the physical
-  loop ST settles and rejects the disturbance better (control.md 2.9). We report the NT/ST ratios instead.
+- "NT about 5 % faster, smaller disturbance effect" holds only for the ideal loop's 5-cm position settling of x
+  (control.md 2.9: 0.76 s NT against 3.32 s ST; that figure is not tabulated here, and the t_conv of the surfaces
+  above does not show it); in the physical loop ST settles and rejects the disturbance better (control.md 2.9).
+  We report the NT/ST ratios instead.
 - In S2 and S3 the attitude error is taken against the position loop's moving raw command (sim/scenarios.py),
   so its "overshoot" there is a tracking excursion, not the step overshoot of the paper's Fig 5; S1 (regulation
   to zero) is the like-for-like case.

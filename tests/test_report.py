@@ -21,6 +21,8 @@ from sim.report import (
     _f,
     _track,
     check_out_dir,
+    closest_table,
+    mission_figures,
     parse_scenario_key,
     snapshot_moments,
 )
@@ -223,6 +225,16 @@ def test_snapshot_moments_on_a_synthetic_track():
     static.obstacles = [[obs[0]] for obs in static.obstacles]
     assert snapshot_moments(static, None, ("crossing",)) == {"crossing": (10, "s")}  # nothing moves: any obstacle
     assert snapshot_moments(Track(), 1.0) == {}
+
+
+def test_a_mission_without_a_track_draws_nothing(tmp_path, caplog):
+    """The mission clock never started (e.g. the takeoff timed out): no pictures, no table rows, no crash."""
+    from sim.mission_run import load_checked
+
+    mission = load_checked(str(MISSIONS_DIR / "paper-m3.yaml"))
+    assert mission_figures(tmp_path, Track(), mission, capture_time_s=None) == []
+    assert closest_table(Track(), mission.vehicle.radius_m) == []
+    assert list(tmp_path.iterdir()) == [] and "no mission track" in caplog.text
 
 
 def test_plot_snapshot_writes_a_png_and_checks_the_sample(tmp_path):
