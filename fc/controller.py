@@ -17,7 +17,6 @@ from typing import NamedTuple
 from fc.apf import ApfPlanner, ReferenceGenerator
 from fc.cascade import Cascade
 from fc.config import FcConfig
-from fc.estimator import HomeOrigin
 from fc.geometry import euler_from_quat, geodetic_to_ned
 from fc.mission import NavAction
 from fc.mission_protocol import MissionStore
@@ -38,6 +37,7 @@ from fc.types import (
     G_M_S2,
     ZERO3,
     ActuatorCommand,
+    HomeOrigin,
     Obstacle,
     OffboardSetpoint,
     Reference,

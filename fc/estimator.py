@@ -8,25 +8,16 @@ VehicleState (NED around the home origin, quaternion FRD->NED, body rates FRD). 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Protocol
 
 from fc.geometry import EARTH_RADIUS_M
-from fc.schema import num
-from fc.types import VehicleState
+from fc.types import HomeOrigin, VehicleState
+
+__all__ = ["Estimator", "HomeOrigin", "TruthEstimator"]  # HomeOrigin lives in fc.types
 
 _isfinite = math.isfinite
 _radians = math.radians
 _sqrt = math.sqrt
-
-
-@dataclass(frozen=True, slots=True)
-class HomeOrigin:
-    """The local NED origin (PX4 SITL's default: Zurich)."""
-
-    lat_deg: float = num(47.397742, lo=-90.0, hi=90.0, unit="deg")
-    lon_deg: float = num(8.545594, lo=-180.0, hi=180.0, unit="deg")
-    alt_m: float = num(488.0, lo=-500.0, hi=9000.0, unit="m", doc="AMSL")
 
 
 class Estimator(Protocol):

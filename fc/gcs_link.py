@@ -31,7 +31,6 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from fc.battery import Battery
 from fc.controller import FlightController
-from fc.estimator import HomeOrigin
 from fc.geometry import euler_from_quat, ned_to_geodetic
 from fc.hil_codec import FastFrame
 from fc.mav_commands import (
@@ -53,7 +52,7 @@ from fc.mission_protocol import (
 from fc.modes import CommandResult, Mode
 from fc.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
 from fc.tlog import TlogWriter
-from fc.types import Obstacle, OffboardSetpoint, VehicleState
+from fc.types import HomeOrigin, Obstacle, OffboardSetpoint, VehicleState
 from fc.world_codec import TOTAL_NAME, drop_summary, named_values
 
 log = logging.getLogger(__name__)

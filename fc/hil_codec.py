@@ -43,7 +43,9 @@ def mcrf4xx_hqx(data: bytes, crc: int = 0xFFFF) -> int:
 
 _mcrf4xx: Callable[[bytes, int], int]
 try:  # recent pymavlink depends on fastcrc (Rust, its own x25 backend): ~3x faster than crc_hqx
-    from fastcrc.crc16 import mcrf4xx as _mcrf4xx
+    import fastcrc.crc16
+
+    _mcrf4xx = fastcrc.crc16.mcrf4xx
 except ImportError:  # pragma: no cover - depends on the environment
     _mcrf4xx = mcrf4xx_hqx
 

@@ -156,3 +156,12 @@ class OffboardSetpoint(NamedTuple):
     a_ned_m_s2: Vec3 | None = None
     yaw_rad: float | None = None
     yaw_rate_rad_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class HomeOrigin:
+    """The local NED origin (PX4 SITL's default: Zurich)."""
+
+    lat_deg: float = num(47.397742, lo=-90.0, hi=90.0, unit="deg")
+    lon_deg: float = num(8.545594, lo=-180.0, hi=180.0, unit="deg")
+    alt_m: float = num(488.0, lo=-500.0, hi=9000.0, unit="m", doc="AMSL")

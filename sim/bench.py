@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from fc import accel
 from fc.apf import bench_apf_us
 from fc.config import load_config
 from fc.controller import FlightController
@@ -250,6 +251,7 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
         if healthy is not None:
             out["mavsdk_connected_s"], out["mavsdk_healthy_s"] = healthy
     return out | {
+        "compiled_cores": all(accel.compiled().values()),  # fc.accel: mypyc-compiled, or pure Python
         "inprocess_steps_per_s": inprocess_steps_per_s(n),
         "inprocess_cascade_steps_per_s": inprocess_cascade_steps_per_s(n),
         "fc_step_us_p50": p50,

@@ -1,6 +1,5 @@
 """Obstacles of the world snapshot reach the avoidance in every autonomous mode: clear of one on the path."""
 
-import copy
 import math
 
 import pytest
@@ -50,9 +49,8 @@ class Rig:
         return c_min
 
 
-@pytest.fixture(scope="module")
-def hovering():
-    """Airborne at (0, 0, -5) in Hold, copied for each flight (one takeoff for the module)."""
+def hover() -> Rig:
+    """Airborne at (0, 0, -5) in Hold (a deterministic replay: the compiled cores do not deep-copy)."""
     rig = Rig()
     assert rig.fc.command(Arm()) is CommandResult.ACCEPTED
     assert rig.fc.command(Takeoff(5.0)) is CommandResult.ACCEPTED
@@ -62,15 +60,21 @@ def hovering():
     return rig
 
 
+@pytest.fixture(scope="module")
+def hovering():
+    """How to get a rig hovering: one fresh replay per flight."""
+    return hover
+
+
 def world_with(obstacle, target=None):
     return lambda t: WorldSnapshot(t, target, (obstacle,) if obstacle is not None else ())
 
 
 def compare(start, setup, seconds, obstacle=ON_PATH, target=None, until=None):
-    """The same flight twice, the obstacle in the world or not; the clearance to it in each (with, without)."""
+    """The same flight twice from `start()` (a fresh rig each), the obstacle in the world or not; the two rigs."""
     out = []
     for given in (obstacle, None):
-        rig = copy.deepcopy(start)
+        rig = start()
         rig.world = world_with(given, target)(rig.sim.t_s)
         setup(rig)
         c = rig.fly(seconds, until=(lambda r=rig: until(r)) if until is not None else None, obstacle=obstacle)
@@ -82,8 +86,11 @@ def compare(start, setup, seconds, obstacle=ON_PATH, target=None, until=None):
 
 
 def test_takeoff_climbs_around_an_obstacle_above_the_pad():
-    ground = Rig()
-    assert ground.fc.command(Arm()) is CommandResult.ACCEPTED
+    def ground():
+        rig = Rig()
+        assert rig.fc.command(Arm()) is CommandResult.ACCEPTED
+        return rig
+
     over = Obstacle("balcony", (0.3, 0.0, -4.0), (0.0, 0.0, 0.0), 1.0)
     w, wo = compare(ground, lambda r: r.fc.command(Takeoff(8.0)), 40, obstacle=over,
                     until=lambda r: r.fc.mode is Mode.HOLD)
@@ -128,10 +135,13 @@ def test_follow_target_goes_around_an_obstacle_between_it_and_the_target(hoverin
 
 
 def test_rtl_goes_around_an_obstacle_on_the_way_home(hovering):
-    away = copy.deepcopy(hovering)
-    away.fc.command(Reposition(GOAL))
-    away.fly(30)
-    assert math.dist(away.p, GOAL) < 0.3
+    def away():
+        rig = hovering()
+        rig.fc.command(Reposition(GOAL))
+        rig.fly(30)
+        assert math.dist(rig.p, GOAL) < 0.3
+        return rig
+
     w, wo = compare(away, lambda r: r.fc.command(ReturnToLaunch()), 60, until=lambda r: not r.fc.armed)
     for r in (w, wo):  # landed at home, with the obstacle and without
         assert not r.fc.armed and math.hypot(*r.p[:2]) < 1.0

@@ -1,0 +1,101 @@
+"""The compiled cores: which pure modules mypyc compiles at install, whether they run compiled, and the switch back.
+
+`pip install` compiles COMPILED_MODULES with mypyc (setup.py) where it can: the same source, as C
+extensions, about twice as fast (in-process flight, `quadsitl bench`). Without mypyc or a C compiler, or
+with QUADSITL_PURE=1 at install, they stay Python. At run time they load as Python source instead when
+
+- QUADSITL_PURE=1 is set (to debug, profile or compare: tests/test_accel.py flies both and wants the same
+  bits), or
+- any of their sources is newer than its compiled module (an edit since the last `pip install -e .`): then
+  all of them, since compiled modules call each other natively and a stale one would still run.
+
+This file is read by setup.py on its own (runpy), so it imports nothing from the project.
+"""
+
+from __future__ import annotations
+
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import logging
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+# The hot, pure, fully typed modules: plant, sensors, codec, estimator and the control cascade.
+COMPILED_MODULES = (
+    "fc.geometry",
+    "fc.hil_codec",
+    "fc.estimator",
+    "fc.smc",
+    "fc.attitude",
+    "fc.position",
+    "fc.mixer",
+    "fc.cascade",
+    "sim.dynamics",
+    "sim.plant",
+    "sim.sensors",
+)
+GROUP = "fc.compiled"  # mypyc's shared library of the group: fc/compiled__mypyc.*.so
+PURE_ENV = "QUADSITL_PURE"
+STALE_SLACK_S = 1.0  # a source this much newer than its extension is an edit (not an install's file order)
+
+_ROOT = Path(__file__).resolve().parent.parent
+
+
+def _paths(module: str) -> tuple[Path, list[Path]]:
+    """The module's source file and the compiled extensions beside it (any ABI suffix)."""
+    base = _ROOT.joinpath(*module.split("."))
+    exts = [base.with_name(base.name + sfx) for sfx in importlib.machinery.EXTENSION_SUFFIXES]
+    return base.with_suffix(".py"), [p for p in exts if p.exists()]
+
+
+def stale_modules(modules: Sequence[str] = COMPILED_MODULES) -> list[str]:
+    """The compiled modules whose source was edited after they were built."""
+    out = []
+    for m in modules:
+        src, exts = _paths(m)
+        if exts and src.exists() and src.stat().st_mtime > max(p.stat().st_mtime for p in exts) + STALE_SLACK_S:
+            out.append(m)
+    return out
+
+
+class _SourceFinder(importlib.abc.MetaPathFinder):
+    """Finds COMPILED_MODULES as their .py source, ahead of the extension finder."""
+
+    def find_spec(self, fullname: str, path: Sequence[str] | None,
+                  target: object = None) -> importlib.machinery.ModuleSpec | None:
+        if fullname not in COMPILED_MODULES:
+            return None
+        src, _ = _paths(fullname)
+        return importlib.util.spec_from_file_location(fullname, src) if src.exists() else None
+
+
+def use_source() -> None:
+    """Load COMPILED_MODULES from their Python source from now on (call before any of them is imported)."""
+    if not any(isinstance(f, _SourceFinder) for f in sys.meta_path):
+        sys.meta_path.insert(0, _SourceFinder())
+
+
+def install_switch() -> None:
+    """At package import: QUADSITL_PURE=1, or a stale extension, means Python source (module docstring)."""
+    if os.environ.get(PURE_ENV, "") not in ("", "0"):
+        use_source()
+        return
+    stale = stale_modules()
+    if stale:
+        log.warning("running the compiled cores as Python: %s changed since they were built (pip install -e . "
+                    "compiles them again)", ", ".join(stale))
+        use_source()
+
+
+def compiled() -> dict[str, bool]:
+    """For each of COMPILED_MODULES: does it run compiled (imports them)?"""
+    out = {}
+    for m in COMPILED_MODULES:
+        mod = importlib.import_module(m)
+        out[m] = not str(getattr(mod, "__file__", "")).endswith(".py")
+    return out
