@@ -135,6 +135,27 @@ class MavUdpLink:
         if self.tlog is not None:
             self.tlog.write(buf)
 
+    def send_frames(self, frames: list[bytes]) -> None:
+        """Frames already packed (each with its own seq) in as few datagrams as fit DATAGRAM_BYTES, as PX4 fills
+        its network buffer; every frame logged."""
+        if not frames:
+            return
+        start, size = 0, 0
+        for i, f in enumerate(frames):
+            if size + len(f) > DATAGRAM_BYTES and i > start:
+                self._sendto(b"".join(frames[start:i]))
+                start, size = i, 0
+            size += len(f)
+        self._sendto(b"".join(frames[start:]))
+        if self.tlog is not None:
+            self.tlog.write_many(frames)
+
+    def _sendto(self, data: bytes) -> None:
+        try:
+            self.sock.sendto(data, self.peer)
+        except OSError as exc:
+            log.debug("%s: send error %s", self.name, exc)
+
     def close(self) -> None:
         self.sock.close()
 
@@ -179,6 +200,7 @@ MASK_FORCE, MASK_YAW, MASK_YAW_RATE = 0x200, 0x400, 0x800
 FRAME_LOCAL_NED, FRAME_BODY_NED = 1, 8
 FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 129, 1, 10
 STATUSTEXT_CHARS = 50
+DATAGRAM_BYTES = 1400  # telemetry frames due together share a UDP datagram up to this size (an Ethernet MTU)
 WORLD_VALUES_PERIOD_S = 1.0  # every world NAMED_VALUE_INT again, on the fc's clock
 WORLD_TEXT_PERIOD_S = 1.0  # at most one world STATUSTEXT per this much wall time
 SEV_NOTICE = 5
@@ -539,10 +561,16 @@ class GcsServer:
             t = now
         if self.world_counters is not None:
             self._world_tick(t, now)
+        self.send_streams(state, t)
+
+    def send_streams(self, state: VehicleState | None, t: float) -> None:
+        """Every stream due at `t` [s] on every link (with no state only the state-free ones), a link's frames
+        in one datagram (measured: a burst every tick beats sending each period's share on the control step)."""
         for ls in self.links:
             link = ls.link
             mav = link.mav
             plain = not mav.signing.sign_outgoing
+            out: list[bytes] = []  # this link's due frames: one datagram
             for s in ls.streams.values():
                 interval = s.interval_s
                 if interval <= 0.0:
@@ -555,11 +583,15 @@ class GcsServer:
                     if state is None and s.name not in STATE_FREE:
                         continue
                     if s.fast is not None and s.values is not None and plain:
-                        link.send_frame(s.fast.frame(mav.seq, mav.srcSystem, mav.srcComponent, *s.values()))
-                        continue
-                    m = s.build()
-                    if m is not None:
-                        link.send(m)
+                        out.append(s.fast.frame(mav.seq, mav.srcSystem, mav.srcComponent, *s.values()))
+                    else:
+                        m = s.build()
+                        if m is None:
+                            continue
+                        out.append(m.pack(mav))
+                    mav.seq = (mav.seq + 1) & 0xFF
+            if out:
+                link.send_frames(out)
 
     def _world_tick(self, t: float, now_wall: float) -> None:
         """World counters: changed NAMED_VALUE_INTs now, all of them each second of `t`; STATUSTEXT on drops."""

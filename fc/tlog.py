@@ -20,5 +20,10 @@ class TlogWriter:
     def write(self, frame: bytes) -> None:
         self._f.write(_STAMP.pack(int(time.time() * 1e6)) + frame)
 
+    def write_many(self, frames: list[bytes]) -> None:
+        """Frames sent together: one record each, one timestamp, one unbuffered write."""
+        stamp = _STAMP.pack(int(time.time() * 1e6))
+        self._f.write(b"".join(stamp + f for f in frames))
+
     def close(self) -> None:
         self._f.close()

@@ -339,3 +339,47 @@ def test_gcs_heartbeat_loss_is_detected_on_the_wall_clock(bench):
     bench.pump(2)
     assert bench.fc.failsafe is None
     assert bench.server._gcs_heartbeat_wall > seen  # the new heartbeat was taken
+
+
+def test_streams_due_together_share_a_datagram_and_each_is_a_tlog_record(tmp_path):
+    """PX4 fills a datagram with what is due: one sendto per link per tick; pymavlink reads every frame in it."""
+    import socket
+
+    from pymavlink import mavutil
+
+    from fc.gcs_link import DATAGRAM_BYTES
+    from fc.tlog import TlogWriter
+
+    cfg = load_config()
+    fc = FlightController(cfg)
+    sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.setblocking(False)
+    tlog = TlogWriter(tmp_path / "fc.tlog")
+    link = MavUdpLink("api", ("127.0.0.1", free_port(2)), rx.getsockname(), 1, tlog=tlog, onboard=True)
+    server = GcsServer(fc, [link], HomeOrigin(), 1)
+    server.tick(sim.state())  # t = 0: every stream is due (and the heartbeat, on its own)
+    tlog.close()
+    mav = mavutil.mavlink.MAVLink(None)
+    datagrams, sent = [], []
+    while True:
+        try:
+            d = rx.recv(65536)
+        except BlockingIOError:
+            break
+        datagrams.append(d)
+        sent += [(m.get_type(), m.get_seq()) for m in mav.parse_buffer(d) or []]
+    rx.close()
+    link.close()
+    streams = [n for n, s in server.links[0].streams.items() if s.interval_s > 0.0]
+    names = [n for n, _ in sent]
+    assert names[:2] == ["HEARTBEAT", "MISSION_CURRENT"]  # sent at once, each on its own
+    assert names[2:] == [n for n in streams if n != "HOME_POSITION"]  # no home yet; the rest in one tick
+    assert len(datagrams) < len(sent) and all(len(d) <= DATAGRAM_BYTES for d in datagrams)
+    assert [q for _, q in sent] == list(range(len(sent)))  # one sequence, no gap
+    logged = mavutil.mavlink_connection(str(tmp_path / "fc.tlog"))
+    records = []
+    while (m := logged.recv_match()) is not None:
+        records.append((m.get_type(), m.get_seq()))
+    assert records == sent  # each frame its own record, in the order sent
