@@ -25,7 +25,11 @@ from pathlib import Path
 
 log = logging.getLogger(__name__)
 
-# The hot, pure, fully typed modules: plant, sensors, codec, estimator and the control cascade.
+# The hot, pure, fully typed modules: plant, sensors, codec, estimator and the control cascade. Stateful
+# modules with optional attributes stay Python: mypy keeps an attribute's narrowed type across a method
+# call that changes it (`self.x = None; self.fill(); if self.x is not None: ...`), and mypyc's checks on
+# that type then raise TypeError at run time (seen compiling fc.apf and sim.sim_link). Compiling
+# fc.controller as well gained 0.4 us a step; fc.apf 1.6 us.
 COMPILED_MODULES = (
     "fc.geometry",
     "fc.hil_codec",
