@@ -280,6 +280,7 @@ def one_line_error(capsys, argv):
 
 
 def test_out_that_is_a_file_exits_2(tmp_path, capsys):
+    pytest.importorskip("matplotlib")  # without it the one line says so first
     f = tmp_path / "taken"
     f.write_text("x")
     assert "is not a directory" in one_line_error(capsys, ["report", "--out", str(f)])
@@ -288,6 +289,7 @@ def test_out_that_is_a_file_exits_2(tmp_path, capsys):
 
 
 def test_bad_jobs_and_bad_mission_exit_2(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
     assert "--jobs" in one_line_error(capsys, ["report", "--out", str(tmp_path / "a"), "--jobs", "0"])
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nbogus_key: 1\n")
