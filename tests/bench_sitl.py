@@ -2,7 +2,8 @@
 
 Run as `python tests/bench_sitl.py [--wall-s S] [--realtime]`; a script, not collected by pytest.
 Flies the stack of `quadsitl bench` (sim + fc as two processes, a pymavlink ground station in this
-process), hovering after a takeoff, and prints for the measurement window: steps/s (sim time from
+process), hovering after a takeoff; unlike `quadsitl bench` its ground station reads the telemetry
+throughout (its CPU is shown), so steps/s comes out lower. Prints for the window: steps/s (sim time from
 LOCAL_POSITION_NED x 500), user+sys CPU [us] per step of the sim and of the fc (from /proc/<pid>/stat),
 the load average, and with `--realtime` the fc's control-period error p50/p99 (its --stats-out).
 """
