@@ -6,8 +6,13 @@ with QUADSITL_PURE=1 at install, they stay Python. At run time they load as Pyth
 
 - QUADSITL_PURE=1 is set (to debug, profile or compare: tests/test_accel.py flies both and wants the same
   bits), or
-- any of their sources is newer than its compiled module (an edit since the last `pip install -e .`): then
-  all of them, since compiled modules call each other natively and a stale one would still run.
+- any of their sources, or of the modules they import (DEPENDENCIES), is newer than the compiled modules
+  (an edit since the last `pip install -e .`): then all of them, since compiled modules call each other
+  natively and a stale one would still run.
+
+Compiled, the modules enforce their annotations: a list where a tuple is annotated, or None where the type
+is not optional, raises TypeError (Python would take it). Frozen dataclasses stay out of them (a compiled
+one breaks fc.schema's type hints and copying): config types live in fc.types and sim.params.
 
 This file is read by setup.py on its own (runpy), so it imports nothing from the project.
 """
@@ -43,6 +48,10 @@ COMPILED_MODULES = (
     "sim.plant",
     "sim.sensors",
 )
+# The project modules the compiled ones import (kept Python): compiled code reads NamedTuple fields by
+# position and trusts these signatures, so an edit here makes the extensions stale too (tests/test_accel.py
+# checks the list against the imports).
+DEPENDENCIES = ("fc.types", "fc.config", "fc.schema", "sim.disturbances", "sim.params")
 GROUP = "fc.compiled"  # mypyc's shared library of the group: fc/compiled__mypyc.*.so
 PURE_ENV = "QUADSITL_PURE"
 STALE_SLACK_S = 1.0  # a source this much newer than its extension is an edit (not an install's file order)
@@ -57,14 +66,14 @@ def _paths(module: str) -> tuple[Path, list[Path]]:
     return base.with_suffix(".py"), [p for p in exts if p.exists()]
 
 
-def stale_modules(modules: Sequence[str] = COMPILED_MODULES) -> list[str]:
-    """The compiled modules whose source was edited after they were built."""
-    out = []
-    for m in modules:
-        src, exts = _paths(m)
-        if exts and src.exists() and src.stat().st_mtime > max(p.stat().st_mtime for p in exts) + STALE_SLACK_S:
-            out.append(m)
-    return out
+def stale_modules(modules: Sequence[str] = COMPILED_MODULES + DEPENDENCIES) -> list[str]:
+    """The sources (compiled modules and their DEPENDENCIES) edited after the oldest extension was built;
+    [] when nothing is compiled. (By modification time: a copy that keeps old times is not seen.)"""
+    built = [p.stat().st_mtime for m in COMPILED_MODULES for p in _paths(m)[1]]
+    if not built:
+        return []
+    oldest = min(built) + STALE_SLACK_S
+    return [m for m in modules if (src := _paths(m)[0]).exists() and src.stat().st_mtime > oldest]
 
 
 class _SourceFinder(importlib.abc.MetaPathFinder):
@@ -97,9 +106,15 @@ def install_switch() -> None:
 
 
 def compiled() -> dict[str, bool]:
-    """For each of COMPILED_MODULES: does it run compiled (imports them)?"""
+    """For each of COMPILED_MODULES: is it loaded from a compiled extension (imports them)?"""
     out = {}
     for m in COMPILED_MODULES:
-        mod = importlib.import_module(m)
-        out[m] = not str(getattr(mod, "__file__", "")).endswith(".py")
+        spec = importlib.import_module(m).__spec__
+        out[m] = spec is not None and isinstance(spec.loader, importlib.machinery.ExtensionFileLoader)
     return out
+
+
+def extension_files() -> list[Path]:
+    """The compiled extensions present beside the sources (the group library included)."""
+    names = [*COMPILED_MODULES, f"{GROUP}__mypyc"]
+    return [p for m in names for p in _paths(m)[1]]

@@ -14,8 +14,7 @@ from typing import Any, Literal
 
 from fc.apf import ApfConfig, RefGenConfig
 from fc.schema import ConfigError, deep_merge, from_dict, num, read_yaml
-from fc.smc import SmcGains, Surface
-from fc.types import Axis, VehicleModel
+from fc.types import Axis, SmcGains, Surface, VehicleModel
 
 DEFAULT_CONFIG_PATH = Path(__file__).with_name("default.yaml")
 ControllerName = Literal["st_smc", "nt_st_smc"]

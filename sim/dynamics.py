@@ -132,12 +132,12 @@ def rk4_step(
     Returns the new state (quaternion renormalised) and the last derivative RK4 evaluated, the stage-4
     acceleration v_dot [m/s^2] NED at the end-point predictor x + dt k3: it equals v_dot at the new state up
     to O(dt^2) (exactly for constant acceleration), so the accelerometer needs no second evaluation.
-    Pass the ZERO3 constant (the default) for absent disturbances: it skips their arithmetic.
+    Zero disturbances (ZERO3, the default) skip their arithmetic.
     """
     u1, u2, u3, u4 = wrench
     im, kd, iixx, iiyy, iizz, kp, kq, kr = k
     # translation: v_dot = c - s R e3 - kd v, with R e3 = (2(xz+wy), 2(yz-wx), 1-2(x^2+y^2))
-    if force_ned_n is ZERO3 and wind_ned_m_s is ZERO3:
+    if force_ned_n == ZERO3 and wind_ned_m_s == ZERO3:  # by value: compiled, tuples are unboxed
         cn = 0.0
         ce = 0.0
         cd = G_M_S2
@@ -156,7 +156,7 @@ def rk4_step(
         cd -= thrust_override_ned_m_s2[2]
     s2 = s + s
     # rotation: w_dot = (q (kp r - hx) + mx, p (kq r + hy) + my, kr p q + mz)
-    if torque_frd_nm is ZERO3:
+    if torque_frd_nm == ZERO3:
         mx = u2 * iixx
         my = u3 * iiyy
         mz = u4 * iizz

@@ -23,14 +23,13 @@ at the control rate (500 Hz); the standard normals come in blocks from numpy's P
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from fc.geometry import EARTH_RADIUS_M
-from fc.schema import num
 from fc.types import G_M_S2, ZERO3, Quat, Vec3
+from sim.params import SensorConfig
 
 # HIL_SENSOR.fields_updated bits (MAVLink HIL_SENSOR_UPDATED_FLAGS; PX4 SimulatorMavlink.hpp SensorSource)
 HIL_SENSOR_ACCEL = 0b111
@@ -67,35 +66,6 @@ def isa_altitude_m(pressure_hpa: float) -> float:
 def isa_temperature_degc(alt_amsl_m: float) -> float:
     """Static temperature [degC] of the ISA troposphere at alt_amsl_m [m]."""
     return ISA_T0_K - ISA_LAPSE_K_M * alt_amsl_m - KELVIN_0_C
-
-
-@dataclass(frozen=True, slots=True)
-class SensorConfig:
-    """Sensor noise, biases, GPS rate and the home origin (defaults: PX4 SITL at Zurich, Gazebo-like noise)."""
-
-    enabled: bool = True  # false: ideal sensors (no noise, no bias)
-    seed: int = num(0, lo=0, doc="noise random seed")
-    accel_noise_density: float = num(0.004, lo=0.0, hi=1.0, unit="m/s^2/sqrt(Hz)")
-    accel_bias_frd_m_s2: Vec3 = num(ZERO3, lo=-5.0, hi=5.0, unit="m/s^2")
-    gyro_noise_density: float = num(3.394e-4, lo=0.0, hi=0.1, unit="rad/s/sqrt(Hz)")
-    gyro_bias_frd_rad_s: Vec3 = num(ZERO3, lo=-1.0, hi=1.0, unit="rad/s")
-    mag_earth_ned_gauss: Vec3 = num((0.21, 0.015, 0.43), lo=-1.0, hi=1.0, unit="Gauss",
-                                    doc="Earth field at home, NED")
-    mag_noise_gauss: float = num(0.005, lo=0.0, hi=1.0, unit="Gauss", doc="std per sample")
-    mag_bias_frd_gauss: Vec3 = num(ZERO3, lo=-1.0, hi=1.0, unit="Gauss")
-    baro_noise_m: float = num(0.1, lo=0.0, hi=100.0, unit="m", doc="std per sample, as altitude")
-    baro_bias_m: float = num(0.0, lo=-1000.0, hi=1000.0, unit="m")
-    gps_rate_hz: float = num(10.0, lo=0.0, lo_open=True, hi=1000.0, unit="Hz")
-    gps_horizontal_noise_m: float = num(0.3, lo=0.0, hi=100.0, unit="m", doc="std of the N and E error")
-    gps_vertical_noise_m: float = num(0.5, lo=0.0, hi=100.0, unit="m", doc="std of the D error")
-    gps_noise_tau_s: float = num(2.0, lo=0.0, hi=3600.0, unit="s", doc="position error correlation time; 0: white")
-    gps_velocity_noise_m_s: float = num(0.05, lo=0.0, hi=10.0, unit="m/s", doc="std per axis")
-    gps_eph_m: float = num(1.0, lo=0.0, hi=600.0, unit="m", doc="reported horizontal accuracy")
-    gps_epv_m: float = num(1.5, lo=0.0, hi=600.0, unit="m", doc="reported vertical accuracy")
-    gps_satellites: int = num(10, lo=0, hi=254)
-    home_lat_deg: float = num(47.397742, lo=-89.0, hi=89.0, unit="deg")
-    home_lon_deg: float = num(8.545594, lo=-180.0, hi=180.0, unit="deg")
-    home_alt_m: float = num(488.0, lo=-500.0, hi=9000.0, unit="m", doc="AMSL of the NED origin")
 
 
 class ImuSample(NamedTuple):

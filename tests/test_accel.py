@@ -66,14 +66,20 @@ def test_compiled_and_pure_python_fly_the_same_bits():
     assert compiled["digest"] == pure["digest"]
 
 
-def test_an_edited_source_runs_as_python(tmp_path, monkeypatch):
-    """A source newer than its extension (an edit since the install) is stale; the switch then loads sources."""
-    src, exts = accel._paths("fc.smc")
-    if not exts:
+def test_an_edited_source_makes_the_cores_stale(monkeypatch):
+    """A source newer than the extensions (an edit since the install) is stale; the switch then loads sources."""
+    if not accel.extension_files():
         pytest.skip("the cores are not compiled here")
-    newer = exts[0].stat().st_mtime + 2 * accel.STALE_SLACK_S
-    monkeypatch.setattr(accel, "_paths", lambda m: (src, exts) if m != "fc.smc" else (_Touched(src, newer), exts))
-    assert accel.stale_modules() == ["fc.smc"]
+    newest = max(p.stat().st_mtime for p in accel.extension_files()) + 2 * accel.STALE_SLACK_S
+    paths = accel._paths
+
+    def touched(edited):
+        return lambda m: (_Touched(paths(m)[0], newest), paths(m)[1]) if m == edited else paths(m)
+
+    assert accel.stale_modules() == []
+    for edited in ("fc.smc", "fc.types"):  # a compiled source, and one the compiled modules import
+        monkeypatch.setattr(accel, "_paths", touched(edited))
+        assert accel.stale_modules() == [edited]
 
 
 class _Touched:
@@ -88,3 +94,37 @@ class _Touched:
 
     def stat(self):
         return os.stat_result((0, 0, 0, 0, 0, 0, 0, 0, self._mtime, 0))
+
+
+def _project_imports(module: str) -> set[str]:
+    import ast
+
+    src, _ = accel._paths(module)
+    out = set()
+    for node in ast.walk(ast.parse(src.read_text())):
+        names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+            [node.module] if isinstance(node, ast.ImportFrom) and node.module else [])
+        out |= {n for n in names if n.split(".")[0] in ("fc", "sim", "gcs")}
+    return out
+
+
+def test_every_project_module_a_core_imports_is_compiled_or_watched():
+    """An edit to what a compiled module imports must make it stale (compiled code reads NamedTuples by index)."""
+    deps = set().union(*(_project_imports(m) for m in accel.COMPILED_MODULES))
+    assert deps - set(accel.COMPILED_MODULES) <= set(accel.DEPENDENCIES), deps
+
+
+def test_no_dataclass_is_compiled():
+    """A compiled frozen dataclass breaks fc.schema (its type hints read as `type`) and copying."""
+    for m in accel.COMPILED_MODULES:
+        src, _ = accel._paths(m)
+        assert "@dataclass" not in src.read_text(), m
+
+
+def test_config_types_load_vectors_compiled_or_not():
+    """SensorConfig's Vec3 fields through fc.schema (a compiled dataclass read them as `type`)."""
+    from fc.schema import from_dict
+    from sim.sensors import SensorConfig
+
+    cfg = from_dict(SensorConfig, {"accel_bias_frd_m_s2": [0.1, 0, 0]})
+    assert cfg.accel_bias_frd_m_s2 == (0.1, 0.0, 0.0)
