@@ -128,10 +128,7 @@ class MavUdpLink:
         """Send one frame packed with `self.mav.seq` (and log it); the link's sequence number moves on by one."""
         mav = self.mav
         mav.seq = (mav.seq + 1) & 0xFF  # MAVLink.send would; pack() alone does not
-        try:
-            self.sock.sendto(buf, self.peer)
-        except OSError as exc:
-            log.debug("%s: send error %s", self.name, exc)
+        self._sendto(buf)
         if self.tlog is not None:
             self.tlog.write(buf)
 
