@@ -35,7 +35,7 @@ class AllOrNothing(build_ext):
 
 def ext_modules() -> list:
     """mypyc's extensions; none with QUADSITL_PURE=1, without mypyc, or if mypy rejects the sources."""
-    if os.environ.get(ACCEL["PURE_ENV"], "") not in ("", "0"):
+    if ACCEL["pure_requested"]():
         _remove_extensions(f"{ACCEL['PURE_ENV']}=1")
         return []
     try:

@@ -93,9 +93,14 @@ def use_source() -> None:
         sys.meta_path.insert(0, _SourceFinder())
 
 
+def pure_requested() -> bool:
+    """QUADSITL_PURE is set (to anything but 0): the cores are to be Python (at install and at run time)."""
+    return os.environ.get(PURE_ENV, "") not in ("", "0")
+
+
 def install_switch() -> None:
     """At package import: QUADSITL_PURE=1, or a stale extension, means Python source (module docstring)."""
-    if os.environ.get(PURE_ENV, "") not in ("", "0"):
+    if pure_requested():
         use_source()
         return
     stale = stale_modules()

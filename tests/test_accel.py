@@ -1,5 +1,6 @@
 """The compiled cores (fc.accel): compiled where a C compiler is, bit-identical to their Python source."""
 
+import json
 import os
 import shutil
 import subprocess
@@ -11,7 +12,7 @@ import pytest
 from fc import accel
 
 ROOT = Path(__file__).resolve().parent.parent
-PURE = os.environ.get(accel.PURE_ENV, "") not in ("", "0")
+PURE = accel.pure_requested()
 
 # A scenario with a disturbance under both controllers, and a paper mission through modes, APF and world:
 # every compiled module runs. Prints one digest of everything flown.
@@ -43,8 +44,6 @@ def fly(pure: bool) -> dict:
     out = subprocess.run([sys.executable, "-c", FLIGHTS], cwd=ROOT, env=env, capture_output=True, text=True,
                          timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
-    import json
-
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
