@@ -24,9 +24,9 @@ def wrap_pi(a: float) -> float:
 def sig(x: float, a: float) -> float:
     """|x|^a sign(x): the signed power, defined for negative x (never x**a of a negative float)."""
     if x > 0.0:
-        return x**a
+        return math.pow(x, a)
     if x < 0.0:
-        return -((-x) ** a)
+        return -math.pow(-x, a)
     return 0.0
 
 

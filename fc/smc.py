@@ -15,6 +15,7 @@ below eps, one-step cap of the reaching term).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from fc.types import AxisStatus, SmcGains, Surface
@@ -55,9 +56,9 @@ class SmcAxis:
         self._dn = gains.delta
         self._wmax = gains.w_max
         self._s_lin = gains.s_lin
-        self._lin_gain = gains.s_lin ** (gains.rho - 1.0) if gains.s_lin > 0.0 else 0.0
+        self._lin_gain = math.pow(gains.s_lin, gains.rho - 1.0) if gains.s_lin > 0.0 else 0.0
         self._eps = gains.eps
-        self._lin_damp = self._lam_g * gains.eps ** (1.0 - gains.gamma) if gains.eps > 0.0 else 0.0
+        self._lin_damp = self._lam_g * math.pow(gains.eps, 1.0 - gains.gamma) if gains.eps > 0.0 else 0.0
         self.w = 0.0
         self.e = self.e_dot = self.s = self.a_cmd = 0.0
 
@@ -73,9 +74,9 @@ class SmcAxis:
         """The sliding variable s for these errors (no state change)."""
         if self._nt:
             if e_dot > 0.0:
-                return e + self._inv_lam * e_dot**self._gamma
+                return e + self._inv_lam * math.pow(e_dot, self._gamma)
             if e_dot < 0.0:
-                return e - self._inv_lam * (-e_dot) ** self._gamma
+                return e - self._inv_lam * math.pow(-e_dot, self._gamma)
             return e
         return e_dot + self._lam * e
 
@@ -86,7 +87,7 @@ class SmcAxis:
         if self._nt:
             ae = -e_dot if e_dot < 0.0 else e_dot
             if ae > 0.0:
-                pg = ae**self._gamma
+                pg = math.pow(ae, self._gamma)
                 sg = pg if e_dot > 0.0 else -pg
                 b_s = self._gamma * self._inv_lam * pg / ae  # (gamma/lam)|e_dot|^(gamma-1), no division by 0
             else:
@@ -96,7 +97,7 @@ class SmcAxis:
             if ae < self._eps:
                 damp = self._lin_damp * e_dot
             elif ae > 0.0:
-                d = self._lam_g * ae**self._two_m_gamma
+                d = self._lam_g * math.pow(ae, self._two_m_gamma)
                 damp = d if e_dot > 0.0 else -d
             else:
                 damp = 0.0
@@ -109,7 +110,7 @@ class SmcAxis:
         if a_s < self._s_lin:
             r = self._k1 * self._lin_gain * s
         elif a_s > 0.0:
-            r = self._k1 * a_s**self._rho
+            r = self._k1 * math.pow(a_s, self._rho)
             if s < 0.0:
                 r = -r
         else:

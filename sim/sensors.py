@@ -55,7 +55,7 @@ _MG_PER_M_S2 = 1000.0 / G_M_S2  # milli-g per m/s^2 (g as the plant uses it)
 def isa_pressure_hpa(alt_amsl_m: float) -> float:
     """Static pressure [hPa] of the ISA troposphere at alt_amsl_m [m]."""
     h = alt_amsl_m if alt_amsl_m < _ISA_H_MAX_M else _ISA_H_MAX_M
-    return 0.01 * ISA_P0_PA * (1.0 - ISA_LAPSE_K_M * h / ISA_T0_K) ** ISA_EXPONENT
+    return 0.01 * ISA_P0_PA * math.pow(1.0 - ISA_LAPSE_K_M * h / ISA_T0_K, ISA_EXPONENT)
 
 
 def isa_altitude_m(pressure_hpa: float) -> float:
@@ -259,7 +259,7 @@ class Sensors:
         else:
             h = alt_amsl_m
         hc = h if h < _ISA_H_MAX_M else _ISA_H_MAX_M
-        pressure_hpa = 0.01 * ISA_P0_PA * (1.0 - ISA_LAPSE_K_M * hc / ISA_T0_K) ** ISA_EXPONENT
+        pressure_hpa = 0.01 * ISA_P0_PA * math.pow(1.0 - ISA_LAPSE_K_M * hc / ISA_T0_K, ISA_EXPONENT)
         temp_degc = ISA_T0_K - ISA_LAPSE_K_M * alt_amsl_m - KELVIN_0_C
         return ImuSample(fx, fy, fz, p, q, r, mx, my, mz, pressure_hpa, 0.0, h, temp_degc)
 
