@@ -231,10 +231,11 @@ _reorder_gps = operator.itemgetter(0, 11, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 13,
 
 _Reorder = Callable[[tuple], tuple]
 _UnpackFrom = Callable[[bytes, int], tuple]
+_Spec = tuple[int, bytes, _UnpackFrom, tuple[bytes, ...], "_Reorder | None"]
 
 # msgid -> (full payload length, CRC_EXTRA byte, payload unpack_from, zero padding by payload length
 # (pad[k] = full - k zero bytes), wire order -> fieldnames order or None)
-_SPECS: Mapping[int, tuple[int, bytes, _UnpackFrom, tuple[bytes, ...], _Reorder | None]] = {
+_SPECS: dict[int, _Spec] = {
     k: (_PAYLOAD[k].size, bytes((CRC_EXTRA[k],)), _PAYLOAD[k].unpack_from,
         tuple(bytes(_PAYLOAD[k].size - j) for j in range(_PAYLOAD[k].size + 1)), r)
     for k, r in (
@@ -289,7 +290,7 @@ DROP_REASONS = (
     "unknown_msgid",  # only with `crc_extras`: message id neither HIL nor in the map
 )
 
-_HEADER = struct.Struct("<BBBBBBBHB")  # stx, len, incompat, compat, seq, sysid, compid, msgid lo16, hi8
+_new_frame: Callable[..., Frame] = tuple.__new__  # Frame(*fields) without the namedtuple's Python __new__
 
 
 class HilStreamParser:
@@ -327,19 +328,15 @@ class HilStreamParser:
         """Forget buffered bytes (e.g. on reconnect); counters are kept."""
         self._buf = b""
 
-    def feed(
-        self,
-        data: bytes | bytearray | memoryview,
-        _specs: Mapping = _SPECS,
-        _header: Callable[[bytes, int], tuple] = _HEADER.unpack_from,
-        _new: Callable[..., Frame] = tuple.__new__,
-        _crc: Callable[[bytes, int], int] = _mcrf4xx,
-    ) -> list[Frame]:
+    def feed(self, data: bytes | bytearray | memoryview) -> list[Frame]:
         """Append `data` to the stream; return the complete frames now available, in order."""
-        # (the underscore parameters bind module constants as locals: part of the hot path, not the API)
-        buf = self._buf + data  # bytes; `b"" + data` is data itself when data is bytes
+        # Every name below is typed precisely: compiled (fc.accel), this loop then runs on native ints.
+        buf: bytes = self._buf + data  # `b"" + data` is data itself when data is bytes
         n = len(buf)
         out: list[Frame] = []
+        specs = _SPECS
+        crc = _mcrf4xx
+        new = _new_frame
         i = 0
         while i < n:
             if buf[i] != 0xFD:
@@ -351,9 +348,10 @@ class HilStreamParser:
                 continue
             if n - i < 10:  # HEADER_LEN
                 break
-            _, plen, inc, _, seq, sysid, compid, lo, hi = _header(buf, i)
-            msgid = lo | (hi << 16)
-            spec = _specs.get(msgid)
+            plen = buf[i + 1]
+            inc = buf[i + 2]
+            msgid = buf[i + 7] | (buf[i + 8] << 8) | (buf[i + 9] << 16)
+            spec = specs.get(msgid)
             if spec is not None and not inc:  # the fast path: an unsigned HIL frame
                 full, extra, unpack_from, pad, reorder = spec
                 if plen > full:
@@ -364,7 +362,7 @@ class HilStreamParser:
                 if c + 2 > n:
                     break
                 d = buf[i + 1 : c]  # header after the start byte + payload: what the CRC covers
-                if _crc(d + extra, 0xFFFF) != buf[c] | (buf[c + 1] << 8):
+                if crc(d + extra, 0xFFFF) != buf[c] | (buf[c + 1] << 8):
                     self._reject("bad_crc")
                     i += 1
                     continue
@@ -374,7 +372,7 @@ class HilStreamParser:
                     fields = unpack_from(d + pad[plen], 9)
                 if reorder is not None:
                     fields = reorder(fields)
-                out.append(_new(Frame, (msgid, sysid, compid, seq, fields, buf[i : c + 2])))
+                out.append(new(Frame, (msgid, buf[i + 5], buf[i + 6], buf[i + 4], fields, buf[i : c + 2])))
                 i = c + 2
                 continue
             end = self._fallback_end(buf, i, n, plen, inc, msgid, spec)
@@ -383,12 +381,12 @@ class HilStreamParser:
                 continue
             if end > n:
                 break
-            out.append(_new(Frame, (msgid, sysid, compid, seq, None, buf[i:end])))
+            out.append(new(Frame, (msgid, buf[i + 5], buf[i + 6], buf[i + 4], None, buf[i:end])))
             i = end
         self._buf = buf[i:] if i < n else b""
         return out
 
-    def _fallback_end(self, buf: bytes, i: int, n: int, plen: int, inc: int, msgid: int, spec: tuple | None) -> int:
+    def _fallback_end(self, buf: bytes, i: int, n: int, plen: int, inc: int, msgid: int, spec: _Spec | None) -> int:
         """End offset of a frame for pymavlink starting at i (> n: wait for more), or -1 if rejected."""
         if inc > 1:
             return self._reject("bad_incompat")

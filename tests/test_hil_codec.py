@@ -242,13 +242,21 @@ def test_encode_all_zero_payload_keeps_one_byte(msgid: int) -> None:
 
 
 def test_encode_with_crc_hqx_backend(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(hc, "_mcrf4xx", hc.mcrf4xx_hqx)
+    calls = []
+
+    def crc_hqx(data: bytes, crc: int) -> int:
+        calls.append(len(data))
+        return hc.mcrf4xx_hqx(data, crc)
+
+    monkeypatch.setattr(hc, "_mcrf4xx", crc_hqx)
     rng = random.Random(7)
     for msgid, vals, seq, sysid, compid, frame in hil_frames(rng, 200):
         assert frame == CLASSES[msgid](*args_of(msgid, vals)).pack(pymav(sysid, compid, seq))
     frames = [f for *_, f in hil_frames(random.Random(8), 50)]
-    got = hc.HilStreamParser().feed(b"".join(frames), _crc=hc.mcrf4xx_hqx)  # the hot path's bound CRC
+    calls.clear()
+    got = hc.HilStreamParser().feed(b"".join(frames))  # the parser checks with the patched CRC too
     assert [g.raw for g in got] == frames and all(g.fields is not None for g in got)
+    assert len(calls) == len(frames)
 
 
 def test_seq_wraps_modulo_256() -> None:
