@@ -15,9 +15,11 @@ from fc.types import HomeOrigin, VehicleState
 
 __all__ = ["Estimator", "HomeOrigin", "TruthEstimator"]  # HomeOrigin lives in fc.types
 
-_isfinite = math.isfinite
-_radians = math.radians
-_sqrt = math.sqrt
+_DEG_TO_RAD = math.pi / 180.0  # x * _DEG_TO_RAD is math.radians(x), bit for bit (CPython's own formula)
+
+# HIL_STATE_QUATERNION fields used, in fieldnames order (fc.hil_codec): time_usec, attitude_quaternion,
+# rollspeed, pitchspeed, yawspeed, lat, lon, alt, vx, vy, vz
+_StateFields = tuple[int, tuple[float, float, float, float], float, float, float, int, int, int, int, int, int]
 
 
 class Estimator(Protocol):
@@ -52,17 +54,18 @@ class TruthEstimator:
 
     def update_hil_fields(self, f: tuple) -> bool:
         """`update_hil_state` from the decoded HIL_STATE_QUATERNION fields (fc.hil_codec, fieldnames order)."""
-        time_usec, q, r0, r1, r2, lat_e7, lon_e7, alt_mm, vx, vy, vz = f[:11]
+        fields: _StateFields = f[:11]  # typed: compiled (fc.accel), the arithmetic below is native
+        time_usec, q, r0, r1, r2, lat_e7, lon_e7, alt_mm, vx, vy, vz = fields
         q0, q1, q2, q3 = q
         n2 = q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
-        if not (abs(n2 - 1.0) < 1e-3 and _isfinite(r0) and _isfinite(r1) and _isfinite(r2)):
+        if not (abs(n2 - 1.0) < 1e-3 and math.isfinite(r0) and math.isfinite(r1) and math.isfinite(r2)):
             self.rejected += 1
             return False
-        k = 1.0 / _sqrt(n2)
+        k = 1.0 / math.sqrt(n2)
         self._state = VehicleState(
             time_usec * 1e-6,
-            (_radians(lat_e7 * 1e-7 - self._lat0) * EARTH_RADIUS_M,
-             _radians(lon_e7 * 1e-7 - self._lon0) * EARTH_RADIUS_M * self._cos_lat0,
+            ((lat_e7 * 1e-7 - self._lat0) * _DEG_TO_RAD * EARTH_RADIUS_M,
+             (lon_e7 * 1e-7 - self._lon0) * _DEG_TO_RAD * EARTH_RADIUS_M * self._cos_lat0,
              self._alt0 - alt_mm * 1e-3),
             (vx * 0.01, vy * 0.01, vz * 0.01),
             (q0 * k, q1 * k, q2 * k, q3 * k),
