@@ -44,6 +44,7 @@ COMPILED_MODULES = (
     "fc.position",
     "fc.mixer",
     "fc.cascade",
+    "fc.refgen",
     "sim.dynamics",
     "sim.plant",
     "sim.sensors",

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from fc.apf import ApfConfig, RefGenConfig
+from fc.apf import ApfConfig
 from fc.schema import ConfigError, deep_merge, from_dict, num, read_yaml
-from fc.types import Axis, SmcGains, Surface, VehicleModel
+from fc.types import Axis, RefGenConfig, SmcGains, Surface, VehicleModel
 
 DEFAULT_CONFIG_PATH = Path(__file__).with_name("default.yaml")
 ControllerName = Literal["st_smc", "nt_st_smc"]

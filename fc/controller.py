@@ -14,7 +14,7 @@ import math
 from collections import deque
 from typing import NamedTuple
 
-from fc.apf import ApfPlanner, ReferenceGenerator
+from fc.apf import ApfPlanner
 from fc.cascade import Cascade
 from fc.config import FcConfig
 from fc.geometry import euler_from_quat, geodetic_to_ned
@@ -33,6 +33,7 @@ from fc.modes import (
     SetMode,
     Takeoff,
 )
+from fc.refgen import ReferenceGenerator
 from fc.types import (
     G_M_S2,
     ZERO3,

@@ -175,6 +175,17 @@ class Surface(enum.Enum):
 
 
 @dataclass(frozen=True, slots=True)
+class RefGenConfig:
+    """Second-order shaping of the APF velocity command into a reference (control.md 4.4; fc.refgen)."""
+
+    w_r_rad_s: float = num(2.0, lo=0.0, lo_open=True, hi=100.0, unit="rad/s", doc="natural frequency")
+    a_max_m_s2: float = num(4.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s^2", doc="|a_d| limit (norm)")
+    v_max_m_s: float = num(3.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s", doc="|v_d| horizontal limit")
+    vz_max_m_s: float = num(1.5, lo=0.0, lo_open=True, hi=20.0, unit="m/s", doc="|v_d,z| limit")
+    leash_m: float = num(1.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="|x_d - p| limit")
+
+
+@dataclass(frozen=True, slots=True)
 class SmcGains:
     """Gains and discrete-time rules of one axis (units: channel units, e.g. m or rad)."""
 

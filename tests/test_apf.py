@@ -16,13 +16,12 @@ from fc.apf import (
     ApfOutput,
     ApfPlanner,
     ObstacleArrays,
-    ReferenceGenerator,
-    RefGenConfig,
     bench_apf_us,
     random_scene,
 )
+from fc.refgen import ReferenceGenerator
 from fc.schema import ConfigError, from_dict
-from fc.types import ZERO3, Obstacle, Vec3, WorldSnapshot
+from fc.types import ZERO3, Obstacle, RefGenConfig, Vec3, WorldSnapshot
 from gcs.mission_file import load_mission
 from gcs.world_script import WorldScript
 
