@@ -45,6 +45,7 @@ COMPILED_MODULES = (
     "fc.mixer",
     "fc.cascade",
     "fc.refgen",
+    "fc.controller",
     "sim.dynamics",
     "sim.plant",
     "sim.sensors",
@@ -52,7 +53,8 @@ COMPILED_MODULES = (
 # The project modules the compiled ones import (kept Python): compiled code reads NamedTuple fields by
 # position and trusts these signatures, so an edit here makes the extensions stale too (tests/test_accel.py
 # checks the list against the imports).
-DEPENDENCIES = ("fc.types", "fc.config", "fc.schema", "sim.disturbances", "sim.params")
+DEPENDENCIES = ("fc.types", "fc.config", "fc.schema", "fc.apf", "fc.modes", "fc.mission", "fc.mission_protocol",
+                "sim.disturbances", "sim.params")
 GROUP = "fc.compiled"  # mypyc's shared library of the group: fc/compiled__mypyc.*.so
 PURE_ENV = "QUADSITL_PURE"
 STALE_SLACK_S = 1.0  # a source this much newer than its extension is an edit (not an install's file order)

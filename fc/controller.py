@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 from fc.apf import ApfPlanner
 from fc.cascade import Cascade
@@ -114,10 +115,9 @@ class FlightController:
             raise ValueError("control rate and vehicle model cannot change in flight")
         old = self.cascade
         new = Cascade(cfg)
-        for name in ("x", "y", "z"):
-            getattr(new.pos, name).reset(getattr(old.pos, name).w)
-        for name in ("roll", "pitch", "yaw"):
-            getattr(new.att, name).reset(getattr(old.att, name).w)
+        for a_new, a_old in ((new.pos.x, old.pos.x), (new.pos.y, old.pos.y), (new.pos.z, old.pos.z),
+                             (new.att.roll, old.att.roll), (new.att.pitch, old.att.pitch), (new.att.yaw, old.att.yaw)):
+            a_new.reset(a_old.w)
         for f_new, f_old in ((new.roll_ref, old.roll_ref), (new.pitch_ref, old.pitch_ref)):
             f_new.x, f_new.x_dot, f_new.x_ddot = f_old.x, f_old.x_dot, f_old.x_ddot
         new.carry_over(old)
@@ -157,7 +157,7 @@ class FlightController:
     # ------------------------------------------------------------------ commands
     def command(self, cmd: Command) -> CommandResult:
         """Apply one command now; refused commands change nothing."""
-        handler = getattr(self, f"_cmd_{type(cmd).__name__.lower()}", None)
+        handler: Callable[[Any], CommandResult] | None = getattr(self, f"_cmd_{type(cmd).__name__.lower()}", None)
         if handler is None:
             return CommandResult.UNSUPPORTED
         result = handler(cmd)
@@ -307,20 +307,20 @@ class FlightController:
         if mode is Mode.RTL:
             return self._rtl_goal(p)
         if mode is Mode.FOLLOW_TARGET or self._resume_follow:
-            tgt = world.target if world is not None else None
-            if tgt is None and self._external_target is not None:
+            target = world.target if world is not None else None
+            if target is None and self._external_target is not None:
                 t_ext = self._external_target_t
                 age = math.inf if t_ext is None else st.t_s - t_ext
                 if age <= self.cfg.failsafe.target_loss_s:
                     e = self._external_target
                     v = e.v_ned_m_s
-                    tgt = Obstacle(e.id, (e.p_ned_m[0] + v[0] * age, e.p_ned_m[1] + v[1] * age,
+                    target = Obstacle(e.id, (e.p_ned_m[0] + v[0] * age, e.p_ned_m[1] + v[1] * age,
                                           e.p_ned_m[2] + v[2] * age), v, 0.0)
-            if tgt is not None:
+            if target is not None:
                 if self._resume_follow:
                     self._set_mode(Mode.FOLLOW_TARGET)
                     self._event(SEV_INFO, "Target back: following")
-                return Goal(tgt.p_ned_m, tgt.v_ned_m_s, None)
+                return Goal(target.p_ned_m, target.v_ned_m_s, None)
             if mode is Mode.FOLLOW_TARGET:
                 self._set_mode(Mode.HOLD)
                 self._resume_follow = True
@@ -518,11 +518,11 @@ class FlightController:
         if self._tick % self._apf_div == 0:
             obstacles = world.obstacles if world is not None else ()
             tgt = Obstacle("goal", goal.p_ned_m, goal.v_ned_m_s, 0.0)
-            out = self.apf.update(state.t_s, state.p_ned_m, state.v_ned_m_s, tgt, obstacles, k_p_1_s=goal.k_p_1_s)
-            self._v_cmd = out.v_cmd_ned_m_s
-            self.apf_escaping = out.escaping
-            if out.min_rho_m < self.min_clearance_m:
-                self.min_clearance_m = out.min_rho_m
+            plan = self.apf.update(state.t_s, state.p_ned_m, state.v_ned_m_s, tgt, obstacles, k_p_1_s=goal.k_p_1_s)
+            self._v_cmd = plan.v_cmd_ned_m_s
+            self.apf_escaping = plan.escaping
+            if plan.min_rho_m < self.min_clearance_m:
+                self.min_clearance_m = plan.min_rho_m
         x_d, v_d, a_d = self.refgen.update(self._v_cmd, state.p_ned_m, self._dt)
         out = self.cascade.step(state, Reference(x_d, v_d, a_d, self._yaw_sp))
         self._last_u1 = out.status.u[0]

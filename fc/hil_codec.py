@@ -149,13 +149,16 @@ class FastFrame:
     __slots__ = ("_body", "_extra", "_hi", "_len", "_lo", "msgid")
 
     def __init__(self, cls: type) -> None:
-        fmt = cls.unpacker.format  # type: ignore[attr-defined]
-        self._body = struct.Struct(_HDR + (fmt.decode() if isinstance(fmt, bytes) else fmt)[1:])
-        self._extra = bytes((cls.crc_extra,))  # type: ignore[attr-defined]
-        self.msgid: int = cls.id  # type: ignore[attr-defined]
-        self._lo = self.msgid & 0xFFFF
-        self._hi = self.msgid >> 16
-        self._len = cls.unpacker.size  # type: ignore[attr-defined]
+        unpacker: struct.Struct = cls.unpacker  # type: ignore[attr-defined]
+        fmt = unpacker.format
+        self._body = struct.Struct(_HDR + fmt[1:])
+        crc_extra: int = cls.crc_extra  # type: ignore[attr-defined]
+        self._extra = bytes((crc_extra,))
+        msgid: int = cls.id  # type: ignore[attr-defined]
+        self.msgid = msgid
+        self._lo = msgid & 0xFFFF
+        self._hi = msgid >> 16
+        self._len = unpacker.size
 
     def frame(self, seq: int, sysid: int, compid: int, *values: object) -> bytes:
         body = self._body.pack(self._len, 0, 0, seq & 0xFF, sysid, compid, self._lo, self._hi, *values)

@@ -60,7 +60,7 @@ def isa_pressure_hpa(alt_amsl_m: float) -> float:
 
 def isa_altitude_m(pressure_hpa: float) -> float:
     """Pressure altitude [m] of an ISA static pressure [hPa] (inverse of `isa_pressure_hpa`)."""
-    return ISA_T0_K / ISA_LAPSE_K_M * (1.0 - (100.0 * pressure_hpa / ISA_P0_PA) ** (1.0 / ISA_EXPONENT))
+    return ISA_T0_K / ISA_LAPSE_K_M * (1.0 - math.pow(100.0 * pressure_hpa / ISA_P0_PA, 1.0 / ISA_EXPONENT))
 
 
 def isa_temperature_degc(alt_amsl_m: float) -> float:

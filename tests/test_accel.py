@@ -127,3 +127,16 @@ def test_config_types_load_vectors_compiled_or_not():
 
     cfg = from_dict(SensorConfig, {"accel_bias_frd_m_s2": [0.1, 0, 0]})
     assert cfg.accel_bias_frd_m_s2 == (0.1, 0.0, 0.0)
+
+
+def test_compiled_cores_have_no_expression_of_type_any(tmp_path):
+    """mypyc runs an expression typed Any on boxed Python objects with generic operations: `float ** float`
+    is Any to mypy (a negative base gives a complex), and the SMC law ran twice as slow for it. Every
+    expression of the compiled cores is typed (mypy's --disallow-any-expr: annotated assignments and
+    casts may take an Any)."""
+    api = pytest.importorskip("mypy.api")
+    sources = [str(accel._paths(m)[0]) for m in accel.COMPILED_MODULES]
+    out, err, _ = api.run(["--disallow-any-expr", "--follow-imports=silent", "--no-error-summary",
+                           "--cache-dir", str(tmp_path), *sources])
+    untyped = [line for line in out.splitlines() if 'Expression has type "Any"' in line]
+    assert not untyped and "error" not in err.lower(), "\n".join(untyped) or err
