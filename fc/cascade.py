@@ -16,7 +16,7 @@ from fc.config import FcConfig
 from fc.geometry import euler_from_quat, euler_rates
 from fc.mixer import Mixer
 from fc.position import PositionController
-from fc.types import ActuatorCommand, ControlStatus, Reference, StepOutput, VehicleState
+from fc.types import ActuatorCommand, ControlStatus, Reference, StepOutput, VehicleState, fast_tuple
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
 
@@ -81,16 +81,16 @@ class Cascade:
         self._h = self._jtp * (-o[0] + o[1] - o[2] + o[3])
         self._limit = mix.saturated
         pos, att = self.pos, self.att
-        status = ControlStatus(
+        status = fast_tuple(ControlStatus, (
             (pos.x.s, pos.y.s, pos.z.s, att.roll.s, att.pitch.s, att.yaw.s),
             mix.wrench,
             (self.roll_ref.x, self.pitch_ref.x, ref.yaw_rad),
             (phi_d, theta_d, ref.yaw_rad),
             thrust,
             mix.saturated,
-        )
+        ))
         self.last_status = status
-        return StepOutput(ActuatorCommand(state.t_s, mix.u, True), status)
+        return fast_tuple(StepOutput, (fast_tuple(ActuatorCommand, (state.t_s, mix.u, True)), status))
 
     def _idle_status(self) -> ControlStatus:
         z = (0.0, 0.0, 0.0)

@@ -47,6 +47,7 @@ from fc.types import (
     Vec3,
     VehicleState,
     WorldSnapshot,
+    fast_tuple,
 )
 
 # MAV_SEVERITY values for events.
@@ -326,7 +327,7 @@ class FlightController:
                 self._resume_follow = True
                 self._event(SEV_WARNING, "Target lost: holding")
         hold = self._hold or p
-        return Goal(hold, ZERO3, k)
+        return fast_tuple(Goal, (hold, ZERO3, k))
 
     # ------------------------------------------------------------------ offboard and external targets
     def set_offboard_setpoint(self, sp: OffboardSetpoint) -> None:
@@ -524,7 +525,7 @@ class FlightController:
             if plan.min_rho_m < self.min_clearance_m:
                 self.min_clearance_m = plan.min_rho_m
         x_d, v_d, a_d = self.refgen.update(self._v_cmd, state.p_ned_m, self._dt)
-        out = self.cascade.step(state, Reference(x_d, v_d, a_d, self._yaw_sp))
+        out = self.cascade.step(state, fast_tuple(Reference, (x_d, v_d, a_d, self._yaw_sp, None)))
         self._last_u1 = out.status.u[0]
         return out
 

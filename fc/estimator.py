@@ -11,7 +11,7 @@ import math
 from typing import Protocol
 
 from fc.geometry import EARTH_RADIUS_M
-from fc.types import HomeOrigin, VehicleState
+from fc.types import HomeOrigin, VehicleState, fast_tuple
 
 __all__ = ["Estimator", "HomeOrigin", "TruthEstimator"]  # HomeOrigin lives in fc.types
 
@@ -62,7 +62,7 @@ class TruthEstimator:
             self.rejected += 1
             return False
         k = 1.0 / math.sqrt(n2)
-        self._state = VehicleState(
+        self._state = fast_tuple(VehicleState, (
             time_usec * 1e-6,
             ((lat_e7 * 1e-7 - self._lat0) * _DEG_TO_RAD * EARTH_RADIUS_M,
              (lon_e7 * 1e-7 - self._lon0) * _DEG_TO_RAD * EARTH_RADIUS_M * self._cos_lat0,
@@ -70,5 +70,6 @@ class TruthEstimator:
             (vx * 0.01, vy * 0.01, vz * 0.01),
             (q0 * k, q1 * k, q2 * k, q3 * k),
             (float(r0), float(r1), float(r2)),
-        )
+            False,
+        ))
         return True

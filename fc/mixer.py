@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from fc.types import VehicleModel
+from fc.types import VehicleModel, fast_tuple
 
 
 class MixerOutput(NamedTuple):
@@ -92,4 +92,4 @@ class Mixer:
             o4 = min(hi, max(lo, o4))
         w = (math.sqrt(o1), math.sqrt(o2), math.sqrt(o3), math.sqrt(o4))
         k = 1.0 / self._omax
-        return MixerOutput(w, (w[0] * k, w[1] * k, w[2] * k, w[3] * k), (u1, u2, u3, u4), sat)
+        return fast_tuple(MixerOutput, (w, (w[0] * k, w[1] * k, w[2] * k, w[3] * k), (u1, u2, u3, u4), sat))

@@ -21,6 +21,12 @@ Quat = tuple[float, float, float, float]
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
 
+# `fast_tuple(Cls, (v1, ..., vn))` is `Cls(v1, ..., vn)` for a NamedTuple, without the namedtuple's
+# Python-level __new__ (which costs as much as making the tuple): for the per-step hot paths only. It
+# takes every field in order (no defaults, no arity check).
+fast_tuple = tuple.__new__
+
+
 class VehicleState(NamedTuple):
     """Vehicle state as the FC sees it (truth today; an estimator later)."""
 

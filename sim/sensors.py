@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 
 from fc.geometry import EARTH_RADIUS_M
-from fc.types import G_M_S2, ZERO3, Quat, Vec3
+from fc.types import G_M_S2, ZERO3, Quat, Vec3, fast_tuple
 from sim.params import SensorConfig
 
 # HIL_SENSOR.fields_updated bits (MAVLink HIL_SENSOR_UPDATED_FLAGS; PX4 SimulatorMavlink.hpp SensorSource)
@@ -261,7 +261,7 @@ class Sensors:
         hc = h if h < _ISA_H_MAX_M else _ISA_H_MAX_M
         pressure_hpa = 0.01 * ISA_P0_PA * math.pow(1.0 - ISA_LAPSE_K_M * hc / ISA_T0_K, ISA_EXPONENT)
         temp_degc = ISA_T0_K - ISA_LAPSE_K_M * alt_amsl_m - KELVIN_0_C
-        return ImuSample(fx, fy, fz, p, q, r, mx, my, mz, pressure_hpa, 0.0, h, temp_degc)
+        return fast_tuple(ImuSample, (fx, fy, fz, p, q, r, mx, my, mz, pressure_hpa, 0.0, h, temp_degc))
 
     def truth(self, p_ned_m: Vec3, v_ned_m_s: Vec3, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3) -> TruthSample:
         """The HIL_STATE_QUATERNION ground truth (geodetic from the home origin, integer units rounded)."""
@@ -277,13 +277,13 @@ class Sensors:
         speed_cm_s = round(100.0 * math.sqrt(vn * vn + ve * ve + vd * vd))
         if speed_cm_s > 65534:
             speed_cm_s = 65534
-        return TruthSample(
+        return fast_tuple(TruthSample, (
             q_wxyz, w_frd_rad_s[0], w_frd_rad_s[1], w_frd_rad_s[2],
             round(self._lat0_e7 + pn * self._deg_e7_per_m_lat),
             round(self._lon0_e7 + pe * self._deg_e7_per_m_lon),
             round((self._alt0 - pd) * 1000.0),
             vx, vy, vz, speed_cm_s, speed_cm_s, ax, ay, az,
-        )  # fmt: skip
+        ))  # fmt: skip
 
     # ------------------------------------------------------------------ GPS (gps_rate_hz of sim time)
     def gps(self, p_ned_m: Vec3, v_ned_m_s: Vec3) -> GpsSample:

@@ -39,6 +39,7 @@ from fc.hil_codec import (
     encode_hil_state_quaternion,
 )
 from fc.sim_link import SpinPolicy, spin_recv
+from fc.types import fast_tuple
 from sim.sensors import HIL_SENSOR_FIELDS_UPDATED, GpsSample, ImuSample, TruthSample
 
 log = logging.getLogger(__name__)
@@ -335,8 +336,9 @@ class SimServer:
         return self._answer
 
     def _on_actuators(self, time_usec: int, controls: Sequence[float], mode: int, flags: int) -> None:
-        act = ActuatorInput(time_usec, motors_from_controls(controls, mode), bool(mode & MODE_FLAG_SAFETY_ARMED),
-                            bool(flags & HIL_ACTUATOR_FLAG_LOCKSTEP), time.monotonic())
+        act = fast_tuple(ActuatorInput, (time_usec, motors_from_controls(controls, mode),  # (a step's hot path)
+                                         bool(mode & MODE_FLAG_SAFETY_ARMED), bool(flags & HIL_ACTUATOR_FLAG_LOCKSTEP),
+                                         time.monotonic()))
         self.stats.actuator_msgs += 1
         self._latest = act
         if time_usec >= self._await_us or time_usec < self._first_us or not self._echo:
