@@ -207,7 +207,7 @@ INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 # Streams packed by fc.hil_codec.FastFrame from `_vals_<name>` (the hot ones; byte-identical to pymavlink).
 FAST_STREAMS = {name: FastFrame(getattr(M, f"MAVLink_{name.lower()}_message"))
                 for name in ("ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT",
-                             "ALTITUDE")}
+                             "ALTITUDE", "SYS_STATUS", "EXTENDED_SYS_STATE", "GPS_RAW_INT", "VFR_HUD")}
 
 STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS", "MISSION_CURRENT"})
 
@@ -694,11 +694,13 @@ class GcsServer:
     def _msg_global_position_int(self) -> Any:
         return M.MAVLink_global_position_int_message(*self._vals_global_position_int())
 
-    def _msg_extended_sys_state(self) -> Any:
-        ls = self.fc.landed_state()
-        return M.MAVLink_extended_sys_state_message(0, int(ls))
+    def _vals_extended_sys_state(self) -> tuple[Any, ...]:
+        return 0, int(self.fc.landed_state())
 
-    def _msg_sys_status(self) -> Any:
+    def _msg_extended_sys_state(self) -> Any:
+        return M.MAVLink_extended_sys_state_message(*self._vals_extended_sys_state())
+
+    def _vals_sys_status(self) -> tuple[Any, ...]:
         present = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_3D_MAG
                    | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | M.MAV_SYS_STATUS_SENSOR_GPS
                    | M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
@@ -708,7 +710,13 @@ class GcsServer:
         if not self.sim_link_ok:
             health &= ~(M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
                         | M.MAV_SYS_STATUS_SENSOR_GPS)
-        return M.MAVLink_sys_status_message(present, present, health, 0, 16000, -1, -1, 0, 0, 0, 0, 0, 0)
+        # wire order: present, enabled, health, load, voltage [mV], current, drop rate, 5 error counters,
+        # battery remaining, the three extended masks
+        return present, present, health, 0, 16000, -1, 0, 0, 0, 0, 0, 0, -1, 0, 0, 0
+
+    def _msg_sys_status(self) -> Any:
+        v = self._vals_sys_status()
+        return M.MAVLink_sys_status_message(*v[:6], v[12], *v[6:12], *v[13:])
 
     def _msg_home_position(self) -> Any | None:
         home = self.fc.home_ned_m
@@ -729,7 +737,7 @@ class GcsServer:
         return M.MAVLink_autopilot_version_message(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8,
                                                    [0] * 8, 0, 0, uid, [0] * 18)
 
-    def _msg_gps_raw_int(self) -> Any:
+    def _vals_gps_raw_int(self) -> tuple[Any, ...]:
         st = self._state
         assert st is not None
         h = self.home
@@ -737,8 +745,13 @@ class GcsServer:
         v = st.v_ned_m_s
         gs = math.hypot(v[0], v[1])
         cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100) % 36000 if gs > 0.2 else 65535
-        return M.MAVLink_gps_raw_int_message(int(st.t_s * 1e6), 3, round(lat * 1e7), round(lon * 1e7),
-                                             round(alt * 1000), 70, 100, round(gs * 100), cog, 10)
+        # wire order: time, lat, lon, alt, eph, epv, vel, cog, fix type (3D), satellites, 6 extensions
+        return (int(st.t_s * 1e6), round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 70, 100, round(gs * 100),
+                cog, 3, 10, 0, 0, 0, 0, 0, 0)
+
+    def _msg_gps_raw_int(self) -> Any:
+        v = self._vals_gps_raw_int()
+        return M.MAVLink_gps_raw_int_message(v[0], v[8], *v[1:8], *v[9:])
 
     def _vals_altitude(self) -> tuple[Any, ...]:
         st = self._state
@@ -751,7 +764,7 @@ class GcsServer:
     def _msg_altitude(self) -> Any:
         return M.MAVLink_altitude_message(*self._vals_altitude())
 
-    def _msg_vfr_hud(self) -> Any:
+    def _vals_vfr_hud(self) -> tuple[Any, ...]:
         st = self._state
         assert st is not None
         v = st.v_ned_m_s
@@ -759,7 +772,11 @@ class GcsServer:
         hdg = round(math.degrees(self._yaw()) % 360.0) % 360
         cs = self.fc.cascade.last_status
         thr = round(100 * min(1.0, cs.u[0] / self.fc.cfg.model.u1_max_n)) if cs and self.fc.armed else 0
-        return M.MAVLink_vfr_hud_message(gs, gs, hdg, thr, self.home.alt_m - st.p_ned_m[2], -v[2])
+        return gs, gs, self.home.alt_m - st.p_ned_m[2], -v[2], hdg, thr  # wire order
+
+    def _msg_vfr_hud(self) -> Any:
+        v = self._vals_vfr_hud()
+        return M.MAVLink_vfr_hud_message(v[0], v[1], v[4], v[5], v[2], v[3])
 
     def _msg_battery_status(self) -> Any:
         b = self.battery
