@@ -1,4 +1,4 @@
-"""The compiled cores: which pure modules mypyc compiles at install, whether they run compiled, and the switch back.
+"""The compiled cores: which modules mypyc compiles at install, whether they run compiled, and the switch back.
 
 `pip install` compiles COMPILED_MODULES with mypyc (setup.py) where it can: the same source, as C
 extensions, about twice as fast (in-process flight, `quadsitl bench`). Without mypyc or a C compiler, or
@@ -30,11 +30,13 @@ from pathlib import Path
 
 log = logging.getLogger(__name__)
 
-# The hot, pure, fully typed modules: plant, sensors, codec, estimator and the control cascade. Stateful
-# modules with optional attributes stay Python: mypy keeps an attribute's narrowed type across a method
-# call that changes it (`self.x = None; self.fill(); if self.x is not None: ...`), and mypyc's checks on
-# that type then raise TypeError at run time (seen compiling fc.apf and sim.sim_link). Compiling
-# fc.controller as well gained 0.4 us a step; fc.apf 1.6 us.
+# The modules of a control period's hot path: plant, sensors, codec, estimator, the control laws, the
+# FlightController, and the fc's loop and sim link (I/O shells, compiled all the same). They are fully typed:
+# mypyc runs an expression of type Any on boxed objects, with generic operations (tests/test_accel.py checks
+# there is none). Modules with attributes narrowed across a call that changes them stay Python: mypy keeps
+# the narrowed type (`self.x = None; self.fill(); if self.x is not None: ...`), and mypyc's checks on it
+# then raise TypeError at run time (seen compiling fc.apf and sim.sim_link; `mypy --warn-unreachable` finds
+# the pattern, and finds none in these). Compiling fc.apf gained 1.6 us a step.
 COMPILED_MODULES = (
     "fc.geometry",
     "fc.hil_codec",
@@ -46,6 +48,8 @@ COMPILED_MODULES = (
     "fc.cascade",
     "fc.refgen",
     "fc.controller",
+    "fc.sim_link",
+    "fc.loop",
     "sim.dynamics",
     "sim.plant",
     "sim.sensors",
@@ -54,7 +58,7 @@ COMPILED_MODULES = (
 # position and trusts these signatures, so an edit here makes the extensions stale too (tests/test_accel.py
 # checks the list against the imports).
 DEPENDENCIES = ("fc.types", "fc.config", "fc.schema", "fc.apf", "fc.modes", "fc.mission", "fc.mission_protocol",
-                "sim.disturbances", "sim.params")
+                "fc.gcs_link", "sim.disturbances", "sim.params")
 GROUP = "fc.compiled"  # mypyc's shared library of the group: fc/compiled__mypyc.*.so
 PURE_ENV = "QUADSITL_PURE"
 STALE_SLACK_S = 1.0  # a source this much newer than its extension is an edit (not an install's file order)

@@ -115,6 +115,8 @@ _EXTRA_ACT = bytes((CRC_EXTRA[MSG_ID_HIL_ACTUATOR_CONTROLS],))
 _EXTRA_SENSOR = bytes((CRC_EXTRA[MSG_ID_HIL_SENSOR],))
 _EXTRA_GPS = bytes((CRC_EXTRA[MSG_ID_HIL_GPS],))
 _EXTRA_STATE = bytes((CRC_EXTRA[MSG_ID_HIL_STATE_QUATERNION],))
+_BODY_HEARTBEAT = struct.Struct(_HDR + "IBBBBB")  # custom_mode, type, autopilot, base_mode, system_status, version
+_EXTRA_HEARTBEAT = bytes((50,))  # HEARTBEAT's CRC_EXTRA
 _CRC = struct.Struct("<H")
 _STX = b"\xfd"
 _STX_V1 = b"\xfe"
@@ -206,6 +208,16 @@ def encode_hil_state_quaternion(
         pitchspeed, yawspeed, lat, lon, alt, vx, vy, vz, ind_airspeed, true_airspeed, xacc, yacc, zacc,
     )  # fmt: skip
     return _frame(body, _EXTRA_STATE)
+
+
+def encode_heartbeat(
+    seq: int, sysid: int, compid: int, type: int, autopilot: int, base_mode: int, custom_mode: int,
+    system_status: int, mavlink_version: int = 3,
+) -> bytes:  # fmt: skip
+    """One HEARTBEAT (0) MAVLink 2 frame, byte-identical to pymavlink's `pack` (the fc greets the sim with one)."""
+    body = _BODY_HEARTBEAT.pack(9, 0, 0, seq & 0xFF, sysid, compid, 0, 0, custom_mode, type, autopilot, base_mode,
+                                system_status, mavlink_version)
+    return _frame(body, _EXTRA_HEARTBEAT)
 
 
 def encode_hil_actuator_controls(

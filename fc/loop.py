@@ -16,7 +16,6 @@ import select
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 from fc.controller import SEV_CRITICAL, SEV_INFO, FlightController
 from fc.estimator import TruthEstimator
@@ -32,18 +31,21 @@ SIM_TIMEOUT_S = 0.5
 GCS_PERIOD_S = 0.002  # serve the ground-station links at least this often [s wall]
 
 
-@dataclass
 class LoopStats:
     """Counters of the control loop (real time: overruns and late sensor messages)."""
 
-    steps: int = 0
-    overruns: int = 0
-    late: int = 0
-    no_state: int = 0
-    sim_connects: int = 0
-    sim_losses: int = 0
-    world_errors: int = 0  # the world source raised (the step went on without a world)
-    intervals_s: deque[float] = field(default_factory=lambda: deque(maxlen=200_000))  # wall [s], if recorded
+    __slots__ = ("intervals_s", "late", "no_state", "overruns", "sim_connects", "sim_losses", "steps",
+                 "world_errors")
+
+    def __init__(self) -> None:
+        self.steps = 0
+        self.overruns = 0
+        self.late = 0
+        self.no_state = 0
+        self.sim_connects = 0
+        self.sim_losses = 0
+        self.world_errors = 0  # the world source raised (the step went on without a world)
+        self.intervals_s: deque[float] = deque(maxlen=200_000)  # control-step intervals, wall [s], if recorded
 
 
 class FcLoop:
@@ -142,12 +144,16 @@ class FcLoop:
             return
         est = self.est
         for f in frames:
-            if f.fields is None:
+            fields = f.fields
+            if fields is None:
                 continue
             if f.msgid == MSG_ID_HIL_STATE_QUATERNION:
-                est.update_hil_fields(f.fields)
-            elif f.msgid == MSG_ID_HIL_SENSOR and f.fields[-1] == 0:
-                self._control_step(f.fields[0])
+                est.update_hil_fields(fields)
+            elif f.msgid == MSG_ID_HIL_SENSOR:
+                sensor_id: int = fields[-1]
+                if sensor_id == 0:
+                    time_usec: int = fields[0]
+                    self._control_step(time_usec)
         if frames and not self._link_was_up:
             self._set_link(True, "Simulator connected")
 

@@ -19,11 +19,9 @@ import select
 import socket
 import struct
 import time
+from collections.abc import Callable
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink2
-
-from fc.hil_codec import Frame, HilStreamParser, encode_hil_actuator_controls
+from fc.hil_codec import Frame, HilStreamParser, encode_heartbeat, encode_hil_actuator_controls
 
 log = logging.getLogger(__name__)
 
@@ -68,10 +66,12 @@ class SpinPolicy:
     4, ... SPIN_BACKOFF_MAX waits; a hit resets the back-off. A third process (the gcs) keeps its share.
     """
 
-    __slots__ = ("_backoff", "_check_in", "_cores", "_crowded", "_skip", "hits", "max_s", "misses")
+    __slots__ = ("_backoff", "_check_in", "_cores", "_crowded", "_runnable", "_skip", "hits", "max_s", "misses")
 
-    def __init__(self, max_s: float = SPIN_MAX_S) -> None:
+    def __init__(self, max_s: float = SPIN_MAX_S, runnable: Callable[[], int | None] = _runnable_tasks) -> None:
+        """`runnable`: how many tasks are runnable now (None: unknown), sampled every SPIN_CHECK_EVERY waits."""
         self.max_s = max_s
+        self._runnable = runnable
         self._backoff = 0
         self._skip = 0
         self._check_in = 0
@@ -87,7 +87,7 @@ class SpinPolicy:
         self._check_in -= 1
         if self._check_in <= 0:
             self._check_in = SPIN_CHECK_EVERY
-            running = _runnable_tasks()
+            running = self._runnable()
             self._crowded = self._cores < 2 or running is None or running > self._cores
         if self._crowded:
             return 0.0
@@ -172,8 +172,7 @@ class SimClient:
 
     def _heartbeat(self) -> bytes:
         """One MAVLink 2 HEARTBEAT as PX4's simulator_mavlink sends it (quadrotor, PX4 autopilot)."""
-        mav = mavlink2.MAVLink(None, self.sysid, self.compid)
-        return mavlink2.MAVLink_heartbeat_message(2, 12, 0, 0, 0, 3).pack(mav)
+        return encode_heartbeat(0, self.sysid, self.compid, 2, 12, 0, 0, 0, 3)
 
     def close(self) -> None:
         if self.sock is not None:

@@ -721,3 +721,14 @@ def test_fast_telemetry_streams_equal_the_pymavlink_messages() -> None:
                 assert ours == s.build().pack(link.mav), name
     finally:
         link.close()
+
+
+def test_heartbeat_equals_pymavlink() -> None:
+    rng = random.Random(11)
+    for _ in range(200):
+        seq, sysid, compid = rng.randrange(256), rng.randrange(1, 256), rng.randrange(256)
+        vals = (rng.randrange(256), rng.randrange(256), rng.randrange(256), rng.randrange(2**32), rng.randrange(256),
+                rng.randrange(256))
+        ref = mavlink2.MAVLink_heartbeat_message(*vals).pack(pymav(sysid, compid, seq))
+        assert hc.encode_heartbeat(seq, sysid, compid, *vals) == ref
+    assert hc.encode_heartbeat(0, 1, 1, 0, 0, 0, 0, 0, 0)[1] == 1  # all-zero payload: one byte kept

@@ -137,7 +137,10 @@ def test_takeoff_goto_offboard_return_and_land(drone):
         await drone.action.goto_location(lat, lon, HOME[2] + 7.0, 0.0)
         assert await drone.settle_at((10.0, 0.0, -7.0), 0.5) <= 0.5
 
-        # offboard position setpoint (PX4's mavsdk_tests acceptance: 0.3 m)
+        # offboard position setpoint (PX4's mavsdk_tests acceptance: 0.3 m). MAVSDK repeats the setpoint at
+        # 20 Hz of wall time: lockstep above 20x real time spaces them more than PX4's default 1 s loss timeout
+        # of sim time apart, so widen it, as a PX4 user running lockstep that fast would
+        await drone.param.set_param_float("COM_OF_LOSS_T", 10.0)
         await drone.offboard.set_position_ned(PositionNedYaw(5.0, 5.0, -6.0, 0.0))
         await drone.offboard.start()
         assert await drone.first(drone.telemetry.subscribe_flight_mode()) == FlightMode.OFFBOARD

@@ -423,15 +423,14 @@ def test_stale_answers_are_not_taken_for_the_current_one_and_other_messages_go_t
 # ------------------------------------------------------------------------------------------ lockstep busy-poll
 
 
-def test_spin_policy_backs_off_after_misses_resets_on_a_hit_and_never_spins_when_crowded(monkeypatch):
+def test_spin_policy_backs_off_after_misses_resets_on_a_hit_and_never_spins_when_crowded():
     # Given a policy on an uncrowded two-core machine, when waits miss, then it stops spinning for 1, 2,
     # 4, ... waits; a hit brings the spin back at once; a crowded machine (more runnable tasks than
     # cores) or a one-core one gets no spin at all
     import fc.sim_link as fsl
 
     running = [1]
-    monkeypatch.setattr(fsl, "_runnable_tasks", lambda: running[0])
-    pol = fsl.SpinPolicy(1e-4)
+    pol = fsl.SpinPolicy(1e-4, runnable=lambda: running[0])
     pol._cores = 2
     assert pol.budget_s() == 1e-4
     skipped = []
