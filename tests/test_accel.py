@@ -134,9 +134,11 @@ def test_compiled_cores_have_no_expression_of_type_any(tmp_path):
     is Any to mypy (a negative base gives a complex), and the SMC law ran twice as slow for it. Every
     expression of the compiled cores is typed (mypy's --disallow-any-expr: annotated assignments and
     casts may take an Any)."""
-    api = pytest.importorskip("mypy.api")
+    pytest.importorskip("mypy")  # the test extra pins the build's mypy
     sources = [str(accel._paths(m)[0]) for m in accel.COMPILED_MODULES]
-    out, err, _ = api.run(["--disallow-any-expr", "--follow-imports=silent", "--no-error-summary",
-                           "--cache-dir", str(tmp_path), *sources])
-    untyped = [line for line in out.splitlines() if 'Expression has type "Any"' in line]
-    assert not untyped and "error" not in err.lower(), "\n".join(untyped) or err
+    # in a subprocess: mypy raises the interpreter's recursion limit for good (json's depth checks need it)
+    run = subprocess.run([sys.executable, "-m", "mypy", "--disallow-any-expr", "--follow-imports=silent",
+                          "--no-error-summary", "--cache-dir", str(tmp_path), *sources],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    untyped = [line for line in run.stdout.splitlines() if 'Expression has type "Any"' in line]
+    assert not untyped and "error" not in run.stderr.lower(), "\n".join(untyped) or run.stderr
