@@ -53,7 +53,10 @@ class TruthEstimator:
                                        v_cm_s[0], v_cm_s[1], v_cm_s[2]))
 
     def update_hil_fields(self, f: tuple) -> bool:
-        """`update_hil_state` from the decoded HIL_STATE_QUATERNION fields (fc.hil_codec, fieldnames order)."""
+        """`update_hil_state` from the decoded HIL_STATE_QUATERNION fields (fc.hil_codec, fieldnames order).
+
+        `f` is the parser's tuple (always 16 well-typed items); compiled, anything else raises TypeError.
+        """
         fields: _StateFields = f[:11]  # typed: compiled (fc.accel), the arithmetic below is native
         time_usec, q, r0, r1, r2, lat_e7, lon_e7, alt_mm, vx, vy, vz = fields
         q0, q1, q2, q3 = q

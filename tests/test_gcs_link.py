@@ -383,3 +383,35 @@ def test_streams_due_together_share_a_datagram_and_each_is_a_tlog_record(tmp_pat
     while (m := logged.recv_match()) is not None:
         records.append((m.get_type(), m.get_seq()))
     assert records == sent  # each frame its own record, in the order sent
+
+
+def test_status_messages_carry_their_fields_fast_or_not(bench):
+    # SYS_STATUS, EXTENDED_SYS_STATE, GPS_RAW_INT and VFR_HUD go out through FastFrame from their wire-order
+    # values: field by field, the message says what it should, and the fast frame is its pymavlink packing
+    from fc.geometry import ned_to_geodetic
+    from fc.types import VehicleState
+
+    srv = bench.server
+    srv._state = VehicleState(12.5, (3.0, 4.0, -10.0), (1.0, 1.0, -0.5), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    s = srv._msg_sys_status()
+    assert (s.load, s.voltage_battery, s.current_battery, s.battery_remaining) == (0, 16000, -1, -1)
+    assert s.drop_rate_comm == s.errors_comm == 0
+    assert s.onboard_control_sensors_present == s.onboard_control_sensors_enabled != 0
+    e = srv._msg_extended_sys_state()
+    assert (e.vtol_state, e.landed_state) == (0, int(bench.fc.landed_state()))
+    g = srv._msg_gps_raw_int()
+    h = srv.home
+    lat, lon, alt = ned_to_geodetic((3.0, 4.0, -10.0), h.lat_deg, h.lon_deg, h.alt_m)
+    assert (g.time_usec, g.fix_type, g.eph, g.epv, g.satellites_visible) == (12_500_000, 3, 70, 100, 10)
+    assert (g.lat, g.lon, g.alt, g.vel, g.cog) == (round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 141, 4500)
+    v = srv._msg_vfr_hud()
+    assert v.airspeed == v.groundspeed == pytest.approx(math.sqrt(2.0), rel=1e-6)
+    assert (v.heading, v.alt, v.climb) == (0, pytest.approx(h.alt_m + 10.0), pytest.approx(0.5))
+    mav = bench.link.mav
+    for name, msg in (("SYS_STATUS", s), ("EXTENDED_SYS_STATE", e), ("GPS_RAW_INT", g), ("VFR_HUD", v)):
+        stream = srv.links[0].streams[name]
+        assert stream.fast is not None and stream.values is not None
+        mav.seq = 42
+        frame = stream.fast.frame(42, mav.srcSystem, mav.srcComponent, *stream.values())
+        mav.seq = 42
+        assert frame == msg.pack(mav), name
