@@ -6,8 +6,9 @@ rest raw. One HIL_ACTUATOR_CONTROLS answers each HIL_SENSOR (id 0), echoing its 
 
 The socket stays in blocking mode: a wait is one recv() bounded by SO_RCVTIMEO (no poll() before it, as a
 Python socket timeout would do), a poll is recv(MSG_DONTWAIT). In lockstep a `SpinPolicy` may busy-poll
-(on poll(0): `spin_recv`) briefly before blocking, which saves the sleep/wake-up when the peer answers within microseconds on
-another core, and turns itself off while spinning does not pay (no idle core, or the peer shares ours).
+(on poll(0): `spin_recv`) briefly before blocking, which saves the sleep/wake-up when the peer answers
+within microseconds on another core, and turns itself off while spinning does not pay (no idle core, or the
+peer shares ours).
 """
 
 from __future__ import annotations
