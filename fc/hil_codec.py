@@ -22,6 +22,8 @@ from collections.abc import Callable, Mapping, Sequence
 from types import MappingProxyType
 from typing import NamedTuple
 
+from fc.types import fast_tuple
+
 # --------------------------------------------------------------------------------------------------
 # CRC-16/MCRF4XX (the MAVLink "x25" checksum: poly 0x1021 reflected, init 0xFFFF, no final xor)
 # --------------------------------------------------------------------------------------------------
@@ -305,8 +307,6 @@ DROP_REASONS = (
     "unknown_msgid",  # only with `crc_extras`: message id neither HIL nor in the map
 )
 
-_new_frame: Callable[..., Frame] = tuple.__new__  # Frame(*fields) without the namedtuple's Python __new__
-
 
 class HilStreamParser:
     """Incremental MAVLink 2 framer/decoder for a TCP byte stream; HIL messages fast, the rest raw.
@@ -351,7 +351,7 @@ class HilStreamParser:
         out: list[Frame] = []
         specs = _SPECS
         crc = _mcrf4xx
-        new = _new_frame
+        new = fast_tuple  # a Frame without the namedtuple's Python __new__
         i = 0
         while i < n:
             if buf[i] != 0xFD:
