@@ -258,10 +258,8 @@ class Sensors:
             h = alt_amsl_m + self._bbaro + self._sb * z9
         else:
             h = alt_amsl_m
-        hc = h if h < _ISA_H_MAX_M else _ISA_H_MAX_M
-        pressure_hpa = 0.01 * ISA_P0_PA * math.pow(1.0 - ISA_LAPSE_K_M * hc / ISA_T0_K, ISA_EXPONENT)
-        temp_degc = ISA_T0_K - ISA_LAPSE_K_M * alt_amsl_m - KELVIN_0_C
-        return fast_tuple(ImuSample, (fx, fy, fz, p, q, r, mx, my, mz, pressure_hpa, 0.0, h, temp_degc))
+        return fast_tuple(ImuSample, (fx, fy, fz, p, q, r, mx, my, mz, isa_pressure_hpa(h), 0.0, h,
+                                      isa_temperature_degc(alt_amsl_m)))
 
     def truth(self, p_ned_m: Vec3, v_ned_m_s: Vec3, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3) -> TruthSample:
         """The HIL_STATE_QUATERNION ground truth (geodetic from the home origin, integer units rounded)."""
