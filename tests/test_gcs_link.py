@@ -387,7 +387,8 @@ def test_streams_due_together_share_a_datagram_and_each_is_a_tlog_record(tmp_pat
 
 def test_status_messages_carry_their_fields_fast_or_not(bench):
     # SYS_STATUS, EXTENDED_SYS_STATE, GPS_RAW_INT and VFR_HUD go out through FastFrame from their wire-order
-    # values: field by field, the message says what it should, and the fast frame is its pymavlink packing
+    # values: field by field, the message says what it should (that the fast frame is its pymavlink packing,
+    # test_hil_codec's test_fast_telemetry_streams_equal_the_pymavlink_messages checks for every fast stream)
     from fc.geometry import ned_to_geodetic
     from fc.types import VehicleState
 
@@ -407,11 +408,3 @@ def test_status_messages_carry_their_fields_fast_or_not(bench):
     v = srv._msg_vfr_hud()
     assert v.airspeed == v.groundspeed == pytest.approx(math.sqrt(2.0), rel=1e-6)
     assert (v.heading, v.alt, v.climb) == (0, pytest.approx(h.alt_m + 10.0), pytest.approx(0.5))
-    mav = bench.link.mav
-    for name, msg in (("SYS_STATUS", s), ("EXTENDED_SYS_STATE", e), ("GPS_RAW_INT", g), ("VFR_HUD", v)):
-        stream = srv.links[0].streams[name]
-        assert stream.fast is not None and stream.values is not None
-        mav.seq = 42
-        frame = stream.fast.frame(42, mav.srcSystem, mav.srcComponent, *stream.values())
-        mav.seq = 42
-        assert frame == msg.pack(mav), name
