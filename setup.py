@@ -1,4 +1,4 @@
-"""Build hook: mypyc compiles fc.accel.COMPILED_MODULES where it can; elsewhere they stay pure Python."""
+"""Build hook: mypyc compiles fc.platform.accel.COMPILED_MODULES where it can; elsewhere they stay pure Python."""
 
 import logging
 import os
@@ -8,7 +8,7 @@ from setuptools import setup
 from setuptools.command.build_ext import build_ext
 
 log = logging.getLogger("quadsitl.setup")
-ACCEL = runpy.run_path(os.path.join("fc", "accel.py"))  # on its own: it imports nothing of the project
+ACCEL = runpy.run_path(os.path.join("fc", "platform", "accel.py"))  # on its own: it imports nothing of the project
 
 
 def _remove_extensions(why: str) -> None:

@@ -21,23 +21,23 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-from fc.cli_args import OneLineParser
-from fc.config import load_config
-from fc.controller import FlightController
-from fc.estimator import HomeOrigin, TruthEstimator
-from fc.gcs_link import GcsServer, MavUdpLink
-from fc.loop import FcLoop
-from fc.schema import ConfigError
-from fc.sim_link import SimClient
-from fc.tlog import TlogWriter
-from fc.types import WorldSnapshot
-from fc.world_link import (
+from fc.config.tree import load_config
+from fc.contracts.cli_args import OneLineParser
+from fc.contracts.schema import ConfigError
+from fc.contracts.tlog import TlogWriter
+from fc.contracts.types import WorldSnapshot
+from fc.estimation.estimator import HomeOrigin, TruthEstimator
+from fc.flight.controller import FlightController
+from fc.links.loop import FcLoop
+from fc.links.sim_link import SimClient
+from fc.links.world_link import (
     DEFAULT_PACE_LAG_S,
     WorldLink,
     add_zenoh_arguments,
     config_from_args,
     default_endpoint,
 )
+from fc.mavlink.server import GcsServer, MavUdpLink
 
 log = logging.getLogger("fc")
 
@@ -54,7 +54,7 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     p = OneLineParser(prog="python -m fc", add_help=add_help,
                        description="quadsitl flight controller: ST-SMC / NT-ST-SMC + APF, PX4-compatible MAVLink")
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
-    p.add_argument("--config", help="YAML overrides of fc/default.yaml")
+    p.add_argument("--config", help="YAML overrides of fc/config/default.yaml")
     p.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the config's controller")
     p.add_argument("--sim", type=_hostport, help="simulator HOST:PORT (default 127.0.0.1:4560+i)")
     p.add_argument("--gcs-bind", type=int, help="GCS link local UDP port (default 18570+i)")

@@ -19,8 +19,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fc.cli_args import OneLineParser
-from fc.schema import ConfigError
+from fc.contracts.cli_args import OneLineParser
+from fc.contracts.schema import ConfigError
 
 if TYPE_CHECKING:
     from gcs.runner import MissionRunner
@@ -29,7 +29,7 @@ log = logging.getLogger("gcs")
 
 
 def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
-    from fc.world_link import add_zenoh_arguments
+    from fc.links.world_link import add_zenoh_arguments
 
     p = OneLineParser(prog=prog, description="quadsitl ground station: fly a mission file through a MAVLink fc, "
                                               "streaming the mission's target and obstacles over Zenoh")
@@ -66,7 +66,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     if not (math.isfinite(args.connect_timeout) and 0.0 < args.connect_timeout <= 3600.0):
         print(f"{prog}: error: --connect-timeout must be in (0, 3600] s, got {args.connect_timeout}", file=sys.stderr)
         return 2
-    from sim.mission_run import load_checked
+    from sim.app.simulate import load_checked
 
     try:
         mission = load_checked(args.mission)
@@ -76,8 +76,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     i = args.instance
     import zenoh
 
-    from fc.world_link import config_from_args, default_endpoint
-    from gcs.mav_link import MavClient
+    from fc.links.world_link import config_from_args, default_endpoint
+    from gcs.links.mav_link import MavClient
     from gcs.runner import GcsError, MissionRunner, Options, default_run_dir, install_interrupt, write_run
 
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)

@@ -51,7 +51,7 @@ class Judge:
 
     def obstacles(self, p_ned_m: Sequence[float], obstacles: Iterable[Any], r_vehicle_m: float
                   ) -> tuple[float, str | None] | None:
-        """Clearance of a vehicle at p to the nearest of `obstacles` (fc.types.Obstacle), recorded; None if none."""
+        """Clearance of a vehicle at p to the nearest of `obstacles` (Obstacle), recorded; None if none."""
         c_min, nearest = math.inf, None
         for o in obstacles:
             c = math.dist(p_ned_m, o.p_ned_m) - o.radius_m - r_vehicle_m

@@ -28,15 +28,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fc.modes import Mode
-from fc.params import PARAMS, encode_value
-from fc.types import Vec3
-from fc.world_codec import undeclare_all
+from fc.config.params import PARAMS, encode_value
+from fc.contracts.mission_file import Mission
+from fc.contracts.modes import Mode
+from fc.contracts.types import Vec3
+from fc.contracts.world_codec import undeclare_all
 from gcs.judge import Judge, tilt_deg
-from gcs.mav_link import PREARM_CHECK, RESULT_NAMES, MavClient
-from gcs.mission_file import Mission
+from gcs.links.mav_link import PREARM_CHECK, RESULT_NAMES, MavClient
+from gcs.links.world_publisher import WorldPublisher
 from gcs.track import Track
-from gcs.world_publisher import WorldPublisher
 from gcs.world_script import WorldScript
 from sim.referee import decode_report, referee_key
 

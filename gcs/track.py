@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from fc.types import Vec3
+from fc.contracts.types import Vec3
 
 
 def ned_to_enu(p: Vec3) -> tuple[float, float, float]:

@@ -16,7 +16,7 @@ order, with the same result (times before 0 give the state at 0):
   `waypoints` / `circle` paths and the target are not reflected (the loader keeps the target in the arena).
 
 Used by the gcs (which streams it) and by the in-process simulator (which evaluates it directly), so this
-module imports only fc.types (and the Mission type for annotations).
+module imports only fc.contracts.types (and the Mission type for annotations).
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ import bisect
 import math
 from typing import TYPE_CHECKING, Protocol
 
-from fc.types import ZERO3, Obstacle, Vec3, WorldSnapshot
+from fc.contracts.types import ZERO3, Obstacle, Vec3, WorldSnapshot
 
 if TYPE_CHECKING:
-    from gcs.mission_file import ArenaSpec, Mission, MotionSpec
+    from fc.contracts.mission_file import ArenaSpec, Mission, MotionSpec
 
 TARGET_ID = "target"
 

@@ -12,7 +12,7 @@ the SimServer, and runs one of two clocks:
   with microsecond timeouts, then a short busy poll before each deadline unless the machine is crowded);
   the latest actuator message is used, and the motors are cut after 0.5 s of wall time without one.
 
-`--world` (opt-in) adds the referee (sim.referee, sim.referee_link): a Zenoh session (peer, scouting off,
+`--world` (opt-in) adds the referee (sim.referee, sim.links.referee_link): a Zenoh session (peer, scouting off,
 default connect tcp/127.0.0.1:7447+instance, where the gcs listens) subscribed to the vehicle's obstacle
 stream; after every plant step the TRUE clearance of the TRUE vehicle is measured against those obstacles
 (extrapolated from the sim time they were received), every REPORT_EVERY_PERIODS periods a report goes out
@@ -35,21 +35,21 @@ from collections.abc import Sequence
 from types import FrameType
 from typing import TYPE_CHECKING, BinaryIO
 
-from fc.cli_args import OneLineParser
-from fc.geometry import quat_from_euler
-from fc.schema import ConfigError, from_dict
-from fc.world_link import add_zenoh_arguments, config_from_args, default_endpoint
-from sim.disturbances import Disturbance, DisturbanceConfig
-from sim.params import load_profile
-from sim.plant import Plant
+from fc.contracts.cli_args import OneLineParser
+from fc.contracts.geometry import quat_from_euler
+from fc.contracts.schema import ConfigError, from_dict
+from fc.links.world_link import add_zenoh_arguments, config_from_args, default_endpoint
+from sim.links.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer, SpinPolicy
+from sim.plant.disturbances import Disturbance, DisturbanceConfig
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
+from sim.plant.sensors import SensorConfig, Sensors
 from sim.referee import REPORT_EVERY_PERIODS, RefereeMeter, is_saturated
-from sim.sensors import SensorConfig, Sensors
-from sim.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer, SpinPolicy
 
 if TYPE_CHECKING:
     import zenoh
 
-    from sim.referee_link import RefereeLink
+    from sim.links.referee_link import RefereeLink
 
 log = logging.getLogger("sim")
 
@@ -162,7 +162,7 @@ class SimSetup:
         if args.mission is not None:
             if spawn_arg is not None:
                 raise ConfigError("--spawn and --mission exclude each other (the mission has the spawn)")
-            from sim.mission_run import load_checked
+            from sim.app.simulate import load_checked
 
             mission = load_checked(args.mission)  # ConfigError names the file and the key
             spawn_arg = mission.vehicle.spawn
@@ -473,7 +473,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if setup.world:
             import zenoh
 
-            from sim.referee_link import RefereeLink
+            from sim.links.referee_link import RefereeLink
 
             try:
                 session = zenoh.open(setup.zenoh_config)

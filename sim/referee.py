@@ -2,7 +2,7 @@
 
 `RefereeMeter` is fed by the sim shell:
 
-- `set_obstacles(obstacles, t_rx_s)` with every obstacle set that fc.world_codec.decode_obstacles accepted,
+- `set_obstacles(obstacles, t_rx_s)` with every obstacle set that fc.contracts.world_codec.decode_obstacles accepted,
   stamped with the sim time at which the sim took it (`record_drop(drop)` for the others). The latest set
   is the obstacle truth: each obstacle at p + v (t - t_rx). There is no sequence rule (one publisher per
   key, in order; a restarted gcs starting again at seq 0 is simply the latest). A set not refreshed for
@@ -32,8 +32,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from fc.types import ZERO3, Obstacle, Vec3
-from fc.world_codec import Drop
+from fc.contracts.types import ZERO3, Obstacle, Vec3
+from fc.contracts.world_codec import Drop
 
 REPORT_EVERY_PERIODS = 10  # one report per 10 control periods (20 ms at 500 Hz)
 MAX_LATENCY_S = 0.5  # an estimated latency beyond this is not believed (extrapolate from arrival instead)

@@ -1,4 +1,4 @@
-"""Micro-benchmark of fc.hil_codec against pymavlink: microseconds per encode and per parse.
+"""Micro-benchmark of fc.contracts.hil_codec against pymavlink: microseconds per encode and per parse.
 
 Run as `python tests/bench_hil_codec.py [--number N]`; a script, not collected by pytest.
 """
@@ -16,7 +16,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from fc import hil_codec as hc
+from fc.contracts import hil_codec as hc
 
 SYSID, COMPID = 1, 1
 

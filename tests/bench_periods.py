@@ -21,7 +21,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from fc.hil_codec import encode_hil_actuator_controls  # noqa: E402
+from fc.contracts.hil_codec import encode_hil_actuator_controls  # noqa: E402
 
 HOVER = (1.0 / math.sqrt(2.0),) * 4 + (0.0,) * 12
 
@@ -36,7 +36,7 @@ def _drain(s: socket.socket) -> None:
 
 def sim_period_us(periods: int, runs: int) -> float:
     from sim.__main__ import SimSetup, build_parser, build_world
-    from sim.sim_link import SimServer
+    from sim.links.sim_link import SimServer
 
     setup = SimSetup(build_parser().parse_args(["--spawn", "0", "0", "-10", "--no-noise"]))
     world = build_world(setup)
@@ -66,13 +66,13 @@ def sim_period_us(periods: int, runs: int) -> float:
 
 
 def fc_period_us(periods: int, runs: int) -> float:
-    from fc.estimator import HomeOrigin, TruthEstimator
-    from fc.gcs_link import GcsServer, MavUdpLink
-    from fc.loop import FcLoop
-    from fc.sim_link import SimClient
-    from sim.bench import hovering_fc
-    from sim.sensors import SensorConfig, Sensors
-    from sim.sim_link import SimServer
+    from fc.estimation.estimator import HomeOrigin, TruthEstimator
+    from fc.links.loop import FcLoop
+    from fc.links.sim_link import SimClient
+    from fc.mavlink.server import GcsServer, MavUdpLink
+    from sim.app.bench import hovering_fc
+    from sim.links.sim_link import SimServer
+    from sim.plant.sensors import SensorConfig, Sensors
 
     fc, sim = hovering_fc()
     plant = sim.plant

@@ -23,7 +23,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from fc.hil_codec import MSG_ID_HIL_SENSOR, HilStreamParser, encode_hil_actuator_controls  # noqa: E402
+from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, HilStreamParser, encode_hil_actuator_controls  # noqa: E402
 
 HOVER = [1.0 / math.sqrt(2.0)] * 4 + [0.0] * 12
 ARMED_MODE = 128 | 1
@@ -84,7 +84,7 @@ def run_fc(port: int, steps: int) -> tuple[int, float, float]:
 def inproc(number: int) -> float:
     """Microseconds of sim work per period without sockets."""
     from sim.__main__ import SimSetup, build_parser, build_world
-    from sim.sim_link import SimServer, motors_from_controls
+    from sim.links.sim_link import SimServer, motors_from_controls
 
     setup = SimSetup(build_parser().parse_args(["--spawn", "0", "0", "-10", "--no-noise"]))
     world = build_world(setup)

@@ -21,8 +21,8 @@ from pathlib import Path
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from sim.bench import _airborne  # noqa: E402
-from sim.harness import running_stack  # noqa: E402
+from sim.app.bench import _airborne  # noqa: E402
+from sim.app.harness import running_stack  # noqa: E402
 
 _TICK = os.sysconf("SC_CLK_TCK")
 

@@ -1,4 +1,4 @@
-"""The compiled cores (fc.accel): compiled where a C compiler is, bit-identical to their Python source."""
+"""The compiled cores (fc.platform.accel): compiled where a C compiler is, bit-identical to their Python source."""
 
 import json
 import os
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from fc import accel
+from fc.platform import accel
 
 ROOT = Path(__file__).resolve().parent.parent
 PURE = accel.pure_requested()
@@ -19,10 +19,10 @@ PURE = accel.pure_requested()
 FLIGHTS = """
 import hashlib, json
 import numpy as np
-from fc import accel
-from gcs.mission_file import load_mission
-from sim.mission_run import simulate
-from sim.scenarios import run, scenario
+from fc.platform import accel
+from fc.contracts.mission_file import load_mission
+from sim.app.simulate import simulate
+from sim.app.scenarios import run, scenario
 h = hashlib.sha256()
 for controller in ("st_smc", "nt_st_smc"):
     tr = run(scenario("S3"), controller)
@@ -76,7 +76,7 @@ def test_an_edited_source_makes_the_cores_stale(monkeypatch):
         return lambda m: (_Touched(paths(m)[0], newest), paths(m)[1]) if m == edited else paths(m)
 
     assert accel.stale_modules() == []
-    for edited in ("fc.smc", "fc.types"):  # a compiled source, and one the compiled modules import
+    for edited in ("fc.control.smc", "fc.contracts.types"):  # a compiled source, and one the compiled modules import
         monkeypatch.setattr(accel, "_paths", touched(edited))
         assert accel.stale_modules() == [edited]
 
@@ -114,16 +114,16 @@ def test_every_project_module_a_core_imports_is_compiled_or_watched():
 
 
 def test_no_dataclass_is_compiled():
-    """A compiled frozen dataclass breaks fc.schema (its type hints read as `type`) and copying."""
+    """A compiled frozen dataclass breaks fc.contracts.schema (its type hints read as `type`) and copying."""
     for m in accel.COMPILED_MODULES:
         src, _ = accel._paths(m)
         assert "@dataclass" not in src.read_text(), m
 
 
 def test_config_types_load_vectors_compiled_or_not():
-    """SensorConfig's Vec3 fields through fc.schema (a compiled dataclass read them as `type`)."""
-    from fc.schema import from_dict
-    from sim.sensors import SensorConfig
+    """SensorConfig's Vec3 fields through fc.contracts.schema (a compiled dataclass read them as `type`)."""
+    from fc.contracts.schema import from_dict
+    from sim.plant.sensors import SensorConfig
 
     cfg = from_dict(SensorConfig, {"accel_bias_frd_m_s2": [0.1, 0, 0]})
     assert cfg.accel_bias_frd_m_s2 == (0.1, 0.0, 0.0)

@@ -1,4 +1,4 @@
-"""Tests of the avoidance planner and the reference generator (fc/apf.py, control.md 4)."""
+"""Tests of the avoidance planner and the reference generator (fc/avoidance/apf.py, control.md 4)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fc.apf import (
+from fc.avoidance.apf import (
     NO_OBSTACLE_RHO_M,
     ApfConfig,
     ApfOutput,
@@ -19,10 +19,10 @@ from fc.apf import (
     bench_apf_us,
     random_scene,
 )
-from fc.refgen import ReferenceGenerator
-from fc.schema import ConfigError, from_dict
-from fc.types import ZERO3, Obstacle, RefGenConfig, Vec3, WorldSnapshot
-from gcs.mission_file import load_mission
+from fc.contracts.mission_file import load_mission
+from fc.contracts.schema import ConfigError, from_dict
+from fc.contracts.types import ZERO3, Obstacle, RefGenConfig, Vec3, WorldSnapshot
+from fc.control.refgen import ReferenceGenerator
 from gcs.world_script import WorldScript
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"

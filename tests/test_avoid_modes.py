@@ -4,15 +4,16 @@ import math
 
 import pytest
 
-from fc.config import load_config
-from fc.controller import FlightController
-from fc.geometry import ned_to_geodetic
-from fc.mission import MissionItem
-from fc.modes import Arm, CommandResult, Land, Mode, Reposition, ReturnToLaunch, SetMode, Takeoff
-from fc.types import Obstacle, OffboardSetpoint, WorldSnapshot
-from sim.inprocess import InProcessSim
-from sim.params import load_profile
-from sim.plant import Plant
+from fc.config.tree import load_config
+from fc.contracts.geometry import ned_to_geodetic
+from fc.contracts.modes import CommandResult, Mode
+from fc.contracts.types import Obstacle, OffboardSetpoint, WorldSnapshot
+from fc.flight.commands import Arm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
+from fc.flight.controller import FlightController
+from fc.flight.mission import MissionItem
+from sim.plant.inprocess import InProcessSim
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
 
 R_UAV_M = 0.4  # the APF's vehicle radius (ApfConfig.r_uav_m): clearance = |p - c| - r - R_UAV_M
 GOAL = (12.0, 0.0, -5.0)  # 12 m North at 5 m: the goal of the horizontal modes

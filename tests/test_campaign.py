@@ -3,8 +3,8 @@
 import math
 from pathlib import Path
 
-from sim.campaign import percentiles, summarise, vary
-from sim.mission_run import load_checked
+from sim.app.campaign import percentiles, summarise, vary
+from sim.app.simulate import load_checked
 
 M3 = load_checked(Path(__file__).resolve().parents[1] / "missions" / "paper-m3.yaml")
 

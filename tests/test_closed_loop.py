@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from fc.types import Reference
-from sim.scenarios import Scenario, build_sim, metrics, run, scenario
+from fc.contracts.types import Reference
+from sim.app.scenarios import Scenario, build_sim, metrics, run, scenario
 
 CONTROLLERS = ("st_smc", "nt_st_smc")
 

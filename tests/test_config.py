@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from fc.config import FcConfig, load_config
-from fc.schema import ConfigError, from_dict, load_yaml, read_yaml
-from fc.types import Axis, VehicleModel
+from fc.config.tree import FcConfig, load_config
+from fc.contracts.schema import ConfigError, from_dict, load_yaml, read_yaml
+from fc.contracts.types import Axis, VehicleModel
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,7 +40,7 @@ def test_every_yaml_in_the_repo_loads(path):
     elif rel.parts[0] == "sim" and rel.parts[1] == "profiles":
         load_yaml(VehicleModel, path)
     elif rel.parts[0] == "missions":
-        from sim.mission_run import load_checked
+        from sim.app.simulate import load_checked
 
         load_checked(path)
     else:

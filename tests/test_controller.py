@@ -4,13 +4,14 @@ import math
 
 import pytest
 
-from fc.config import load_config
-from fc.controller import FlightController
-from fc.modes import Arm, CommandResult, Disarm, Land, LandedState, Mode, Reposition, ReturnToLaunch, SetMode, Takeoff
-from fc.types import Obstacle, WorldSnapshot
-from sim.inprocess import InProcessSim
-from sim.params import load_profile
-from sim.plant import Plant
+from fc.config.tree import load_config
+from fc.contracts.modes import CommandResult, LandedState, Mode
+from fc.contracts.types import Obstacle, WorldSnapshot
+from fc.flight.commands import Arm, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
+from fc.flight.controller import FlightController
+from sim.plant.inprocess import InProcessSim
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
 
 
 class Rig:
@@ -252,7 +253,7 @@ def test_gcs_loss_on_the_ground_or_when_off_does_nothing():
 
 
 def test_offboard_loss_action_is_configurable():
-    from fc.types import OffboardSetpoint
+    from fc.contracts.types import OffboardSetpoint
 
     rig = Rig(failsafe={"offboard_loss_action": "land"})
     rig.fc.command(Arm())

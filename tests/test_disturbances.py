@@ -1,4 +1,4 @@
-"""Tests of sim.disturbances: schema, the S3 scenario disturbance, gusts and seeded turbulence."""
+"""Tests of sim.plant.disturbances: schema, the S3 scenario disturbance, gusts and seeded turbulence."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import statistics
 
 import pytest
 
-from fc.schema import ConfigError, from_dict
-from fc.types import ZERO3
-from sim.disturbances import Disturbance, DisturbanceConfig
+from fc.contracts.schema import ConfigError, from_dict
+from fc.contracts.types import ZERO3
+from sim.plant.disturbances import Disturbance, DisturbanceConfig
 
 HALF_PI = math.pi / 2
 

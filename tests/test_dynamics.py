@@ -1,4 +1,4 @@
-"""Tests of sim.dynamics: mixer geometry, equations of motion, RK4, quaternion and Euler conventions (control.md 6)."""
+"""Tests of sim.plant.dynamics: mixer geometry, equations of motion, RK4, quaternion and Euler conventions."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import random
 
 import pytest
 
-from fc.geometry import euler_from_quat, euler_rates, quat_from_euler, rot_matrix, rotate, wrap_pi
-from fc.types import G_M_S2, ZERO3, VehicleModel
-from sim.dynamics import body_coefficients, derivative, forward_mixer, rk4_step, rotor_momentum
-from sim.params import load_profile
+from fc.contracts.geometry import euler_from_quat, euler_rates, quat_from_euler, rot_matrix, rotate, wrap_pi
+from fc.contracts.types import G_M_S2, ZERO3, VehicleModel
+from sim.plant.dynamics import body_coefficients, derivative, forward_mixer, rk4_step, rotor_momentum
+from sim.plant.params import load_profile
 
 # rotor positions FRD and spins s_i along +z_FRD (control.md 1.3)
 SPINS = (-1.0, 1.0, -1.0, 1.0)

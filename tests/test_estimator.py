@@ -1,4 +1,4 @@
-"""TruthEstimator: HIL_STATE_QUATERNION -> VehicleState, as fc.geometry converts it, and bad states rejected."""
+"""TruthEstimator: HIL_STATE_QUATERNION -> VehicleState, as geometry converts it, and bad states rejected."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import random
 
 import pytest
 
-from fc.estimator import TruthEstimator
-from fc.geometry import geodetic_to_ned
-from fc.hil_codec import HilStreamParser, encode_hil_state_quaternion
-from fc.types import HomeOrigin
+from fc.contracts.geometry import geodetic_to_ned
+from fc.contracts.hil_codec import HilStreamParser, encode_hil_state_quaternion
+from fc.contracts.types import HomeOrigin
+from fc.estimation.estimator import TruthEstimator
 
 HOME = HomeOrigin(47.397742, 8.545594, 488.0)
 

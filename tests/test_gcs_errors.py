@@ -13,9 +13,9 @@ import zenoh
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
-from fc.world_codec import target_key
-from fc.world_link import zenoh_config
-from sim.harness import free_port
+from fc.contracts.world_codec import target_key
+from fc.links.world_link import zenoh_config
+from sim.app.harness import free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 M1 = ROOT / "missions" / "paper-m1.yaml"

@@ -1,6 +1,6 @@
 """The real gcs against a real sim + fc: a killed gcs gives Hold within 1 s of fc time; a collision is a crash.
 
-Lockstep on loopback with fresh ports (sim.harness). The gcs is `python -m gcs` on the fc's API link; the
+Lockstep on loopback with fresh ports (sim.app.harness). The gcs is `python -m gcs` on the fc's API link; the
 test watches the fc's GCS link like QGroundControl would. Every wait is a read bounded by wall time.
 """
 
@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from sim.harness import Gcs, LineReader, Stack, free_port
+from sim.app.harness import Gcs, LineReader, Stack, free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 M1 = ROOT / "missions" / "paper-m1.yaml"

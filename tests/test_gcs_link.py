@@ -5,15 +5,15 @@ import math
 
 import pytest
 
-from fc.config import load_config
-from fc.controller import FlightController
-from fc.estimator import HomeOrigin
-from fc.gcs_link import CAPABILITIES, GcsServer, MavUdpLink
-from fc.modes import Mode
-from sim.harness import Gcs, free_port
-from sim.inprocess import InProcessSim
-from sim.params import load_profile
-from sim.plant import Plant
+from fc.config.tree import load_config
+from fc.contracts.modes import Mode
+from fc.estimation.estimator import HomeOrigin
+from fc.flight.controller import FlightController
+from fc.mavlink.server import CAPABILITIES, GcsServer, MavUdpLink
+from sim.app.harness import Gcs, free_port
+from sim.plant.inprocess import InProcessSim
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
 
 NAN = math.nan
 ARM, TAKEOFF, SET_MODE, REQUEST_MESSAGE, SET_INTERVAL = 400, 22, 176, 512, 511
@@ -263,7 +263,7 @@ def test_command_validation_classes(bench):
 
 
 def test_follow_target_message_is_tracked(bench):
-    from fc.geometry import ned_to_geodetic
+    from fc.contracts.geometry import ned_to_geodetic
 
     assert bench.command(ARM, 1).result == 0
     assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
@@ -294,7 +294,7 @@ def test_tlog_is_readable_by_pymavlink_and_flushed(tmp_path):
     # record, without closing it (flushed per record: a killed process leaves a readable log)
     from pymavlink import mavutil
 
-    from fc.tlog import TlogWriter
+    from fc.contracts.tlog import TlogWriter
 
     tlog = TlogWriter(tmp_path / "x.tlog")
     client_port = free_port(2)
@@ -347,8 +347,8 @@ def test_streams_due_together_share_a_datagram_and_each_is_a_tlog_record(tmp_pat
 
     from pymavlink import mavutil
 
-    from fc.gcs_link import DATAGRAM_BYTES
-    from fc.tlog import TlogWriter
+    from fc.contracts.tlog import TlogWriter
+    from fc.mavlink.server import DATAGRAM_BYTES
 
     cfg = load_config()
     fc = FlightController(cfg)
@@ -389,8 +389,8 @@ def test_status_messages_carry_their_fields_fast_or_not(bench):
     # SYS_STATUS, EXTENDED_SYS_STATE, GPS_RAW_INT and VFR_HUD go out through FastFrame from their wire-order
     # values: field by field, the message says what it should (that the fast frame is its pymavlink packing,
     # test_hil_codec's test_fast_telemetry_streams_equal_the_pymavlink_messages checks for every fast stream)
-    from fc.geometry import ned_to_geodetic
-    from fc.types import VehicleState
+    from fc.contracts.geometry import ned_to_geodetic
+    from fc.contracts.types import VehicleState
 
     srv = bench.server
     srv._state = VehicleState(12.5, (3.0, 4.0, -10.0), (1.0, 1.0, -0.5), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))

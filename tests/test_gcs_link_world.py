@@ -2,13 +2,13 @@
 
 import pytest
 
-from fc.config import load_config
-from fc.controller import FlightController
-from fc.estimator import HomeOrigin
-from fc.gcs_link import GcsServer, MavUdpLink
-from fc.types import VehicleState
-from fc.world_codec import NAMED_VALUE_NAMES, Drop, drop_summary
-from sim.harness import Gcs, free_port
+from fc.config.tree import load_config
+from fc.contracts.types import VehicleState
+from fc.contracts.world_codec import NAMED_VALUE_NAMES, Drop, drop_summary
+from fc.estimation.estimator import HomeOrigin
+from fc.flight.controller import FlightController
+from fc.mavlink.server import GcsServer, MavUdpLink
+from sim.app.harness import Gcs, free_port
 
 SENTINEL = b"-- sentinel --"
 ZERO = {d.value: 0 for d in Drop} | {"gcs_alive": 0, "target_held": 0, "obstacles_held": 0, "target_accepted": 0}

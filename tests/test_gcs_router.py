@@ -10,8 +10,8 @@ from pathlib import Path
 
 import zenoh
 
-from fc.world_link import zenoh_config
-from sim.harness import Stack, free_port
+from fc.links.world_link import zenoh_config
+from sim.app.harness import Stack, free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 M1 = ROOT / "missions" / "paper-m1.yaml"

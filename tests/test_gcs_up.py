@@ -20,8 +20,8 @@ import pytest
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
-from sim.harness import LineReader
-from sim.mission_run import load_checked, simulate
+from sim.app.harness import LineReader
+from sim.app.simulate import load_checked, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ROOT / "missions"
@@ -41,7 +41,7 @@ class Up:
     def __init__(self, mission: str, instance: int, run_dir: Path, *extra: str) -> None:
         self.run_dir = run_dir
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "sim.cli", "up", str(MISSIONS / f"{mission}.yaml"), "-i", str(instance),
+            [sys.executable, "-m", "sim.app.cli", "up", str(MISSIONS / f"{mission}.yaml"), "-i", str(instance),
              "--run-dir", str(run_dir), "--json", *extra],
             cwd=run_dir.parent, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
             env={**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"})

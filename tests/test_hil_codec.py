@@ -1,4 +1,4 @@
-"""fc.hil_codec against pymavlink: byte-identical frames both ways, stream framing, resync, fuzzing."""
+"""fc.contracts.hil_codec against pymavlink: byte-identical frames both ways, stream framing, resync, fuzzing."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ os.environ["MAVLINK20"] = "1"
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from fc import hil_codec as hc
+from fc.contracts import hil_codec as hc
 
 CLASSES: dict[int, type] = {
     hc.MSG_ID_HIL_SENSOR: mavlink2.MAVLink_hil_sensor_message,
@@ -698,11 +698,11 @@ def test_fast_frame_byte_identical_to_pymavlink(cls: type) -> None:
 
 def test_fast_telemetry_streams_equal_the_pymavlink_messages() -> None:
     # The gcs link's fast streams send exactly what packing its `_msg_<name>` message would
-    from fc.config import load_config
-    from fc.controller import FlightController
-    from fc.estimator import HomeOrigin
-    from fc.gcs_link import FAST_STREAMS, GcsServer, MavUdpLink
-    from fc.types import VehicleState
+    from fc.config.tree import load_config
+    from fc.contracts.types import VehicleState
+    from fc.estimation.estimator import HomeOrigin
+    from fc.flight.controller import FlightController
+    from fc.mavlink.server import FAST_STREAMS, GcsServer, MavUdpLink
 
     cfg = load_config()
     link = MavUdpLink("api", ("127.0.0.1", 0), ("127.0.0.1", 9), 3, onboard=True)

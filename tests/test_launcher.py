@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.harness import Gcs
+from sim.app.harness import Gcs
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTANCE = 7  # ports 4567, 18577 -> 14550, 14587 -> 14547
@@ -41,7 +41,7 @@ def wait_gone(pids, timeout_s=15.0):
 @pytest.fixture
 def up(tmp_path):
     gcs = Gcs(14550)
-    proc = subprocess.Popen([sys.executable, "-m", "sim.cli", "up", "-i", str(INSTANCE)], stderr=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, "-m", "sim.app.cli", "up", "-i", str(INSTANCE)], stderr=subprocess.PIPE,
                             cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})  # runs/ goes to tmp
     try:
         hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == INSTANCE + 1, 30.0)

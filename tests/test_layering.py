@@ -7,10 +7,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 IO_MODULES = {"socket", "threading", "zenoh", "pymavlink", "asyncio", "subprocess", "selectors"}
+PURE_CODECS = ("pymavlink.dialects.",)  # pymavlink's generated dialect: messages and numbers, no I/O
 # Modules allowed to do I/O: links, loops, process entry points and the command line.
 SHELLS = {"__main__.py", "cli.py", "loop.py", "bench.py", "campaign.py", "launcher.py", "report.py", "harness.py",
-          "runner.py"}
-FC_SHARED = {"fc.types", "fc.schema", "fc.geometry", "fc.hil_codec", "fc.world_codec"}
+          "runner.py", "server.py"}
+FC_SHARED = {"fc.contracts.types", "fc.contracts.schema", "fc.contracts.geometry",
+             "fc.contracts.hil_codec", "fc.contracts.world_codec"}
 # Composition roots wire fc, sim and gcs together (pure, but they may import any of fc).
 COMPOSITION_ROOTS = {"inprocess.py", "scenarios.py", "mission_run.py"}
 
@@ -46,7 +48,10 @@ def test_module_has_a_docstring_and_respects_layers(path):
         return
     for name in imports(path):
         root = name.split(".")[0]
+        if name.startswith(PURE_CODECS):
+            continue
         assert root not in IO_MODULES and name != "time.sleep", f"pure module {path} imports {name}"
         pkg = path.relative_to(ROOT).parts[0]
-        if pkg in ("sim", "gcs") and root == "fc" and path.name not in COMPOSITION_ROOTS:
-            assert name in FC_SHARED or name == "fc", f"{path} may import only {FC_SHARED} from fc, not {name}"
+        root_module = path.relative_to(ROOT).parts[:2] == ("sim", "app") or path.name in COMPOSITION_ROOTS
+        if pkg in ("sim", "gcs") and root == "fc" and not root_module:
+            assert name.startswith("fc.contracts.") or name == "fc", f"{path} may import only fc.contracts, not {name}"

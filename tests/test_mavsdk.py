@@ -18,8 +18,8 @@ from mavsdk.plugins.mission_raw import MissionItem  # noqa: E402
 from mavsdk.plugins.offboard import PositionNedYaw  # noqa: E402
 from mavsdk.plugins.telemetry import FlightMode, LandedState  # noqa: E402
 
-from fc.geometry import ned_to_geodetic  # noqa: E402
-from sim.harness import Stack  # noqa: E402
+from fc.contracts.geometry import ned_to_geodetic  # noqa: E402
+from sim.app.harness import Stack  # noqa: E402
 
 HOME = (47.397742, 8.545594, 488.0)
 WALL_S = 90.0

@@ -7,10 +7,9 @@ import os
 
 import pytest
 
-from fc import mav_commands
-from fc.estimator import HomeOrigin
-from fc.geometry import geodetic_to_ned, ned_to_geodetic
-from fc.mission import (
+from fc.contracts.geometry import geodetic_to_ned, ned_to_geodetic
+from fc.estimation.estimator import HomeOrigin
+from fc.flight.mission import (
     ITEM_FIELDS,
     Frame,
     MissionCommand,
@@ -23,6 +22,7 @@ from fc.mission import (
     NavAction,
     validate_item,
 )
+from fc.mavlink import commands as mav_commands
 
 NAN = math.nan
 HOME = HomeOrigin()  # the local origin; home is at the origin unless a test says otherwise

@@ -1,4 +1,4 @@
-"""Tests of the strict mission loader (gcs/mission_file.py, interfaces.md 6, control.md 5 and T13)."""
+"""Tests of the strict mission loader (fc/contracts/mission_file.py, interfaces.md 6, control.md 5 and T13)."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ from typing import Any
 import pytest
 import yaml
 
-from fc.apf import ApfConfig
-from fc.schema import ConfigError
-from gcs.mission_file import Mission, enu_to_ned, load_mission
+from fc.avoidance.apf import ApfConfig
+from fc.contracts.mission_file import Mission, enu_to_ned, load_mission
+from fc.contracts.schema import ConfigError
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 PAPER = ["paper-m1", "paper-m2", "paper-m3", "paper-m4", "paper-m3-literal"]

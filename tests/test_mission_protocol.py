@@ -8,10 +8,10 @@ from dataclasses import fields
 
 import pytest
 
-from fc.estimator import HomeOrigin
-from fc.geometry import geodetic_to_ned
-from fc.mission import MissionItem, MissionResult, MissionState, MissionType
-from fc.mission_protocol import (
+from fc.contracts.geometry import geodetic_to_ned
+from fc.estimation.estimator import HomeOrigin
+from fc.flight.mission import MissionItem, MissionResult, MissionState, MissionType
+from fc.mavlink.mission_protocol import (
     MISSION_MODE_ACTIVE,
     MISSION_MODE_SUSPENDED,
     TOTAL_NO_MISSION,

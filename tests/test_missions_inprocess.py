@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.mission_run import load_checked, simulate
+from sim.app.simulate import load_checked, simulate
 
 MISSIONS = Path(__file__).resolve().parents[1] / "missions"
 PAPER = ("paper-m1", "paper-m2", "paper-m3", "paper-m4")

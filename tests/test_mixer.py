@@ -5,8 +5,8 @@ import random
 
 import pytest
 
-from fc.config import load_config
-from fc.mixer import Mixer
+from fc.config.tree import load_config
+from fc.control.mixer import Mixer
 
 MODEL = load_config().model
 MG = MODEL.mass_kg * 9.81

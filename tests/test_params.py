@@ -8,8 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from fc.config import FcConfig, load_config
-from fc.params import (
+from fc.config.params import (
     MAV_PARAM_TYPE_INT32,
     MAV_PARAM_TYPE_REAL32,
     PARAMS,
@@ -22,8 +21,9 @@ from fc.params import (
     param_id_bytes,
     param_id_str,
 )
-from fc.schema import ConfigError, load_yaml
-from fc.types import VehicleModel
+from fc.config.tree import FcConfig, load_config
+from fc.contracts.schema import ConfigError, load_yaml
+from fc.contracts.types import VehicleModel
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,7 +48,7 @@ def leaves(obj, prefix=""):
 
 
 def field_metadata(cfg, path):
-    """The num() metadata of the dataclass field a path ends on (walking the instance, not fc.params)."""
+    """The num() metadata of the dataclass field a path ends on (walking the instance, not fc.config.params)."""
     owner = cfg
     parts = path.split(".")
     for part in parts[:-1]:
@@ -187,7 +187,7 @@ def test_failsafe_actions_use_px4_numbering(store):
 
 
 def test_a_new_gain_reaches_the_controller_gains(store):
-    from fc.types import Axis
+    from fc.contracts.types import Axis
 
     new = store.set("SMC_NT_X_K", 20.0)
     assert new.axis_gains(Axis.X).k1 == pytest.approx(20.0 * new.physical.c_pos)

@@ -1,4 +1,4 @@
-"""Tests of sim.plant and sim.params: actuator map, flown signs, hover, free fall, ground, profiles (control.md 6)."""
+"""Tests of sim.plant.plant and sim.plant.params: actuator map, flown signs, hover, free fall, ground, profiles."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import math
 
 import pytest
 
-from fc.geometry import quat_from_euler, rotate
-from fc.schema import ConfigError
-from fc.types import G_M_S2, VehicleModel, VehicleState
-from sim.disturbances import Disturbance, DisturbanceConfig, ForceTorqueStep
-from sim.dynamics import forward_mixer, rotor_momentum
-from sim.params import PROFILES, load_profile, profile_path
-from sim.plant import Plant
+from fc.contracts.geometry import quat_from_euler, rotate
+from fc.contracts.schema import ConfigError
+from fc.contracts.types import G_M_S2, VehicleModel, VehicleState
+from sim.plant.disturbances import Disturbance, DisturbanceConfig, ForceTorqueStep
+from sim.plant.dynamics import forward_mixer, rotor_momentum
+from sim.plant.params import PROFILES, load_profile, profile_path
+from sim.plant.plant import Plant
 
 DT = 1e-3  # physics step [s] (1 kHz)
 U_HOVER = 1.0 / math.sqrt(2.0)  # u = O_h / O_max at thrust/weight 2
@@ -356,7 +356,7 @@ def test_external_force_and_torque_accelerate_the_hovering_vehicle(paper):
 
 def test_wind_pushes_through_linear_drag(paper):
     # Given hover in a steady 5 m/s North wind
-    from sim.disturbances import WindConfig
+    from sim.plant.disturbances import WindConfig
 
     dist = Disturbance(DisturbanceConfig(wind=WindConfig(mean_ned_m_s=(5.0, 0.0, 0.0))))
     plant = _hovering(paper, disturbance=dist)

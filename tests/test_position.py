@@ -5,10 +5,10 @@ import random
 
 import pytest
 
-from fc.config import load_config
-from fc.geometry import quat_from_euler, rotate
-from fc.position import PositionController
-from fc.types import Reference
+from fc.config.tree import load_config
+from fc.contracts.geometry import quat_from_euler, rotate
+from fc.contracts.types import Reference
+from fc.control.position import PositionController
 
 CFG = load_config(overrides={"controller": "st_smc"})
 HOLD = Reference((0.0, 0.0, -10.0))

@@ -2,7 +2,7 @@
 
 import time
 
-from sim.harness import running_stack
+from sim.app.harness import running_stack
 
 PARAM_REQUEST_LIST_DONE_S = 2.0
 

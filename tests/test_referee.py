@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from fc.types import Obstacle
-from fc.world_codec import Drop
+from fc.contracts.types import Obstacle
+from fc.contracts.world_codec import Drop
 from sim.referee import (
     REPORT_EVERY_PERIODS,
     Crash,

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from gcs.track import Track
-from sim.cli import main
-from sim.report import (
+from sim.app.cli import main
+from sim.app.report import (
     DEFAULT_OUT,
     MISSIONS_DIR,
     PAPER_MISSIONS,
@@ -26,7 +26,7 @@ from sim.report import (
     parse_scenario_key,
     snapshot_moments,
 )
-from sim.scenarios import compare
+from sim.app.scenarios import compare
 
 ROOT = Path(__file__).resolve().parents[1]
 M1 = str(MISSIONS_DIR / "paper-m1.yaml")
@@ -67,7 +67,7 @@ def cli_report(tmp_path_factory):
     """The real command line, in parallel, on a subset: S1 for both controllers and missions 1 and 3 for both."""
     pytest.importorskip("matplotlib")
     out = tmp_path_factory.mktemp("rep") / "new" / "report"  # missing parents are created
-    proc = subprocess.run([sys.executable, "-m", "sim.cli", "report", "--out", str(out), "--jobs", "2",
+    proc = subprocess.run([sys.executable, "-m", "sim.app.cli", "report", "--out", str(out), "--jobs", "2",
                            "--scenarios", "S1", "--missions", M1, M3, "--json"],
                           capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
@@ -160,7 +160,7 @@ def test_snapshots_are_at_the_moments_claimed(cli_report):
     """Re-fly the pictured mission-3 run and find the moments independently: the start, the argmin of the surface
     distance over the moving obstacles up to capture, the capture sample, the end; and each obstacle's closest
     approach in the table is the argmin of its distance."""
-    from sim.mission_run import load_checked, simulate
+    from sim.app.simulate import load_checked, simulate
 
     _out, res = cli_report
     mission = load_checked(M3)
@@ -229,7 +229,7 @@ def test_snapshot_moments_on_a_synthetic_track():
 
 def test_a_mission_without_a_track_draws_nothing(tmp_path, caplog):
     """The mission clock never started (e.g. the takeoff timed out): no pictures, no table rows, no crash."""
-    from sim.mission_run import load_checked
+    from sim.app.simulate import load_checked
 
     mission = load_checked(str(MISSIONS_DIR / "paper-m3.yaml"))
     assert mission_figures(tmp_path, Track(), mission, capture_time_s=None) == []

@@ -5,12 +5,12 @@ import math
 
 import pytest
 
-from fc.geometry import geodetic_to_ned, quat_from_euler, rotate_inv
-from fc.schema import ConfigError, from_dict
-from fc.types import G_M_S2
-from sim.params import load_profile
-from sim.plant import Plant
-from sim.sensors import (
+from fc.contracts.geometry import geodetic_to_ned, quat_from_euler, rotate_inv
+from fc.contracts.schema import ConfigError, from_dict
+from fc.contracts.types import G_M_S2
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
+from sim.plant.sensors import (
     HIL_SENSOR_FIELDS_UPDATED,
     SensorConfig,
     Sensors,

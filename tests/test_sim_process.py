@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from fc.hil_codec import (
+from fc.contracts.hil_codec import (
     MSG_ID_HIL_GPS,
     MSG_ID_HIL_SENSOR,
     MSG_ID_HIL_STATE_QUATERNION,
@@ -29,8 +29,8 @@ from fc.hil_codec import (
     HilStreamParser,
     encode_hil_actuator_controls,
 )
-from sim.harness import LineReader
-from sim.sim_link import MOTORS_OFF, SimServer, motors_from_controls
+from sim.app.harness import LineReader
+from sim.links.sim_link import MOTORS_OFF, SimServer, motors_from_controls
 
 ROOT = Path(__file__).resolve().parents[1]
 HOVER = 1.0 / math.sqrt(2.0)
@@ -427,7 +427,7 @@ def test_spin_policy_backs_off_after_misses_resets_on_a_hit_and_never_spins_when
     # Given a policy on an uncrowded two-core machine, when waits miss, then it stops spinning for 1, 2,
     # 4, ... waits; a hit brings the spin back at once; a crowded machine (more runnable tasks than
     # cores) or a one-core one gets no spin at all
-    import fc.sim_link as fsl
+    import fc.links.sim_link as fsl
 
     running = [1]
     pol = fsl.SpinPolicy(1e-4, runnable=lambda: running[0])
@@ -458,7 +458,7 @@ def test_spin_policy_backs_off_after_misses_resets_on_a_hit_and_never_spins_when
 
 
 def test_spin_recv_returns_waiting_data_eof_or_none_when_the_budget_runs_out():
-    from fc.sim_link import spin_recv
+    from fc.links.sim_link import spin_recv
 
     a, b = socket.socketpair()
     try:
@@ -474,7 +474,7 @@ def test_spin_recv_returns_waiting_data_eof_or_none_when_the_budget_runs_out():
 
 def test_the_fc_link_reads_with_and_without_a_spin_and_sees_eof():
     # SimClient (the fc's end) against a SimServer: a wait with a spin policy, a plain poll, EOF
-    from fc.sim_link import SimClient, SpinPolicy
+    from fc.links.sim_link import SimClient, SpinPolicy
 
     server = SimServer("127.0.0.1", 0, 1)
     client = SimClient(*server.address, 1)
@@ -501,7 +501,7 @@ def test_the_fc_link_reads_with_and_without_a_spin_and_sees_eof():
 
 
 def _ideal_samples() -> tuple:
-    from sim.sensors import SensorConfig, Sensors
+    from sim.plant.sensors import SensorConfig, Sensors
 
     s = Sensors(SensorConfig(enabled=False), 500.0)
     q, w, f = (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, -9.80665)

@@ -6,7 +6,7 @@ import signal
 import pytest
 
 from sim.__main__ import TRAJECTORY_RECORD
-from sim.harness import running_stack
+from sim.app.harness import running_stack
 
 ARM, TAKEOFF, LAND = 400, 22, 21
 SAFETY_ARMED = 128

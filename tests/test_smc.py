@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from fc.geometry import sig, wrap_pi
-from fc.smc import SmcAxis, SmcGains, Surface
+from fc.contracts.geometry import sig, wrap_pi
+from fc.control.smc import SmcAxis, SmcGains, Surface
 
 DT = 0.002
 

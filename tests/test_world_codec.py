@@ -7,9 +7,9 @@ import sys
 
 import pytest
 
-from fc import world_codec as wc
-from fc.types import Obstacle, WorldSnapshot
-from fc.world_codec import (
+from fc.contracts import world_codec as wc
+from fc.contracts.types import Obstacle, WorldSnapshot
+from fc.contracts.world_codec import (
     MAX_PAYLOAD_BYTES,
     RESTART_RUN,
     Drop,

@@ -3,14 +3,15 @@ at once when the gcs goes away; the existing resume path afterwards."""
 
 import math
 
-from fc.config import load_config
-from fc.controller import FlightController
-from fc.modes import Arm, CommandResult, Mode, SetMode, Takeoff
-from fc.types import Obstacle
-from fc.world_codec import ObstaclesMsg, TargetMsg, WorldBuffer
-from sim.inprocess import InProcessSim
-from sim.params import load_profile
-from sim.plant import Plant
+from fc.config.tree import load_config
+from fc.contracts.modes import CommandResult, Mode
+from fc.contracts.types import Obstacle
+from fc.contracts.world_codec import ObstaclesMsg, TargetMsg, WorldBuffer
+from fc.flight.commands import Arm, SetMode, Takeoff
+from fc.flight.controller import FlightController
+from sim.plant.inprocess import InProcessSim
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
 
 TARGET = Obstacle("target", (4.0, 2.0, -5.0))
 

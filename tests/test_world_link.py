@@ -11,9 +11,9 @@ import time
 import pytest
 import zenoh
 
-from fc.types import Obstacle, WorldSnapshot
-from fc.world_codec import WorldBuffer, encode_target, obstacles_key, target_key
-from fc.world_link import (
+from fc.contracts.types import Obstacle, WorldSnapshot
+from fc.contracts.world_codec import WorldBuffer, encode_target, obstacles_key, target_key
+from fc.links.world_link import (
     DEFAULT_ENDPOINT,
     WorldLink,
     add_zenoh_arguments,
@@ -21,8 +21,8 @@ from fc.world_link import (
     default_endpoint,
     zenoh_config,
 )
-from gcs.world_publisher import WorldPublisher
-from sim.harness import free_port
+from gcs.links.world_publisher import WorldPublisher
+from sim.app.harness import free_port
 
 TIMEOUT_S = 5.0
 NOW = 1000.0  # the fc's clock in these tests: fixed, so nothing goes stale while we wait

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from fc.types import WorldSnapshot
-from gcs.mission_file import Mission, load_mission, parse_mission
+from fc.contracts.mission_file import Mission, load_mission, parse_mission
+from fc.contracts.types import WorldSnapshot
 from gcs.world_script import CircleMotion, LinearMotion, WaypointMotion, WorldScript, fold
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"

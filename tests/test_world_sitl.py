@@ -23,8 +23,8 @@ from typing import Any
 
 import zenoh
 
-from fc.types import Obstacle, WorldSnapshot
-from fc.world_codec import (
+from fc.contracts.types import Obstacle, WorldSnapshot
+from fc.contracts.world_codec import (
     DROP_NAMES,
     NAMED_VALUE_NAMES,
     OK_GCS_ALIVE,
@@ -36,9 +36,9 @@ from fc.world_codec import (
     obstacles_key,
     target_key,
 )
-from fc.world_link import zenoh_config
-from gcs.world_publisher import WorldPublisher
-from sim.harness import ROOT, Gcs, free_port, running_stack
+from fc.links.world_link import zenoh_config
+from gcs.links.world_publisher import WorldPublisher
+from sim.app.harness import ROOT, Gcs, free_port, running_stack
 
 ARM, TAKEOFF, SET_MODE, SET_MESSAGE_INTERVAL = 400, 22, 176, 511
 FOLLOW, HOLD = (4 << 16) | (8 << 24), (4 << 16) | (3 << 24)
@@ -53,9 +53,9 @@ MEASURE_SLACK_S = 0.15
 PUBLISHER = """
 import sys
 import zenoh
-from fc.types import Obstacle, WorldSnapshot
-from fc.world_link import zenoh_config
-from gcs.world_publisher import WorldPublisher
+from fc.contracts.types import Obstacle, WorldSnapshot
+from fc.links.world_link import zenoh_config
+from gcs.links.world_publisher import WorldPublisher
 session = zenoh.open(zenoh_config("peer", listen=[sys.argv[1]]))
 pub = WorldPublisher(session, vehicle=1)
 print("ready", flush=True)

@@ -1,0 +1,1 @@
+"""Onboard avoidance: the APF field terms, their compositions, the sidestep and the escape."""

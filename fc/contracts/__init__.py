@@ -1,0 +1,1 @@
+"""What crosses a process boundary (interfaces.md): typed messages, codecs, frames, the mission file."""

@@ -1,0 +1,1 @@
+"""The fixed-rate control laws: SMC axes, attitude and position loops, mixer, reference generator."""

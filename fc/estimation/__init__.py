@@ -1,0 +1,1 @@
+"""State estimation: the seam the flight logic reads its VehicleState from."""

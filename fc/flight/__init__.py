@@ -1,0 +1,1 @@
+"""Flight logic: the FlightController step, modes, commands, tasks, failsafes, land detector, missions."""

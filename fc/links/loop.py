@@ -1,0 +1,192 @@
+"""The fc process's loop: driven by HIL_SENSOR from the sim, answering the ground stations meanwhile. I/O shell.
+
+One thread, one `select`: a HIL_STATE_QUATERNION updates the (truth) estimator; a HIL_SENSOR with id 0
+runs exactly one FlightController step on the sim's clock and is answered by exactly one
+HIL_ACTUATOR_CONTROLS (zeros while disarmed), echoing its time_usec. The ground-station links are served
+whenever they are readable and on a wall-clock tick (heartbeat at 1 Hz even when the sim is gone). The
+sim link is retried every 0.5 s of wall time until the sim is up, and again after it drops. The optional
+world source (fc --world: drain the Zenoh rings, then the fresh snapshot) is called once per control step
+on the fc's clock; if it raises, that step runs without a world (counted in `world_errors`).
+"""
+
+from __future__ import annotations
+
+import logging
+import select
+import time
+from collections import deque
+from collections.abc import Callable
+
+from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
+from fc.contracts.types import WorldSnapshot
+from fc.estimation.estimator import TruthEstimator
+from fc.flight.controller import SEV_CRITICAL, SEV_INFO, FlightController
+from fc.links.sim_link import SimClient, SpinPolicy
+from fc.mavlink.server import GcsServer
+
+log = logging.getLogger(__name__)
+
+RECONNECT_S = 0.5
+SIM_TIMEOUT_S = 0.5
+GCS_PERIOD_S = 0.002  # serve the ground-station links at least this often [s wall]
+
+
+class LoopStats:
+    """Counters of the control loop (real time: overruns and late sensor messages)."""
+
+    __slots__ = ("intervals_s", "late", "no_state", "overruns", "sim_connects", "sim_losses", "steps",
+                 "world_errors")
+
+    def __init__(self) -> None:
+        self.steps = 0
+        self.overruns = 0
+        self.late = 0
+        self.no_state = 0
+        self.sim_connects = 0
+        self.sim_losses = 0
+        self.world_errors = 0  # the world source raised (the step went on without a world)
+        self.intervals_s: deque[float] = deque(maxlen=200_000)  # control-step intervals, wall [s], if recorded
+
+
+class FcLoop:
+    """Wires sim link, estimator, FlightController and ground-station server together."""
+
+    def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator, gcs: GcsServer, *,
+                 lockstep: bool = True, world: Callable[[float], WorldSnapshot | None] | None = None,
+                 record_intervals: bool = False):
+        self.fc = fc
+        self.sim = sim
+        self.est = estimator
+        self.gcs = gcs
+        self.lockstep = lockstep
+        self.world = world
+        self.stats = LoopStats()
+        self.record_intervals = record_intervals
+        self._period_s = fc.cfg.control_dt_s
+        self._next_connect = 0.0
+        self._last_sensor_wall: float | None = None
+        self._link_was_up = False
+        self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
+        self.stopped = False
+
+    def stop(self) -> None:
+        self.stopped = True
+
+    def run(self, until: Callable[[], bool] | None = None) -> None:
+        """Serve until `stop()` (or `until()` turns true).
+
+        With the sim up, the loop blocks on the sim socket (the sim drives time) and serves the ground
+        stations every GCS_PERIOD_S of wall time; without it, it waits on the ground-station sockets.
+        """
+        gcs_fds = self.gcs.fds()
+        last_gcs = 0.0
+        while not self.stopped and (until is None or not until()):
+            now = time.monotonic()
+            if not self.sim.connected and now >= self._next_connect:
+                self._next_connect = now + RECONNECT_S
+                if self.sim.try_connect(timeout_s=0.2):
+                    self.stats.sim_connects += 1
+                    self._set_link(True, "Simulator connected")
+            if self.sim.connected and not self.lockstep:
+                # real time: one select over every socket, so a ground-station message is answered at once
+                try:
+                    ready, _, _ = select.select([*gcs_fds, self.sim.fileno()], [], [], 0.05)
+                except InterruptedError:
+                    continue
+                if self.sim.fileno() in ready:
+                    self._serve_sim(0.0)
+                if self.sim.connected and self._last_sensor_wall is not None:
+                    if time.monotonic() - self._last_sensor_wall > SIM_TIMEOUT_S:
+                        self._set_link(False, "Simulator link lost (timeout)")
+                        self._last_sensor_wall = None
+                if len(ready) > (self.sim.fileno() in ready):
+                    self.gcs.poll()
+                now = time.monotonic()
+                if now - last_gcs >= GCS_PERIOD_S:
+                    last_gcs = now
+                    self.gcs.tick(self.est.state() if self._link_was_up else None)
+                continue
+            if self.sim.connected:
+                self._serve_sim(GCS_PERIOD_S, self.spin)
+                if not self.lockstep and self._last_sensor_wall is not None:
+                    if time.monotonic() - self._last_sensor_wall > SIM_TIMEOUT_S:
+                        self._set_link(False, "Simulator link lost (timeout)")
+                        self._last_sensor_wall = None
+                now = time.monotonic()
+                if now - last_gcs < GCS_PERIOD_S:
+                    continue
+                wait = 0.0
+            else:
+                wait = 0.05
+            last_gcs = now
+            try:
+                ready, _, _ = select.select(gcs_fds, [], [], wait)
+            except InterruptedError:
+                continue
+            if ready:
+                self.gcs.poll()
+            self.gcs.tick(self.est.state() if self._link_was_up else None)
+
+    def _set_link(self, up: bool, text: str) -> None:
+        if up != self._link_was_up:
+            self.fc.events.append((SEV_INFO if up else SEV_CRITICAL, text))
+            (log.info if up else log.warning)(text)
+            if not up:
+                self.stats.sim_losses += 1
+        self._link_was_up = up
+        self.gcs.sim_link_ok = up
+
+    def _serve_sim(self, timeout_s: float, spin: SpinPolicy | None = None) -> None:
+        frames = self.sim.recv(timeout_s, spin)
+        if frames is None:
+            self._set_link(False, "Simulator link lost")
+            self._last_sensor_wall = None
+            return
+        est = self.est
+        for f in frames:
+            fields = f.fields
+            if fields is None:
+                continue
+            if f.msgid == MSG_ID_HIL_STATE_QUATERNION:
+                est.update_hil_fields(fields)
+            elif f.msgid == MSG_ID_HIL_SENSOR:
+                sensor_id: int = fields[-1]
+                if sensor_id == 0:
+                    time_usec: int = fields[0]
+                    self._control_step(time_usec)
+        if frames and not self._link_was_up:
+            self._set_link(True, "Simulator connected")
+
+    def _world(self, t_s: float) -> WorldSnapshot | None:
+        """The world source's snapshot at fc time `t_s`; None (no world this step) if it raises."""
+        assert self.world is not None
+        try:
+            return self.world(t_s)
+        except Exception:
+            self.stats.world_errors += 1
+            if self.stats.world_errors in (1, 10, 100, 1000) or self.stats.world_errors % 10000 == 0:
+                log.exception("world source failed (%d times)", self.stats.world_errors)
+            return None
+
+    def _control_step(self, time_usec: int) -> None:
+        t0 = time.monotonic()
+        st = self.est.state()
+        last = self._last_sensor_wall
+        if last is not None:
+            dt = t0 - last
+            if not self.lockstep and dt > 1.5 * self._period_s:
+                self.stats.late += 1
+            if self.record_intervals:
+                self.stats.intervals_s.append(dt)
+        self._last_sensor_wall = t0
+        if st is None or abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s:
+            self.stats.no_state += 1
+            self.sim.send_actuators(time_usec, (0.0, 0.0, 0.0, 0.0), False, self.lockstep)
+            return
+        world = self._world(st.t_s) if self.world is not None else None
+        out = self.fc.step(st, world)
+        a = out.actuators
+        self.sim.send_actuators(time_usec, a.motors, a.armed, self.lockstep)
+        self.stats.steps += 1
+        if not self.lockstep and time.monotonic() - t0 > self._period_s:
+            self.stats.overruns += 1

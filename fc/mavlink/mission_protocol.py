@@ -1,0 +1,443 @@
+"""The MAVLink mission protocol (upload, download, clear, set current) as state machines on plain data. Pure.
+
+The link decodes MISSION_* messages into plain values, calls one `MissionProtocol.on_*` method per
+message (sender = (sysid, compid) of the message; the link has already checked that it is addressed
+to us: target_system ours, target_component ours, 0 or MAV_COMP_ID_MISSIONPLANNER 190, as PX4) and
+sends what comes back. The outgoing messages are small frozen dataclasses whose field names are the
+pymavlink 2.4.50 field names (`OutItem` nests the `MissionItem`), so the link maps them one to one.
+`tick(now_s)` drives the timeouts (call it every loop, at least every 0.1 s: an upload nobody ticks
+never times out and blocks other senders); every `now_s` is the caller's clock (the link passes wall time:
+ground stations retry on wall time, even in lockstep).
+
+Behaviour (PX4's `mavlink_mission.cpp`, with the choices where PX4 is silent or unhelpful marked *):
+- Upload: MISSION_COUNT -> MISSION_REQUEST_INT(0) -> MISSION_ITEM_INT(0) -> ... -> MISSION_ACK. Every
+  item goes through `fc.flight.mission.validate_item`; the first bad one ends the transfer with its result.
+  The new mission replaces the old one only when the last item arrived and all were valid: a refused,
+  timed-out or cancelled upload leaves the stored mission (and the vehicle) exactly as before.
+- Items must come in order. A repeat of an item already received (the client answered an old request)
+  re-requests the expected one; an item ahead of the expected one or past the count ends the transfer
+  with INVALID_SEQUENCE (*PX4 ignores it silently and lets the retries run out).
+- No item for `retry_timeout_s` (0.5 s, PX4's MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT): the request is
+  sent again, at most `max_retries` (9) times; at the next silence the upload is cancelled with
+  MISSION_ACK OPERATION_CANCELLED and a STATUSTEXT (*PX4 only sends the STATUSTEXT, after its 5 s
+  protocol timeout; 10 x 0.5 s gives the same 5 s).
+- MISSION_COUNT again from the partner before any item: the first request was lost, request 0 again
+  (PX4). Later, or with another count: the upload restarts (*PX4 answers ERROR and keeps going).
+- count 0 clears the mission (ACCEPTED); count > capacity (500) is NO_SPACE; MISSION_CLEAR_ALL clears
+  and answers ACCEPTED; an upload, clear or item from a second sender while an upload runs is DENIED
+  (*PX4 answers ERROR or ignores it) and changes nothing.
+- Fence and rally: we fly neither, so they are always empty. Downloads answer count 0; count 0 and
+  CLEAR_ALL of them are ACCEPTED; an upload of a non-empty fence or rally list is UNSUPPORTED (*PX4
+  stores them; silently accepting a geofence we would not enforce would lie to the operator).
+- Download: MISSION_REQUEST_LIST -> MISSION_COUNT; each MISSION_REQUEST_INT (or the legacy
+  MISSION_REQUEST: the link calls the same `on_request`) is answered with MISSION_ITEM_INT, `current`
+  set on the current item as PX4 does; the client's MISSION_ACK ends it; a seq past the count ends it
+  with INVALID_SEQUENCE (PX4: ERROR). A download works on a snapshot, so it is independent of uploads
+  and of other downloads (*PX4 runs one transfer at a time, so a QGC download could block a MAVSDK
+  upload); a download nobody talks to for `protocol_timeout_s` (5 s) is dropped.
+- MISSION_SET_CURRENT: in range -> the current item changes (the attached runner jumps) and MISSION_CURRENT
+  answers at once (MAVSDK waits for a MISSION_CURRENT with that seq); out of range -> MISSION_CURRENT with
+  the unchanged seq and a STATUSTEXT, as PX4 (no MISSION_ACK: the message has none). Also during an
+  upload (*PX4 ignores it then; an upload only replaces the list at its end, so it applies to the list
+  in force).
+- MISSION_ITEM after a completed upload, repeating its last item (our ACK was lost): ACCEPTED again
+  (PX4); any other item outside an upload: ERROR.
+- The legacy float MISSION_ITEM is the link's to convert (lat/lon * 1e7) or to refuse; we always
+  request and send the _INT messages (MAVSDK answers a MISSION_REQUEST with UNSUPPORTED).
+
+Integration: the FlightController owns one `MissionStore`; the link owns a `MissionProtocol` on it.
+In AUTO.MISSION the controller calls `store.start_runner(...)` (after a change of `store.version`, or
+when `store.runner` is None) and `runner.update(...)` every step; it sets `store.mission_mode_active`.
+The link sends `protocol.current_message()` as MISSION_CURRENT (PX4: 1 Hz and on change) and one
+MISSION_ITEM_REACHED per seq in `MissionStep.reached`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from fc.flight.mission import (
+    TIME_EPS_S,
+    GeoToNed,
+    MissionItem,
+    MissionResult,
+    MissionRunner,
+    MissionState,
+    MissionType,
+    validate_item,
+    validate_mission,
+)
+
+Sender = tuple[int, int]  # (sysid, compid) of the ground station
+
+DEFAULT_CAPACITY = 500
+RETRY_TIMEOUT_S = 0.5  # PX4 MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT
+MAX_RETRIES = 9  # re-requests before an upload is cancelled: 10 silent periods = PX4's 5 s protocol timeout
+PROTOCOL_TIMEOUT_S = 5.0  # PX4 MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT
+MAX_DOWNLOADS = 8  # concurrent download sessions (one per sender)
+TOTAL_NO_MISSION = 0xFFFF  # MISSION_CURRENT.total without a mission (PX4: UINT16_MAX)
+
+# MISSION_CURRENT.mission_mode (MISSION_MODE enum)
+MISSION_MODE_UNKNOWN, MISSION_MODE_ACTIVE, MISSION_MODE_SUSPENDED = 0, 1, 2
+# MAV_SEVERITY for STATUSTEXT
+SEV_CRITICAL, SEV_WARNING, SEV_INFO = 2, 4, 6
+
+_TRANSFER_TYPES = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
+
+
+# ---------------------------------------------------------------------- outgoing messages
+@dataclass(frozen=True, slots=True)
+class OutRequestInt:
+    """MISSION_REQUEST_INT."""
+
+    target_system: int
+    target_component: int
+    seq: int
+    mission_type: int
+
+
+@dataclass(frozen=True, slots=True)
+class OutCount:
+    """MISSION_COUNT."""
+
+    target_system: int
+    target_component: int
+    count: int
+    mission_type: int
+
+
+@dataclass(frozen=True, slots=True)
+class OutItem:
+    """MISSION_ITEM_INT: the target, then the item's fields (`item.to_fields()`)."""
+
+    target_system: int
+    target_component: int
+    item: MissionItem
+
+
+@dataclass(frozen=True, slots=True)
+class OutAck:
+    """MISSION_ACK."""
+
+    target_system: int
+    target_component: int
+    type: MissionResult
+    mission_type: int
+
+
+@dataclass(frozen=True, slots=True)
+class OutCurrent:
+    """MISSION_CURRENT (broadcast)."""
+
+    seq: int
+    total: int
+    mission_state: MissionState
+    mission_mode: int
+
+
+@dataclass(frozen=True, slots=True)
+class OutItemReached:
+    """MISSION_ITEM_REACHED (broadcast)."""
+
+    seq: int
+
+
+@dataclass(frozen=True, slots=True)
+class OutStatusText:
+    """STATUSTEXT (broadcast; text <= 50 characters)."""
+
+    severity: int
+    text: str
+
+
+Out = OutRequestInt | OutCount | OutItem | OutAck | OutCurrent | OutItemReached | OutStatusText
+
+
+# ---------------------------------------------------------------------- the store
+class MissionStore:
+    """The accepted missions per mission type, and how far the executor is (PX4's mission topics).
+
+    Only MISSION holds items; FENCE and RALLY are always empty (see the module doc). `version` grows
+    on every accepted change of the mission (also a re-upload of the same items, and a clear).
+    """
+
+    def __init__(self, capacity: int = DEFAULT_CAPACITY):
+        if capacity < 0:
+            raise ValueError("capacity must be >= 0")
+        self.capacity = capacity
+        self.version = 0
+        self.mission_mode_active = False  # set by the controller while in AUTO.MISSION
+        self._items: tuple[MissionItem, ...] = ()
+        self._current = 0
+        self._runner: MissionRunner | None = None
+
+    def items(self, mission_type: int = MissionType.MISSION) -> tuple[MissionItem, ...]:
+        return self._items if mission_type == MissionType.MISSION else ()
+
+    def count(self, mission_type: int = MissionType.MISSION) -> int:
+        return len(self.items(mission_type))
+
+    def replace(self, items: Sequence[MissionItem]) -> None:
+        """Install a complete, valid mission (ValueError otherwise); current = the item flagged current, else 0."""
+        items = tuple(items)
+        if len(items) > self.capacity:
+            raise ValueError(f"{len(items)} items exceed the capacity {self.capacity}")
+        validate_mission(items)
+        self._items = items
+        self._current = next((it.seq for it in items if it.current), 0)
+        self._changed()
+
+    def clear(self, mission_type: int = MissionType.MISSION) -> None:
+        """Remove the mission (MISSION or ALL); fence and rally are empty already."""
+        if mission_type in (MissionType.MISSION, MissionType.ALL):
+            self._items = ()
+            self._current = 0
+            self._changed()
+
+    def _changed(self) -> None:
+        self.version += 1
+        self._runner = None  # its items are gone; the controller starts a new one
+
+    @property
+    def current_seq(self) -> int:
+        """The current item: the runner's while one flies this mission, else where it will start."""
+        return self._runner.current_seq if self._runner is not None else self._current
+
+    def set_current(self, seq: int) -> bool:
+        """MISSION_SET_CURRENT: False (and nothing changes) unless 0 <= seq < count."""
+        if not (0 <= seq < len(self._items)):
+            return False
+        self._current = seq
+        if self._runner is not None:
+            self._runner.set_current(seq)
+        return True
+
+    @property
+    def runner(self) -> MissionRunner | None:
+        return self._runner
+
+    def start_runner(self, home_alt_amsl_m: float, geo_to_ned: GeoToNed, default_acceptance_m: float, *,
+                     alt_acceptance_m: float | None = None) -> MissionRunner:
+        """A MissionRunner on the stored mission from the current item, attached (see MissionRunner)."""
+        runner = MissionRunner(self._items, home_alt_amsl_m, geo_to_ned, default_acceptance_m,
+                               alt_acceptance_m=alt_acceptance_m)
+        runner.set_current(self._current)
+        self._runner = runner
+        return runner
+
+    def mission_state(self) -> MissionState:
+        """MISSION_CURRENT.mission_state, by PX4's rules (mavlink_mission.cpp update_mission_state)."""
+        if not self._items:
+            return MissionState.NO_MISSION
+        runner = self._runner
+        if runner is not None and runner.finished:
+            return MissionState.COMPLETE
+        if self.mission_mode_active:
+            return MissionState.ACTIVE
+        if runner is not None and runner.started:
+            return MissionState.PAUSED
+        return MissionState.NOT_STARTED
+
+
+# ---------------------------------------------------------------------- transfer sessions
+@dataclass
+class _Upload:
+    partner: Sender
+    mission_type: int
+    count: int
+    items: list[MissionItem]
+    last_tx_s: float
+    retries: int = 0
+
+
+@dataclass
+class _Download:
+    mission_type: int
+    items: tuple[MissionItem, ...]
+    last_rx_s: float
+    sent_upto: int = 0  # one past the highest seq sent
+
+
+def _ack(to: Sender, result: MissionResult, mission_type: int) -> OutAck:
+    return OutAck(to[0], to[1], result, mission_type)
+
+
+class MissionProtocol:
+    """The vehicle side of the mission protocol on one `MissionStore` (see the module doc)."""
+
+    def __init__(self, store: MissionStore, *, retry_timeout_s: float = RETRY_TIMEOUT_S,
+                 max_retries: int = MAX_RETRIES, protocol_timeout_s: float = PROTOCOL_TIMEOUT_S,
+                 max_downloads: int = MAX_DOWNLOADS):
+        self.store = store
+        self.retry_timeout_s = retry_timeout_s
+        self.max_retries = max_retries
+        self.protocol_timeout_s = protocol_timeout_s
+        self.max_downloads = max_downloads
+        self._upload: _Upload | None = None
+        self._downloads: dict[Sender, _Download] = {}
+        self._last_upload: tuple[Sender, int] | None = None  # (partner, count) of the last accepted upload
+
+    @property
+    def uploading(self) -> Sender | None:
+        """The partner of the upload in progress, if any."""
+        return self._upload.partner if self._upload is not None else None
+
+    @property
+    def downloading(self) -> tuple[Sender, ...]:
+        return tuple(self._downloads)
+
+    def current_message(self) -> OutCurrent:
+        """MISSION_CURRENT for the stored mission and the executor's progress."""
+        store = self.store
+        n = store.count()
+        mode = MISSION_MODE_ACTIVE if store.mission_mode_active else MISSION_MODE_SUSPENDED
+        return OutCurrent(store.current_seq, n if n else TOTAL_NO_MISSION, store.mission_state(), mode)
+
+    # ------------------------------------------------------------------ upload
+    def on_count(self, sender: Sender, count: int, mission_type: int, now_s: float) -> list[Out]:
+        """MISSION_COUNT: start (or restart) an upload."""
+        if mission_type not in _TRANSFER_TYPES:
+            return [_ack(sender, MissionResult.INVALID, mission_type)]
+        up = self._upload
+        if up is not None:
+            if up.partner != sender:
+                return [_ack(sender, MissionResult.DENIED, mission_type)]
+            if up.mission_type == mission_type and up.count == count and not up.items:
+                up.last_tx_s = now_s  # our first MISSION_REQUEST_INT was lost
+                return [OutRequestInt(sender[0], sender[1], 0, mission_type)]
+            self._upload = None  # the partner starts over: the partial upload is dropped
+        self._downloads.pop(sender, None)
+        self._last_upload = None
+        if mission_type != MissionType.MISSION:
+            if count == 0:
+                return [_ack(sender, MissionResult.ACCEPTED, mission_type)]
+            return [_ack(sender, MissionResult.UNSUPPORTED, mission_type),
+                    OutStatusText(SEV_WARNING, "Geofence and rally points not supported")]
+        if count < 0 or count > self.store.capacity:
+            return [_ack(sender, MissionResult.NO_SPACE, mission_type),
+                    OutStatusText(SEV_CRITICAL, f"Mission refused: {count} items, max {self.store.capacity}")]
+        if count == 0:
+            self.store.clear(MissionType.MISSION)
+            return [_ack(sender, MissionResult.ACCEPTED, mission_type), self.current_message()]
+        self._upload = _Upload(sender, mission_type, count, [], now_s)
+        return [OutRequestInt(sender[0], sender[1], 0, mission_type)]
+
+    def on_item(self, sender: Sender, item: MissionItem, now_s: float) -> list[Out]:
+        """MISSION_ITEM_INT: the next item of the upload."""
+        up = self._upload
+        if up is None or up.partner != sender:
+            if up is not None:
+                return [_ack(sender, MissionResult.DENIED, item.mission_type)]
+            if self._last_upload is not None and self._last_upload == (sender, item.seq + 1) \
+                    and item.mission_type == MissionType.MISSION:
+                return [_ack(sender, MissionResult.ACCEPTED, item.mission_type)]  # our ACK was lost
+            return [_ack(sender, MissionResult.ERROR, item.mission_type),
+                    OutStatusText(SEV_WARNING, "Mission item ignored: no upload")]
+        expected = len(up.items)
+        if item.mission_type != up.mission_type:
+            return self._abort(MissionResult.ERROR, f"Mission upload: item {item.seq} of wrong type")
+        if item.seq < expected:
+            up.last_tx_s = now_s
+            return [OutRequestInt(sender[0], sender[1], expected, up.mission_type)]
+        if item.seq > expected:
+            return self._abort(MissionResult.INVALID_SEQUENCE,
+                               f"Mission upload: item {item.seq}, expected {expected}")
+        result = validate_item(item)
+        if result is not None:
+            return self._abort(result, f"Mission item {item.seq} refused: {result.name}")
+        up.items.append(item)
+        up.retries = 0
+        up.last_tx_s = now_s
+        if len(up.items) < up.count:
+            return [OutRequestInt(sender[0], sender[1], len(up.items), up.mission_type)]
+        self._upload = None
+        self.store.replace(up.items)
+        self._last_upload = (sender, up.count)
+        return [_ack(sender, MissionResult.ACCEPTED, up.mission_type), self.current_message()]
+
+    def _abort(self, result: MissionResult, why: str) -> list[Out]:
+        up = self._upload
+        assert up is not None
+        self._upload = None
+        return [_ack(up.partner, result, up.mission_type), OutStatusText(SEV_CRITICAL, why[:50])]
+
+    # ------------------------------------------------------------------ download
+    def on_request_list(self, sender: Sender, mission_type: int, now_s: float) -> list[Out]:
+        """MISSION_REQUEST_LIST: start a download of a snapshot of the list."""
+        if mission_type not in _TRANSFER_TYPES:
+            return [_ack(sender, MissionResult.INVALID, mission_type)]
+        if self._upload is not None and self._upload.partner == sender:
+            self._upload = None  # the partner gave up its upload
+        items = tuple(replace(it, current=int(it.seq == self.store.current_seq))
+                      for it in self.store.items(mission_type))
+        if not items:
+            self._downloads.pop(sender, None)
+            return [OutCount(sender[0], sender[1], 0, mission_type)]
+        if sender not in self._downloads and len(self._downloads) >= self.max_downloads:
+            return [_ack(sender, MissionResult.DENIED, mission_type)]
+        self._downloads[sender] = _Download(mission_type, items, now_s)
+        return [OutCount(sender[0], sender[1], len(items), mission_type)]
+
+    def on_request(self, sender: Sender, seq: int, mission_type: int, now_s: float) -> list[Out]:
+        """MISSION_REQUEST_INT or the legacy MISSION_REQUEST: answered with MISSION_ITEM_INT."""
+        d = self._downloads.get(sender)
+        if d is None or d.mission_type != mission_type:
+            return []  # no download from this sender: PX4 ignores it (some OSDs send stray requests)
+        d.last_rx_s = now_s
+        if not (0 <= seq < len(d.items)):
+            del self._downloads[sender]
+            return [_ack(sender, MissionResult.INVALID_SEQUENCE, mission_type)]
+        d.sent_upto = max(d.sent_upto, seq + 1)
+        return [OutItem(sender[0], sender[1], d.items[seq])]
+
+    def on_ack(self, sender: Sender, result: int, mission_type: int, now_s: float) -> list[Out]:
+        """MISSION_ACK from the client: ends its download, or cancels its upload (old mission kept)."""
+        d = self._downloads.get(sender)
+        if d is not None and d.mission_type == mission_type:
+            del self._downloads[sender]
+        up = self._upload
+        if up is not None and up.partner == sender and up.mission_type == mission_type:
+            self._upload = None
+        return []
+
+    # ------------------------------------------------------------------ clear, set current
+    def on_clear_all(self, sender: Sender, mission_type: int, now_s: float) -> list[Out]:
+        """MISSION_CLEAR_ALL: clear and acknowledge (DENIED during another sender's upload)."""
+        if mission_type not in (*_TRANSFER_TYPES, MissionType.ALL):
+            return [_ack(sender, MissionResult.INVALID, mission_type)]
+        up = self._upload
+        if up is not None:
+            if up.partner != sender:
+                return [_ack(sender, MissionResult.DENIED, mission_type)]
+            self._upload = None
+        self._last_upload = None
+        if mission_type in (MissionType.MISSION, MissionType.ALL):
+            self.store.clear(mission_type)
+            return [_ack(sender, MissionResult.ACCEPTED, mission_type), self.current_message()]
+        return [_ack(sender, MissionResult.ACCEPTED, mission_type)]
+
+    def on_set_current(self, sender: Sender, seq: int, now_s: float) -> list[Out]:
+        """MISSION_SET_CURRENT: MISSION_CURRENT with the new seq, or the old one and a STATUSTEXT."""
+        if self.store.set_current(seq):
+            return [self.current_message()]
+        return [self.current_message(), OutStatusText(SEV_CRITICAL, f"Set current item {seq}: not in mission")]
+
+    # ------------------------------------------------------------------ time
+    def tick(self, now_s: float) -> list[Out]:
+        """Timeouts: re-request a silent upload, cancel it after the retries, drop dead downloads."""
+        out: list[Out] = []
+        up = self._upload
+        if up is not None and now_s - up.last_tx_s >= self.retry_timeout_s - TIME_EPS_S:
+            if up.retries >= self.max_retries:
+                out += self._abort(MissionResult.OPERATION_CANCELLED, "Mission upload timed out")
+            else:
+                up.retries += 1
+                up.last_tx_s = now_s
+                out.append(OutRequestInt(up.partner[0], up.partner[1], len(up.items), up.mission_type))
+        for sender, d in list(self._downloads.items()):
+            if now_s - d.last_rx_s >= self.protocol_timeout_s - TIME_EPS_S:
+                del self._downloads[sender]
+                if d.sent_upto < len(d.items):
+                    out.append(OutStatusText(SEV_WARNING, "Mission download timed out"))
+        return out

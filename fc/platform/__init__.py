@@ -1,0 +1,1 @@
+"""Platform helpers: the compiled cores (mypyc) and their switch."""

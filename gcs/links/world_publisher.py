@@ -1,0 +1,76 @@
+"""Zenoh world stream of the gcs (interfaces.md 5): liveliness token plus target and obstacle publishers. I/O shell.
+
+`WorldPublisher(session, vehicle)` declares the token `quadsitl/v{v}/gcs/alive` (held until `close()`)
+and one publisher per data key. `publish(snapshot)` sends the target (when the snapshot has one) and the
+obstacle set, both stamped with the same `seq` (one counter per publisher, starting at 0, +1 per publish,
+so each stream's seq strictly increases and the two messages of one snapshot can be paired) and with
+`t = snapshot.t_s`, the mission clock. Publishers use Zenoh's defaults for latest-value data
+(congestion control DROP: a slow link loses samples instead of blocking the gcs) plus `express` (no
+batching delay). The session is the caller's (`with zenoh.open(conf) as session:`); it is used through
+its methods only, so this module does not import zenoh. Encoding raises ValueError for non-finite values
+or an obstacle set over 64 KiB (about 600 obstacles): a mission that big is the gcs's error, not the fc's.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from fc.contracts.types import WorldSnapshot
+from fc.contracts.world_codec import (
+    alive_key,
+    encode_obstacles,
+    encode_target,
+    obstacles_key,
+    target_key,
+    undeclare_all,
+)
+
+log = logging.getLogger(__name__)
+
+
+class WorldPublisher:
+    """Streams one vehicle's world (target and obstacles) and holds the gcs liveliness token."""
+
+    def __init__(self, session: Any, vehicle: int = 1) -> None:
+        self.vehicle = vehicle
+        self.seq = 0  # seq of the next publish
+        self._token: Any = None
+        self._target_pub: Any = None
+        self._obstacles_pub: Any = None
+        try:
+            self._target_pub = session.declare_publisher(target_key(vehicle), express=True)
+            self._obstacles_pub = session.declare_publisher(obstacles_key(vehicle), express=True)
+            self._token = session.liveliness().declare_token(alive_key(vehicle))
+        except BaseException:
+            self.close()
+            raise
+        log.info("world publisher: vehicle %d, token %s", vehicle, alive_key(vehicle))
+
+    def publish(self, snapshot: WorldSnapshot) -> int:
+        """Send the snapshot's target (if any) and obstacles; returns the seq used."""
+        if self._obstacles_pub is None:
+            raise RuntimeError("world publisher is closed")
+        seq = self.seq
+        obstacles = encode_obstacles(seq, snapshot.t_s, snapshot.obstacles)
+        target = encode_target(seq, snapshot.t_s, snapshot.target) if snapshot.target is not None else None
+        self.seq = seq + 1
+        if target is not None:
+            self._target_pub.put(target)
+        self._obstacles_pub.put(obstacles)
+        return seq
+
+    def matched(self) -> bool:
+        """Whether some subscriber (the fc) listens to the target key right now."""
+        pub = self._target_pub
+        return pub is not None and bool(pub.matching_status.matching)
+
+    def close(self) -> None:
+        """Undeclare the token (subscribers see DELETE) and the publishers; idempotent."""
+        undeclare_all(self, ("_token", "_target_pub", "_obstacles_pub"), "world publisher")
+
+    def __enter__(self) -> WorldPublisher:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()

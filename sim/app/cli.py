@@ -1,0 +1,258 @@
+"""The `quadsitl` command line: one console script, a subcommand per job (interfaces.md 1). I/O shell.
+
+Every subcommand has --help, exits 2 with a one-line error on bad input, and with --json prints exactly
+one JSON object on stdout (logs go to stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from fc.contracts.cli_args import OneLineParser
+from fc.contracts.schema import ConfigError
+
+log = logging.getLogger("quadsitl")
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return str(v)
+        return f"{v:.4g}"
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {_fmt(x)}" for k, x in v.items())
+    return str(v)
+
+
+def format_compare(res: dict[str, Any]) -> str:
+    """A readable side-by-side table of a compare result."""
+    st, nt, ratio = res["controllers"]["st_smc"], res["controllers"]["nt_st_smc"], res["nt_over_st"]
+    lines = [f"scenario {res['scenario']}  inner loop {res['inner_loop']}  profile {res['profile']}", ""]
+    head = f"{'metric':<34}{'ST-SMC':>12}{'NT-ST-SMC':>12}{'NT/ST':>9}   paper"
+    lines += [head, "-" * len(head)]
+    paper = res["paper"]
+
+    def paper_of(group: str, key: str | None) -> str:
+        out = []
+        for c, tag in (("st_smc", "ST"), ("nt_st_smc", "NT")):
+            p = paper[c].get(group)
+            if isinstance(p, dict) and key is not None:
+                if key in p:
+                    out.append(f"{tag} {_fmt(p[key])}")
+            elif p is not None:
+                out.append(f"{tag} {p}")
+        return "; ".join(out)
+
+    for group, val in st.items():
+        if isinstance(val, dict):
+            for key in val:
+                name = f"{group}.{key}"
+                lines.append(f"{name:<34}{_fmt(val[key]):>12}{_fmt(nt[group][key]):>12}"
+                             f"{_fmt(ratio[group][key]):>9}   {paper_of(group, key)}")
+        else:
+            lines.append(f"{group:<34}{_fmt(val):>12}{_fmt(nt[group]):>12}{_fmt(ratio[group]):>9}")
+    lines += ["", f"paper: {paper['nt_over_st']}"]
+    return "\n".join(lines)
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from sim.app.scenarios import compare
+
+    res = compare(args.scenario, args.inner_loop, args.profile)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(format_compare(res))
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from sim.app.bench import run_bench
+
+    res = run_bench(quick=args.quick)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res.items():
+            print(f"{k:<28} {_fmt(v)}")
+    return 0
+
+
+def format_result(res: dict[str, Any]) -> str:
+    """A mission result as aligned `key value` lines."""
+    return "\n".join(f"{k:<28} {_fmt(v)}" for k, v in res.items())
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from sim.app.campaign import vary
+    from sim.app.simulate import load_checked, simulate
+
+    mission = load_checked(args.mission)
+    if args.seed is not None:
+        mission, _ = vary(mission, args.seed)
+    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile)
+    if args.seed is not None:
+        res["seed"] = args.seed
+    print(json.dumps(res) if args.json else format_result(res))
+    return 0 if res["success"] or not args.strict else 1
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from sim.app.campaign import format_campaign, run_campaign
+
+    if args.seeds < 1:
+        raise ConfigError("--seeds: must be >= 1")
+    variants = [v for arg in args.apf_variant for v in arg.split(",") if v]
+    for v in variants:
+        if v not in ("dynamic", "khatib"):
+            raise ConfigError(f"--apf-variant: must be dynamic or khatib, got {v!r}")
+    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=not args.json)
+    if args.json:
+        print(json.dumps({"campaign": res}))
+    else:
+        print(format_campaign(res))
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    try:
+        import matplotlib  # noqa: F401  (the `plot` extra)
+    except ImportError:
+        raise ConfigError("report needs matplotlib: install quadsitl[plot] (pip install 'quadsitl[plot]')") from None
+    from sim.app.report import DEFAULT_MISSIONS, DEFAULT_OUT, DEFAULT_SCENARIOS, build_report
+
+    res = build_report(Path(args.out) if args.out else DEFAULT_OUT, jobs=args.jobs,
+                       scenarios=args.scenarios or DEFAULT_SCENARIOS,
+                       missions=DEFAULT_MISSIONS if args.missions is None else args.missions)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(f"wrote {res['report']} and {len(res['figures'])} figures in {res['wall_time_s']:.1f} s")
+    return 0
+
+
+def cmd_up(args: argparse.Namespace) -> int:
+    from sim.app.launcher import run_up
+
+    if args.speed is not None and not (0.0 < args.speed <= 1000.0):
+        raise ConfigError(f"--speed: must be in (0, 1000], got {args.speed}")
+    if not 0 <= args.instance <= 9:
+        raise ConfigError("-i/--instance: must be 0..9")
+    if args.mission is not None:
+        from sim.app.simulate import load_checked
+
+        load_checked(args.mission)  # a bad file is a one-line error before anything starts
+    return run_up(args.instance, args.speed is None, args.speed, mission=args.mission,
+                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json)
+
+
+def cmd_process(args: argparse.Namespace) -> int:
+    """`quadsitl sim|fc|gcs ...`: the process entry points with their own arguments."""
+    if args.command == "gcs":
+        from gcs.__main__ import main as gcs_main
+
+        return gcs_main(args.rest, prog="quadsitl gcs")
+    if args.command == "sim":
+        from sim.__main__ import main as sim_main
+
+        return sim_main(args.rest)
+    from fc.__main__ import main as fc_main
+
+    return fc_main(args.rest)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = OneLineParser(prog="quadsitl", description="MAVLink SITL quadrotor: ST-SMC / NT-ST-SMC + APF")
+    p.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    c = sub.add_parser("compare", help="ST-SMC vs NT-ST-SMC on a paper scenario, beside the paper's numbers")
+    c.add_argument("--scenario", required=True, choices=("S1", "S2", "S3"))
+    c.add_argument("--inner-loop", default="physical", choices=("physical", "ideal"))
+    c.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=cmd_compare)
+
+    s = sub.add_parser("simulate", help="fly one mission in one process (no sockets), print its result")
+    s.add_argument("mission", metavar="MISSION.yaml")
+    s.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the mission's controller")
+    s.add_argument("--apf-variant", choices=("dynamic", "khatib"), help="avoidance field (default dynamic)")
+    s.add_argument("--seed", type=int, help="fly campaign variation N of the mission instead of the nominal one")
+    s.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
+    s.add_argument("--strict", action="store_true", help="exit 1 when the mission fails")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.set_defaults(func=cmd_simulate)
+
+    m = sub.add_parser("campaign", help="Monte Carlo over seeded variations of missions")
+    m.add_argument("missions", nargs="+", metavar="MISSION.yaml")
+    m.add_argument("--seeds", type=int, required=True, help="variations per mission (seeds 0..N-1)")
+    m.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+    m.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the missions' controller")
+    m.add_argument("--apf-variant", nargs="+", default=["dynamic"], metavar="V",
+                   help="one or more of dynamic, khatib (compared on identical seeds)")
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.set_defaults(func=cmd_campaign)
+
+    u = sub.add_parser("up", help="launch the SITL stack (sim + fc, and with a mission the gcs flying it)")
+    u.add_argument("mission", nargs="?", metavar="MISSION.yaml", help="fly this mission and print its result")
+    u.add_argument("--run-dir", metavar="DIR", help="run folder (default runs/<mission>-<UTC time>-i<N>)")
+    u.add_argument("--json", action="store_true", help="print the mission result as one JSON object")
+    clock = u.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
+    clock.add_argument("--speed", type=float, metavar="X", help="real time at X times wall clock")
+    u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
+    u.set_defaults(func=cmd_up)
+
+    for name, what in (("sim", "the simulator process alone (see `quadsitl sim -h`)"),
+                       ("fc", "the flight-controller process alone (see `quadsitl fc -h`)"),
+                       ("gcs", "the ground station flying MISSION.yaml (see `quadsitl gcs -h`)")):
+        pp = sub.add_parser(name, help=what, add_help=False)
+        pp.add_argument("rest", nargs=argparse.REMAINDER)
+        pp.set_defaults(func=cmd_process)
+
+    r = sub.add_parser("report", help="reproduce the paper's figures (PNG) and tables (report.md)")
+    r.add_argument("--out", metavar="DIR", help="output folder (default runs/report; created if missing)")
+    r.add_argument("--jobs", type=int, default=1, metavar="J", help="parallel processes (default 1)")
+    r.add_argument("--scenarios", nargs="+", metavar="S", choices=("S1", "S2", "S3", "S2:ideal", "S3:ideal"),
+                   help="a subset of S1 S2 S3 S2:ideal S3:ideal (default all; Figs 1-12 from S3)")
+    r.add_argument("--missions", nargs="*", metavar="MISSION.yaml",
+                   help="missions to fly (default missions/paper-m1..m4.yaml; none: no mission section)")
+    r.add_argument("--json", action="store_true", help="print one JSON object: the files written and the tables")
+    r.set_defaults(func=cmd_report)
+
+    b = sub.add_parser("bench", help="performance figures (interfaces.md 7)")
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    b.add_argument("--quick", action="store_true", help="shorter runs (noisier figures)")
+    b.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("sim", "fc", "gcs"):  # the process entry points parse their own arguments
+        return cmd_process(argparse.Namespace(command=argv[0], rest=argv[1:]))
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, stream=sys.stderr,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"quadsitl: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("quadsitl: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""The simulated vehicle: rigid-body dynamics, rotors and motor lag, disturbances, sensors."""
