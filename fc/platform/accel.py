@@ -48,6 +48,7 @@ COMPILED_MODULES = (
     "fc.control.mixer",
     "fc.control.cascade",
     "fc.control.refgen",
+    "fc.flight.land_detector",
     "fc.flight.controller",
     "fc.links.sim_link",
     "fc.links.loop",
