@@ -49,6 +49,7 @@ COMPILED_MODULES = (
     "fc.control.cascade",
     "fc.control.refgen",
     "fc.flight.land_detector",
+    "fc.flight.failsafe",
     "fc.flight.controller",
     "fc.links.sim_link",
     "fc.links.loop",

@@ -1,0 +1,106 @@
+"""The failsafe supervisor as data: why (FailsafeReason), what to do (FailsafeAction), and the table between. Pure.
+
+`decide(reason, conditions)` walks the reason's transitions and the first whose conditions hold wins
+(crazyflie's supervisor). The config names the requested action as a string; `FailsafeAction(text)` parses it.
+"""
+
+from __future__ import annotations
+
+import enum
+from typing import NamedTuple
+
+from fc.config.tree import FailsafeConfig
+
+
+class FailsafeReason(enum.StrEnum):
+    """Why a failsafe acted; the value is the text of its STATUSTEXT (and compares equal to it)."""
+
+    GCS_LINK_LOST = "GCS link lost"
+    OFFBOARD_LOST = "Offboard setpoints lost"
+    TARGET_LOST = "Target lost"  # Follow-target's fallback: Hold and watch (not flagged in the heartbeat)
+
+
+class FailsafeAction(enum.Enum):
+    """What a failsafe does; valued as the config spells it (NAV_DLL_ACT, COM_OBL_RC_ACT)."""
+
+    NONE = "off"
+    HOLD = "hold"
+    LAND = "land"
+    RTL = "rtl"
+
+
+class Condition(enum.IntFlag):
+    """What holds when a failsafe is decided (a set of bits, as crazyflie's supervisor triggers)."""
+
+    NONE = 0
+    IN_AIR = enum.auto()  # armed and not landed
+    HOME_KNOWN = enum.auto()
+    DELAY_ELAPSED = enum.auto()  # held for the action delay (COM_FAIL_ACT_T) since the loss
+    WANTS_OFF = enum.auto()  # the requested (configured) action ...
+    WANTS_HOLD = enum.auto()
+    WANTS_LAND = enum.auto()
+    WANTS_RTL = enum.auto()
+
+
+class Transition(NamedTuple):
+    """Take `action` when every condition of `when` holds and none of `unless`."""
+
+    action: FailsafeAction
+    when: Condition = Condition.NONE
+    unless: Condition = Condition.NONE
+
+
+_REQUESTED = (  # the requested action; RTL without a home lands
+    Transition(FailsafeAction.RTL, when=Condition.WANTS_RTL | Condition.HOME_KNOWN),
+    Transition(FailsafeAction.LAND, when=Condition.WANTS_RTL),
+    Transition(FailsafeAction.LAND, when=Condition.WANTS_LAND),
+    Transition(FailsafeAction.HOLD),
+)
+
+TRANSITIONS: dict[FailsafeReason, tuple[Transition, ...]] = {
+    FailsafeReason.GCS_LINK_LOST: (  # decided at the loss, then again once the delay has elapsed
+        Transition(FailsafeAction.NONE, when=Condition.WANTS_OFF, unless=Condition.DELAY_ELAPSED),
+        Transition(FailsafeAction.NONE, unless=Condition.IN_AIR | Condition.DELAY_ELAPSED),
+        Transition(FailsafeAction.HOLD, unless=Condition.DELAY_ELAPSED),  # hold first
+        Transition(FailsafeAction.NONE, when=Condition.WANTS_HOLD),  # holding already
+        *_REQUESTED,
+    ),
+    FailsafeReason.OFFBOARD_LOST: _REQUESTED,
+    FailsafeReason.TARGET_LOST: (Transition(FailsafeAction.HOLD),),
+}
+
+_WANTS = {FailsafeAction.NONE: Condition.WANTS_OFF, FailsafeAction.HOLD: Condition.WANTS_HOLD,
+          FailsafeAction.LAND: Condition.WANTS_LAND, FailsafeAction.RTL: Condition.WANTS_RTL}
+
+
+def requested_action(reason: FailsafeReason, cfg: FailsafeConfig) -> FailsafeAction:
+    """The action the config asks for on `reason` (Follow-target's target loss always holds)."""
+    if reason is FailsafeReason.GCS_LINK_LOST:
+        return FailsafeAction(cfg.gcs_loss_action)
+    if reason is FailsafeReason.OFFBOARD_LOST:
+        return FailsafeAction(cfg.offboard_loss_action)
+    return FailsafeAction.HOLD
+
+
+def conditions(requested: FailsafeAction, in_air: bool, home_known: bool, delay_elapsed: bool) -> Condition:
+    """The condition bits of a decision."""
+    c = _WANTS[requested]
+    if in_air:
+        c |= Condition.IN_AIR
+    if home_known:
+        c |= Condition.HOME_KNOWN
+    if delay_elapsed:
+        c |= Condition.DELAY_ELAPSED
+    return c
+
+
+def find_transition(reason: FailsafeReason, now: Condition) -> Transition:
+    """The first of the reason's transitions whose conditions hold (every reason's list ends unconditioned)."""
+    for t in TRANSITIONS[reason]:
+        if now & t.when == t.when and not now & t.unless:
+            return t
+    raise LookupError(f"no failsafe transition for {reason.name} under {now!r}")
+
+
+def decide(reason: FailsafeReason, now: Condition) -> FailsafeAction:
+    return find_transition(reason, now).action
