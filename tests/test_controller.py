@@ -9,6 +9,7 @@ from fc.contracts.modes import CommandResult, LandedState, Mode
 from fc.contracts.types import Obstacle, WorldSnapshot
 from fc.flight.commands import Arm, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
 from fc.flight.controller import FlightController
+from fc.flight.failsafe import FailsafeReason
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
@@ -230,7 +231,7 @@ def test_gcs_loss_holds_then_takes_the_configured_action():
     rig.fc.command(Reposition((10.0, 0.0, -5.0)))
     rig.fly(5)
     rig.fc.gcs_link_lost()
-    assert rig.fc.mode is Mode.HOLD and rig.fc.failsafe == "GCS link lost"
+    assert rig.fc.mode is Mode.HOLD and rig.fc.failsafe is FailsafeReason.GCS_LINK_LOST
     rig.fly(1.5)
     assert rig.fc.mode is Mode.HOLD  # COM_FAIL_ACT_T: hold first
     rig.fly(1.0)
@@ -262,4 +263,21 @@ def test_offboard_loss_action_is_configurable():
     rig.fc.set_offboard_setpoint(OffboardSetpoint(p_ned_m=(0.0, 0.0, -5.0)))
     assert rig.fc.command(SetMode(Mode.OFFBOARD)) is CommandResult.ACCEPTED
     rig.fly(1.5)
-    assert rig.fc.mode is Mode.LAND and rig.fc.failsafe == "Offboard setpoints lost"
+    assert rig.fc.mode is Mode.LAND and rig.fc.failsafe is FailsafeReason.OFFBOARD_LOST
+
+
+def test_gcs_loss_action_is_taken_once_even_if_turned_off_meanwhile():
+    import dataclasses
+
+    rig = Rig(failsafe={"gcs_loss_action": "land", "action_delay_s": 1.0})
+    rig.fc.command(Arm())
+    rig.fc.command(Takeoff(5.0))
+    rig.fly(30, until=lambda: rig.fc.mode is Mode.HOLD)
+    rig.fc.gcs_link_lost()
+    cfg = rig.fc.cfg
+    rig.fc.reconfigure(dataclasses.replace(cfg, failsafe=dataclasses.replace(cfg.failsafe, gcs_loss_action="off")))
+    rig.fc.events.clear()
+    rig.fly(2.0)
+    # the delay elapsed once: Hold again (turned off), announced once, never repeated
+    assert rig.fc.mode is Mode.HOLD and rig.fc.failsafe is FailsafeReason.GCS_LINK_LOST
+    assert [t for _, t in rig.fc.events].count("GCS link lost: AUTO.LOITER") == 1

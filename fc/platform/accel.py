@@ -50,6 +50,8 @@ COMPILED_MODULES = (
     "fc.control.refgen",
     "fc.flight.land_detector",
     "fc.flight.failsafe",
+    "fc.flight.context",
+    "fc.flight.tasks",
     "fc.flight.controller",
     "fc.links.sim_link",
     "fc.links.loop",
@@ -61,7 +63,8 @@ COMPILED_MODULES = (
 # position and trusts these signatures, so an edit here makes the extensions stale too (tests/test_accel.py
 # checks the list against the imports).
 DEPENDENCIES = ("fc.contracts.types", "fc.contracts.schema", "fc.contracts.modes", "fc.contracts.mav", "fc.config.tree",
-                "fc.avoidance.apf", "fc.flight.commands", "fc.flight.mission", "fc.mavlink.mission_protocol",
+                "fc.avoidance.apf", "fc.flight.commands", "fc.flight.commander", "fc.flight.events",
+                "fc.flight.mission", "fc.mavlink.mission_protocol",
                 "fc.mavlink.server", "sim.plant.disturbances", "sim.plant.params")
 GROUP = "fc.compiled"  # mypyc's shared library of the group: fc/compiled__mypyc.*.so
 PURE_ENV = "QUADSITL_PURE"

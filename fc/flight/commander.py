@@ -1,0 +1,128 @@
+"""Commander: what each typed command means in the current state, by an explicit table keyed by command type. Pure.
+
+Every command is answered at once with a CommandResult; a refused one changes nothing. An accepted mode
+command (SetMode, Land, ReturnToLaunch, Reposition) is the pilot taking over: it clears the failsafe flag.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from fc.contracts.modes import CommandResult, Mode
+from fc.flight.commands import Arm, Command, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
+from fc.flight.context import Goal
+from fc.flight.events import SEV_CRITICAL, SEV_INFO, SEV_WARNING
+
+if TYPE_CHECKING:
+    from fc.flight.controller import FlightController
+
+TAKEOVER = (SetMode, Land, ReturnToLaunch, Reposition)  # accepted, these end a failsafe (the pilot took over)
+TAKEOFF_ALT_M = (0.5, 500.0)  # the takeoff altitudes accepted [m]
+
+
+class Commander:
+    """The command handlers of one FlightController."""
+
+    def __init__(self, fc: FlightController) -> None:
+        self.fc = fc
+        self.handlers: dict[type[Command], Callable[[Any], CommandResult]] = {
+            Arm: self._arm,
+            Disarm: self._disarm,
+            Takeoff: self._takeoff,
+            Land: self._land,
+            ReturnToLaunch: self._return_to_launch,
+            SetMode: self._set_mode,
+            Reposition: self._reposition,
+        }
+
+    def command(self, cmd: Command) -> CommandResult:
+        """Apply one command now; refused commands change nothing."""
+        handler = self.handlers.get(type(cmd))
+        if handler is None:
+            return CommandResult.UNSUPPORTED
+        result = handler(cmd)
+        if result is CommandResult.ACCEPTED and isinstance(cmd, TAKEOVER):
+            self.fc.failsafe = None
+        return result
+
+    def _arm(self, _cmd: Arm) -> CommandResult:
+        fc = self.fc
+        if fc.armed:
+            return CommandResult.ACCEPTED
+        if not fc.landed:
+            return CommandResult.DENIED
+        if not fc.prearm_ok():
+            fc.event(SEV_CRITICAL, "Arming denied: pre-arm checks failed")
+            return CommandResult.DENIED
+        st = fc.last_state
+        assert st is not None
+        fc.arm(st)
+        if fc.mode is Mode.TAKEOFF:
+            fc.takeoff.start(fc.takeoff_alt_m)
+        fc.event(SEV_INFO, "Armed")
+        return CommandResult.ACCEPTED
+
+    def _disarm(self, cmd: Disarm) -> CommandResult:
+        fc = self.fc
+        if not fc.armed:
+            return CommandResult.ACCEPTED
+        if not fc.landed and not cmd.force:
+            fc.event(SEV_CRITICAL, "Disarming denied: not landed")
+            return CommandResult.DENIED
+        fc.disarm("Disarmed" if fc.landed else "Disarmed in the air (forced)")
+        return CommandResult.ACCEPTED
+
+    def _takeoff(self, cmd: Takeoff) -> CommandResult:
+        fc = self.fc
+        alt = fc.takeoff_alt_m if cmd.alt_m is None else cmd.alt_m
+        if not (math.isfinite(alt) and TAKEOFF_ALT_M[0] <= alt <= TAKEOFF_ALT_M[1]):
+            return CommandResult.DENIED
+        if fc.armed and not fc.landed:
+            fc.event(SEV_WARNING, "Takeoff denied: already in air")
+            return CommandResult.DENIED
+        fc.switch_mode(Mode.TAKEOFF)
+        if fc.armed:
+            fc.takeoff.start(alt)
+        else:
+            fc.takeoff_alt_m = alt
+        return CommandResult.ACCEPTED
+
+    def _land(self, _cmd: Land) -> CommandResult:
+        self.fc.switch_mode(Mode.LAND)
+        return CommandResult.ACCEPTED
+
+    def _return_to_launch(self, _cmd: ReturnToLaunch) -> CommandResult:
+        if self.fc.home_ned_m is None:
+            return CommandResult.DENIED
+        self.fc.switch_mode(Mode.RTL)
+        return CommandResult.ACCEPTED
+
+    def _set_mode(self, cmd: SetMode) -> CommandResult:
+        fc = self.fc
+        mode = cmd.mode
+        if mode is Mode.MISSION and (fc.mission.count() == 0 or fc.home_ned_m is None):
+            fc.event(SEV_WARNING, "Mission denied: no mission" if fc.home_ned_m else "Mission denied: no home")
+            return CommandResult.DENIED
+        if mode is Mode.OFFBOARD and not fc.offboard.fresh(fc.last_state):
+            fc.event(SEV_WARNING, "Offboard denied: no setpoint stream")
+            return CommandResult.DENIED
+        if mode is Mode.RTL and fc.home_ned_m is None:
+            return CommandResult.DENIED
+        if mode is Mode.TAKEOFF:
+            return self._takeoff(Takeoff(None))
+        fc.switch_mode(mode)
+        return CommandResult.ACCEPTED
+
+    def _reposition(self, cmd: Reposition) -> CommandResult:
+        fc = self.fc
+        yaw_ok = cmd.yaw_rad is None or math.isfinite(cmd.yaw_rad)
+        if not (all(math.isfinite(x) for x in cmd.p_ned_m) and yaw_ok):
+            return CommandResult.DENIED
+        if not fc.armed or fc.landed:
+            return CommandResult.TEMPORARILY_REJECTED
+        fc.switch_mode(Mode.HOLD, Goal(cmd.p_ned_m))
+        if cmd.yaw_rad is not None:
+            fc.yaw_sp_rad = cmd.yaw_rad
+        return CommandResult.ACCEPTED
