@@ -11,5 +11,4 @@ from fc.contracts.mav import mav
 
 SEV_CRITICAL: Final[int] = mav.MAV_SEVERITY_CRITICAL
 SEV_WARNING: Final[int] = mav.MAV_SEVERITY_WARNING
-SEV_NOTICE: Final[int] = mav.MAV_SEVERITY_NOTICE
 SEV_INFO: Final[int] = mav.MAV_SEVERITY_INFO
