@@ -1,4 +1,4 @@
-"""Tests of the avoidance planner and the reference generator (fc/avoidance/apf.py, control.md 4)."""
+"""Tests of the avoidance planner (fc/avoidance/apf.py, control.md 4) and the reference generator it feeds."""
 
 from __future__ import annotations
 
@@ -10,20 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fc.avoidance.apf import (
-    NO_OBSTACLE_RHO_M,
-    ApfConfig,
-    ApfOutput,
-    ApfPlanner,
-    ObstacleArrays,
-    bench_apf_us,
-    random_scene,
-)
+from fc.avoidance.apf import NO_OBSTACLE_RHO_M, ApfConfig, ApfOutput, ApfPlanner, ObstacleArrays
 from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError, from_dict
 from fc.contracts.types import ZERO3, Obstacle, RefGenConfig, Vec3, WorldSnapshot
 from fc.control.refgen import ReferenceGenerator
 from gcs.world_script import WorldScript
+from sim.app.bench_apf import random_scene
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 P0: Vec3 = (0.0, 0.0, -12.0)
@@ -189,8 +182,7 @@ def test_moving_obstacle_beyond_rho0_but_closing_fast_is_felt() -> None:
 def test_degenerate_geometry_gives_finite_output(variant: str, p: Vec3, v: Vec3, target: Obstacle,
                                                  obstacles: tuple[Obstacle, ...]) -> None:
     cfg = ApfConfig(variant=variant)  # type: ignore[arg-type]
-    for planner in (ApfPlanner(cfg), ApfPlanner(cfg, numpy_min_obstacles=0),
-                    ApfPlanner(cfg, numpy_min_obstacles=0, vector_min_candidates=0)):
+    for planner in (ApfPlanner(cfg), ApfPlanner(cfg, numpy_min_obstacles=0)):
         for k in range(3):
             out = planner.update(0.02 * k, p, v, target, obstacles)
             assert _finite(out)
@@ -242,7 +234,7 @@ def test_obstacle_arrays_drop_bad_rows_and_zero_bad_velocities() -> None:
 
 @pytest.mark.parametrize("variant", ["dynamic", "khatib"])
 @pytest.mark.parametrize("seed", range(8))
-def test_numpy_and_float_paths_agree(variant: str, seed: int) -> None:
+def test_numpy_path_gives_the_float_path_command_bit_for_bit(variant: str, seed: int) -> None:
     # GIVEN random scenes with the vehicle inside the cloud and no saturation hiding differences
     cfg = ApfConfig(variant=variant, rho_0_m=8.0, v_max_m_s=1e4, vz_max_m_s=1e4)  # type: ignore[arg-type]
     rng = np.random.default_rng(seed)
@@ -252,20 +244,19 @@ def test_numpy_and_float_paths_agree(variant: str, seed: int) -> None:
     p0 = tuple((np.array(c0) + rng.uniform(-4.0, 4.0, 3)).tolist())
     v = tuple(rng.uniform(-2.0, 2.0, 3).tolist())
     planners = [ApfPlanner(cfg, numpy_min_obstacles=10**9),  # plain floats
-                ApfPlanner(cfg, numpy_min_obstacles=0, vector_min_candidates=10**9),  # numpy prefilter
-                ApfPlanner(cfg, numpy_min_obstacles=0, vector_min_candidates=0)]  # fully vectorised
+                ApfPlanner(cfg, numpy_min_obstacles=0)]  # numpy cull, then the same per-obstacle code
     for k in range(10):  # a short sequence, so the latched tangents are exercised too
         p = (p0[0] + 0.2 * k, p0[1] - 0.1 * k, p0[2])
         outs = [pl.update(0.02 * k, p, v, target, obstacles) for pl in planners]
         for out in outs[1:]:
-            assert out.v_cmd_ned_m_s == pytest.approx(outs[0].v_cmd_ned_m_s, abs=1e-9, rel=1e-12)
+            assert out.v_cmd_ned_m_s == outs[0].v_cmd_ned_m_s
             assert out.min_rho_m == pytest.approx(outs[0].min_rho_m, abs=1e-9)
             assert out.n_active == outs[0].n_active
     assert outs[0].n_active > 0  # the scenes do exercise repulsion
 
 
 @pytest.mark.parametrize("seed", range(12))
-def test_numpy_and_float_paths_agree_with_the_sidestep_at_real_speeds(seed: int) -> None:
+def test_numpy_path_gives_the_float_path_command_with_the_sidestep_at_real_speeds(seed: int) -> None:
     # GIVEN the default limits (saturated command: the numpy path prefilters the sidestep's threats) and
     # obstacles up to 5 m/s around a vehicle flying through the cloud
     rng = np.random.default_rng(100 + seed)
@@ -277,31 +268,34 @@ def test_numpy_and_float_paths_agree_with_the_sidestep_at_real_speeds(seed: int)
     p0 = np.array(c0) + rng.uniform(-6.0, 6.0, 3)
     at = np.array(c0) - p0  # flying roughly at that obstacle
     v = tuple((2.5 * at / np.linalg.norm(at) + rng.uniform(-0.5, 0.5, 3)).tolist())
-    planners = [ApfPlanner(numpy_min_obstacles=10**9), ApfPlanner(numpy_min_obstacles=0),
-                ApfPlanner(numpy_min_obstacles=0, vector_min_candidates=0)]
+    planners = [ApfPlanner(numpy_min_obstacles=10**9), ApfPlanner(numpy_min_obstacles=0)]
     acted = 0
     for step in range(15):
         p = tuple((p0 + np.array(v) * 0.1 * step).tolist())
         outs = [pl.update(0.02 * step, p, v, target, obstacles) for pl in planners]
-        acted += bool(planners[0]._vo_side)
+        acted += bool(planners[0].sidestep.sides)
         for out in outs[1:]:
-            assert out.v_cmd_ned_m_s == pytest.approx(outs[0].v_cmd_ned_m_s, abs=1e-9, rel=1e-12)
+            assert out.v_cmd_ned_m_s == outs[0].v_cmd_ned_m_s
             assert out.min_rho_m == pytest.approx(outs[0].min_rho_m, abs=1e-9)
             assert out.n_active == outs[0].n_active
         for pl in planners[1:]:
-            assert pl._vo_side.keys() == planners[0]._vo_side.keys()
-            for key, side in planners[0]._vo_side.items():
-                assert pl._vo_side[key] == pytest.approx(side, abs=1e-9)
+            assert pl.sidestep.sides.keys() == planners[0].sidestep.sides.keys()
+            for key, side in planners[0].sidestep.sides.items():
+                assert pl.sidestep.sides[key] == side
     assert acted  # the scenes do exercise the sidestep
 
 
-def test_packing_is_cached_for_the_same_sequence() -> None:
+def test_packing_is_cached_for_the_same_sequence(monkeypatch: pytest.MonkeyPatch) -> None:
     _, v, target, obstacles = random_scene(300, seed=1)
     planner = ApfPlanner()
+    packings: list[int] = []
+    pack = ObstacleArrays.from_obstacles
+    monkeypatch.setattr(ObstacleArrays, "from_obstacles", lambda obs: packings.append(len(obs)) or pack(obs))
     planner.update(0.0, ZERO3, v, target, obstacles)
-    cached = planner._packed
     planner.update(0.02, ZERO3, v, target, obstacles)
-    assert planner._packed is cached
+    assert packings == [300]  # packed once, reused by the second update
+    planner.update(0.04, ZERO3, v, target, list(obstacles))  # another sequence object is packed again
+    assert packings == [300, 300]
 
 
 # ---------------------------------------------------------------------- khatib vs dynamic
@@ -338,7 +332,7 @@ def test_tangent_is_latched_when_the_obstacle_is_dead_ahead() -> None:
     obstacle = (Obstacle("o", (4.0, 0.0, -12.0), radius_m=1.0),)
     first = planner.update(0.0, P0, ZERO3, target, obstacle)
     # the first latch is unit(e3 x n): n = South, e3 x n = West
-    assert first.v_cmd_ned_m_s[1] < 0.0 and planner._tangent["o"] == pytest.approx((0.0, -1.0, 0.0))
+    assert first.v_cmd_ned_m_s[1] < 0.0 and planner.field.tangents["o"] == pytest.approx((0.0, -1.0, 0.0))
     # a tiny offset to the East keeps the latched tangent (|u - (u.n)n| < 0.2) instead of flipping
     second = planner.update(0.02, (0.0, 0.05, -12.0), ZERO3, target, obstacle)
     assert second.v_cmd_ned_m_s[1] < 0.0
@@ -363,7 +357,7 @@ def test_sidestep_head_on_uses_a_horizontal_normal_and_is_latched() -> None:
     obstacle = (Obstacle("o", (8.0, 0.0, -12.0), (-2.5, 0.0, 0.0), 2.0),)
     v = planner.update(0.0, P0, ZERO3, target, obstacle).v_cmd_ned_m_s
     assert v[1] > 1.0 and v[0] == pytest.approx(0.0, abs=1e-12)  # unit(e3 x w) = East
-    assert planner._vo_side["o"] == pytest.approx((0.0, 1.0, 0.0))
+    assert planner.sidestep.sides["o"] == pytest.approx((0.0, 1.0, 0.0))
 
 
 def test_sidestep_ignores_obstacles_that_pass_wide_or_recede() -> None:
@@ -449,7 +443,7 @@ def test_escape_runs_for_escape_s_towards_a_subgoal_right_of_the_goal_line() -> 
         t += 0.02
         assert t < 2.5
     assert t == pytest.approx(2.0, abs=0.03) and planner.escapes == 1
-    assert planner._subgoal == pytest.approx((0.0, 5.0, -12.0))  # 5 m East of a northbound line
+    assert planner.escape.subgoal == pytest.approx((0.0, 5.0, -12.0))  # 5 m East of a northbound line
     out = planner.update(t + 1.0, P0, ZERO3, target, ())
     assert out.escaping and out.v_cmd_ned_m_s == pytest.approx((0.0, 1.25, 0.0))  # k_p * 5 m towards it
     assert not planner.update(t + 3.01, P0, (3.0, 0.0, 0.0), target, ()).escaping
@@ -513,11 +507,6 @@ def test_apf_config_is_strict() -> None:
         from_dict(ApfConfig, {"rho_0_m": -1.0})
     with pytest.raises(ConfigError, match="rho_min_m"):
         from_dict(ApfConfig, {"rho_min_m": 6.0})
-
-
-def test_bench_returns_a_positive_time() -> None:
-    assert 0.0 < bench_apf_us(6, repeats=5) < 1e6
-    assert 0.0 < bench_apf_us(150, repeats=5) < 1e6
 
 
 # ---------------------------------------------------------------------- reference generator

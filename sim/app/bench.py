@@ -17,13 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from fc.avoidance.apf import bench_apf_us
 from fc.config.tree import load_config
 from fc.contracts.modes import Mode
 from fc.contracts.types import Reference
 from fc.flight.commands import Arm, Takeoff
 from fc.flight.controller import FlightController
 from fc.platform import accel
+from sim.app.bench_apf import bench_apf_us
 from sim.app.scenarios import Scenario, build_sim
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
