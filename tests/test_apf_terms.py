@@ -14,12 +14,11 @@ from fc.avoidance.terms import (
     goal_weight,
     khatib_gain_m_s,
     latched_tangent,
-    match_target_velocity_m_s,
     repulsion_m_s,
     unit_e3_cross,
     unit_of,
 )
-from fc.contracts.types import Vec3
+from fc.contracts.types import ZERO3, Vec3
 
 
 def test_unit_e3_cross_is_the_right_of_a_seen_from_above_and_east_when_vertical() -> None:
@@ -34,9 +33,8 @@ def test_unit_of_normalises_or_leaves_the_fallback_to_the_caller() -> None:
 
 
 def test_attraction_is_k_p_times_the_offset_and_matching_adds_the_target_velocity() -> None:
-    a = attraction_m_s(0.25, 4.0, -2.0, 1.0)
-    assert a == (1.0, -0.5, 0.25)
-    assert match_target_velocity_m_s((0.5, 0.0, -0.1), *a) == pytest.approx((1.5, -0.5, 0.15))
+    assert attraction_m_s(0.25, 4.0, -2.0, 1.0, ZERO3) == (1.0, -0.5, 0.25)
+    assert attraction_m_s(0.25, 4.0, -2.0, 1.0, (0.5, 0.0, -0.1)) == pytest.approx((1.5, -0.5, 0.15))
 
 
 def test_goal_weight_fades_linearly_inside_rho_0() -> None:

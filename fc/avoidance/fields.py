@@ -19,12 +19,11 @@ from fc.avoidance.terms import (
     closest_approach,
     goal_weight,
     khatib_gain_m_s,
-    match_target_velocity_m_s,
     repulsion_m_s,
     unit_e3_cross,
     unit_of,
 )
-from fc.contracts.types import Obstacle, Vec3
+from fc.contracts.types import ZERO3, Obstacle, Vec3
 
 if TYPE_CHECKING:
     from fc.avoidance.sidestep import Sidestep
@@ -54,7 +53,7 @@ class KhatibField:
     def goal_terms(self, k_p_1_s: float, ex: float, ey: float, ez: float, dist_m: float,
                    v_target_ned_m_s: Vec3) -> tuple[float, float, float, float]:
         """Attraction k_p e [m/s] for e = p_T - p (the target's velocity is not matched), repulsion weight 1."""
-        ax, ay, az = attraction_m_s(k_p_1_s, ex, ey, ez)
+        ax, ay, az = attraction_m_s(k_p_1_s, ex, ey, ez, ZERO3)
         return ax, ay, az, 1.0
 
     def contribution(self, oid: str, dx: float, dy: float, dz: float, d: float, rho: float, rr: float,
@@ -109,8 +108,8 @@ class DynamicField:
     braking-distance clearance plus a predicted closest-approach virtual obstacle, each with the tangential
     term (tangent latched per id), all weighted by w_g."""
 
-    __slots__ = ("_kappa_a", "_neg_t_clip_a", "_neg_t_h_a", "_reach_a", "_zero_a", "_inv_2a_a", "_tiny_a", "cfg",
-                 "eta_m3_s", "inv_2a_s2_m", "inv_rho_0_1_m", "reach_m", "tangents", "tangents_pred")
+    __slots__ = ("_inv_2a_a", "_kappa_a", "_neg_t_clip_a", "_neg_t_h_a", "_params", "_reach_a", "_tiny_a", "_zero_a",
+                 "cfg", "eta_m3_s", "inv_2a_s2_m", "inv_rho_0_1_m", "reach_m", "tangents", "tangents_pred")
 
     def __init__(self, cfg: ApfConfig, eta_m3_s: float) -> None:
         c = self.cfg = cfg
@@ -120,6 +119,9 @@ class DynamicField:
         # an obstacle whose clearance, less what relative motion can remove within T_h or a braking
         # distance, is above this cannot contribute (the margin absorbs rounding between paths)
         self.reach_m = c.rho_0_m + 1e-6
+        # the terms' parameters, in `contribution`'s order (one attribute load per call)
+        self._params = (eta_m3_s, c.rho_min_m, c.rho_0_m, self.inv_rho_0_1_m, self.inv_2a_s2_m, c.k_t, c.tangent_min,
+                        c.kappa_m_s, c.t_h_s)
         self.tangents: dict[str, Vec3] = {}  # latched tangent per obstacle id (real obstacles)
         self.tangents_pred: dict[str, Vec3] = {}  # ... and per predicted virtual obstacle
         # the numpy cull's constants as 0-d arrays (a Python float operand costs a conversion per operation)
@@ -137,7 +139,7 @@ class DynamicField:
     def goal_terms(self, k_p_1_s: float, ex: float, ey: float, ez: float, dist_m: float,
                    v_target_ned_m_s: Vec3) -> tuple[float, float, float, float]:
         """Attraction matching the target's velocity, v_T + k_p e [m/s] for e = p_T - p, and w_g."""
-        ax, ay, az = match_target_velocity_m_s(v_target_ned_m_s, *attraction_m_s(k_p_1_s, ex, ey, ez))
+        ax, ay, az = attraction_m_s(k_p_1_s, ex, ey, ez, v_target_ned_m_s)
         return ax, ay, az, goal_weight(dist_m, self.cfg.rho_0_m, self.inv_rho_0_1_m)
 
     def contribution(self, oid: str, dx: float, dy: float, dz: float, d: float, rho: float, rr: float,
@@ -146,23 +148,21 @@ class DynamicField:
 
         (dx, dy, dz) = p - c, d = its norm, rr = r + r_uav, rho = d - rr, w = v - v_ob, dv2 = |w|^2.
         """
-        c = self.cfg
-        eta, rho_min, rho_0, inv_rho0 = self.eta_m3_s, c.rho_min_m, c.rho_0_m, self.inv_rho_0_1_m
+        eta, rho_min, rho_0, inv_rho0, inv_2a, k_t, t_min, kappa, t_h = self._params
         # at the centre: push sideways of the goal line (East without a goal)
         n = unit_of(dx, dy, dz, d) or unit_e3_cross(ux, uy)
         nx, ny, nz = n
         fx = fy = fz = 0.0
-        m = khatib_gain_m_s(braking_rho_m(rho, wx, wy, wz, nx, ny, nz, self.inv_2a_s2_m), eta, rho_min, rho_0,
-                            inv_rho0)
+        m = khatib_gain_m_s(braking_rho_m(rho, wx, wy, wz, nx, ny, nz, inv_2a), eta, rho_min, rho_0, inv_rho0)
         if m is not None:
-            fx, fy, fz = repulsion_m_s(m, nx, ny, nz, ux, uy, uz, c.k_t, self.tangents, oid, c.tangent_min)
-        pred = closest_approach(dx, dy, dz, wx, wy, wz, dv2, rr, c.kappa_m_s, c.t_h_s)
+            fx, fy, fz = repulsion_m_s(m, nx, ny, nz, ux, uy, uz, k_t, self.tangents, oid, t_min)
+        pred = closest_approach(dx, dy, dz, wx, wy, wz, dv2, rr, kappa, t_h)
         if pred is not None:
             rho_p, qx, qy, qz, dq = pred
             m = khatib_gain_m_s(rho_p, eta, rho_min, rho_0, inv_rho0)
             if m is not None:
                 mx, my, mz = unit_of(qx, qy, qz, dq) or n
-                gx, gy, gz = repulsion_m_s(m, mx, my, mz, ux, uy, uz, c.k_t, self.tangents_pred, oid, c.tangent_min)
+                gx, gy, gz = repulsion_m_s(m, mx, my, mz, ux, uy, uz, k_t, self.tangents_pred, oid, t_min)
                 fx, fy, fz = fx + gx, fy + gy, fz + gz
         return (fx, fy, fz)
 

@@ -13,7 +13,7 @@ from fc.contracts.types import Vec3
 from fc.control.refgen import saturate_velocity
 
 __all__ = ["EPS_M", "EPS_V2", "add_with_priority_m_s", "attraction_m_s", "braking_rho_m", "closest_approach",
-           "goal_weight", "khatib_gain_m_s", "latched_tangent", "match_target_velocity_m_s", "repulsion_m_s",
+           "goal_weight", "khatib_gain_m_s", "latched_tangent", "repulsion_m_s",
            "saturate_velocity", "unit_e3_cross", "unit_of"]
 
 EPS_M = 1e-9  # lengths below this are "zero" for normalisation [m]
@@ -36,14 +36,13 @@ def unit_of(x: float, y: float, z: float, norm: float) -> Vec3 | None:
     return None
 
 
-def attraction_m_s(k_p_1_s: float, ex_m: float, ey_m: float, ez_m: float) -> Vec3:
-    """Attraction k_p (p_T - p) [m/s] for the offset e = p_T - p [m]."""
-    return (k_p_1_s * ex_m, k_p_1_s * ey_m, k_p_1_s * ez_m)
+def attraction_m_s(k_p_1_s: float, ex_m: float, ey_m: float, ez_m: float, v_target_ned_m_s: Vec3) -> Vec3:
+    """Attraction with target velocity matching, v_T + k_p (p_T - p) [m/s], for the offset e = p_T - p [m].
 
-
-def match_target_velocity_m_s(v_target_ned_m_s: Vec3, ax: float, ay: float, az: float) -> Vec3:
-    """Target velocity matching: v_T + a [m/s] (a follower without v_T lags by |v_T| / k_p)."""
-    return (v_target_ned_m_s[0] + ax, v_target_ned_m_s[1] + ay, v_target_ned_m_s[2] + az)
+    Without matching pass v_T = ZERO3 (a follower without v_T lags by |v_T| / k_p).
+    """
+    return (v_target_ned_m_s[0] + k_p_1_s * ex_m, v_target_ned_m_s[1] + k_p_1_s * ey_m,
+            v_target_ned_m_s[2] + k_p_1_s * ez_m)
 
 
 def goal_weight(dist_m: float, rho_0_m: float, inv_rho_0_1_m: float) -> float:
