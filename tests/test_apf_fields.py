@@ -11,7 +11,7 @@ import pytest
 from fc.avoidance.apf import COMPOSITIONS, ApfPlanner
 from fc.avoidance.arrays import ArrayScan, ObstacleArrays
 from fc.avoidance.config import ApfConfig
-from fc.avoidance.fields import FIELDS, DynamicField, KhatibField
+from fc.avoidance.fields import DynamicField, KhatibField
 from fc.avoidance.sidestep import Sidestep
 from sim.app.bench_apf import random_scene
 
@@ -32,7 +32,7 @@ def test_the_composition_table_builds_each_variant_from_its_pieces() -> None:
     assert dyn.field.eta_m3_s == ApfConfig().vo_eta_m3_s  # with the sidestep the Khatib terms are a floor
     alone = COMPOSITIONS["dynamic"](ApfConfig(vo_t_h_s=0.0, escape_s=0.0))
     assert alone.sidestep is None and alone.field.eta_m3_s == ApfConfig().eta_m3_s and not alone.escape.enabled
-    assert set(FIELDS) == set(COMPOSITIONS) == {"khatib", "dynamic"}
+    assert set(COMPOSITIONS) == {"khatib", "dynamic"}
 
 
 def test_khatib_contribution_ignores_relative_velocity() -> None:

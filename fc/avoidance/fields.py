@@ -1,4 +1,4 @@
-"""The two field variants as compositions of `terms`: `KhatibField` and `DynamicField` (`FIELDS` by name).
+"""The two field variants as compositions of `terms`: `KhatibField` and `DynamicField`.
 
 Each variant owns its per-obstacle `contribution` (the one definition both evaluation paths call), its
 float scan over `Obstacle` sequences, and its part of the numpy cull (`cull_radius_m`, `select`).
@@ -38,7 +38,7 @@ vecdot = np.vecdot if hasattr(np, "vecdot") else (lambda a, b, axis=-1: (a * b).
 class KhatibField:
     """Plain Khatib (control.md 4.1): attraction k_p (p_T - p); per obstacle m(rho) n; no goal weight."""
 
-    __slots__ = ("cfg", "eta_m3_s", "inv_rho_0_1_m", "reach_m")
+    __slots__ = ("_reach_a", "cfg", "eta_m3_s", "inv_rho_0_1_m", "reach_m")
 
     def __init__(self, cfg: ApfConfig, eta_m3_s: float) -> None:
         self.cfg = cfg
@@ -46,6 +46,7 @@ class KhatibField:
         self.inv_rho_0_1_m = 1.0 / cfg.rho_0_m
         # an obstacle whose clearance is above this cannot contribute (the margin absorbs rounding between paths)
         self.reach_m = cfg.rho_0_m + 1e-6
+        self._reach_a = np.array(self.reach_m)
 
     def reset(self) -> None:
         """Nothing latched."""
@@ -100,7 +101,7 @@ class KhatibField:
     def select(self, rho: np.ndarray, dpw: np.ndarray, gram: np.ndarray,
                rr: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Indices of the near rows that may contribute (a superset); no predicted term, so no line clearance."""
-        return (rho < np.array(self.reach_m)).nonzero()[0], None
+        return (rho < self._reach_a).nonzero()[0], None
 
 
 class DynamicField:
@@ -260,4 +261,3 @@ class DynamicField:
 
 
 Field = KhatibField | DynamicField
-FIELDS: dict[str, type[KhatibField] | type[DynamicField]] = {"khatib": KhatibField, "dynamic": DynamicField}
