@@ -21,7 +21,8 @@ _T_MIN_S = 0.1  # the time to a closest approach is taken as at least this [s]
 
 
 class Sidestep:
-    """Velocity-obstacle sidestep and brake (control.md 4, `vo_*` parameters), with its latched directions.
+    """Velocity-obstacle sidestep and brake (`vo_*` parameters; not in control.md: fc/avoidance/README.md), with its
+    latched directions.
 
     The vehicle is predicted to keep its measured velocity `v` for the response lag tau = vo_lag_s and
     to fly the command `c` afterwards. Per obstacle (dp = p - c_ob, moving at v_ob): the offset after the lag
