@@ -30,6 +30,7 @@ from fc.estimation.estimator import HomeOrigin, TruthEstimator
 from fc.flight.controller import FlightController
 from fc.links.loop import FcLoop
 from fc.links.sim_link import SimClient
+from fc.links.udp import MavUdpLink
 from fc.links.world_link import (
     DEFAULT_PACE_LAG_S,
     WorldLink,
@@ -37,7 +38,7 @@ from fc.links.world_link import (
     config_from_args,
     default_endpoint,
 )
-from fc.mavlink.server import GcsServer, MavUdpLink
+from fc.mavlink.server import GcsServer
 
 log = logging.getLogger("fc")
 

@@ -69,7 +69,8 @@ def fc_period_us(periods: int, runs: int) -> float:
     from fc.estimation.estimator import HomeOrigin, TruthEstimator
     from fc.links.loop import FcLoop
     from fc.links.sim_link import SimClient
-    from fc.mavlink.server import GcsServer, MavUdpLink
+    from fc.links.udp import MavUdpLink
+    from fc.mavlink.server import GcsServer
     from sim.app.bench import hovering_fc
     from sim.links.sim_link import SimServer
     from sim.plant.sensors import SensorConfig, Sensors

@@ -9,7 +9,8 @@ from fc.config.tree import load_config
 from fc.contracts.modes import Mode
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.controller import FlightController
-from fc.mavlink.server import CAPABILITIES, GcsServer, MavUdpLink
+from fc.links.udp import MavUdpLink
+from fc.mavlink.server import CAPABILITIES, GcsServer
 from sim.app.harness import Gcs, free_port
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
@@ -348,7 +349,7 @@ def test_streams_due_together_share_a_datagram_and_each_is_a_tlog_record(tmp_pat
     from pymavlink import mavutil
 
     from fc.contracts.tlog import TlogWriter
-    from fc.mavlink.server import DATAGRAM_BYTES
+    from fc.links.udp import DATAGRAM_BYTES
 
     cfg = load_config()
     fc = FlightController(cfg)

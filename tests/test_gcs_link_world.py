@@ -7,7 +7,8 @@ from fc.contracts.types import VehicleState
 from fc.contracts.world_codec import NAMED_VALUE_NAMES, Drop, drop_summary
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.controller import FlightController
-from fc.mavlink.server import GcsServer, MavUdpLink
+from fc.links.udp import MavUdpLink
+from fc.mavlink.server import GcsServer
 from sim.app.harness import Gcs, free_port
 
 SENTINEL = b"-- sentinel --"

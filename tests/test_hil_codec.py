@@ -702,7 +702,8 @@ def test_fast_telemetry_streams_equal_the_pymavlink_messages() -> None:
     from fc.contracts.types import VehicleState
     from fc.estimation.estimator import HomeOrigin
     from fc.flight.controller import FlightController
-    from fc.mavlink.server import FAST_STREAMS, GcsServer, MavUdpLink
+    from fc.links.udp import MavUdpLink
+    from fc.mavlink.server import FAST_STREAMS, GcsServer
 
     cfg = load_config()
     link = MavUdpLink("api", ("127.0.0.1", 0), ("127.0.0.1", 9), 3, onboard=True)

@@ -10,7 +10,7 @@ IO_MODULES = {"socket", "threading", "zenoh", "pymavlink", "asyncio", "subproces
 PURE_CODECS = ("pymavlink.dialects.",)  # pymavlink's generated dialect: messages and numbers, no I/O
 # Modules allowed to do I/O: links, loops, process entry points and the command line.
 SHELLS = {"__main__.py", "cli.py", "loop.py", "bench.py", "campaign.py", "launcher.py", "report.py", "harness.py",
-          "runner.py", "server.py"}
+          "runner.py", "udp.py"}
 FC_SHARED = {"fc.contracts.types", "fc.contracts.schema", "fc.contracts.geometry",
              "fc.contracts.hil_codec", "fc.contracts.world_codec"}
 # Composition roots wire fc, sim and gcs together (pure, but they may import any of fc).
