@@ -10,7 +10,9 @@ from fc.contracts.modes import Mode
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.controller import FlightController
 from fc.links.udp import MavUdpLink
-from fc.mavlink.server import CAPABILITIES, GcsServer
+from fc.mavlink import builders
+from fc.mavlink.builders import CAPABILITIES
+from fc.mavlink.server import GcsServer
 from sim.app.harness import Gcs, free_port
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
@@ -329,17 +331,17 @@ def test_gcs_heartbeat_loss_is_detected_on_the_wall_clock(bench):
     bench.pump(15 * 500)
     bench.gcs.mav.heartbeat_send(6, 8, 0, 0, 4)  # MAV_TYPE_GCS
     bench.pump(2)
-    seen = bench.server._gcs_heartbeat_wall
+    seen = bench.server.gcs_watch.heartbeat_wall_s
     assert seen is not None
     # When the link checks the clock past COM_DL_LOSS_T, then Hold with the failsafe flagged (CRITICAL)
-    bench.server._check_gcs_link(seen + bench.fc.cfg.failsafe.gcs_loss_s + 0.1)
+    bench.server.gcs_watch.check(seen + bench.fc.cfg.failsafe.gcs_loss_s + 0.1)
     assert bench.fc.failsafe == "GCS link lost" and bench.fc.mode is Mode.HOLD
-    assert bench.server._msg_heartbeat().system_status == 5  # MAV_STATE_CRITICAL
+    assert builders.heartbeat(bench.server.view).system_status == 5  # MAV_STATE_CRITICAL
     # and a new heartbeat clears it
     bench.gcs.mav.heartbeat_send(6, 8, 0, 0, 4)
     bench.pump(2)
     assert bench.fc.failsafe is None
-    assert bench.server._gcs_heartbeat_wall > seen  # the new heartbeat was taken
+    assert bench.server.gcs_watch.heartbeat_wall_s > seen  # the new heartbeat was taken
 
 
 def test_streams_due_together_share_a_datagram_and_each_is_a_tlog_record(tmp_path):
@@ -394,18 +396,18 @@ def test_status_messages_carry_their_fields_fast_or_not(bench):
     from fc.contracts.types import VehicleState
 
     srv = bench.server
-    srv._state = VehicleState(12.5, (3.0, 4.0, -10.0), (1.0, 1.0, -0.5), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    s = srv._msg_sys_status()
+    srv.view.state = VehicleState(12.5, (3.0, 4.0, -10.0), (1.0, 1.0, -0.5), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    s = builders.sys_status(srv.view)
     assert (s.load, s.voltage_battery, s.current_battery, s.battery_remaining) == (0, 16000, -1, -1)
     assert s.drop_rate_comm == s.errors_comm == 0
     assert s.onboard_control_sensors_present == s.onboard_control_sensors_enabled != 0
-    e = srv._msg_extended_sys_state()
+    e = builders.extended_sys_state(srv.view)
     assert (e.vtol_state, e.landed_state) == (0, int(bench.fc.landed_state()))
-    g = srv._msg_gps_raw_int()
+    g = builders.gps_raw_int(srv.view)
     h = srv.home
     lat, lon, alt = ned_to_geodetic((3.0, 4.0, -10.0), h.lat_deg, h.lon_deg, h.alt_m)
     assert (g.time_usec, g.fix_type, g.eph, g.epv, g.satellites_visible) == (12_500_000, 3, 70, 100, 10)
     assert (g.lat, g.lon, g.alt, g.vel, g.cog) == (round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 141, 4500)
-    v = srv._msg_vfr_hud()
+    v = builders.vfr_hud(srv.view)
     assert v.airspeed == v.groundspeed == pytest.approx(math.sqrt(2.0), rel=1e-6)
     assert (v.heading, v.alt, v.climb) == (0, pytest.approx(h.alt_m + 10.0), pytest.approx(0.5))

@@ -36,8 +36,8 @@ class WorldBench:
 
     def world_tick(self, t_s, wall_s):
         """One tick of the world part at fc time t_s and wall time wall_s; what each client got from it."""
-        self.server._state = self.state(t_s)
-        self.server._world_tick(t_s, wall_s)
+        self.server.view.state = self.state(t_s)
+        self.server.report_world(t_s, wall_s)
         return self.received()
 
     def received(self):

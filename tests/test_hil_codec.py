@@ -697,13 +697,14 @@ def test_fast_frame_byte_identical_to_pymavlink(cls: type) -> None:
 
 
 def test_fast_telemetry_streams_equal_the_pymavlink_messages() -> None:
-    # The gcs link's fast streams send exactly what packing its `_msg_<name>` message would
+    # The gcs link's fast streams send exactly what packing its built message would
     from fc.config.tree import load_config
     from fc.contracts.types import VehicleState
     from fc.estimation.estimator import HomeOrigin
     from fc.flight.controller import FlightController
     from fc.links.udp import MavUdpLink
-    from fc.mavlink.server import FAST_STREAMS, GcsServer
+    from fc.mavlink.builders import FAST_STREAMS
+    from fc.mavlink.server import GcsServer
 
     cfg = load_config()
     link = MavUdpLink("api", ("127.0.0.1", 0), ("127.0.0.1", 9), 3, onboard=True)
@@ -711,9 +712,9 @@ def test_fast_telemetry_streams_equal_the_pymavlink_messages() -> None:
         gcs = GcsServer(FlightController(cfg, HomeOrigin()), [link], HomeOrigin(), 3)
         rng = random.Random(7)
         for _ in range(50):
-            gcs._state = VehicleState(rng.uniform(0.0, 5e3), tuple(rng.uniform(-1e3, 1e3) for _ in range(3)),
-                                      tuple(rng.uniform(-50.0, 50.0) for _ in range(3)), (0.6, 0.0, 0.8, 0.0),
-                                      tuple(rng.uniform(-3.0, 3.0) for _ in range(3)))
+            gcs.view.state = VehicleState(rng.uniform(0.0, 5e3), tuple(rng.uniform(-1e3, 1e3) for _ in range(3)),
+                                          tuple(rng.uniform(-50.0, 50.0) for _ in range(3)), (0.6, 0.0, 0.8, 0.0),
+                                          tuple(rng.uniform(-3.0, 3.0) for _ in range(3)))
             link.mav.seq = rng.randrange(256)
             for name, fast in FAST_STREAMS.items():
                 s = gcs.links[0].streams[name]
