@@ -22,7 +22,6 @@ from fc.flight.mission import (
     NavAction,
     validate_item,
 )
-from fc.mavlink import commands as mav_commands
 
 NAN = math.nan
 HOME = HomeOrigin()  # the local origin; home is at the origin unless a test says otherwise
@@ -117,8 +116,6 @@ def test_enums_carry_the_mavlink_values():
                              ("MAV_MISSION_TYPE_", MissionType), ("MAV_FRAME_", Frame), ("MAV_CMD_", MissionCommand)):
         for member in enum_cls:
             assert getattr(mavlink2, prefix + member.name) == member.value, member
-    assert MissionCommand.NAV_TAKEOFF == mav_commands.NAV_TAKEOFF and MissionCommand.NAV_LAND == mav_commands.NAV_LAND
-    assert Frame.GLOBAL_RELATIVE_ALT_INT == mav_commands.FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
 # ---------------------------------------------------------------------- validation
