@@ -1,62 +1,16 @@
 """The MAVLink mission protocol (upload, download, clear, set current) as state machines on plain data. Pure.
 
-The link decodes MISSION_* messages into plain values, calls one `MissionProtocol.on_*` method per
-message (sender = (sysid, compid) of the message; the link has already checked that it is addressed
-to us: target_system ours, target_component ours, 0 or MAV_COMP_ID_MISSIONPLANNER 190, as PX4) and
-sends what comes back. The outgoing messages are small frozen dataclasses whose field names are the
-pymavlink 2.4.50 field names (`OutItem` nests the `MissionItem`), so the link maps them one to one.
-`tick(now_s)` drives the timeouts (call it every loop, at least every 0.1 s: an upload nobody ticks
-never times out and blocks other senders); every `now_s` is the caller's clock (the link passes wall time:
-ground stations retry on wall time, even in lockstep).
-
-Behaviour (PX4's `mavlink_mission.cpp`, with the choices where PX4 is silent or unhelpful marked *):
-- Upload: MISSION_COUNT -> MISSION_REQUEST_INT(0) -> MISSION_ITEM_INT(0) -> ... -> MISSION_ACK. Every
-  item goes through `fc.flight.mission.validate_item`; the first bad one ends the transfer with its result.
-  The new mission replaces the old one only when the last item arrived and all were valid: a refused,
-  timed-out or cancelled upload leaves the stored mission (and the vehicle) exactly as before.
-- Items must come in order. A repeat of an item already received (the client answered an old request)
-  re-requests the expected one; an item ahead of the expected one or past the count ends the transfer
-  with INVALID_SEQUENCE (*PX4 ignores it silently and lets the retries run out).
-- No item for `retry_timeout_s` (0.5 s, PX4's MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT): the request is
-  sent again, at most `max_retries` (9) times; at the next silence the upload is cancelled with
-  MISSION_ACK OPERATION_CANCELLED and a STATUSTEXT (*PX4 only sends the STATUSTEXT, after its 5 s
-  protocol timeout; 10 x 0.5 s gives the same 5 s).
-- MISSION_COUNT again from the partner before any item: the first request was lost, request 0 again
-  (PX4). Later, or with another count: the upload restarts (*PX4 answers ERROR and keeps going).
-- count 0 clears the mission (ACCEPTED); count > capacity (500) is NO_SPACE; MISSION_CLEAR_ALL clears
-  and answers ACCEPTED; an upload, clear or item from a second sender while an upload runs is DENIED
-  (*PX4 answers ERROR or ignores it) and changes nothing.
-- Fence and rally: we fly neither, so they are always empty. Downloads answer count 0; count 0 and
-  CLEAR_ALL of them are ACCEPTED; an upload of a non-empty fence or rally list is UNSUPPORTED (*PX4
-  stores them; silently accepting a geofence we would not enforce would lie to the operator).
-- Download: MISSION_REQUEST_LIST -> MISSION_COUNT; each MISSION_REQUEST_INT (or the legacy
-  MISSION_REQUEST: the link calls the same `on_request`) is answered with MISSION_ITEM_INT, `current`
-  set on the current item as PX4 does; the client's MISSION_ACK ends it; a seq past the count ends it
-  with INVALID_SEQUENCE (PX4: ERROR). A download works on a snapshot, so it is independent of uploads
-  and of other downloads (*PX4 runs one transfer at a time, so a QGC download could block a MAVSDK
-  upload); a download nobody talks to for `protocol_timeout_s` (5 s) is dropped.
-- MISSION_SET_CURRENT: in range -> the current item changes (the attached runner jumps) and MISSION_CURRENT
-  answers at once (MAVSDK waits for a MISSION_CURRENT with that seq); out of range -> MISSION_CURRENT with
-  the unchanged seq and a STATUSTEXT, as PX4 (no MISSION_ACK: the message has none). Also during an
-  upload (*PX4 ignores it then; an upload only replaces the list at its end, so it applies to the list
-  in force).
-- MISSION_ITEM after a completed upload, repeating its last item (our ACK was lost): ACCEPTED again
-  (PX4); any other item outside an upload: ERROR.
-- The legacy float MISSION_ITEM is the link's to convert (lat/lon * 1e7) or to refuse; we always
-  request and send the _INT messages (MAVSDK answers a MISSION_REQUEST with UNSUPPORTED).
-
-Integration: the FlightController owns one `MissionStore`; the link owns a `MissionProtocol` on it.
-In AUTO.MISSION the controller calls `store.start_runner(...)` (after a change of `store.version`, or
-when `store.runner` is None) and `runner.update(...)` every step; it sets `store.mission_mode_active`.
-The link sends `protocol.current_message()` as MISSION_CURRENT (PX4: 1 Hz and on change) and one
-MISSION_ITEM_REACHED per seq in `MissionStep.reached`.
-"""
+The link calls one `MissionProtocol.on_*` per MISSION_* message already addressed to us (sender = its
+(sysid, compid)) and sends back the small frozen `Out*` dataclasses (pymavlink field names); `tick(now_s)`
+drives the timeouts on the caller's clock (wall time). The behaviour, PX4's with our choices marked, is
+in fc/mavlink/README.md ("Missions")."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from fc.contracts.mav import mav
 from fc.flight.mission import (
     TIME_EPS_S,
     GeoToNed,
@@ -78,10 +32,9 @@ PROTOCOL_TIMEOUT_S = 5.0  # PX4 MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT
 MAX_DOWNLOADS = 8  # concurrent download sessions (one per sender)
 TOTAL_NO_MISSION = 0xFFFF  # MISSION_CURRENT.total without a mission (PX4: UINT16_MAX)
 
-# MISSION_CURRENT.mission_mode (MISSION_MODE enum)
+# MISSION_CURRENT.mission_mode (the MISSION_MODE enum is newer than pymavlink's common dialect)
 MISSION_MODE_UNKNOWN, MISSION_MODE_ACTIVE, MISSION_MODE_SUSPENDED = 0, 1, 2
-# MAV_SEVERITY for STATUSTEXT
-SEV_CRITICAL, SEV_WARNING, SEV_INFO = 2, 4, 6
+SEV_CRITICAL, SEV_WARNING, SEV_INFO = mav.MAV_SEVERITY_CRITICAL, mav.MAV_SEVERITY_WARNING, mav.MAV_SEVERITY_INFO
 
 _TRANSFER_TYPES = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
 
