@@ -117,7 +117,7 @@ def attitude_values(v: VehicleView) -> tuple[Any, ...]:
     assert st is not None
     phi, theta, psi = euler_from_quat(st.q_wxyz)
     p, q, r = st.w_frd_rad_s
-    return boot_ms(v), phi, theta, psi, p, q, r
+    return int(st.t_s * 1000) & 0xFFFFFFFF, phi, theta, psi, p, q, r  # boot_ms(v), inlined (hot)
 
 
 def attitude(v: VehicleView) -> Any:
@@ -129,7 +129,7 @@ def attitude_quaternion_values(v: VehicleView) -> tuple[Any, ...]:
     assert st is not None
     w, x, y, z = st.q_wxyz
     p, q, r = st.w_frd_rad_s
-    return boot_ms(v), w, x, y, z, p, q, r, 0.0, 0.0, 0.0, 0.0
+    return int(st.t_s * 1000) & 0xFFFFFFFF, w, x, y, z, p, q, r, 0.0, 0.0, 0.0, 0.0
 
 
 def attitude_quaternion(v: VehicleView) -> Any:
@@ -140,7 +140,7 @@ def attitude_quaternion(v: VehicleView) -> Any:
 def local_position_ned_values(v: VehicleView) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
-    return boot_ms(v), *st.p_ned_m, *st.v_ned_m_s
+    return int(st.t_s * 1000) & 0xFFFFFFFF, *st.p_ned_m, *st.v_ned_m_s
 
 
 def local_position_ned(v: VehicleView) -> Any:
@@ -157,7 +157,7 @@ def global_position_int_values(v: VehicleView) -> tuple[Any, ...]:
     _, _, psi = euler_from_quat(st.q_wxyz)
     hdg = round(math.degrees(psi) % 360.0 * 100) % 36000
     vel = st.v_ned_m_s
-    return (boot_ms(v), round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
+    return (int(st.t_s * 1000) & 0xFFFFFFFF, round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
             round(rel * 1000), _i16(vel[0] * 100), _i16(vel[1] * 100), _i16(vel[2] * 100), hdg)
 
 
