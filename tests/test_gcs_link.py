@@ -6,6 +6,7 @@ import math
 import pytest
 
 from fc.config.tree import load_config
+from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.controller import FlightController
@@ -19,7 +20,8 @@ from sim.plant.params import load_profile
 from sim.plant.plant import Plant
 
 NAN = math.nan
-ARM, TAKEOFF, SET_MODE, REQUEST_MESSAGE, SET_INTERVAL = 400, 22, 176, 512, 511
+ARM, TAKEOFF, SET_MODE = mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_CMD_NAV_TAKEOFF, mav.MAV_CMD_DO_SET_MODE
+REQUEST_MESSAGE, SET_INTERVAL = mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_SET_MESSAGE_INTERVAL
 
 
 class Bench:
