@@ -28,7 +28,9 @@ from fc.mavlink.mission_protocol import (
     OutRequestInt,
 )
 
-FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255  # reported as PX4 v1.16.0 release (QGC decodes it)
+# reported as PX4 v1.16.0 release (QGC decodes major << 24 | minor << 16 | patch << 8 | type)
+FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | mav.FIRMWARE_VERSION_TYPE_OFFICIAL
+HEARTBEAT_MAVLINK_VERSION = 3  # HEARTBEAT.mavlink_version, as every MAVLink 2 autopilot sends it
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
@@ -97,7 +99,7 @@ def heartbeat(v: VehicleView) -> Any:
     if fc.armed and (not v.sim_link_ok or fc.failsafe is not None):
         status = mav.MAV_STATE_CRITICAL
     return mav.MAVLink_heartbeat_message(mav.MAV_TYPE_QUADROTOR, mav.MAV_AUTOPILOT_PX4, base, fc.mode.custom_mode,
-                                         status, 3)
+                                         status, HEARTBEAT_MAVLINK_VERSION)
 
 
 def statustext(severity: int, text: str, last_id: int) -> tuple[list[Any], int]:
