@@ -7,7 +7,8 @@ from fc.contracts.types import VehicleState
 from fc.contracts.world_codec import NAMED_VALUE_NAMES, Drop, drop_summary
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.controller import FlightController
-from fc.mavlink.server import GcsServer, MavUdpLink
+from fc.links.udp import MavUdpLink
+from fc.mavlink.server import GcsServer
 from sim.app.harness import Gcs, free_port
 
 SENTINEL = b"-- sentinel --"
@@ -35,8 +36,8 @@ class WorldBench:
 
     def world_tick(self, t_s, wall_s):
         """One tick of the world part at fc time t_s and wall time wall_s; what each client got from it."""
-        self.server._state = self.state(t_s)
-        self.server._world_tick(t_s, wall_s)
+        self.server.view.state = self.state(t_s)
+        self.server.report_world(t_s, wall_s)
         return self.received()
 
     def received(self):
