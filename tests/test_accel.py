@@ -113,20 +113,66 @@ def test_every_project_module_a_core_imports_is_compiled_or_watched():
     assert deps - set(accel.COMPILED_MODULES) <= set(accel.DEPENDENCIES), deps
 
 
-def test_no_dataclass_is_compiled():
-    """A compiled frozen dataclass breaks fc.contracts.schema (its type hints read as `type`) and copying."""
+HINTS = """
+import dataclasses, json, typing
+from fc.platform import accel
+out = {}
+for m in accel.COMPILED_MODULES:
+    mod = __import__(m, fromlist=["_"])
+    for name, obj in vars(mod).items():
+        if dataclasses.is_dataclass(obj) and obj.__module__ == m:
+            out[f"{m}.{name}"] = {k: repr(v) for k, v in typing.get_type_hints(obj).items()}
+print(json.dumps(out))
+"""
+
+
+def _config_hints(pure: bool) -> dict:
+    env = {k: v for k, v in os.environ.items() if k != accel.PURE_ENV}
+    if pure:
+        env[accel.PURE_ENV] = "1"
+    out = subprocess.run([sys.executable, "-c", HINTS], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_config_dataclasses_of_compiled_modules_read_the_same_type_hints_compiled_and_pure():
+    """fc.contracts.schema reads the hints: a compiled dataclass once read Vec3 as `type` (accel's docstring)."""
+    compiled, pure = _config_hints(pure=False), _config_hints(pure=True)
+    assert {"fc.control.smc.SmcGains", "fc.control.refgen.RefGenConfig", "fc.estimation.estimator.HomeOrigin",
+            "sim.plant.sensors.SensorConfig"} <= set(pure)
+    assert compiled == pure
+    assert not [(c, f) for c, hints in pure.items() for f, h in hints.items() if h == repr(type)]
+
+
+def test_every_dataclass_of_a_compiled_module_stays_a_python_class():
+    """Marked native_class=False: a native (compiled) frozen dataclass fails copy.copy and dataclasses.replace."""
+    import ast
+
     for m in accel.COMPILED_MODULES:
         src, _ = accel._paths(m)
-        assert "@dataclass" not in src.read_text(), m
+        for node in ast.walk(ast.parse(src.read_text())):
+            if isinstance(node, ast.ClassDef) and any("dataclass" in ast.unparse(d) for d in node.decorator_list):
+                assert "mypyc_attr(native_class=False)" in [ast.unparse(d) for d in node.decorator_list], \
+                    f"{m}.{node.name}"
 
 
-def test_config_types_load_vectors_compiled_or_not():
-    """SensorConfig's Vec3 fields through fc.contracts.schema (a compiled dataclass read them as `type`)."""
-    from fc.contracts.schema import from_dict
+def test_config_types_copy_replace_and_pickle_compiled_or_not():
+    import copy
+    import dataclasses
+    import pickle
+
+    from fc.control.refgen import RefGenConfig
+    from fc.control.smc import SmcGains, Surface
+    from fc.estimation.estimator import HomeOrigin
     from sim.plant.sensors import SensorConfig
 
-    cfg = from_dict(SensorConfig, {"accel_bias_frd_m_s2": [0.1, 0, 0]})
-    assert cfg.accel_bias_frd_m_s2 == (0.1, 0.0, 0.0)
+    for cfg in (SmcGains(Surface.NT, lam=2.0, k1=1.0, k2=0.5), RefGenConfig(), HomeOrigin(), SensorConfig(seed=3)):
+        assert copy.copy(cfg) == cfg and copy.deepcopy(cfg) == cfg and pickle.loads(pickle.dumps(cfg)) == cfg
+        field = dataclasses.fields(cfg)[1].name
+        changed = dataclasses.replace(cfg, **{field: 1})
+        assert getattr(changed, field) == 1 and changed != cfg
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(cfg, field, 1)
 
 
 def test_compiled_cores_have_no_expression_of_type_any(tmp_path):

@@ -21,8 +21,8 @@ from fc.avoidance.apf import (
 )
 from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError, from_dict
-from fc.contracts.types import ZERO3, Obstacle, RefGenConfig, Vec3, WorldSnapshot
-from fc.control.refgen import ReferenceGenerator
+from fc.contracts.types import ZERO3, Obstacle, Vec3, WorldSnapshot
+from fc.control.refgen import ReferenceGenerator, RefGenConfig
 from gcs.world_script import WorldScript
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"

@@ -9,8 +9,7 @@ import pytest
 
 from fc.contracts.geometry import geodetic_to_ned
 from fc.contracts.hil_codec import HilStreamParser, encode_hil_state_quaternion
-from fc.contracts.types import HomeOrigin
-from fc.estimation.estimator import TruthEstimator
+from fc.estimation.estimator import HomeOrigin, TruthEstimator
 
 HOME = HomeOrigin(47.397742, 8.545594, 488.0)
 

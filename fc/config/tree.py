@@ -14,7 +14,9 @@ from typing import Any, Literal
 
 from fc.avoidance.apf import ApfConfig
 from fc.contracts.schema import ConfigError, deep_merge, from_dict, num, read_yaml
-from fc.contracts.types import Axis, RefGenConfig, SmcGains, Surface, VehicleModel
+from fc.contracts.types import Axis, VehicleModel
+from fc.control.refgen import RefGenConfig
+from fc.control.smc import SmcGains, Surface
 
 DEFAULT_CONFIG_PATH = Path(__file__).with_name("default.yaml")
 ControllerName = Literal["st_smc", "nt_st_smc"]

@@ -11,14 +11,22 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
-from fc.contracts.schema import ConfigError, num
+from fc.contracts.schema import num
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
+T = TypeVar("T")
+
+try:  # for config dataclasses in compiled modules (fc.platform.accel): mypyc reads it, at run time an identity
+    from mypy_extensions import mypyc_attr  # (mypy brings it; a compiled install runs without it)
+except ImportError:
+    def mypyc_attr(*attrs: str, **kwattrs: object) -> Callable[[T], T]:  # type: ignore[misc]
+        return lambda cls: cls
 
 
 # `fast_tuple(Cls, (v1, ..., vn))` is `Cls(v1, ..., vn)` for a NamedTuple, without the namedtuple's
@@ -162,50 +170,3 @@ class OffboardSetpoint(NamedTuple):
     a_ned_m_s2: Vec3 | None = None
     yaw_rad: float | None = None
     yaw_rate_rad_s: float | None = None
-
-
-@dataclass(frozen=True, slots=True)
-class HomeOrigin:
-    """The local NED origin (PX4 SITL's default: Zurich)."""
-
-    lat_deg: float = num(47.397742, lo=-90.0, hi=90.0, unit="deg")
-    lon_deg: float = num(8.545594, lo=-180.0, hi=180.0, unit="deg")
-    alt_m: float = num(488.0, lo=-500.0, hi=9000.0, unit="m", doc="AMSL")
-
-
-class Surface(enum.Enum):
-    """Which sliding surface an axis uses."""
-
-    ST = "st_smc"
-    NT = "nt_st_smc"
-
-
-@dataclass(frozen=True, slots=True)
-class RefGenConfig:
-    """Second-order shaping of the APF velocity command into a reference (control.md 4.4; fc.control.refgen)."""
-
-    w_r_rad_s: float = num(2.0, lo=0.0, lo_open=True, hi=100.0, unit="rad/s", doc="natural frequency")
-    a_max_m_s2: float = num(4.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s^2", doc="|a_d| limit (norm)")
-    v_max_m_s: float = num(3.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s", doc="|v_d| horizontal limit")
-    vz_max_m_s: float = num(1.5, lo=0.0, lo_open=True, hi=20.0, unit="m/s", doc="|v_d,z| limit")
-    leash_m: float = num(1.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="|x_d - p| limit")
-
-
-@dataclass(frozen=True, slots=True)
-class SmcGains:
-    """Gains and discrete-time rules of one axis (units: channel units, e.g. m or rad)."""
-
-    surface: Surface
-    lam: float = num(lo=0.0, lo_open=True, doc="surface slope lambda [1/s]")
-    k1: float = num(lo=0.0, doc="reaching gain on sig(s)^rho")
-    k2: float = num(lo=0.0, doc="integral (super-twisting) gain")
-    rho: float = num(0.5, lo=0.0, lo_open=True, hi=1.0, doc="reaching exponent (1/2: standard STA)")
-    delta: float = num(0.1, lo=0.0, lo_open=True, doc="smoothing width of the integral term's sign")
-    gamma: float = num(4.0 / 3.0, lo=1.0, lo_open=True, hi=2.0, doc="NT exponent p/q, 1 < gamma < 2")
-    w_max: float = num(1.0, lo=0.0, doc="integral clamp |w| <= w_max [channel units/s^2]")
-    s_lin: float = num(0.0, lo=0.0, doc="D4: linear sig(s)^rho below |s| < s_lin (0 = off)")
-    eps: float = num(0.0, lo=0.0, doc="D5: linear NT damping below |e_dot| < eps (0 = off)")
-
-    def validate(self) -> None:
-        if self.gamma >= 2.0:
-            raise ConfigError("gamma: must be < 2")

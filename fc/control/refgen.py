@@ -2,17 +2,28 @@
 
 control.md 4.4: a second-order filter on the commanded velocity, a_d_dot = w_r^2 (v_cmd - v_d) - 2 w_r a_d,
 integrated by semi-implicit Euler with |a_d| <= a_max, |v_d| limited (horizontal and vertical apart) and
-x_d kept within a leash of the measured position. It runs every control step (compiled: fc.platform.accel); its
-config type, RefGenConfig, lives in fc.contracts.types.
+x_d kept within a leash of the measured position.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-from fc.contracts.types import ZERO3, RefGenConfig, Vec3
+from fc.contracts.schema import num
+from fc.contracts.types import ZERO3, Vec3, mypyc_attr
 
-__all__ = ["RefGenConfig", "ReferenceGenerator", "saturate_velocity"]
+
+@mypyc_attr(native_class=False)
+@dataclass(frozen=True, slots=True)
+class RefGenConfig:
+    """Second-order shaping of the APF velocity command into a reference (control.md 4.4)."""
+
+    w_r_rad_s: float = num(2.0, lo=0.0, lo_open=True, hi=100.0, unit="rad/s", doc="natural frequency")
+    a_max_m_s2: float = num(4.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s^2", doc="|a_d| limit (norm)")
+    v_max_m_s: float = num(3.0, lo=0.0, lo_open=True, hi=50.0, unit="m/s", doc="|v_d| horizontal limit")
+    vz_max_m_s: float = num(1.5, lo=0.0, lo_open=True, hi=20.0, unit="m/s", doc="|v_d,z| limit")
+    leash_m: float = num(1.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="|x_d - p| limit")
 
 
 def saturate_velocity(vx: float, vy: float, vz: float, v_max: float, vz_max: float) -> Vec3:

@@ -15,14 +15,41 @@ below eps, one-step cap of the reaching term).
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
-from fc.contracts.types import AxisStatus, SmcGains, Surface
+from fc.contracts.schema import ConfigError, num
+from fc.contracts.types import AxisStatus, mypyc_attr
 
-__all__ = ["SmcAxis", "SmcGains", "Surface"]  # the two config types live in fc.contracts.types (uncompiled)
+
+class Surface(enum.Enum):
+    """Which sliding surface an axis uses."""
+
+    ST = "st_smc"
+    NT = "nt_st_smc"
 
 
+@mypyc_attr(native_class=False)
+@dataclass(frozen=True, slots=True)
+class SmcGains:
+    """Gains and discrete-time rules of one axis (units: channel units, e.g. m or rad)."""
+
+    surface: Surface
+    lam: float = num(lo=0.0, lo_open=True, doc="surface slope lambda [1/s]")
+    k1: float = num(lo=0.0, doc="reaching gain on sig(s)^rho")
+    k2: float = num(lo=0.0, doc="integral (super-twisting) gain")
+    rho: float = num(0.5, lo=0.0, lo_open=True, hi=1.0, doc="reaching exponent (1/2: standard STA)")
+    delta: float = num(0.1, lo=0.0, lo_open=True, doc="smoothing width of the integral term's sign")
+    gamma: float = num(4.0 / 3.0, lo=1.0, lo_open=True, hi=2.0, doc="NT exponent p/q, 1 < gamma < 2")
+    w_max: float = num(1.0, lo=0.0, doc="integral clamp |w| <= w_max [channel units/s^2]")
+    s_lin: float = num(0.0, lo=0.0, doc="D4: linear sig(s)^rho below |s| < s_lin (0 = off)")
+    eps: float = num(0.0, lo=0.0, doc="D5: linear NT damping below |e_dot| < eps (0 = off)")
+
+    def validate(self) -> None:
+        if self.gamma >= 2.0:
+            raise ConfigError("gamma: must be < 2")
 
 
 class SmcAxis:

@@ -8,18 +8,28 @@ VehicleState (NED around the home origin, quaternion FRD->NED, body rates FRD). 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Protocol
 
 from fc.contracts.geometry import EARTH_RADIUS_M
-from fc.contracts.types import HomeOrigin, VehicleState, fast_tuple
-
-__all__ = ["Estimator", "HomeOrigin", "TruthEstimator"]  # HomeOrigin lives in fc.contracts.types
+from fc.contracts.schema import num
+from fc.contracts.types import VehicleState, fast_tuple, mypyc_attr
 
 _DEG_TO_RAD = math.pi / 180.0  # x * _DEG_TO_RAD is math.radians(x), bit for bit (CPython's own formula)
 
 # HIL_STATE_QUATERNION fields used, in fieldnames order (fc.contracts.hil_codec): time_usec, attitude_quaternion,
 # rollspeed, pitchspeed, yawspeed, lat, lon, alt, vx, vy, vz
 _StateFields = tuple[int, tuple[float, float, float, float], float, float, float, int, int, int, int, int, int]
+
+
+@mypyc_attr(native_class=False)
+@dataclass(frozen=True, slots=True)
+class HomeOrigin:
+    """The local NED origin (PX4 SITL's default: Zurich)."""
+
+    lat_deg: float = num(47.397742, lo=-90.0, hi=90.0, unit="deg")
+    lon_deg: float = num(8.545594, lo=-180.0, hi=180.0, unit="deg")
+    alt_m: float = num(488.0, lo=-500.0, hi=9000.0, unit="m", doc="AMSL")
 
 
 class Estimator(Protocol):

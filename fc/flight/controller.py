@@ -23,7 +23,6 @@ from fc.contracts.types import (
     G_M_S2,
     ZERO3,
     ActuatorCommand,
-    HomeOrigin,
     Obstacle,
     OffboardSetpoint,
     Reference,
@@ -35,6 +34,7 @@ from fc.contracts.types import (
 )
 from fc.control.cascade import Cascade
 from fc.control.refgen import ReferenceGenerator
+from fc.estimation.estimator import HomeOrigin
 from fc.flight.commands import Arm, Command, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
 from fc.flight.mission import NavAction
 from fc.mavlink.mission_protocol import MissionStore

@@ -34,8 +34,9 @@ from fc.contracts.geometry import euler_from_quat, ned_to_geodetic
 from fc.contracts.hil_codec import FastFrame
 from fc.contracts.modes import CommandResult, Mode
 from fc.contracts.tlog import TlogWriter
-from fc.contracts.types import HomeOrigin, Obstacle, OffboardSetpoint, VehicleState
+from fc.contracts.types import Obstacle, OffboardSetpoint, VehicleState
 from fc.contracts.world_codec import TOTAL_NAME, drop_summary, named_values
+from fc.estimation.estimator import HomeOrigin
 from fc.flight.battery import Battery
 from fc.flight.controller import FlightController
 from fc.flight.mission import MissionItem, MissionResult

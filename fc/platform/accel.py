@@ -11,8 +11,10 @@ with QUADSITL_PURE=1 at install, they stay Python. At run time they load as Pyth
   natively and a stale one would still run.
 
 Compiled, the modules enforce their annotations: a list where a tuple is annotated, or None where the type
-is not optional, raises TypeError (Python would take it). Frozen dataclasses stay out of them (a compiled
-one breaks fc.contracts.schema's type hints and copying): config types live in fc.contracts.types and sim.plant.params.
+is not optional, raises TypeError (Python would take it). A config dataclass in a compiled module is marked
+`@mypyc_attr(native_class=False)` (fc.contracts.types), so that it stays a Python class (copy and
+dataclasses.replace work), and quotes its tuple-alias annotations (`"Vec3"`: unquoted, mypyc stores `type`,
+which fc.contracts.schema cannot read).
 
 This file is read by setup.py on its own (runpy), so it imports nothing from the project.
 """

@@ -23,13 +23,14 @@ at the control rate (500 Hz); the standard normals come in blocks from numpy's P
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from fc.contracts.geometry import EARTH_RADIUS_M
-from fc.contracts.types import G_M_S2, ZERO3, Quat, Vec3, fast_tuple
-from sim.plant.params import SensorConfig
+from fc.contracts.schema import num
+from fc.contracts.types import G_M_S2, ZERO3, Quat, Vec3, fast_tuple, mypyc_attr
 
 # HIL_SENSOR.fields_updated bits (MAVLink HIL_SENSOR_UPDATED_FLAGS; PX4 SimulatorMavlink.hpp SensorSource)
 HIL_SENSOR_ACCEL = 0b111
@@ -155,6 +156,38 @@ class NormalStream:
 
 IMU_STREAM = 1  # NormalStream ids per model
 GPS_STREAM = 2
+
+
+# The Vec3 fields' annotations are quoted: compiled, mypyc keeps a quoted one as text (typing.get_type_hints
+# reads it) and turns an unquoted tuple alias into `type` (fc.platform.accel).
+@mypyc_attr(native_class=False)
+@dataclass(frozen=True, slots=True)
+class SensorConfig:
+    """Sensor noise, biases, GPS rate and the home origin (defaults: PX4 SITL at Zurich, Gazebo-like noise)."""
+
+    enabled: bool = True  # false: ideal sensors (no noise, no bias)
+    seed: int = num(0, lo=0, doc="noise random seed")
+    accel_noise_density: float = num(0.004, lo=0.0, hi=1.0, unit="m/s^2/sqrt(Hz)")
+    accel_bias_frd_m_s2: "Vec3" = num(ZERO3, lo=-5.0, hi=5.0, unit="m/s^2")  # noqa: UP037
+    gyro_noise_density: float = num(3.394e-4, lo=0.0, hi=0.1, unit="rad/s/sqrt(Hz)")
+    gyro_bias_frd_rad_s: "Vec3" = num(ZERO3, lo=-1.0, hi=1.0, unit="rad/s")  # noqa: UP037
+    mag_earth_ned_gauss: "Vec3" = num((0.21, 0.015, 0.43), lo=-1.0, hi=1.0, unit="Gauss",  # noqa: UP037
+                                    doc="Earth field at home, NED")
+    mag_noise_gauss: float = num(0.005, lo=0.0, hi=1.0, unit="Gauss", doc="std per sample")
+    mag_bias_frd_gauss: "Vec3" = num(ZERO3, lo=-1.0, hi=1.0, unit="Gauss")  # noqa: UP037
+    baro_noise_m: float = num(0.1, lo=0.0, hi=100.0, unit="m", doc="std per sample, as altitude")
+    baro_bias_m: float = num(0.0, lo=-1000.0, hi=1000.0, unit="m")
+    gps_rate_hz: float = num(10.0, lo=0.0, lo_open=True, hi=1000.0, unit="Hz")
+    gps_horizontal_noise_m: float = num(0.3, lo=0.0, hi=100.0, unit="m", doc="std of the N and E error")
+    gps_vertical_noise_m: float = num(0.5, lo=0.0, hi=100.0, unit="m", doc="std of the D error")
+    gps_noise_tau_s: float = num(2.0, lo=0.0, hi=3600.0, unit="s", doc="position error correlation time; 0: white")
+    gps_velocity_noise_m_s: float = num(0.05, lo=0.0, hi=10.0, unit="m/s", doc="std per axis")
+    gps_eph_m: float = num(1.0, lo=0.0, hi=600.0, unit="m", doc="reported horizontal accuracy")
+    gps_epv_m: float = num(1.5, lo=0.0, hi=600.0, unit="m", doc="reported vertical accuracy")
+    gps_satellites: int = num(10, lo=0, hi=254)
+    home_lat_deg: float = num(47.397742, lo=-89.0, hi=89.0, unit="deg")
+    home_lon_deg: float = num(8.545594, lo=-180.0, hi=180.0, unit="deg")
+    home_alt_m: float = num(488.0, lo=-500.0, hi=9000.0, unit="m", doc="AMSL of the NED origin")
 
 
 class Sensors:
