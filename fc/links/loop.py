@@ -16,19 +16,31 @@ import select
 import time
 from collections import deque
 from collections.abc import Callable
+from typing import Protocol
 
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
-from fc.contracts.types import WorldSnapshot
+from fc.contracts.types import VehicleState, WorldSnapshot
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.controller import SEV_CRITICAL, SEV_INFO, FlightController
 from fc.links.sim_link import SimClient, SpinPolicy
-from fc.mavlink.server import GcsServer
 
 log = logging.getLogger(__name__)
 
 RECONNECT_S = 0.5
 SIM_TIMEOUT_S = 0.5
 GCS_PERIOD_S = 0.002  # serve the ground-station links at least this often [s wall]
+
+
+class GroundStations(Protocol):
+    """What the loop calls on the ground-station server (fc.mavlink.server.GcsServer)."""
+
+    sim_link_ok: bool
+
+    def fds(self) -> list[int]: ...
+
+    def poll(self) -> None: ...
+
+    def tick(self, state: VehicleState | None) -> None: ...
 
 
 class LoopStats:
@@ -51,7 +63,7 @@ class LoopStats:
 class FcLoop:
     """Wires sim link, estimator, FlightController and ground-station server together."""
 
-    def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator, gcs: GcsServer, *,
+    def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator, gcs: GroundStations, *,
                  lockstep: bool = True, world: Callable[[float], WorldSnapshot | None] | None = None,
                  record_intervals: bool = False):
         self.fc = fc
