@@ -1,5 +1,7 @@
-"""Build hook: mypyc compiles fc.platform.accel.COMPILED_MODULES where it can; elsewhere they stay pure Python."""
+"""Build hook: mypyc compiles fc.platform.accel.COMPILED_MODULES where it can (elsewhere they stay pure Python),
+and the build records what it compiled from (fc.platform.accel.manifest) beside the extensions."""
 
+import json
 import logging
 import os
 import runpy
@@ -9,17 +11,20 @@ from setuptools.command.build_ext import build_ext
 
 log = logging.getLogger("quadsitl.setup")
 ACCEL = runpy.run_path(os.path.join("fc", "platform", "accel.py"))  # on its own: it imports nothing of the project
+MANIFEST = {}  # the sources mypyc reads, hashed when it reads them (ext_modules)
 
 
 def _remove_extensions(why: str) -> None:
     """Take compiled cores out of the source tree (an earlier editable build), so the Python source runs."""
-    for path in ACCEL["extension_files"]():
-        log.warning("removing %s (%s)", path, why)
-        path.unlink()
+    for path in [*ACCEL["extension_files"](), ACCEL["MANIFEST"]]:
+        if path.exists():
+            log.warning("removing %s (%s)", path, why)
+            path.unlink()
 
 
 class AllOrNothing(build_ext):
-    """Builds the group's extensions, or none: without its shared library the modules would not import."""
+    """Builds the group's extensions and writes the manifest, or none: without its shared library the modules
+    would not import."""
 
     def run(self) -> None:
         try:
@@ -31,6 +36,13 @@ class AllOrNothing(build_ext):
                     if os.path.exists(path):
                         os.remove(path)
             self.extensions = []
+            _remove_extensions("not rebuilt")
+            return
+        if self.extensions and MANIFEST:
+            where = ACCEL["MANIFEST"] if self.inplace else os.path.join(self.build_lib, "fc", "platform",
+                                                                       ACCEL["MANIFEST"].name)
+            with open(where, "w", encoding="utf-8") as f:
+                json.dump(MANIFEST, f, indent=1, sort_keys=True)
 
 
 def ext_modules() -> list:
@@ -43,6 +55,7 @@ def ext_modules() -> list:
     except ImportError:
         log.warning("mypyc not found: the cores stay pure Python")
         return []
+    MANIFEST.update(ACCEL["manifest"]())
     paths = [m.replace(".", "/") + ".py" for m in ACCEL["COMPILED_MODULES"]]
     try:
         return mypycify(["--ignore-missing-imports", "--follow-imports=silent", *paths], group_name=ACCEL["GROUP"])

@@ -54,7 +54,7 @@ def test_the_cores_run_compiled_where_a_c_compiler_is():
         pytest.skip("no C compiler: pip install leaves the cores pure Python")
     status = accel.compiled()
     assert all(status.values()), f"not compiled: {[m for m, c in status.items() if not c]} (pip install -e . again)"
-    assert accel.stale_modules() == []
+    assert accel.stale_sources() == []
 
 
 def test_compiled_and_pure_python_fly_the_same_bits():
@@ -65,40 +65,73 @@ def test_compiled_and_pure_python_fly_the_same_bits():
     assert compiled["digest"] == pure["digest"]
 
 
-def test_an_edited_source_makes_the_cores_stale(monkeypatch):
-    """A source newer than the extensions (an edit since the install) is stale; the switch then loads sources."""
-    if not accel.extension_files():
-        pytest.skip("the cores are not compiled here")
-    newest = max(p.stat().st_mtime for p in accel.extension_files()) + 2 * accel.STALE_SLACK_S
-    paths = accel._paths
-
-    def touched(edited):
-        return lambda m: (_Touched(paths(m)[0], newest), paths(m)[1]) if m == edited else paths(m)
-
-    assert accel.stale_modules() == []
-    for edited in ("fc.control.smc", "fc.contracts.types"):  # a compiled source, and one the compiled modules import
-        monkeypatch.setattr(accel, "_paths", touched(edited))
-        assert accel.stale_modules() == [edited]
+def _project_copy(tmp_path: Path) -> Path:
+    """The project's packages copied to tmp_path (to edit them there, the real files left alone)."""
+    for pkg in accel.PROJECT_PACKAGES:
+        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.json"))
+    return tmp_path
 
 
-class _Touched:
-    """A path whose mtime is given (the real file is left alone)."""
+def _built(root: Path) -> Path:
+    """A manifest of `root` as a build writes it (setup.py)."""
+    path = root / "manifest.json"
+    path.write_text(json.dumps(accel.manifest(root)))
+    return path
 
-    def __init__(self, path: Path, mtime: float):
-        self._path = path
-        self._mtime = mtime
 
-    def exists(self) -> bool:
-        return True
+def _edit(path: Path) -> None:
+    path.write_text(path.read_text() + "\n# edited\n")
 
-    def stat(self):
-        return os.stat_result((0, 0, 0, 0, 0, 0, 0, 0, self._mtime, 0))
+
+@pytest.mark.parametrize("edited", ["fc/control/smc.py", "fc/contracts/types.py", "fc/flight/mission.py"])
+def test_an_edited_hot_path_source_makes_the_cores_stale(tmp_path, edited):
+    """A compiled source, or one of the modules they import (directly or not), changed since the build."""
+    root = _project_copy(tmp_path)
+    built = _built(root)
+    assert accel.stale_sources(root, built) == []
+    _edit(root / edited)
+    assert accel.stale_sources(root, built) == [edited]
+
+
+@pytest.mark.parametrize("edited", ["fc/mavlink/server.py", "fc/mavlink/commands.py", "fc/config/params.py",
+                                    "fc/__main__.py", "gcs/__init__.py", "sim/app/bench.py"])
+def test_an_edit_outside_the_hot_path_leaves_the_cores_compiled(tmp_path, edited):
+    """The ground-station server, the param service, gcs, the command lines: not what the cores were built from."""
+    root = _project_copy(tmp_path)
+    built = _built(root)
+    _edit(root / edited)
+    assert accel.stale_sources(root, built) == []
+
+
+def test_a_missing_manifest_or_a_new_compiled_module_makes_the_cores_stale(tmp_path, monkeypatch):
+    root = _project_copy(tmp_path)
+    assert accel.stale_sources(root, root / "none.json")
+    built = _built(root)
+    monkeypatch.setattr(accel, "COMPILED_MODULES", (*accel.COMPILED_MODULES, "fc.avoidance.apf"))
+    assert accel.stale_sources(root, built) == ["fc/platform/accel.py (COMPILED_MODULES)"]
+
+
+def test_stale_cores_run_as_python_with_one_warning_naming_the_file(monkeypatch, caplog):
+    monkeypatch.delenv(accel.PURE_ENV, raising=False)
+    monkeypatch.setattr(sys, "meta_path", [f for f in sys.meta_path if not isinstance(f, accel._SourceFinder)])
+    monkeypatch.setattr(accel, "extension_files", lambda root=None: [Path("fc/compiled__mypyc.so")])
+    monkeypatch.setattr(accel, "stale_sources", lambda: ["fc/control/smc.py"])
+    with caplog.at_level("WARNING", logger=accel.__name__):
+        accel.install_switch()
+    assert [r.getMessage() for r in caplog.records if "fc/control/smc.py" in r.getMessage()]
+    assert len(caplog.records) == 1
+    finder = sys.meta_path[0]
+    assert isinstance(finder, accel._SourceFinder)
+    spec = finder.find_spec("fc.control.smc", None)
+    assert spec is not None and spec.origin == str(ROOT / "fc" / "control" / "smc.py")
+    assert finder.find_spec("fc.mavlink.server", None) is None
 
 
 def _project_imports(module: str) -> set[str]:
     import ast
 
-    src, _ = accel._paths(module)
+    src = accel._source(module)
+    assert src is not None, module
     out = set()
     for node in ast.walk(ast.parse(src.read_text())):
         names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
@@ -107,10 +140,25 @@ def _project_imports(module: str) -> set[str]:
     return out
 
 
-def test_every_project_module_a_core_imports_is_compiled_or_watched():
+def test_the_build_watches_every_project_module_a_core_imports():
     """An edit to what a compiled module imports must make it stale (compiled code reads NamedTuples by index)."""
-    deps = set().union(*(_project_imports(m) for m in accel.COMPILED_MODULES))
-    assert deps - set(accel.COMPILED_MODULES) <= set(accel.DEPENDENCIES), deps
+    watched = accel.closure()
+    for m in accel.COMPILED_MODULES:
+        assert _project_imports(m) <= set(watched), m
+    for m in list(watched):
+        assert _project_imports(m) <= set(watched), m
+
+
+def test_the_ground_station_server_is_no_import_of_the_compiled_cores():
+    """fc.links.loop talks to it through a Protocol: editing telemetry must not run the hot path as Python."""
+    watched = accel.closure()
+    assert "fc.mavlink.server" not in watched and "fc.config.params" not in watched
+    assert not [m for m in watched if m.startswith("gcs")]
+
+
+def test_a_module_added_to_compiled_modules_brings_its_imports_along():
+    assert {"fc.flight.controller", "fc.flight.commands", "fc.avoidance.apf", "fc.config.tree"} <= set(
+        accel.closure(["fc.links.loop"]))
 
 
 HINTS = """
@@ -149,7 +197,8 @@ def test_every_dataclass_of_a_compiled_module_stays_a_python_class():
     import ast
 
     for m in accel.COMPILED_MODULES:
-        src, _ = accel._paths(m)
+        src = accel._source(m)
+        assert src is not None
         for node in ast.walk(ast.parse(src.read_text())):
             if isinstance(node, ast.ClassDef) and any("dataclass" in ast.unparse(d) for d in node.decorator_list):
                 assert "mypyc_attr(native_class=False)" in [ast.unparse(d) for d in node.decorator_list], \
@@ -175,13 +224,22 @@ def test_config_types_copy_replace_and_pickle_compiled_or_not():
             setattr(cfg, field, 1)
 
 
+def test_config_types_load_vectors_compiled_or_not():
+    """SensorConfig's Vec3 fields through fc.contracts.schema (a compiled dataclass read them as `type`)."""
+    from fc.contracts.schema import from_dict
+    from sim.plant.sensors import SensorConfig
+
+    cfg = from_dict(SensorConfig, {"accel_bias_frd_m_s2": [0.1, 0, 0]})
+    assert cfg.accel_bias_frd_m_s2 == (0.1, 0.0, 0.0)
+
+
 def test_compiled_cores_have_no_expression_of_type_any(tmp_path):
     """mypyc runs an expression typed Any on boxed Python objects with generic operations: `float ** float`
     is Any to mypy (a negative base gives a complex), and the SMC law ran twice as slow for it. Every
     expression of the compiled cores is typed (mypy's --disallow-any-expr: annotated assignments and
     casts may take an Any)."""
     pytest.importorskip("mypy")  # the test extra pins the build's mypy
-    sources = [str(accel._paths(m)[0]) for m in accel.COMPILED_MODULES]
+    sources = [str(accel._source(m)) for m in accel.COMPILED_MODULES]
     # in a subprocess: mypy raises the interpreter's recursion limit for good (json's depth checks need it)
     run = subprocess.run([sys.executable, "-m", "mypy", "--disallow-any-expr", "--follow-imports=silent",
                           "--no-error-summary", "--cache-dir", str(tmp_path), *sources],

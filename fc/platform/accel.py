@@ -1,14 +1,12 @@
 """The compiled cores: which modules mypyc compiles at install, whether they run compiled, and the switch back.
 
-`pip install` compiles COMPILED_MODULES with mypyc (setup.py) where it can: the same source, as C
-extensions, about twice as fast (in-process flight, `quadsitl bench`). Without mypyc or a C compiler, or
-with QUADSITL_PURE=1 at install, they stay Python. At run time they load as Python source instead when
-
-- QUADSITL_PURE=1 is set (to debug, profile or compare: tests/test_accel.py flies both and wants the same
-  bits), or
-- any of their sources, or of the modules they import (DEPENDENCIES), is newer than the compiled modules
-  (an edit since the last `pip install -e .`): then all of them, since compiled modules call each other
-  natively and a stale one would still run.
+`pip install` compiles COMPILED_MODULES with mypyc (setup.py) where it can, and records in a manifest
+(MANIFEST, a build product) the hash of every source the build read: theirs and those of the project modules
+they import, transitively (`closure`, by parsing their imports). At `import fc` (install_switch) the cores load
+as Python source instead when QUADSITL_PURE=1 is set (tests/test_accel.py flies both and wants the same bits),
+or when a source in the manifest changed since the build: then all of them, with one warning naming the files
+(compiled modules call each other natively, so a stale one would still run). An edit outside the closure
+(the ground-station server, the param service, gcs) leaves them compiled.
 
 Compiled, the modules enforce their annotations: a list where a tuple is annotated, or None where the type
 is not optional, raises TypeError (Python would take it). A config dataclass in a compiled module is marked
@@ -21,13 +19,16 @@ This file is read by setup.py on its own (runpy), so it imports nothing from the
 
 from __future__ import annotations
 
+import ast
+import hashlib
 import importlib.abc
 import importlib.machinery
 import importlib.util
+import json
 import logging
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 log = logging.getLogger(__name__)
@@ -57,34 +58,73 @@ COMPILED_MODULES = (
     "sim.plant.plant",
     "sim.plant.sensors",
 )
-# The project modules the compiled ones import (kept Python): compiled code reads NamedTuple fields by
-# position and trusts these signatures, so an edit here makes the extensions stale too (tests/test_accel.py
-# checks the list against the imports).
-DEPENDENCIES = ("fc.contracts.types", "fc.contracts.schema", "fc.contracts.modes", "fc.contracts.mav", "fc.config.tree",
-                "fc.avoidance.apf", "fc.flight.commands", "fc.flight.mission", "fc.mavlink.mission_protocol",
-                "fc.mavlink.server", "sim.plant.disturbances", "sim.plant.params")
 GROUP = "fc.compiled"  # mypyc's shared library of the group: fc/compiled__mypyc.*.so
 PURE_ENV = "QUADSITL_PURE"
-STALE_SLACK_S = 1.0  # a source this much newer than its extension is an edit (not an install's file order)
+PROJECT_PACKAGES = ("fc", "sim", "gcs")
 
 _ROOT = Path(__file__).resolve().parents[2]
+MANIFEST = Path(__file__).with_name("compiled.json")  # written by setup.py beside this file (git-ignored)
 
 
-def _paths(module: str) -> tuple[Path, list[Path]]:
-    """The module's source file and the compiled extensions beside it (any ABI suffix)."""
-    base = _ROOT.joinpath(*module.split("."))
-    exts = [base.with_name(base.name + sfx) for sfx in importlib.machinery.EXTENSION_SUFFIXES]
-    return base.with_suffix(".py"), [p for p in exts if p.exists()]
+def _source(module: str, root: Path = _ROOT) -> Path | None:
+    """The source file of a project module (a package's __init__.py), None if there is none."""
+    base = root.joinpath(*module.split("."))
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
 
 
-def stale_modules(modules: Sequence[str] = COMPILED_MODULES + DEPENDENCIES) -> list[str]:
-    """The sources (compiled modules and their DEPENDENCIES) edited after the oldest extension was built;
-    [] when nothing is compiled. (By modification time: a copy that keeps old times is not seen.)"""
-    built = [p.stat().st_mtime for m in COMPILED_MODULES for p in _paths(m)[1]]
-    if not built:
-        return []
-    oldest = min(built) + STALE_SLACK_S
-    return [m for m in modules if (src := _paths(m)[0]).exists() and src.stat().st_mtime > oldest]
+def _imports(module: str, src: Path) -> set[str]:
+    """The project modules `module` imports, anywhere in its source (functions and TYPE_CHECKING blocks too)."""
+    out = set()
+    package = module.split(".") if src.name == "__init__.py" else module.split(".")[:-1]
+    for node in ast.walk(ast.parse(src.read_bytes(), str(src))):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join([*package[:len(package) - node.level + 1], *([base] if base else [])])
+            out.add(base)
+            out |= {f"{base}.{a.name}" for a in node.names}  # `from pkg import module` (kept if it is one)
+    return {m for m in out if m.split(".")[0] in PROJECT_PACKAGES}
+
+
+def closure(modules: Iterable[str] = COMPILED_MODULES, root: Path = _ROOT) -> dict[str, Path]:
+    """The modules given and every project module they import, transitively: module name -> source file."""
+    found: dict[str, Path] = {}
+    todo = list(modules)
+    while todo:
+        m = todo.pop()
+        if m in found or (src := _source(m, root)) is None:
+            continue
+        found[m] = src
+        todo += _imports(m, src)
+    return found
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def manifest(root: Path = _ROOT) -> dict[str, object]:
+    """What a build records: COMPILED_MODULES and the hash of each source of their closure (by relative path)."""
+    files = sorted(p.relative_to(root).as_posix() for p in closure(COMPILED_MODULES, root).values())
+    return {"compiled": list(COMPILED_MODULES), "sources": {f: _digest(root / f) for f in files}}
+
+
+def stale_sources(root: Path = _ROOT, recorded: Path = MANIFEST) -> list[str]:
+    """The sources changed since the build that wrote `recorded` (relative paths; all, without a manifest)."""
+    try:
+        built = json.loads(recorded.read_text())
+        compiled, sources = built["compiled"], built["sources"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return [f"{recorded.name} (no readable manifest of the build)"]
+    changed = [f for f, h in sources.items() if not (root / f).is_file() or _digest(root / f) != h]
+    if list(compiled) != list(COMPILED_MODULES):
+        changed.append("fc/platform/accel.py (COMPILED_MODULES)")
+    return changed
 
 
 class _SourceFinder(importlib.abc.MetaPathFinder):
@@ -94,8 +134,8 @@ class _SourceFinder(importlib.abc.MetaPathFinder):
                   target: object = None) -> importlib.machinery.ModuleSpec | None:
         if fullname not in COMPILED_MODULES:
             return None
-        src, _ = _paths(fullname)
-        return importlib.util.spec_from_file_location(fullname, src) if src.exists() else None
+        src = _source(fullname)
+        return importlib.util.spec_from_file_location(fullname, src) if src is not None else None
 
 
 def use_source() -> None:
@@ -110,11 +150,11 @@ def pure_requested() -> bool:
 
 
 def install_switch() -> None:
-    """At package import: QUADSITL_PURE=1, or a stale extension, means Python source (module docstring)."""
+    """At package import: QUADSITL_PURE=1, or a source changed since the build, means Python source."""
     if pure_requested():
         use_source()
         return
-    stale = stale_modules()
+    stale = stale_sources() if extension_files() else []
     if stale:
         log.warning("running the compiled cores as Python: %s changed since they were built (pip install -e . "
                     "compiles them again)", ", ".join(stale))
@@ -130,7 +170,10 @@ def compiled() -> dict[str, bool]:
     return out
 
 
-def extension_files() -> list[Path]:
+def extension_files(root: Path = _ROOT) -> list[Path]:
     """The compiled extensions present beside the sources (the group library included)."""
-    names = [*COMPILED_MODULES, f"{GROUP}__mypyc"]
-    return [p for m in names for p in _paths(m)[1]]
+    out = []
+    for m in (*COMPILED_MODULES, f"{GROUP}__mypyc"):
+        base = root.joinpath(*m.split("."))
+        out += [p for sfx in importlib.machinery.EXTENSION_SUFFIXES if (p := base.with_name(base.name + sfx)).exists()]
+    return out
