@@ -1,11 +1,10 @@
 """The compiled cores: which modules mypyc compiles at install, whether they run compiled, and the switch back.
 
-`pip install` compiles COMPILED_MODULES with mypyc (setup.py) where it can, and records in a manifest
-(MANIFEST, a build product) the hash of every source the build read: theirs and those of the project modules
-they import, transitively (`closure`, by parsing their imports). At `import fc` (install_switch) the cores load
-as Python source instead when QUADSITL_PURE=1 is set (tests/test_accel.py flies both and wants the same bits),
-or when a source in the manifest changed since the build: then all of them, with one warning naming the files
-(compiled modules call each other natively, so a stale one would still run). An edit outside the closure
+`pip install` compiles COMPILED_MODULES with mypyc where it can (setup.py; about four times as fast in process,
+`quadsitl bench`) and writes MANIFEST: the hash of every source the build read, theirs and those of the project
+modules they import, transitively (`closure`: their imports, parsed). At `import fc` they load as Python source
+instead when QUADSITL_PURE=1 is set, or when a source in the manifest changed since the build: all of them
+(compiled modules call each other natively), with one warning naming the files. An edit outside the closure
 (the ground-station server, the param service, gcs) leaves them compiled.
 
 Compiled, the modules enforce their annotations: a list where a tuple is annotated, or None where the type
@@ -128,7 +127,7 @@ def stale_sources(root: Path = _ROOT, recorded: Path = MANIFEST) -> list[str]:
 
 
 class _SourceFinder(importlib.abc.MetaPathFinder):
-    """Finds COMPILED_MODULES as their .py source, ahead of the extension finder."""
+    """Finds COMPILED_MODULES as their .py source, ahead of the path finder (which prefers the extension)."""
 
     def find_spec(self, fullname: str, path: Sequence[str] | None,
                   target: object = None) -> importlib.machinery.ModuleSpec | None:
