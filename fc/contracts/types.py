@@ -22,8 +22,11 @@ Quat = tuple[float, float, float, float]
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
 T = TypeVar("T")
 
-try:  # for config dataclasses in compiled modules (fc.platform.accel): mypyc reads it, at run time an identity
-    from mypy_extensions import mypyc_attr  # (mypy brings it; a compiled install runs without it)
+# `@mypyc_attr(native_class=False)` keeps a config dataclass of a compiled module a Python class
+# (fc.platform.accel). mypyc reads it; at run time it is an identity, and mypy_extensions comes with mypy,
+# which only the build has: without it, this one.
+try:
+    from mypy_extensions import mypyc_attr
 except ImportError:
     def mypyc_attr(*attrs: str, **kwattrs: object) -> Callable[[T], T]:  # type: ignore[misc]
         return lambda cls: cls
