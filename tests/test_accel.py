@@ -170,7 +170,7 @@ for m in accel.COMPILED_MODULES:
     for name, obj in vars(mod).items():
         if dataclasses.is_dataclass(obj) and obj.__module__ == m:
             out[f"{m}.{name}"] = {k: repr(v) for k, v in typing.get_type_hints(obj).items()}
-print(json.dumps(out))
+print(json.dumps({"compiled": all(accel.compiled().values()), "hints": out}))
 """
 
 
@@ -186,10 +186,13 @@ def _config_hints(pure: bool) -> dict:
 def test_config_dataclasses_of_compiled_modules_read_the_same_type_hints_compiled_and_pure():
     """fc.contracts.schema reads the hints: a compiled dataclass once read Vec3 as `type` (accel's docstring)."""
     compiled, pure = _config_hints(pure=False), _config_hints(pure=True)
+    assert pure["compiled"] is False
     assert {"fc.control.smc.SmcGains", "fc.control.refgen.RefGenConfig", "fc.estimation.estimator.HomeOrigin",
-            "sim.plant.sensors.SensorConfig"} <= set(pure)
-    assert compiled == pure
-    assert not [(c, f) for c, hints in pure.items() for f, h in hints.items() if h == repr(type)]
+            "sim.plant.sensors.SensorConfig"} <= set(pure["hints"])
+    if not compiled["compiled"]:
+        pytest.skip("the cores are not compiled here: nothing to compare")
+    assert compiled["hints"] == pure["hints"]
+    assert not [(c, f) for c, hints in compiled["hints"].items() for f, h in hints.items() if h == repr(type)]
 
 
 def test_every_dataclass_of_a_compiled_module_stays_a_python_class():
