@@ -13,8 +13,8 @@ import pytest
 from fc.avoidance.apf import NO_OBSTACLE_RHO_M, ApfConfig, ApfOutput, ApfPlanner, ObstacleArrays
 from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError, from_dict
-from fc.contracts.types import ZERO3, Obstacle, RefGenConfig, Vec3, WorldSnapshot
-from fc.control.refgen import ReferenceGenerator
+from fc.contracts.types import ZERO3, Obstacle, Vec3, WorldSnapshot
+from fc.control.refgen import ReferenceGenerator, RefGenConfig
 from gcs.world_script import WorldScript
 from sim.app.bench_apf import random_scene
 

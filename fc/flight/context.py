@@ -12,7 +12,8 @@ from typing import NamedTuple
 from fc.config.tree import FcConfig
 from fc.contracts.geometry import geodetic_to_ned
 from fc.contracts.modes import Mode
-from fc.contracts.types import G_M_S2, ZERO3, HomeOrigin, Vec3, VehicleState
+from fc.contracts.types import G_M_S2, ZERO3, Vec3, VehicleState
+from fc.estimation.estimator import HomeOrigin
 from fc.flight.land_detector import LandDetector
 
 

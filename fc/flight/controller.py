@@ -20,7 +20,6 @@ from fc.contracts.modes import CommandResult, LandedState, Mode
 from fc.contracts.types import (
     ZERO3,
     ActuatorCommand,
-    HomeOrigin,
     Obstacle,
     OffboardSetpoint,
     Reference,
@@ -32,6 +31,7 @@ from fc.contracts.types import (
 )
 from fc.control.cascade import Cascade
 from fc.control.refgen import ReferenceGenerator
+from fc.estimation.estimator import HomeOrigin
 from fc.flight.commander import Commander
 from fc.flight.commands import Command
 from fc.flight.context import FlightContext, Goal

@@ -15,7 +15,8 @@ from fc.contracts.geometry import euler_from_quat, ned_to_geodetic
 from fc.contracts.hil_codec import FastFrame
 from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
-from fc.contracts.types import HomeOrigin, VehicleState
+from fc.contracts.types import VehicleState
+from fc.estimation.estimator import HomeOrigin
 from fc.flight.battery import Battery
 from fc.flight.controller import FlightController
 from fc.mavlink.mission_protocol import (

@@ -14,7 +14,8 @@ from typing import Any
 
 from fc.config.params import ParamStore
 from fc.contracts.mav import mav
-from fc.contracts.types import HomeOrigin, VehicleState
+from fc.contracts.types import VehicleState
+from fc.estimation.estimator import HomeOrigin
 from fc.flight.battery import Battery
 from fc.flight.controller import FlightController
 from fc.mavlink import builders
