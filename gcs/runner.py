@@ -31,6 +31,7 @@ from typing import Any
 from fc.config.params import PARAMS, encode_value
 from fc.contracts.mission_file import Mission
 from fc.contracts.modes import Mode
+from fc.contracts.referee_codec import decode_report, referee_key
 from fc.contracts.types import Vec3
 from fc.contracts.world_codec import undeclare_all
 from gcs.judge import Judge, tilt_deg
@@ -38,7 +39,6 @@ from gcs.links.mav_link import PREARM_CHECK, RESULT_NAMES, MavClient
 from gcs.links.world_publisher import WorldPublisher
 from gcs.track import Track
 from gcs.world_script import WorldScript
-from sim.referee import decode_report, referee_key
 
 log = logging.getLogger("gcs")
 

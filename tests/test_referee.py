@@ -1,4 +1,4 @@
-"""The sim's referee meter (sim.referee): clearance, extrapolation, staleness, contact onsets, wire format."""
+"""The sim referee meter (sim.referee) and its report codec: clearance, extrapolation, staleness, contact, wire."""
 
 from __future__ import annotations
 
@@ -7,19 +7,10 @@ import math
 
 import pytest
 
+from fc.contracts.referee_codec import Report, decode_report, encode_report, referee_key
 from fc.contracts.types import Obstacle
 from fc.contracts.world_codec import Drop
-from sim.referee import (
-    REPORT_EVERY_PERIODS,
-    Crash,
-    Expiry,
-    RefereeMeter,
-    Report,
-    decode_report,
-    encode_report,
-    is_saturated,
-    referee_key,
-)
+from sim.referee import REPORT_EVERY_PERIODS, Crash, Expiry, RefereeMeter, is_saturated
 
 LEVEL = (1.0, 0.0, 0.0, 0.0)
 DT = 0.001  # physics step [s]

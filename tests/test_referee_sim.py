@@ -21,12 +21,12 @@ import pytest
 import zenoh
 from test_sim_process import IO_TIMEOUT_S, ROOT, FakeFc, sim_process
 
+from fc.contracts.referee_codec import Report, decode_report, referee_key
 from fc.contracts.types import Obstacle, WorldSnapshot
 from fc.contracts.world_codec import obstacles_key
 from fc.links.world_link import zenoh_config
 from gcs.links.world_publisher import WorldPublisher
 from sim.app.harness import free_port
-from sim.referee import Report, decode_report, referee_key
 
 ARMED = 128 | 1
 RADIUS_M = 0.5

@@ -139,11 +139,10 @@ def test_about_600_realistic_obstacles_fit_in_64_kib():
 
 
 def test_oversize_is_checked_on_the_length_before_parsing(monkeypatch):
-    class NoParse:
-        def decode(self, _s):
-            raise AssertionError("parsed an oversize payload")
+    def no_parse(_s):
+        raise AssertionError("parsed an oversize payload")
 
-    monkeypatch.setattr(wc, "_DECODER", NoParse())
+    monkeypatch.setattr(wc, "strict_loads", no_parse)
     million = b"[" + b"0," * (10**6 - 1) + b"0]"  # a 10^6-element array, 2 MB
     assert decode_obstacles(million) is Drop.OVERSIZE
     assert decode_target(million) is Drop.OVERSIZE

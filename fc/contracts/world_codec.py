@@ -72,6 +72,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
+from fc.contracts.strict_json import NonFiniteError, strict_loads
 from fc.contracts.types import Obstacle, Vec3, WorldSnapshot
 
 log = logging.getLogger(__name__)
@@ -186,20 +187,6 @@ class _Reject(Exception):  # noqa: N818 (internal control flow, carries the drop
         self.drop = drop
 
 
-def _reject_constant(_name: str) -> float:
-    raise _Reject(Drop.NON_FINITE)
-
-
-def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    d = dict(pairs)
-    if len(d) != len(pairs):
-        raise _Reject(Drop.NOT_JSON)
-    return d
-
-
-_DECODER = json.JSONDecoder(parse_constant=_reject_constant, object_pairs_hook=_unique_pairs)
-
-
 def _parse(payload: bytes, max_bytes: int) -> dict[str, Any]:
     """Size check, strict UTF-8, JSON with the traps closed; the top level must be an object."""
     if not isinstance(payload, (bytes, bytearray, memoryview)):
@@ -207,8 +194,10 @@ def _parse(payload: bytes, max_bytes: int) -> dict[str, Any]:
     if len(payload) > max_bytes:
         raise _Reject(Drop.OVERSIZE)
     try:
-        obj = _DECODER.decode(bytes(payload).decode("utf-8"))
-    except (ValueError, RecursionError):  # JSONDecodeError, UnicodeDecodeError, the int-digits limit
+        obj = strict_loads(bytes(payload).decode("utf-8"))
+    except NonFiniteError:
+        raise _Reject(Drop.NON_FINITE) from None
+    except (ValueError, RecursionError):  # JSONDecodeError, duplicate keys, UnicodeDecodeError, the int-digits limit
         raise _Reject(Drop.NOT_JSON) from None
     if type(obj) is not dict:
         raise _Reject(Drop.WRONG_TYPE)

@@ -18,8 +18,9 @@ from typing import Any
 
 import zenoh
 
+from fc.contracts.referee_codec import Report, encode_report, referee_key
 from fc.contracts.world_codec import MAX_PAYLOAD_BYTES, Drop, decode_obstacles, obstacles_key, undeclare_all
-from sim.referee import Crash, RefereeMeter, Report, encode_report, referee_key
+from sim.referee import Crash, RefereeMeter
 
 log = logging.getLogger(__name__)
 
