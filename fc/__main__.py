@@ -26,17 +26,12 @@ from fc.contracts.cli_args import OneLineParser
 from fc.contracts.schema import ConfigError
 from fc.contracts.tlog import TlogWriter
 from fc.contracts.types import WorldSnapshot
+from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint
 from fc.estimation.estimator import HomeOrigin, TruthEstimator
 from fc.flight.controller import FlightController
 from fc.links.loop import FcLoop
 from fc.links.sim_link import SimClient
-from fc.links.world_link import (
-    DEFAULT_PACE_LAG_S,
-    WorldLink,
-    add_zenoh_arguments,
-    config_from_args,
-    default_endpoint,
-)
+from fc.links.world_link import DEFAULT_PACE_LAG_S, WorldLink, config_from_args
 from fc.mavlink.server import GcsServer, MavUdpLink
 
 log = logging.getLogger("fc")

@@ -21,16 +21,24 @@ from typing import TYPE_CHECKING
 
 from fc.contracts.cli_args import OneLineParser
 from fc.contracts.schema import ConfigError
+from fc.contracts.zenoh_config import (
+    MULTICAST_KEY,
+    ZenohSettings,
+    add_zenoh_arguments,
+    check_file_scouting,
+    default_endpoint,
+    settings_from_args,
+)
 
 if TYPE_CHECKING:
+    import zenoh
+
     from gcs.runner import MissionRunner
 
 log = logging.getLogger("gcs")
 
 
 def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
-    from fc.links.world_link import add_zenoh_arguments
-
     p = OneLineParser(prog=prog, description="quadsitl ground station: fly a mission file through a MAVLink fc, "
                                               "streaming the mission's target and obstacles over Zenoh")
     p.add_argument("mission", metavar="MISSION.yaml")
@@ -48,6 +56,17 @@ def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
     add_zenoh_arguments(p)
     return p
+
+
+def session_config(settings: ZenohSettings) -> zenoh.Config:
+    """The zenoh.Config of fc.contracts.zenoh_config settings (zenoh.ZError for a bad endpoint or file)."""
+    import zenoh
+
+    conf = zenoh.Config() if settings.config_file is None else zenoh.Config.from_file(settings.config_file)
+    for key, value in settings.inserts:
+        conf.insert_json5(key, value)
+    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
+    return conf
 
 
 def format_result(res: dict[str, object]) -> str:
@@ -76,14 +95,13 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     i = args.instance
     import zenoh
 
-    from fc.links.world_link import config_from_args, default_endpoint
     from gcs.links.mav_link import MavClient
     from gcs.runner import GcsError, MissionRunner, Options, default_run_dir, install_interrupt, write_run
 
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 
     try:
-        conf = config_from_args(args, default_listen=(default_endpoint(i),))
+        conf = session_config(settings_from_args(args, default_listen=(default_endpoint(i),)))
         session = zenoh.open(conf)
     except Exception as exc:
         print(f"{prog}: error: cannot open the Zenoh session ({exc})", file=sys.stderr)

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, BinaryIO
 from fc.contracts.cli_args import OneLineParser
 from fc.contracts.geometry import quat_from_euler
 from fc.contracts.schema import ConfigError, from_dict
-from fc.links.world_link import add_zenoh_arguments, config_from_args, default_endpoint
+from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint, settings_from_args
 from sim.links.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer, SpinPolicy
 from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.params import load_profile
@@ -197,7 +197,10 @@ class SimSetup:
         self.zenoh_config: zenoh.Config | None = None
         if self.world:
             try:
-                self.zenoh_config = config_from_args(args, default_connect=(default_endpoint(args.instance),))
+                from sim.links.referee_link import session_config
+
+                settings = settings_from_args(args, default_connect=(default_endpoint(args.instance),))
+                self.zenoh_config = session_config(settings)
             except Exception as exc:  # ValueError, zenoh.ZError (a bad endpoint or config file)
                 raise ConfigError(f"bad Zenoh option: {exc}") from exc
 

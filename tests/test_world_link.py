@@ -13,14 +13,8 @@ import zenoh
 
 from fc.contracts.types import Obstacle, WorldSnapshot
 from fc.contracts.world_codec import WorldBuffer, encode_target, obstacles_key, target_key
-from fc.links.world_link import (
-    DEFAULT_ENDPOINT,
-    WorldLink,
-    add_zenoh_arguments,
-    config_from_args,
-    default_endpoint,
-    zenoh_config,
-)
+from fc.contracts.zenoh_config import DEFAULT_ENDPOINT, add_zenoh_arguments, default_endpoint, session_settings
+from fc.links.world_link import WorldLink, config_from_args, zenoh_config
 from gcs.links.world_publisher import WorldPublisher
 from sim.app.harness import free_port
 
@@ -105,6 +99,30 @@ def test_config_file_is_the_base_and_flags_override_it(tmp_path, caplog):
     f.write_text("{ mode: 'peer' }")
     zenoh_config(None, config_file=f)
     assert "multicast scouting" in caplog.text
+
+
+def test_settings_are_pure_data_and_every_process_builds_the_same_config_from_them(tmp_path):
+    from gcs.__main__ import session_config as gcs_config
+    from sim.links.referee_link import session_config as sim_config
+
+    s = session_settings("client", connect=["tcp/127.0.0.1:7447"])
+    assert s.config_file is None and ("mode", '"client"') in s.inserts and ("connect/timeout_ms", "30000") in s.inserts
+    f = tmp_path / "z.json5"
+    f.write_text("{ mode: 'peer', scouting: { multicast: { enabled: false } } }")
+    keys = ("mode", "connect/endpoints", "listen/endpoints", "scouting/multicast/enabled", "scouting/gossip/enabled",
+            "transport/link/rx/max_message_size", "transport/link/tx/lease", "connect/retry", "connect/timeout_ms")
+    for settings in (s, session_settings("router", listen=["tcp/127.0.0.1:7448"]),
+                     session_settings(None, connect=["tcp/127.0.0.1:9"], config_file=f)):
+        fc_conf, sim_conf, gcs_conf = (zenoh_config_of(settings) for zenoh_config_of in
+                                       (world_link_config, sim_config, gcs_config))
+        for key in keys:
+            assert cfg(fc_conf, key) == cfg(sim_conf, key) == cfg(gcs_conf, key), key
+
+
+def world_link_config(settings):
+    from fc.links.world_link import session_config
+
+    return session_config(settings)
 
 
 def test_command_line_flags():

@@ -1,46 +1,12 @@
-"""Zenoh world stream of the fc (interfaces.md 5): hardened config, RingChannel subscribers, WorldBuffer. I/O shell.
+"""Zenoh world stream of the fc (interfaces.md 5): RingChannel subscribers drained into the WorldBuffer. I/O shell.
 
-`zenoh_config()` builds the hardened session config (multicast and gossip scouting off, only the
-endpoints given, 128 KiB rx message cap, 2 s lease so a frozen gcs loses its liveliness token within
-about 2 s); `add_zenoh_arguments()` / `config_from_args()` are the command-line side of it.
-Topologies (measured with eclipse-zenoh 1.10.2 on loopback): peer to peer (one side listens, the other
-connects) works; through a router both fc and gcs must be `client`s, because peers behind a router do not
-hear each other with gossip off (zenoh's failover brokering needs gossip, and even with gossip on it did
-not broker between loopback peers). The rx message cap is not a dependable size guard either (a 140 kB
-message over a 128 KiB cap got through in two sends of three); the codec's 64 KiB check is.
-
-`WorldLink` declares, on one session, RingChannel subscribers on `quadsitl/v{v}/world/target` and
-`.../world/obstacles` and a liveliness subscriber (history=True) on `quadsitl/v{v}/gcs/alive`. There are
-no callbacks: Zenoh's own threads only push samples into the rings, and the control loop calls
-`drain(now_s)`, which pulls them with `try_recv()`, decodes them (fc.contracts.world_codec, never raises) and offers
-them to the `WorldBuffer`. With the default ring capacity of 1 each key keeps only its newest sample, so one
-drain decodes at most one payload per key whatever the publisher does (a 64 KiB payload costs a few ms of
-parsing: the bound on the work per tick). A sample that a newer one replaced before the drain is never
-seen; the sequence gap is counted.
-
-Lockstep pacing (`pace(now_s, lag_s)`, fc --world-lag-s): the gcs streams on the fc's clock but the
-lockstep does not wait for it, so a CPU-starved gcs would let the world go stale in sim time; while the gcs
-is alive the fc holds its control step (and so the sim) until the target stream is at most `lag_s` behind,
-for at most 0.5 s of wall time per episode.
-
-Liveliness events are handled before data, in order: PUT (token present: at start-up from history, or a
-gcs (re)starting) sets `gcs_alive` and calls `buffer.reset_sequence()` so a restarted publisher's seq 0 is
-accepted; DELETE (the gcs session closed, died, or lost its lease) clears `gcs_alive`, drops the held
-target at once (`buffer.clear_target()`, so Follow-target holds on the next step instead of flying to a
-target nobody streams any more) and discards the target sample still waiting in the ring (it predates the
-DELETE; if a new gcs came up in the same drain, its first sample may go with it, the next one counts).
-The obstacle set is kept until stale (an obstacle does not vanish because its reporter did). Target
-samples that arrive without a token are still used (a publisher without one works, staleness guards it).
-One publisher per vehicle is assumed: two gcs holding the same token would confuse both the alive flag
-and the sequence rule.
-
-`counters()` is what the ground station sees (fc.contracts.world_codec.named_values: WD_* NAMED_VALUE_INTs).
+No callbacks: Zenoh's threads only fill the rings; the control loop calls `drain(now_s)` (and `pace()` in
+lockstep). The liveliness, pacing and topology rules are in sim/README.md ("The world stream").
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import time
 from collections.abc import Sequence
@@ -61,95 +27,41 @@ from fc.contracts.world_codec import (
     target_key,
     undeclare_all,
 )
+from fc.contracts.zenoh_config import (
+    MULTICAST_KEY,
+    ZenohSettings,
+    check_file_scouting,
+    session_settings,
+    settings_from_args,
+)
 
 log = logging.getLogger(__name__)
 
-DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"  # interfaces.md 2: the world stream's default endpoint (instance 0)
-DEFAULT_PORT = 7447
-MODES = ("peer", "client", "router")
-RX_MAX_MESSAGE_BYTES = 2 * MAX_PAYLOAD_BYTES  # transport cap; the codec's 64 KiB check is the real guard
-LEASE_MS = 2000  # liveliness DELETE within one lease of a frozen / partitioned gcs (reliability-notes 4)
-KEEP_ALIVE = 4  # keep-alives per lease
 PACE_TIMEOUT_WALL_S = 0.5  # lockstep pacing: longest wait for a late world stream [wall s]
 PACE_POLL_WALL_S = 0.0002
 PACE_INTERVALS = 3.0  # a slow publisher is waited for only when this many of its intervals late
 DEFAULT_PACE_LAG_S = 0.06  # lockstep pacing: wait when the target stream is this far behind [fc s]
-RETRY_INIT_MS, RETRY_MAX_MS = 100, 1000  # connect retries (zenoh's 1 s .. 4 s would delay a late listener)
-CLIENT_CONNECT_TIMEOUT_MS = 30000  # client mode: zenoh.open waits this long for its router, then fails
 
 
-def default_endpoint(instance: int = 0) -> str:
-    """The world stream's loopback endpoint of instance i: tcp/127.0.0.1:7447+i (the gcs listens there)."""
-    return f"tcp/127.0.0.1:{DEFAULT_PORT + instance}"
+def session_config(settings: ZenohSettings) -> zenoh.Config:
+    """The zenoh.Config of fc.contracts.zenoh_config settings (zenoh.ZError for a bad endpoint or file)."""
+    conf = zenoh.Config() if settings.config_file is None else zenoh.Config.from_file(settings.config_file)
+    for key, value in settings.inserts:
+        conf.insert_json5(key, value)
+    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
+    return conf
 
 
 def zenoh_config(mode: str | None = "peer", connect: Sequence[str] = (), listen: Sequence[str] = (),
                  config_file: str | Path | None = None) -> zenoh.Config:
-    """A Zenoh session config: explicit endpoints only, no scouting.
-
-    Without `config_file`: `mode` (default peer), exactly the `connect` and `listen` endpoints given (an
-    empty `listen` means no listener at all, not zenoh's default of every interface), multicast and gossip
-    scouting off, `transport/link/rx/max_message_size` 128 KiB, lease 2 s with 4 keep-alives.
-    With `config_file` (JSON5, zenoh's format, e.g. for TLS / usrpwd / ACL) the file is the base and is
-    taken as is; only `mode` (unless None) and non-empty `connect` / `listen` override it. A warning is
-    logged if the file leaves multicast scouting on. Raises ValueError for a bad mode and zenoh.ZError for
-    a bad endpoint or file.
-    """
-    if mode is not None and mode not in MODES:
-        raise ValueError(f"zenoh mode must be one of {', '.join(MODES)}, not {mode!r}")
-    if config_file is not None:
-        conf = zenoh.Config.from_file(str(config_file))
-        if json.loads(conf.get_json("scouting/multicast/enabled")) is not False:
-            log.warning("zenoh config %s does not turn multicast scouting off (it is on by default)", config_file)
-    else:
-        conf = zenoh.Config()
-        mode = mode or "peer"
-        conf.insert_json5("scouting/multicast/enabled", "false")
-        conf.insert_json5("scouting/gossip/enabled", "false")
-        conf.insert_json5("transport/link/rx/max_message_size", str(RX_MAX_MESSAGE_BYTES))
-        conf.insert_json5("transport/link/tx/lease", str(LEASE_MS))
-        conf.insert_json5("transport/link/tx/keep_alive", str(KEEP_ALIVE))
-        conf.insert_json5("connect/retry", json.dumps({"period_init_ms": RETRY_INIT_MS, "period_max_ms": RETRY_MAX_MS,
-                                                       "period_increase_factor": 2}))
-        conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
-        conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
-    if mode is not None:
-        conf.insert_json5("mode", json.dumps(mode))
-    if mode == "client" and config_file is None:  # wait for a router that starts after us, within reason
-        conf.insert_json5("connect/timeout_ms", str(CLIENT_CONNECT_TIMEOUT_MS))
-    if config_file is not None:
-        if connect:
-            conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
-        if listen:
-            conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
-    return conf
-
-
-def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add --zenoh-mode, --zenoh-connect / --zenoh-listen ENDPOINT (repeatable) and --zenoh-config FILE."""
-    g = parser.add_argument_group("zenoh world stream")
-    g.add_argument("--zenoh-mode", choices=MODES, default=None, help="session mode (default: peer)")
-    g.add_argument("--zenoh-connect", metavar="ENDPOINT", action="append", default=None,
-                   help="endpoint to connect to (repeatable; the fc's default: tcp/127.0.0.1:7447+i)")
-    g.add_argument("--zenoh-listen", metavar="ENDPOINT", action="append", default=None,
-                   help=f"endpoint to listen on, e.g. {DEFAULT_ENDPOINT} (repeatable)")
-    g.add_argument("--zenoh-config", metavar="FILE", default=None,
-                   help="zenoh JSON5 config file taken as the base (TLS, auth, ACL); the flags above override it")
+    """The hardened session config (fc.contracts.zenoh_config.session_settings) as a zenoh.Config."""
+    return session_config(session_settings(mode, connect, listen, config_file))
 
 
 def config_from_args(args: argparse.Namespace, default_connect: Sequence[str] = (),
                      default_listen: Sequence[str] = ()) -> zenoh.Config:
-    """The session config from add_zenoh_arguments' flags; the defaults apply when neither endpoint flag is given.
-
-    Which side listens by default is the caller's choice (the gcs of instance i listens on
-    default_endpoint(i) and that instance's fc connects to it). With --zenoh-config and no endpoint flags,
-    the file's endpoints are kept.
-    """
-    connect, listen = args.zenoh_connect or [], args.zenoh_listen or []
-    if not connect and not listen and args.zenoh_config is None:
-        connect, listen = list(default_connect), list(default_listen)
-    mode = args.zenoh_mode if args.zenoh_mode is not None or args.zenoh_config is not None else "peer"
-    return zenoh_config(mode, connect, listen, args.zenoh_config)
+    """The session config from add_zenoh_arguments' flags (fc.contracts.zenoh_config.settings_from_args)."""
+    return session_config(settings_from_args(args, default_connect, default_listen))
 
 
 class WorldLink:
