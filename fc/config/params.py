@@ -10,10 +10,9 @@ read from the dataclass field's `num()` metadata, so they are never typed twice.
 `ParamError` and keeps the old one. Whoever applies the new config (the flight loop) decides when: PX4
 refuses some changes while armed, and that is a state question this module cannot answer.
 
-Wire format (`mavlink_parameters.cpp`, MAVSDK): REAL32 values are sent as floats, INT32 values bytewise
-(PARAM_ENCODE_BYTEWISE: the float whose four bytes are the int's little-endian bytes). Enum parameters are
-INT32 indices into `ParamSpec.enum`; the failsafe actions use PX4's numbering (holes are "", unsettable), so
-a ground station showing PX4's labels shows ours.
+The names a mission sets and the wire encoding (REAL32 as floats, INT32 bytewise) are the contract's,
+fc.contracts.param_wire. Enum parameters are INT32 indices into `ParamSpec.enum`; the failsafe actions use
+PX4's numbering (holes are "", unsettable), so a ground station showing PX4's labels shows ours.
 """
 
 from __future__ import annotations
@@ -21,27 +20,24 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import struct
 import typing
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from fc.config.tree import FcConfig
+from fc.contracts.param_wire import BY_PATH, ParamError, ParamKind, f32, mav_param_type
+from fc.contracts.param_wire import PARAM_ID_LEN as PARAM_ID_LEN  # re-exported for the fc's MAVLink server
+from fc.contracts.param_wire import decode_value as decode_value
+from fc.contracts.param_wire import encode_value as encode_value
+from fc.contracts.param_wire import param_id_bytes as param_id_bytes
+from fc.contracts.param_wire import param_id_str as param_id_str
 from fc.contracts.schema import ConfigError, from_dict
 
-MAV_PARAM_TYPE_INT32 = 6
-MAV_PARAM_TYPE_REAL32 = 9
-PARAM_ID_LEN = 16  # PARAM_VALUE.param_id: char[16], NUL-padded, no NUL when all 16 are used
-
-ParamKind = Literal["float", "int32"]
+MAV_PARAM_TYPE_INT32 = mav_param_type("int32")
+MAV_PARAM_TYPE_REAL32 = mav_param_type("float")
 _NAME_RE = re.compile(r"[A-Z][A-Z0-9_]{0,15}")
 _SEGMENT_RE = re.compile(r"([a-z_][a-z0-9_]*)(?:\[(\d+)\])?")
-_INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
-
-
-class ParamError(ValueError):
-    """A parameter read or write was refused; the message is the reason (names the parameter)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,7 +64,7 @@ class ParamSpec:
     @property
     def mav_type(self) -> int:
         """MAV_PARAM_TYPE on the wire."""
-        return MAV_PARAM_TYPE_INT32 if self.kind == "int32" else MAV_PARAM_TYPE_REAL32
+        return mav_param_type(self.kind)
 
 
 def _segments(path: str) -> tuple[tuple[str, int | None], ...]:
@@ -138,6 +134,12 @@ def _p(name: str, path: str, description: str = "", *, enum: tuple[str, ...] | N
                      bool(meta.get("lo_open", False)))
 
 
+def _named(path: str, description: str = "") -> ParamSpec:
+    """The spec of a parameter whose name is in the wire contract (fc.contracts.param_wire.MISSION_PARAMS)."""
+    n = BY_PATH[path]
+    return _p(n.name, path, description, enum=n.enum)
+
+
 _AXES = (("X", "x", "North"), ("Y", "y", "East"), ("Z", "z", "Down"),
          ("ROLL", "roll", "roll"), ("PITCH", "pitch", "pitch"), ("YAW", "yaw", "yaw"))
 
@@ -160,7 +162,7 @@ _MODEL_RO = "the vehicle model is fixed at start (fc config `model:`); restart t
 
 PARAMS: tuple[ParamSpec, ...] = (
     # controller selection
-    _p("SMC_MODE", "controller", "Sliding-mode controller", enum=("st_smc", "nt_st_smc")),
+    _named("controller", "Sliding-mode controller"),
     _p("SMC_INNER", "inner_loop", "Inner loop (ideal needs the in-process paper harness)",
        enum=("physical", "ideal"), readonly="only the physical cascade flies over MAVLink"),
     _p("SMC_RATE_HZ", "control_rate_hz", "Control rate: one step per HIL_SENSOR",
@@ -181,8 +183,8 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("SMC_FZ_MIN", "position.f_down_min_g"),
     _p("SMC_COSTILT_MIN", "position.cos_tilt_min"),
     # nav (mode behaviour)
-    _p("MIS_TAKEOFF_ALT", "nav.takeoff_alt_m"),
-    _p("NAV_MC_ALT_RAD", "nav.takeoff_tol_m"),
+    _named("nav.takeoff_alt_m"),
+    _named("nav.takeoff_tol_m"),
     _p("MPC_LAND_SPEED", "nav.land_speed_m_s"),
     _p("RTL_RETURN_ALT", "nav.rtl_alt_m"),
     _p("MPC_XY_P", "nav.k_goto_1_s"),
@@ -194,32 +196,32 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("COM_ARM_TILT", "nav.max_tilt_arm_deg"),
     _p("COM_STATE_TOUT", "nav.state_timeout_s"),
     # APF avoidance (control.md 4.3)
-    _p("APF_VARIANT", "apf.variant", "Avoidance field variant", enum=("dynamic", "khatib")),
-    _p("APF_KP", "apf.k_p_1_s"),
-    _p("APF_ETA", "apf.eta_m3_s"),
-    _p("APF_RHO0", "apf.rho_0_m"),
-    _p("APF_KT", "apf.k_t"),
-    _p("APF_AMAX", "apf.a_max_m_s2"),
-    _p("APF_TH", "apf.t_h_s"),
-    _p("APF_KAPPA", "apf.kappa_m_s"),
-    _p("APF_VMAX", "apf.v_max_m_s"),
-    _p("APF_VZMAX", "apf.vz_max_m_s"),
-    _p("APF_RUAV", "apf.r_uav_m"),
-    _p("APF_RHOMIN", "apf.rho_min_m"),
-    _p("APF_TAN_MIN", "apf.tangent_min"),
-    _p("APF_LM_SPD", "apf.lm_speed_m_s", "Local minimum (stall): speed below this ..."),
-    _p("APF_LM_DIST", "apf.lm_dist_m", "Local minimum (stall): ... farther than this from the target ..."),
-    _p("APF_LM_STALL", "apf.lm_stall_s", "Local minimum (stall): ... for this long"),
-    _p("APF_LM_PROG", "apf.lm_progress_m", "Local minimum (no progress): less than this ..."),
-    _p("APF_LM_WIN", "apf.lm_window_s", "Local minimum (no progress): ... in this window"),
-    _p("APF_ESC_T", "apf.escape_s", "Local-minimum escape duration (0 disables escapes)"),
-    _p("APF_ESC_OFS", "apf.escape_offset_m", "Local-minimum escape sub-goal offset"),
-    _p("APF_RATE_HZ", "apf.rate_hz", "Planner rate (runs every round(SMC_RATE_HZ / APF_RATE_HZ) steps)"),
-    _p("APF_VO_TH", "apf.vo_t_h_s", "Sidestep horizon: closest approaches within this are acted on (0: off)"),
-    _p("APF_VO_MARGIN", "apf.vo_margin_m"),
-    _p("APF_VO_K", "apf.vo_k"),
-    _p("APF_VO_LAG", "apf.vo_lag_s"),
-    _p("APF_VO_ETA", "apf.vo_eta_m3_s"),
+    _named("apf.variant", "Avoidance field variant"),
+    _named("apf.k_p_1_s"),
+    _named("apf.eta_m3_s"),
+    _named("apf.rho_0_m"),
+    _named("apf.k_t"),
+    _named("apf.a_max_m_s2"),
+    _named("apf.t_h_s"),
+    _named("apf.kappa_m_s"),
+    _named("apf.v_max_m_s"),
+    _named("apf.vz_max_m_s"),
+    _named("apf.r_uav_m"),
+    _named("apf.rho_min_m"),
+    _named("apf.tangent_min"),
+    _named("apf.lm_speed_m_s", "Local minimum (stall): speed below this ..."),
+    _named("apf.lm_dist_m", "Local minimum (stall): ... farther than this from the target ..."),
+    _named("apf.lm_stall_s", "Local minimum (stall): ... for this long"),
+    _named("apf.lm_progress_m", "Local minimum (no progress): less than this ..."),
+    _named("apf.lm_window_s", "Local minimum (no progress): ... in this window"),
+    _named("apf.escape_s", "Local-minimum escape duration (0 disables escapes)"),
+    _named("apf.escape_offset_m", "Local-minimum escape sub-goal offset"),
+    _named("apf.rate_hz", "Planner rate (runs every round(SMC_RATE_HZ / APF_RATE_HZ) steps)"),
+    _named("apf.vo_t_h_s", "Sidestep horizon: closest approaches within this are acted on (0: off)"),
+    _named("apf.vo_margin_m"),
+    _named("apf.vo_k"),
+    _named("apf.vo_lag_s"),
+    _named("apf.vo_eta_m3_s"),
     # APF -> SMC reference generator (control.md 4.4)
     _p("REF_WR", "refgen.w_r_rad_s", "Reference generator natural frequency"),
     _p("REF_AMAX", "refgen.a_max_m_s2", "Reference generator |a_d| limit (norm)"),
@@ -300,10 +302,6 @@ def _replace(obj: Any, segs: tuple[tuple[str, int | None], ...], leaf: Any) -> A
     new_child = _replace(child, rest, leaf) if rest else leaf
     new = new_child if idx is None else (*cur[:idx], new_child, *cur[idx + 1:])
     return dataclasses.replace(obj, **{name: new})
-
-
-def _f32(x: float) -> float:
-    return float(struct.unpack("<f", struct.pack("<f", x))[0])
 
 
 def _fmt_range(spec: ParamSpec) -> str:
@@ -403,53 +401,11 @@ class ParamStore:
             return enum[n]
         x = float(value)
         # a ground station sends REAL32: its rendering of a bound (0.01 -> 0.0099999998) is that bound
-        if spec.lo is not None and x < spec.lo and not spec.lo_open and _f32(x) == _f32(spec.lo):
+        if spec.lo is not None and x < spec.lo and not spec.lo_open and f32(x) == f32(spec.lo):
             x = spec.lo
-        if spec.hi is not None and x > spec.hi and _f32(x) == _f32(spec.hi):
+        if spec.hi is not None and x > spec.hi and f32(x) == f32(spec.hi):
             x = spec.hi
         below = spec.lo is not None and (x <= spec.lo if spec.lo_open else x < spec.lo)
         if below or (spec.hi is not None and x > spec.hi):
             raise ParamError(f"{name}: must be in {_fmt_range(spec)}, got {value}")
         return x
-
-
-def encode_value(kind: ParamKind, value: float) -> float:
-    """PARAM_VALUE.param_value: a REAL32 as the nearest float32, an INT32 bytewise (PARAM_ENCODE_BYTEWISE).
-
-    Bytewise values in the float32 signalling-NaN ranges (0x7F800001..0x7FBFFFFF and the negatives) do not
-    survive Python's float conversion; every int parameter here is a small enum index.
-    """
-    if kind == "int32":
-        if isinstance(value, bool) or not float(value).is_integer() or not _INT32_MIN <= value <= _INT32_MAX:
-            raise ParamError(f"not an int32: {value!r}")
-        return float(struct.unpack("<f", struct.pack("<i", int(value)))[0])
-    if kind == "float":
-        return _f32(float(value))
-    raise ParamError(f"unknown parameter kind {kind!r}")
-
-
-def decode_value(kind: ParamKind, wire_float: float, wire_type: int) -> float | int:
-    """The value of a PARAM_SET for a parameter of `kind`; ParamError if `wire_type` does not match it."""
-    expected = MAV_PARAM_TYPE_INT32 if kind == "int32" else MAV_PARAM_TYPE_REAL32
-    if kind not in ("int32", "float"):
-        raise ParamError(f"unknown parameter kind {kind!r}")
-    if wire_type != expected:
-        raise ParamError(f"param_type {wire_type} for a {kind} parameter (expected {expected})")
-    if kind == "int32":
-        return int(struct.unpack("<i", struct.pack("<f", wire_float))[0])
-    return _f32(wire_float)
-
-
-def param_id_bytes(name: str) -> bytes:
-    """PARAM_VALUE.param_id: ASCII, NUL-padded to 16 bytes."""
-    raw = name.encode("ascii")
-    if len(raw) > PARAM_ID_LEN:
-        raise ParamError(f"parameter id longer than {PARAM_ID_LEN}: {name!r}")
-    return raw.ljust(PARAM_ID_LEN, b"\0")
-
-
-def param_id_str(raw: bytes | bytearray | str) -> str:
-    """The name in a received param_id (bytes or str, as pymavlink gives it): cut at the first NUL."""
-    if isinstance(raw, (bytes, bytearray)):
-        raw = bytes(raw).split(b"\0", 1)[0].decode("ascii", errors="replace")
-    return raw.split("\0", 1)[0]

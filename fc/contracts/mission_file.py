@@ -176,6 +176,20 @@ class Mission:
         return from_dict(type(base), merged, source=self.source, prefix="apf")
 
 
+# ---------------------------------------------------------------------- what a mission sets in the fc
+def config_overrides(mission: Mission, controller: str | None = None) -> tuple[tuple[str, Any], ...]:
+    """The fc config (dotted path, value) pairs a mission sets, in the order the gcs sends them as parameters.
+
+    The controller (`controller` overrides the mission's), the vehicle radius as the planner's r_uav_m (it
+    wins over an `apf: r_uav_m`), the takeoff height, then the `apf:` overrides.
+    """
+    pairs: list[tuple[str, Any]] = [("controller", controller or mission.controller),
+                                    ("apf.r_uav_m", mission.vehicle.radius_m),
+                                    ("nav.takeoff_alt_m", mission.vehicle.takeoff_alt_m)]
+    pairs += [(f"apf.{k}", v) for k, v in mission.apf.items() if k != "r_uav_m"]
+    return tuple(pairs)
+
+
 # ---------------------------------------------------------------------- loading
 def load_mission(path: str | Path, *, apf_schema: type | None = None) -> Mission:
     """Read and validate a mission file; returns it in NED. Raises ConfigError naming the file and key.
