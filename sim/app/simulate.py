@@ -15,25 +15,39 @@ from typing import Any
 from fc.avoidance.apf import ApfConfig
 from fc.config.tree import load_config
 from fc.contracts.geometry import euler_from_quat
-from fc.contracts.mission_file import Mission, load_mission
-from fc.contracts.modes import Mode
+from fc.contracts.mission_file import Mission, config_overrides, load_mission
+from fc.contracts.modes import CommandResult, Mode
 from fc.contracts.schema import ConfigError, from_dict
 from fc.contracts.types import WorldSnapshot
 from fc.flight.commands import Arm, SetMode, Takeoff
 from fc.flight.controller import FlightController
 from gcs.judge import Judge, tilt_deg
+from gcs.procedure import Action, FlightProcedure, Observation, Plan
 from gcs.world_script import WorldScript
 from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
 
-TAKEOFF_TIMEOUT_S = 120.0
+PREARM_TIMEOUT_S = 10.0  # fc time: arm anyway then (the fc refuses, with its reason)
+TAKEOFF_TIMEOUT_S = 120.0  # fc time by which the takeoff must be complete
 
 
 def load_checked(path: str) -> Mission:
     """A mission file, with its `apf:` overrides checked against the planner's schema."""
     return load_mission(path, apf_schema=ApfConfig)
+
+
+def nested(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """(dotted path, value) pairs as the nested mapping load_config merges (later pairs win)."""
+    out: dict[str, Any] = {}
+    for path, value in pairs:
+        *parents, leaf = path.split(".")
+        node = out
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[leaf] = value
+    return out
 
 
 def observe(judge: Judge, t_mission_s: float, p: Any, q: Any, world: WorldSnapshot, r_uav_m: float,
@@ -51,12 +65,10 @@ def build_flight(mission: Mission, *, controller: str | None = None, apf_variant
                  physics_hz: float = 1000.0) -> tuple[FlightController, InProcessSim]:
     """The FlightController (model = the plant's profile, the mission's APF overrides) and the plant at spawn."""
     model = dataclasses.replace(load_profile(profile), radius_m=mission.vehicle.radius_m)
-    apf = dict(mission.apf)
-    apf["r_uav_m"] = mission.vehicle.radius_m
+    pairs = list(config_overrides(mission, controller))
     if apf_variant is not None:
-        apf["variant"] = apf_variant
-    overrides: dict[str, Any] = {"controller": controller or mission.controller, "apf": apf, **(fc_overrides or {})}
-    cfg = load_config(overrides=overrides)
+        pairs.append(("apf.variant", apf_variant))
+    cfg = load_config(overrides={**nested(pairs), **(fc_overrides or {})})
     cfg = dataclasses.replace(cfg, model=model)
     dist = from_dict(DisturbanceConfig, dict(mission.disturbance), source=f"{mission.source}: disturbance")
     plant = Plant(model, Disturbance(dist), p_ned_m=mission.vehicle.spawn)
@@ -80,38 +92,31 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
     judge = Judge.for_mission(mission)
     r_uav = mission.vehicle.radius_m
     frozen = world.snapshot(0.0)
-    # The gcs's script: arm, take off, wait for the climb, then start the mission clock in Follow-target.
-    for _ in range(round(10.0 / sim.control_dt_s)):  # the land detector confirms we are on the ground
-        sim.advance(fc.step(sim.state(), frozen))
-        if fc.prearm_ok():
-            break
-    for cmd in (Arm(), Takeoff(mission.vehicle.takeoff_alt_m)):
-        res = fc.command(cmd)
-        if res != 0:
-            raise ConfigError(f"{mission.source}: {type(cmd).__name__} refused ({res.name})")
-    t_start: float | None = None
-    t_limit = TAKEOFF_TIMEOUT_S
+    proc = FlightProcedure(Plan(mission.vehicle.takeoff_alt_m, mission.duration_s,
+                                prearm_timeout_s=PREARM_TIMEOUT_S, takeoff_deadline_s=TAKEOFF_TIMEOUT_S))
+    commands = {Action.ARM: Arm(), Action.TAKEOFF: Takeoff(mission.vehicle.takeoff_alt_m),
+                Action.START_MISSION: SetMode(Mode.FOLLOW_TARGET)}
     while True:
         st = sim.state()
-        if t_start is None:
-            if fc.mode is Mode.HOLD and not fc.landed:
-                t_start = st.t_s
-                fc.command(SetMode(Mode.FOLLOW_TARGET))
-            elif st.t_s > t_limit:
-                break
-        t_m = 0.0 if t_start is None else st.t_s - t_start
-        if t_start is not None and t_m >= mission.duration_s:
+        actions = proc.next(Observation(st.t_s, fc.armed, fc.mode, fc.landed, fc.prearm_ok()))
+        if Action.LAND in actions or Action.ABORT in actions:  # in process the flight ends at the duration
             break
-        snap = world.snapshot(t_m) if t_start is not None else frozen
+        for action in actions:
+            res = fc.command(commands[action])
+            if res is not CommandResult.ACCEPTED and action is not Action.START_MISSION:
+                raise ConfigError(f"{mission.source}: {type(commands[action]).__name__} refused ({res.name})")
+        started = proc.started
+        t_m = proc.mission_time_s(st.t_s)
+        snap = world.snapshot(t_m) if started else frozen
         out = fc.step(st, snap)
-        if t_start is not None:
+        if started:
             observe(judge, t_m, st.p_ned_m, st.q_wxyz, snap, r_uav, out.status.saturated)
             if record is not None:
                 tgt = snap.target.p_ned_m if snap.target is not None else None
                 record.append({"t": t_m, "p": st.p_ned_m, "target": tgt,
                                "obstacles": [(o.p_ned_m, o.radius_m) for o in snap.obstacles]})
         sim.advance(out)
-    res = judge.result(mission.name, fc.cfg.controller, started=t_start is not None, sim_time_s=sim.t_s,
+    res = judge.result(mission.name, fc.cfg.controller, started=proc.started, sim_time_s=sim.t_s,
                        wall_time_s=time.perf_counter() - wall0)
-    res.update(apf_variant=fc.cfg.apf.variant, takeoff_time_s=t_start, apf_escapes=fc.apf.escapes)
+    res.update(apf_variant=fc.cfg.apf.variant, takeoff_time_s=proc.t_start_s, apf_escapes=fc.apf.escapes)
     return res
