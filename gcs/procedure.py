@@ -60,9 +60,10 @@ class FlightProcedure:
     criterion), or when the observed height is within `takeoff_tol_m` of the takeoff height.
     """
 
-    def __init__(self, plan: Plan) -> None:
+    def __init__(self, plan: Plan, phase: Phase = Phase.GROUND) -> None:
+        """`phase`: where to begin (LANDING: only wait for the landing and disarm of a land already sent)."""
         self.plan = plan
-        self.phase = Phase.GROUND
+        self.phase = phase
         self.t_start_s: float | None = None  # fc time at which the mission clock started
         self._saw_takeoff_mode = False
         self._rules = {Phase.GROUND: self._ground, Phase.CLIMB: self._climb, Phase.MISSION: self._mission,

@@ -1,18 +1,7 @@
-"""The gcs mission runner: flies one mission file through a MAVLink fc while streaming its world over Zenoh. I/O shell.
+"""The gcs mission runner: flies one mission through a MAVLink fc (gcs.procedure) while streaming its world. I/O shell.
 
-Sequence (`MissionRunner.run`): wait for the fc's heartbeat, for the sim referee's first report and for
-the fc's world subscription; set the mission's parameters (SMC_MODE, APF_*, MIS_TAKEOFF_ALT); stream the
-world frozen at mission time 0; wait for health, arm, take off; when the takeoff height is reached (within
-NAV_MC_ALT_RAD, the fc's own criterion) start the mission clock and switch to Follow-target; at
-`duration_s` land, wait for the disarm and return the mission result of interfaces.md 1.
-
-Clock: the mission clock is the fc's clock (`time_boot_ms` of its telemetry, which is sim time in SITL)
-minus the fc time at the start, so in lockstep it follows sim time at any speed. The world is published
-every 20 ms of that clock (50 Hz), driven by the telemetry itself: no timers, no threads.
-
-Judging: with the sim referee (`quadsitl/v{v}/sim/referee`, sim.referee) the clearance, contact, tilt,
-saturation and the target distance come from the sim's TRUE state, in 20 ms intervals; without one the
-runner falls back (with a warning) to the fc's own position and attitude telemetry.
+The mission clock is the fc's clock (telemetry `time_boot_ms`, sim time in SITL) minus the fc time at the
+start; the world goes out every 20 ms of it. The sequence, clock and judging rules are in gcs/README.md.
 """
 
 from __future__ import annotations
@@ -21,22 +10,23 @@ import json
 import logging
 import math
 import signal
-import struct
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fc.config.params import PARAMS, encode_value
-from fc.contracts.mission_file import Mission
-from fc.contracts.modes import Mode
+from fc.contracts.mav import mav
+from fc.contracts.mission_file import Mission, config_overrides
+from fc.contracts.modes import CommandResult, LandedState, Mode
+from fc.contracts.param_wire import BY_PATH, TAKEOFF_TOL, encode_value, f32, mav_param_type
 from fc.contracts.referee_codec import decode_report, referee_key
 from fc.contracts.types import Vec3
 from fc.contracts.world_codec import undeclare_all
 from gcs.judge import Judge, tilt_deg
-from gcs.links.mav_link import PREARM_CHECK, RESULT_NAMES, MavClient
+from gcs.links.mav_link import MavClient
 from gcs.links.world_publisher import WorldPublisher
+from gcs.procedure import Action, FlightProcedure, Observation, Phase, Plan
 from gcs.track import Track
 from gcs.world_script import WorldScript
 
@@ -46,13 +36,12 @@ PUBLISH_PERIOD_S = 0.02  # world stream: 50 Hz of the mission clock
 HEARTBEAT_WALL_S = 1.0
 FC_SILENCE_WALL_S = 5.0  # no message from the fc for this long (wall): the link is lost
 LAND_TIMEOUT_WALL_S = 120.0
-CMD_ARM, CMD_TAKEOFF, CMD_LAND, CMD_DO_SET_MODE, CMD_SET_MESSAGE_INTERVAL = 400, 22, 21, 176, 511
-MSG_LOCAL_POSITION_NED = 32
-MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32 = 6, 9
-ARMED_FLAG = 128
-LANDED_ON_GROUND = 1
+PREARM_TIMEOUT_WALL_S = 30.0
+TAKEOFF_TIMEOUT_WALL_S = 120.0
 _MODE_NAMES = {m.custom_mode: m.name for m in Mode}
-_SPECS = {s.path: s for s in PARAMS}
+_LANDED = (LandedState.UNDEFINED, LandedState.ON_GROUND)  # landed, or the fc does not say
+_WAITING_FOR = {Phase.GROUND: "the fc's pre-arm checks (health)", Phase.CLIMB: "the takeoff height",
+                Phase.MISSION: "the end of the mission", Phase.LANDING: "the landing and disarm"}
 
 
 class GcsError(Exception):
@@ -74,31 +63,29 @@ class Options:
 
 def mission_params(mission: Mission, controller: str | None = None) -> list[tuple[str, float, int]]:
     """(name, wire value, MAV_PARAM_TYPE) for the mission's controller, APF overrides, radius and takeoff height."""
-    values: dict[str, Any] = {"controller": controller or mission.controller,
-                              "apf.r_uav_m": mission.vehicle.radius_m,
-                              "nav.takeoff_alt_m": mission.vehicle.takeoff_alt_m}
-    values.update({f"apf.{k}": v for k, v in mission.apf.items()})
     out = []
-    for path, value in values.items():
-        spec = _SPECS.get(path)
+    for path, value in config_overrides(mission, controller):
+        spec = BY_PATH.get(path)
         if spec is None:
             raise GcsError(f"{mission.source}: {path} has no fc parameter")
-        if spec.kind == "int32":
-            if spec.enum is None or value not in spec.enum:
+        if spec.enum is not None:
+            if value not in spec.enum:
                 raise GcsError(f"{mission.source}: {path} = {value!r} is not one of {spec.enum}")
-            out.append((spec.name, encode_value("int32", spec.enum.index(value)), MAV_PARAM_TYPE_INT32))
+            out.append((spec.name, encode_value("int32", spec.enum.index(value)), mav_param_type("int32")))
         else:
-            out.append((spec.name, encode_value("float", float(value)), MAV_PARAM_TYPE_REAL32))
+            out.append((spec.name, encode_value("float", float(value)), mav_param_type("float")))
     return out
+
+
+def _result_name(result: int) -> str:
+    """MAV_RESULT's name without its prefix (DENIED, ...), or the number if the dialect does not know it."""
+    entry = mav.enums["MAV_RESULT"].get(result)
+    return str(result) if entry is None else entry.name.removeprefix("MAV_RESULT_")
 
 
 def default_run_dir(mission_name: str, instance: int) -> Path:
     """runs/<mission>-<UTC time>-i<N>: one folder per flight."""
     return Path("runs") / f"{mission_name}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}-i{instance}"
-
-
-def _f32(x: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", x))[0]
 
 
 class MissionRunner:
@@ -135,6 +122,7 @@ class MissionRunner:
         self._hb_due = 0.0
         self._progress_due = time.monotonic() + opts.progress_wall_s
         self._last_clearance: tuple[float, str | None] | None = None
+        self._result_at_end: dict[str, Any] = {}  # the result at the end of the mission clock (before landing)
         self.wall0 = time.perf_counter()
 
     # ------------------------------------------------------------------ telemetry
@@ -153,9 +141,9 @@ class MissionRunner:
         self._last_fc_wall = time.monotonic()
         t = msg.get_type()
         if t == "HEARTBEAT":
-            if msg.get_srcComponent() == 1:
+            if msg.get_srcComponent() == mav.MAV_COMP_ID_AUTOPILOT1:
                 self.custom_mode = msg.custom_mode
-                self.armed = bool(msg.base_mode & ARMED_FLAG)
+                self.armed = bool(msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
         elif t == "LOCAL_POSITION_NED":
             self.p_ned_m = (msg.x, msg.y, msg.z)
             self._clock(msg.time_boot_ms * 1e-3)
@@ -166,7 +154,7 @@ class MissionRunner:
             if not self.referee_seen and self._in_window(self.t_fc_s):
                 self.judge.attitude(tilt_deg(msg.roll, msg.pitch), 0, 0)
         elif t == "SYS_STATUS":
-            self.armable = bool(msg.onboard_control_sensors_health & PREARM_CHECK)
+            self.armable = bool(msg.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK)
         elif t == "EXTENDED_SYS_STATE":
             self.landed_state = msg.landed_state
         elif t == "STATUSTEXT":
@@ -289,9 +277,9 @@ class MissionRunner:
             ack = self.client.command(cmd, *params, on_message=self.on_message)
         except TimeoutError as exc:
             raise GcsError(f"{what}: no COMMAND_ACK ({exc})") from None
-        if ack.result != 0:
+        if ack.result != CommandResult.ACCEPTED:
             why = f": {self.statustext}" if self.statustext else ""
-            raise GcsError(f"{what} refused ({RESULT_NAMES.get(ack.result, ack.result)}){why}")
+            raise GcsError(f"{what} refused ({_result_name(ack.result)}){why}")
 
     def set_params(self) -> None:
         for name, wire, ptype in mission_params(self.mission, self.opts.controller):
@@ -299,7 +287,7 @@ class MissionRunner:
                 pv = self.client.param_set(name, wire, ptype, on_message=self.on_message)
             except TimeoutError as exc:
                 raise GcsError(str(exc)) from None
-            if _f32(pv.param_value) != _f32(wire):
+            if f32(pv.param_value) != f32(wire):
                 why = f": {self.statustext}" if self.statustext else ""
                 raise GcsError(f"the fc refused {name} = {wire!r}{why}")
         log.info("mission parameters set")
@@ -308,7 +296,8 @@ class MissionRunner:
     def connect(self) -> None:
         sysid = self.opts.vehicle
         try:
-            self.client.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1, self.opts.connect_timeout_s,
+            self.client.wait("HEARTBEAT", lambda m: m.get_srcComponent() == mav.MAV_COMP_ID_AUTOPILOT1,
+                             self.opts.connect_timeout_s,
                              self.on_message)
         except TimeoutError:
             raise GcsError(f"no heartbeat from system {sysid} within {self.opts.connect_timeout_s:g} s "
@@ -326,40 +315,75 @@ class MissionRunner:
         self.wait("the fc's world subscription (fc --world)", self.publisher.matched, self.opts.subscriber_timeout_s)
         self.streaming = True
 
+    def observation(self) -> Observation:
+        """What the telemetry says now, for the flight procedure."""
+        v = self.mission.vehicle
+        err = None if self.p_ned_m is None else self.p_ned_m[2] - (v.spawn[2] - v.takeoff_alt_m)
+        return Observation(self.t_fc_s or 0.0, self.armed, Mode.from_custom_mode(self.custom_mode),
+                           self.landed_state in _LANDED, self.armable, err)
+
     def fly(self) -> dict[str, Any]:
-        """Arm, take off, follow for duration_s, land; returns the mission result."""
+        """Arm, take off, follow for duration_s, land (gcs.procedure); returns the mission result."""
         m = self.mission
         self.set_params()
         try:
-            tol = float(self.client.param_get("NAV_MC_ALT_RAD", on_message=self.on_message).param_value)
+            tol = float(self.client.param_get(TAKEOFF_TOL, on_message=self.on_message).param_value)
         except TimeoutError as exc:
             raise GcsError(str(exc)) from None
-        self.command("LOCAL_POSITION_NED at 50 Hz", CMD_SET_MESSAGE_INTERVAL, MSG_LOCAL_POSITION_NED,
-                     1e6 * PUBLISH_PERIOD_S)
-        self.wait("the fc's pre-arm checks (health)", lambda: self.armable, 30.0)
-        self.command("arm", CMD_ARM, 1)
-        self.command("takeoff", CMD_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, math.nan)
-        z_goal = m.vehicle.spawn[2] - m.vehicle.takeoff_alt_m
-        self.wait("the takeoff height", lambda: self.p_ned_m is not None and abs(self.p_ned_m[2] - z_goal) < tol,
-                  LAND_TIMEOUT_WALL_S)
-        self.t_start_fc_s = self.t_fc_s
-        log.info("takeoff height reached at fc time %.2f s: mission clock started", self.t_start_fc_s)
-        self.command("Follow-target", CMD_DO_SET_MODE, 1, 4, 8)
-        self.wait("the end of the mission", lambda: self.t_mission_s >= m.duration_s, m.duration_s * 100 + 60)
-        assert self.t_start_fc_s is not None
-        self.t_end_fc_s = self.t_start_fc_s + m.duration_s
+        self.command("LOCAL_POSITION_NED at 50 Hz", mav.MAV_CMD_SET_MESSAGE_INTERVAL,
+                     mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 * PUBLISH_PERIOD_S)
+        self.drive(FlightProcedure(Plan(m.vehicle.takeoff_alt_m, m.duration_s, takeoff_tol_m=tol)))
         self.drain_referee()
-        result = self.result()
-        self.land()
-        self.drain_referee()
-        return self.result() | {"wall_time_s": result["wall_time_s"]}
+        return self.result() | {"wall_time_s": self._result_at_end["wall_time_s"]}
 
     def land(self) -> None:
-        log.info("landing")
-        self.command("land", CMD_LAND)
-        self.wait("the landing and disarm", lambda: not self.armed and self.landed_state in (0, LANDED_ON_GROUND),
-                  LAND_TIMEOUT_WALL_S)
+        """Land now and wait for the disarm on the ground (after an error or Ctrl-C)."""
+        self._land()
+        self.drive(FlightProcedure(Plan(self.mission.vehicle.takeoff_alt_m, self.mission.duration_s),
+                                   phase=Phase.LANDING))
+
+    def drive(self, proc: FlightProcedure) -> None:
+        """Pump telemetry and carry out the procedure's actions until it is done; GcsError when a phase times out."""
+        handlers: dict[Action, Callable[[], None]] = {
+            Action.ARM: lambda: self.command("arm", mav.MAV_CMD_COMPONENT_ARM_DISARM, 1),
+            # NaN altitude: the fc takes off to MIS_TAKEOFF_ALT, which set_params() sent
+            Action.TAKEOFF: lambda: self.command("takeoff", mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, *(math.nan,) * 4),
+            Action.START_MISSION: lambda: self._start_mission(proc),
+            Action.LAND: self._end_mission,
+        }
+        timeouts = {Phase.GROUND: PREARM_TIMEOUT_WALL_S, Phase.CLIMB: TAKEOFF_TIMEOUT_WALL_S,
+                    Phase.MISSION: self.mission.duration_s * 100 + 60, Phase.LANDING: LAND_TIMEOUT_WALL_S}
+        phase: Phase | None = None
+        deadline = 0.0
+        while proc.phase is not Phase.DONE:
+            for action in proc.next(self.observation()):
+                handlers[action]()
+            if proc.phase is not phase:
+                phase = proc.phase
+                if phase is Phase.DONE:
+                    break
+                deadline = time.monotonic() + timeouts[phase]
+            elif time.monotonic() > deadline:
+                raise GcsError(f"timed out after {timeouts[phase]:g} s waiting for {_WAITING_FOR[phase]}")
+            self.pump(0.2)
         log.info("landed and disarmed")
+
+    def _start_mission(self, proc: FlightProcedure) -> None:
+        self.t_start_fc_s = proc.t_start_s
+        log.info("takeoff height reached at fc time %.2f s: mission clock started", self.t_start_fc_s)
+        self.command("Follow-target", mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                     *Mode.FOLLOW_TARGET.value)
+
+    def _end_mission(self) -> None:
+        assert self.t_start_fc_s is not None
+        self.t_end_fc_s = self.t_start_fc_s + self.mission.duration_s
+        self.drain_referee()
+        self._result_at_end = self.result()
+        self._land()
+
+    def _land(self) -> None:
+        log.info("landing")
+        self.command("land", mav.MAV_CMD_NAV_LAND)
 
     def result(self) -> dict[str, Any]:
         started = self.t_start_fc_s is not None

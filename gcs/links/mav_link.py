@@ -17,14 +17,8 @@ from typing import Any
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
+from fc.contracts.mav import mav
 from fc.contracts.tlog import TlogWriter
-
-PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK: MAVSDK's health.is_armable
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
-PARAM_TYPE_REAL32 = 9
-RESULT_NAMES = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED", 4: "FAILED",
-                5: "IN_PROGRESS", 6: "CANCELLED"}
 
 
 class MavClient:
@@ -106,11 +100,11 @@ class MavClient:
 
     def wait_armable(self, timeout_s: float = 30.0, on_message: Callable[[Any], None] | None = None) -> Any:
         """SYS_STATUS with the pre-arm check healthy (MAVSDK's `health.is_armable`)."""
-        return self.wait("SYS_STATUS", lambda m: bool(m.onboard_control_sensors_health & PREARM_CHECK), timeout_s,
-                         on_message)
+        check = mav.MAV_SYS_STATUS_PREARM_CHECK
+        return self.wait("SYS_STATUS", lambda m: bool(m.onboard_control_sensors_health & check), timeout_s, on_message)
 
-    def param_set(self, name: str, wire_value: float, param_type: int = PARAM_TYPE_REAL32, timeout_s: float = 5.0,
-                  retries: int = 3, on_message: Callable[[Any], None] | None = None) -> Any:
+    def param_set(self, name: str, wire_value: float, param_type: int = mav.MAV_PARAM_TYPE_REAL32,
+                  timeout_s: float = 5.0, retries: int = 3, on_message: Callable[[Any], None] | None = None) -> Any:
         """PARAM_SET until the PARAM_VALUE echo (the value the vehicle holds: equal to ours unless refused)."""
         ts, tc = self.target
         return self._param_exchange(
@@ -137,7 +131,7 @@ class MavClient:
 
     def send_heartbeat(self) -> None:
         """Our GCS heartbeat (the vehicle's GCS-link-loss failsafe watches it)."""
-        self.mav.heartbeat_send(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        self.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
     def close(self) -> None:
         self.m.close()
