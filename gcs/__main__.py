@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from fc.contracts.cli_args import OneLineParser
+from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError
 from fc.contracts.zenoh_config import (
     MULTICAST_KEY,
@@ -69,12 +70,6 @@ def session_config(settings: ZenohSettings) -> zenoh.Config:
     return conf
 
 
-def format_result(res: dict[str, object]) -> str:
-    def fmt(v: object) -> str:
-        return f"{v:.3f}" if isinstance(v, float) else str(v)
-    return "\n".join(f"{k:<28} {fmt(v)}" for k, v in res.items())
-
-
 def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     args = build_parser(prog).parse_args(argv)
     logging.basicConfig(level=getattr(logging, args.log_level.upper()), stream=sys.stderr,
@@ -85,18 +80,19 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     if not (math.isfinite(args.connect_timeout) and 0.0 < args.connect_timeout <= 3600.0):
         print(f"{prog}: error: --connect-timeout must be in (0, 3600] s, got {args.connect_timeout}", file=sys.stderr)
         return 2
-    from sim.app.simulate import load_checked
+    from gcs.runner import GcsError, mission_params
 
     try:
-        mission = load_checked(args.mission)
-    except (ConfigError, OSError) as exc:
+        mission = load_mission(args.mission)
+        mission_params(mission, args.controller)  # every override is an fc parameter: fail before connecting
+    except (ConfigError, GcsError, OSError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     i = args.instance
     import zenoh
 
     from gcs.links.mav_link import MavClient
-    from gcs.runner import GcsError, MissionRunner, Options, default_run_dir, install_interrupt, write_run
+    from gcs.runner import MissionRunner, Options, default_run_dir, install_interrupt, write_run
 
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 
@@ -144,6 +140,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
         session.close()
     if result is not None:
         result["run_dir"] = str(run_dir)
+        from gcs.judge import format_result
+
         print(json.dumps(result) if args.json else format_result(result), flush=True)
         files = write_run(run_dir, result, runner.track, mission, plot=not args.no_plot)
         log.info("run folder %s: %s", run_dir, ", ".join(f.name for f in [run_dir / "gcs.tlog", *files]))

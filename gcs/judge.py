@@ -118,3 +118,19 @@ class Judge:
 def tilt_deg(roll_rad: float, pitch_rad: float) -> float:
     """Angle between body z and world z [deg] from roll and pitch."""
     return math.degrees(math.acos(max(-1.0, min(1.0, math.cos(roll_rad) * math.cos(pitch_rad)))))
+
+
+def format_value(v: Any) -> str:
+    """One result value for people: floats to 4 significant digits, None as "-", a dict as `key value, ...`."""
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}" if math.isfinite(v) else str(v)
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {format_value(x)}" for k, x in v.items())
+    return str(v)
+
+
+def format_result(res: dict[str, Any]) -> str:
+    """A mission result as aligned `key value` lines."""
+    return "\n".join(f"{k:<28} {format_value(v)}" for k, v in res.items())

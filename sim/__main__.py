@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, BinaryIO
 
 from fc.contracts.cli_args import OneLineParser
 from fc.contracts.geometry import quat_from_euler
+from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError, from_dict
 from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint, settings_from_args
 from sim.links.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer, SpinPolicy
@@ -162,9 +163,7 @@ class SimSetup:
         if args.mission is not None:
             if spawn_arg is not None:
                 raise ConfigError("--spawn and --mission exclude each other (the mission has the spawn)")
-            from sim.app.simulate import load_checked
-
-            mission = load_checked(args.mission)  # ConfigError names the file and the key
+            mission = load_mission(args.mission)  # ConfigError names the file and the key (apf: is the fc's)
             spawn_arg = mission.vehicle.spawn
             self.radius_m = mission.vehicle.radius_m
             cfg = from_dict(DisturbanceConfig, dict(mission.disturbance), source=f"{mission.source}: disturbance")

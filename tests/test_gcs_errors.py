@@ -43,6 +43,15 @@ def test_a_bad_mission_file_is_a_one_line_error_naming_the_key(tmp_path):
     assert proc.stdout == ""
 
 
+def test_a_mission_override_the_fc_has_no_parameter_for_is_a_one_line_error_before_connecting(tmp_path):
+    bad = tmp_path / "apf.yaml"
+    bad.write_text(M1.read_text().replace("apf: {}", "apf: {k_p: 1.0}"))
+    proc = gcs(str(bad), "--connect-timeout", "1", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "apf.k_p" in error_line(proc)
+    assert proc.stdout == ""
+
+
 def test_an_unreachable_fc_is_a_one_line_error(tmp_path):
     port, zport = free_port(), free_port()
     proc = gcs(str(M1), "--mavlink", f"udpin:127.0.0.1:{port}", "--connect-timeout", "1",

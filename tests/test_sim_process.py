@@ -427,7 +427,7 @@ def test_spin_policy_backs_off_after_misses_resets_on_a_hit_and_never_spins_when
     # Given a policy on an uncrowded two-core machine, when waits miss, then it stops spinning for 1, 2,
     # 4, ... waits; a hit brings the spin back at once; a crowded machine (more runnable tasks than
     # cores) or a one-core one gets no spin at all
-    import fc.links.sim_link as fsl
+    import fc.contracts.spin_link as fsl
 
     running = [1]
     pol = fsl.SpinPolicy(1e-4, runnable=lambda: running[0])
@@ -458,7 +458,7 @@ def test_spin_policy_backs_off_after_misses_resets_on_a_hit_and_never_spins_when
 
 
 def test_spin_recv_returns_waiting_data_eof_or_none_when_the_budget_runs_out():
-    from fc.links.sim_link import spin_recv
+    from fc.contracts.spin_link import spin_recv
 
     a, b = socket.socketpair()
     try:
@@ -474,7 +474,8 @@ def test_spin_recv_returns_waiting_data_eof_or_none_when_the_budget_runs_out():
 
 def test_the_fc_link_reads_with_and_without_a_spin_and_sees_eof():
     # SimClient (the fc's end) against a SimServer: a wait with a spin policy, a plain poll, EOF
-    from fc.links.sim_link import SimClient, SpinPolicy
+    from fc.contracts.spin_link import SpinPolicy
+    from fc.links.sim_link import SimClient
 
     server = SimServer("127.0.0.1", 0, 1)
     client = SimClient(*server.address, 1)

@@ -18,10 +18,11 @@ from collections import deque
 from collections.abc import Callable
 
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
+from fc.contracts.spin_link import SpinPolicy
 from fc.contracts.types import WorldSnapshot
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.controller import SEV_CRITICAL, SEV_INFO, FlightController
-from fc.links.sim_link import SimClient, SpinPolicy
+from fc.links.sim_link import SimClient
 from fc.mavlink.server import GcsServer
 
 log = logging.getLogger(__name__)

@@ -119,7 +119,7 @@ def sitl_lockstep_steps_per_s(wall_s: float = 5.0) -> float:
 _ECHO_CHILD = """
 import socket, sys
 sys.path.insert(0, sys.argv[2])
-from fc.links.sim_link import spin_recv
+from fc.contracts.spin_link import spin_recv
 s = socket.create_connection(("127.0.0.1", int(sys.argv[1])))
 s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 answer = bytes(60)
@@ -131,14 +131,14 @@ while spin_recv(s, 4096, 1.0) not in (None, b""):
 def loopback_rtt_us(rounds: int = 20_000) -> tuple[float, float]:
     """p50 / p99 [us] of a lockstep period's transport alone: 150 bytes out, 60 back, over loopback TCP.
 
-    Two processes, TCP_NODELAY, both busy-polling as the lockstep does (fc.links.sim_link.spin_recv), no work in
+    Two processes, TCP_NODELAY, both busy-polling as the lockstep does (fc.contracts.spin_link.spin_recv), no work in
     between: the floor under `sitl_lockstep_steps_per_s` that no codec or control speed-up can lower.
     """
     import socket
     import subprocess
     import sys
 
-    from fc.links.sim_link import spin_recv
+    from fc.contracts.spin_link import spin_recv
 
     root = str(Path(__file__).resolve().parents[2])
     with socket.create_server(("127.0.0.1", 0)) as srv:

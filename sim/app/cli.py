@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,20 +16,9 @@ from typing import Any
 
 from fc.contracts.cli_args import OneLineParser
 from fc.contracts.schema import ConfigError
+from gcs.judge import format_result, format_value
 
 log = logging.getLogger("quadsitl")
-
-
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            return str(v)
-        return f"{v:.4g}"
-    if isinstance(v, dict):
-        return ", ".join(f"{k} {_fmt(x)}" for k, x in v.items())
-    return str(v)
 
 
 def format_compare(res: dict[str, Any]) -> str:
@@ -47,7 +35,7 @@ def format_compare(res: dict[str, Any]) -> str:
             p = paper[c].get(group)
             if isinstance(p, dict) and key is not None:
                 if key in p:
-                    out.append(f"{tag} {_fmt(p[key])}")
+                    out.append(f"{tag} {format_value(p[key])}")
             elif p is not None:
                 out.append(f"{tag} {p}")
         return "; ".join(out)
@@ -56,10 +44,11 @@ def format_compare(res: dict[str, Any]) -> str:
         if isinstance(val, dict):
             for key in val:
                 name = f"{group}.{key}"
-                lines.append(f"{name:<34}{_fmt(val[key]):>12}{_fmt(nt[group][key]):>12}"
-                             f"{_fmt(ratio[group][key]):>9}   {paper_of(group, key)}")
+                lines.append(f"{name:<34}{format_value(val[key]):>12}{format_value(nt[group][key]):>12}"
+                             f"{format_value(ratio[group][key]):>9}   {paper_of(group, key)}")
         else:
-            lines.append(f"{group:<34}{_fmt(val):>12}{_fmt(nt[group]):>12}{_fmt(ratio[group]):>9}")
+            lines.append(f"{group:<34}{format_value(val):>12}{format_value(nt[group]):>12}"
+                         f"{format_value(ratio[group]):>9}")
     lines += ["", f"paper: {paper['nt_over_st']}"]
     return "\n".join(lines)
 
@@ -82,14 +71,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(res))
     else:
-        for k, v in res.items():
-            print(f"{k:<28} {_fmt(v)}")
+        print(format_result(res))
     return 0
-
-
-def format_result(res: dict[str, Any]) -> str:
-    """A mission result as aligned `key value` lines."""
-    return "\n".join(f"{k:<28} {_fmt(v)}" for k, v in res.items())
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

@@ -7,7 +7,7 @@ ONE `sendall`, so the fc holds the state of the same instant when the HIL_SENSOR
 It receives HIL_ACTUATOR_CONTROLS with the fast codec (fc.contracts.hil_codec) and anything else through
 pymavlink's `MAVLink.parse_buffer` (HEARTBEAT, COMMAND_LONG: logged and otherwise ignored).
 
-Lockstep waits busy-poll briefly before blocking (`spin`, fc.links.sim_link.SpinPolicy: off while it does not
+Lockstep waits busy-poll briefly before blocking (`spin`, fc.contracts.spin_link.SpinPolicy: off while it does not
 pay). Answers (lockstep): `send` records the time_usec of the HIL_SENSOR just sent; an actuator message is its
 answer when it echoes that time or a later one, as PX4 does (its clock is the last HIL_SENSOR time).
 Older echoes are stale answers to HIL_SENSORs sent while freewheeling and are counted, not used. An fc
@@ -38,8 +38,8 @@ from fc.contracts.hil_codec import (
     encode_hil_sensor,
     encode_hil_state_quaternion,
 )
+from fc.contracts.spin_link import SpinPolicy, spin_recv
 from fc.contracts.types import fast_tuple
-from fc.links.sim_link import SpinPolicy, spin_recv
 from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, GpsSample, ImuSample, TruthSample
 
 log = logging.getLogger(__name__)
