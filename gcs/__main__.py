@@ -3,7 +3,7 @@
 Composition root of the ground-station script: parses the command line, loads the mission, opens the
 MAVLink connection (default `udpin:0.0.0.0:14540+i`, the fc's API link, so QGroundControl keeps 14550) and
 the Zenoh session (default: peer, LISTENING on tcp/127.0.0.1:7447+i, where the fc and the sim connect),
-runs gcs.runner.MissionRunner, prints the result (`--json`: one object on stdout) and writes the run
+runs gcs.links.runner.MissionRunner, prints the result (`--json`: one object on stdout) and writes the run
 folder (gcs.tlog, result.json, plots). Ctrl-C or SIGTERM lands the vehicle before exiting (exit 130).
 Exit codes: 0 mission flown and passed, 1 flown and failed, 2 bad input or the mission could not be flown.
 """
@@ -34,7 +34,7 @@ from fc.contracts.zenoh_config import (
 if TYPE_CHECKING:
     import zenoh
 
-    from gcs.runner import MissionRunner
+    from gcs.links.runner import MissionRunner
 
 log = logging.getLogger("gcs")
 
@@ -80,7 +80,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     if not (math.isfinite(args.connect_timeout) and 0.0 < args.connect_timeout <= 3600.0):
         print(f"{prog}: error: --connect-timeout must be in (0, 3600] s, got {args.connect_timeout}", file=sys.stderr)
         return 2
-    from gcs.runner import GcsError, mission_params
+    from gcs.links.runner import GcsError, mission_params
 
     try:
         mission = load_mission(args.mission)
@@ -92,7 +92,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     import zenoh
 
     from gcs.links.mav_link import MavClient
-    from gcs.runner import MissionRunner, Options, default_run_dir, install_interrupt, write_run
+    from gcs.links.runner import MissionRunner, Options, default_run_dir, install_interrupt, write_run
 
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 
@@ -150,7 +150,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
 
 def _land_after_abort(runner: MissionRunner, why: str) -> dict[str, object] | None:
     """After an error or Ctrl-C: land an armed vehicle (best effort); the partial result once the mission began."""
-    from gcs.runner import GcsError
+    from gcs.links.runner import GcsError
 
     try:
         if runner.armed:

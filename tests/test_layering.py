@@ -1,4 +1,13 @@
-"""Architecture rules: pure cores never import I/O; sim and gcs import only fc's shared modules."""
+"""Architecture rules, checked on every module of fc, sim and gcs by parsing its imports (no exemption for shells).
+
+- Shells (may do I/O) are found by place, not by a list: `__main__.py`, `loop.py`, `*_link.py`, every module of
+  a `links/` package, and the composition root `sim/app/`. Every other module is pure: no socket, thread,
+  zenoh, pymavlink (its generated dialect aside), asyncio, subprocess, selectors or time.sleep; a module
+  whose docstring calls itself "Pure." is held to that wherever it is, and only a shell may call itself one.
+- Packages: fc imports neither sim nor gcs; sim and gcs import of fc only the bare `fc` package (its import
+  sets up the compiled cores) and `fc.contracts.*`, and never each other. Only sim/app imports all three.
+- MAVLink numbers and messages come from fc.contracts.mav: no other module imports pymavlink's dialect.
+"""
 
 import ast
 from pathlib import Path
@@ -6,23 +15,26 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("fc", "sim", "gcs")
 IO_MODULES = {"socket", "threading", "zenoh", "pymavlink", "asyncio", "subprocess", "selectors"}
-PURE_CODECS = ("pymavlink.dialects.",)  # pymavlink's generated dialect: messages and numbers, no I/O
-# Modules allowed to do I/O: links, loops, process entry points and the command line.
-SHELLS = {"__main__.py", "cli.py", "loop.py", "bench.py", "campaign.py", "launcher.py", "report.py", "harness.py",
-          "runner.py", "server.py"}
-FC_SHARED = {"fc.contracts.types", "fc.contracts.schema", "fc.contracts.geometry",
-             "fc.contracts.hil_codec", "fc.contracts.world_codec"}
-# Composition roots wire fc, sim and gcs together (pure, but they may import any of fc).
-COMPOSITION_ROOTS = {"inprocess.py", "scenarios.py", "mission_run.py"}
+DIALECT = "pymavlink.dialects."  # pymavlink's generated dialect: messages and numbers, no I/O
+DIALECT_HOME = "fc/contracts/mav.py"
+COMPOSITION_ROOT = ("sim", "app")
+SHELL_NAMES = ("__main__.py", "loop.py")
+# Until the GcsServer split moves its sockets to fc/links/udp.py (the fc/mavlink engineer removes this line).
+TEMPORARY_SHELLS = {"fc/mavlink/server.py"}
 
 
-def modules(pkg):
-    return sorted((ROOT / pkg).rglob("*.py"))
+def modules():
+    return [p for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))]
 
 
-def imports(path):
-    tree = ast.parse(path.read_text())
+def rel(path):
+    return path.relative_to(ROOT).as_posix()
+
+
+def imports(tree):
+    """Every module name imported anywhere in the file (function-level imports too), and time.sleep."""
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             for a in node.names:
@@ -35,23 +47,65 @@ def imports(path):
 
 
 def is_shell(path):
-    return path.name in SHELLS or path.name.endswith("_link.py")
+    parts = path.relative_to(ROOT).parts
+    return (path.name in SHELL_NAMES or path.name.endswith("_link.py") or "links" in parts[:-1]
+            or parts[:2] == COMPOSITION_ROOT or rel(path) in TEMPORARY_SHELLS)
 
 
-@pytest.mark.parametrize("path", [p for pkg in ("fc", "sim", "gcs") for p in modules(pkg)],
-                         ids=lambda p: str(p.relative_to(ROOT)))
-def test_module_has_a_docstring_and_respects_layers(path):
+def first_paragraph(doc):
+    return " ".join(doc.split("\n\n")[0].split())
+
+
+def package_rule_broken(path, name):
+    """Why importing `name` from `path` breaks the package rules (None when it does not)."""
+    parts = path.relative_to(ROOT).parts
+    pkg, root = parts[0], name.split(".")[0]
+    if root not in PACKAGES or root == pkg or parts[:2] == COMPOSITION_ROOT:
+        return None
+    if pkg == "fc":
+        return f"fc imports neither sim nor gcs, but {rel(path)} imports {name}"
+    if root == "fc":
+        if name == "fc" or name.startswith("fc.contracts."):
+            return None
+        return f"{rel(path)} may import of fc only fc.contracts, not {name}"
+    return f"{pkg} and {root} never import each other (only sim/app wires them), but {rel(path)} imports {name}"
+
+
+@pytest.mark.parametrize("path", modules(), ids=rel)
+def test_module_has_a_docstring_and_respects_the_layers(path):
     tree = ast.parse(path.read_text())
     doc = ast.get_docstring(tree)
-    assert doc, f"{path} needs a one-line module docstring"
-    if is_shell(path):
+    assert doc, f"{rel(path)} needs a one-line module docstring"
+    names = list(imports(tree))
+    for name in names:
+        broken = package_rule_broken(path, name)
+        assert broken is None, broken
+        if name.startswith(DIALECT):
+            assert rel(path) == DIALECT_HOME, f"{rel(path)}: MAVLink numbers come from fc.contracts.mav, not {name}"
+    says_pure = first_paragraph(doc).endswith("Pure.")
+    if is_shell(path) and not says_pure:
         return
-    for name in imports(path):
-        root = name.split(".")[0]
-        if name.startswith(PURE_CODECS):
+    assert "I/O shell" not in first_paragraph(doc), f"{rel(path)} says I/O shell but is not in a shell's place"
+    for name in names:
+        if name.startswith(DIALECT):
             continue
-        assert root not in IO_MODULES and name != "time.sleep", f"pure module {path} imports {name}"
-        pkg = path.relative_to(ROOT).parts[0]
-        root_module = path.relative_to(ROOT).parts[:2] == ("sim", "app") or path.name in COMPOSITION_ROOTS
-        if pkg in ("sim", "gcs") and root == "fc" and not root_module:
-            assert name.startswith("fc.contracts.") or name == "fc", f"{path} may import only fc.contracts, not {name}"
+        assert name.split(".")[0] not in IO_MODULES and name != "time.sleep", f"pure module {rel(path)} imports {name}"
+
+
+def test_only_the_composition_root_imports_all_three_packages():
+    wiring = set()
+    for path in modules():
+        roots = {name.split(".")[0] for name in imports(ast.parse(path.read_text()))}
+        if {"fc", "sim", "gcs"} <= roots | {path.relative_to(ROOT).parts[0]}:
+            wiring.add(path.relative_to(ROOT).parts[:2])
+    assert wiring <= {COMPOSITION_ROOT}, wiring
+
+
+def test_the_rules_catch_what_they_forbid():
+    gcs_mod, sim_mod, fc_mod = ROOT / "gcs" / "runner_x.py", ROOT / "sim" / "referee_x.py", ROOT / "fc" / "x.py"
+    assert package_rule_broken(gcs_mod, "sim.referee") and package_rule_broken(sim_mod, "gcs.judge")
+    assert package_rule_broken(gcs_mod, "fc.config.params") and package_rule_broken(fc_mod, "sim.plant.plant")
+    assert package_rule_broken(gcs_mod, "fc.contracts.mav") is None and package_rule_broken(sim_mod, "fc") is None
+    assert package_rule_broken(ROOT / "sim" / "app" / "cli.py", "gcs.judge") is None
+    assert is_shell(ROOT / "gcs" / "links" / "runner.py") and is_shell(ROOT / "sim" / "__main__.py")
+    assert not is_shell(ROOT / "gcs" / "procedure.py") and not is_shell(ROOT / "fc" / "contracts" / "types.py")

@@ -27,11 +27,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink2
-
 from fc.config.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
 from fc.contracts.geometry import euler_from_quat, ned_to_geodetic
 from fc.contracts.hil_codec import FastFrame
+from fc.contracts.mav import mav as mavlink2
 from fc.contracts.modes import CommandResult, Mode
 from fc.contracts.tlog import TlogWriter
 from fc.contracts.types import HomeOrigin, Obstacle, OffboardSetpoint, VehicleState

@@ -135,7 +135,7 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
     if mission is not None:
         if run_dir is None:
             from fc.contracts.mission_file import load_mission
-            from gcs.runner import default_run_dir
+            from gcs.links.runner import default_run_dir
 
             run_dir = default_run_dir(load_mission(mission).name, instance)
         run_dir.mkdir(parents=True, exist_ok=True)

@@ -29,8 +29,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from fc.contracts.hil_codec import (
     MSG_ID_HIL_ACTUATOR_CONTROLS,
     HilStreamParser,
@@ -38,6 +36,7 @@ from fc.contracts.hil_codec import (
     encode_hil_sensor,
     encode_hil_state_quaternion,
 )
+from fc.contracts.mav import mav
 from fc.contracts.spin_link import SpinPolicy, spin_recv
 from fc.contracts.types import fast_tuple
 from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, GpsSample, ImuSample, TruthSample
@@ -115,7 +114,7 @@ class SimServer:
         self._conn_timeout: float | None = math.nan
         self._peer = ""
         self._parser = HilStreamParser()
-        self._mav = mavlink2.MAVLink(None, srcSystem=self._sysid, srcComponent=self._compid)
+        self._mav = mav.MAVLink(None, srcSystem=self._sysid, srcComponent=self._compid)
         self._mav.robust_parsing = True
         self._seq = 0
         self.stats = LinkStats()
