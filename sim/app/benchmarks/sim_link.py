@@ -1,6 +1,6 @@
 """Lockstep throughput of the simulator process against a minimal fake fc (fast codec): steps per second.
 
-Run as `python tests/bench_sim_link.py [--steps N] [--noise]`; a script, not collected by pytest.
+Run as `python -m sim.app.benchmarks.sim_link [--steps N] [--noise]`.
 Starts `python -m sim --lockstep --port 0 ...` as a child process, connects a fake fc that answers every
 HIL_SENSOR at once with hover commands, and prints the steps/s over the run, the sim's CPU time per
 period (getrusage of the child) and the fake fc's. `--inproc` also times the sim's per-period work
@@ -20,10 +20,9 @@ import sys
 import threading
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
+from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, HilStreamParser, encode_hil_actuator_controls
 
-from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, HilStreamParser, encode_hil_actuator_controls  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 HOVER = [1.0 / math.sqrt(2.0)] * 4 + [0.0] * 12
 ARMED_MODE = 128 | 1

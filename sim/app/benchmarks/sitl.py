@@ -1,6 +1,6 @@
 """SITL lockstep throughput and real-time jitter with the CPU time per step of the sim and the fc processes.
 
-Run as `python tests/bench_sitl.py [--wall-s S] [--realtime]`; a script, not collected by pytest.
+Run as `python -m sim.app.benchmarks.sitl [--wall-s S] [--realtime]`.
 Flies the stack of `quadsitl bench` (sim + fc as two processes, a pymavlink ground station in this
 process), hovering after a takeoff; unlike `quadsitl bench` its ground station reads the telemetry
 throughout (its CPU is shown), so steps/s comes out lower. Prints for the window: steps/s (sim time from
@@ -18,11 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-
-from sim.app.bench import _airborne  # noqa: E402
-from sim.app.harness import running_stack  # noqa: E402
+from sim.app.bench import _airborne
+from sim.app.harness import running_stack
 
 _TICK = os.sysconf("SC_CLK_TCK")
 

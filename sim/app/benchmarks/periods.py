@@ -1,8 +1,8 @@
 """CPU time of one lockstep period on each side, in process, with real sockets but no waiting: min over runs.
 
-Run as `python tests/bench_periods.py [--periods N] [--runs R]`; a script, not collected by pytest.
+Run as `python -m sim.app.benchmarks.periods [--periods N] [--runs R]`.
 Load-robust (best of R runs) figures for the work a period costs, which the end-to-end steps/s (see
-tests/bench_sitl.py) cannot isolate on a busy machine:
+sim.app.benchmarks.sitl) cannot isolate on a busy machine:
 - sim: receive + parse one HIL_ACTUATOR_CONTROLS, two plant steps, sensors, encode and send the frames;
 - fc: receive + parse the frames, estimator, FlightController.step (hovering), encode and send the answer,
   plus the ground-station tick every 10th period (as at ~5000 steps/s with GCS_PERIOD_S = 2 ms).
@@ -18,10 +18,7 @@ import socket
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-
-from fc.contracts.hil_codec import encode_hil_actuator_controls  # noqa: E402
+from fc.contracts.hil_codec import encode_hil_actuator_controls
 
 HOVER = (1.0 / math.sqrt(2.0),) * 4 + (0.0,) * 12
 

@@ -1,6 +1,6 @@
 """Micro-benchmark of fc.contracts.hil_codec against pymavlink: microseconds per encode and per parse.
 
-Run as `python tests/bench_hil_codec.py [--number N]`; a script, not collected by pytest.
+Run as `python -m sim.app.benchmarks.hil_codec [--number N]`.
 """
 
 from __future__ import annotations
@@ -12,11 +12,9 @@ import timeit
 from collections.abc import Callable
 
 os.environ["MAVLINK20"] = "1"
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from pymavlink.dialects.v20 import common as mavlink2
 
 from fc.contracts import hil_codec as hc
+from fc.contracts.mav import mav as mavlink2
 
 SYSID, COMPID = 1, 1
 

@@ -1,0 +1,22 @@
+"""The benchmark scripts (sim/app/benchmarks) still run: the two quick ones, with tiny counts."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize(("name", "args", "expect"), [
+    ("hil_codec", ["--number", "50"], "HIL_ACTUATOR_CONTROLS"),
+    ("periods", ["--periods", "50", "--runs", "1"], "us CPU per period"),
+])
+def test_a_benchmark_runs_as_a_module_and_prints_its_figures(tmp_path, name, args, expect):
+    proc = subprocess.run([sys.executable, "-m", f"sim.app.benchmarks.{name}", *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert expect in proc.stdout
