@@ -19,6 +19,7 @@ import numpy as np
 
 from fc.avoidance.apf import bench_apf_us
 from fc.config.tree import load_config
+from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
 from fc.contracts.types import Reference
 from fc.flight.commands import Arm, Takeoff
@@ -92,7 +93,8 @@ def fc_step_us(steps: int = 20_000) -> tuple[float, float]:
 def _airborne(gcs: Any) -> None:
     """Arm and take off to MIS_TAKEOFF_ALT through the ground-station link; returns once climbing is done."""
     gcs.wait_armable()
-    if gcs.command(400, 1).result != 0 or gcs.command(22, 0, 0, 0, math.nan, math.nan, math.nan, math.nan).result:
+    if (gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result != mav.MAV_RESULT_ACCEPTED
+            or gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, *(math.nan,) * 4).result != mav.MAV_RESULT_ACCEPTED):
         raise RuntimeError("bench: arm or takeoff refused")
     gcs.wait("LOCAL_POSITION_NED", lambda m: m.z < -2.3, 60.0)
 
@@ -188,7 +190,7 @@ def command_ack_ms(n: int = 200) -> tuple[float, float]:
         for _ in range(n):
             gcs.drain()
             t0 = time.perf_counter()
-            gcs.command(511, 30, 100000)  # SET_MESSAGE_INTERVAL: a harmless command
+            gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 100000)  # a harmless command
             samples.append((time.perf_counter() - t0) * 1e3)
     return float(np.percentile(samples, 50)), float(np.percentile(samples, 99))
 

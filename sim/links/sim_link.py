@@ -45,8 +45,8 @@ log = logging.getLogger(__name__)
 
 BASE_PORT = 4560  # PX4: simulator TCP port = 4560 + instance
 SIM_COMPID = 51  # the simulator's component id on this link
-MODE_FLAG_SAFETY_ARMED = 128  # HIL_ACTUATOR_CONTROLS.mode armed bit (MAV_MODE_FLAG_SAFETY_ARMED)
-HIL_ACTUATOR_FLAG_LOCKSTEP = 1  # HIL_ACTUATOR_CONTROLS.flags bit 0
+MODE_FLAG_SAFETY_ARMED = mav.MAV_MODE_FLAG_SAFETY_ARMED  # HIL_ACTUATOR_CONTROLS.mode armed bit
+HIL_ACTUATOR_FLAG_LOCKSTEP = mav.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP  # HIL_ACTUATOR_CONTROLS.flags bit 0
 MOTORS_OFF: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
 RECV_BYTES = 65536
 STALL_LOG_S = 1.0  # wall time between "still waiting for the fc" checks in lockstep (PX4's plants poll 1 s)
@@ -57,7 +57,7 @@ class ActuatorInput(NamedTuple):
 
     time_usec: int  # the fc's time stamp (echo of the HIL_SENSOR it answers)
     motors: tuple[float, float, float, float]  # u_1..u_4 in [0, 1]; all 0 when disarmed
-    armed: bool  # mode & 128
+    armed: bool  # mode & MAV_MODE_FLAG_SAFETY_ARMED
     lockstep: bool  # flags & 1
     wall_s: float  # time.monotonic() at reception
 

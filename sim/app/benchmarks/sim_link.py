@@ -21,11 +21,12 @@ import threading
 import time
 
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, HilStreamParser, encode_hil_actuator_controls
+from fc.contracts.mav import mav
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 HOVER = [1.0 / math.sqrt(2.0)] * 4 + [0.0] * 12
-ARMED_MODE = 128 | 1
+ARMED_MODE = mav.MAV_MODE_FLAG_SAFETY_ARMED | mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 
 
 def _start_sim(steps: int, noise: bool) -> tuple[subprocess.Popen[str], int, list[str], threading.Thread]:
