@@ -1,11 +1,7 @@
 """`python -m gcs MISSION.yaml` (`quadsitl gcs`): fly a mission file through a running fc + sim. I/O shell.
 
-Composition root of the ground-station script: parses the command line, loads the mission, opens the
-MAVLink connection (default `udpin:0.0.0.0:14540+i`, the fc's API link, so QGroundControl keeps 14550) and
-the Zenoh session (default: peer, LISTENING on tcp/127.0.0.1:7447+i, where the fc and the sim connect),
-runs gcs.links.runner.MissionRunner, prints the result (`--json`: one object on stdout) and writes the run
-folder (gcs.tlog, result.json, plots). Ctrl-C or SIGTERM lands the vehicle before exiting (exit 130).
-Exit codes: 0 mission flown and passed, 1 flown and failed, 2 bad input or the mission could not be flown.
+Exit codes: 0 mission flown and passed, 1 flown and failed, 2 bad input or the mission could not be flown;
+the defaults and the run folder are in gcs/README.md.
 """
 
 from __future__ import annotations

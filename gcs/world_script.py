@@ -1,22 +1,7 @@
 """World model of a mission (interfaces.md 6): target and obstacle states, NED, as exact functions of time. Pure.
 
-`WorldScript(mission).snapshot(t_s)` gives the target and every obstacle (position and velocity, NED) at
-mission time `t_s` [s]. Every motion is closed-form, so a snapshot can be evaluated at any time, in any
-order, with the same result (times before 0 give the state at 0):
-
-- `static`; `linear` (constant velocity, optionally stopping where the start + v t line reaches the
-  projection of `stop_at`, velocity 0 from then on); `waypoints` (start -> points... at `speed`, holding the
-  last point, or with `loop` back to the start and around again); `circle` (horizontal, at the centre's
-  height, phase taken from the start point's bearing from the centre, North if it is the centre;
-  `angular_speed` [rad/s] about NED +z Down, i.e. positive = clockwise seen from above).
-- `obstacles.velocity_scale` multiplies every obstacle velocity, waypoint speed and angular speed.
-- `arena.boundary: reflect` folds constant-velocity obstacles (`velocity:` items and `linear` motions) into
-  the arena box: a velocity component flips when the centre reaches a wall moving outward. The unfolded
-  straight line is mapped through a triangle wave per axis, which is the exact reflection path. Scripted
-  `waypoints` / `circle` paths and the target are not reflected (the loader keeps the target in the arena).
-
-Used by the gcs (which streams it) and by the in-process simulator (which evaluates it directly), so this
-module imports only fc.contracts.types (and the Mission type for annotations).
+Every motion is closed-form, so a snapshot can be taken at any time in any order; the motions are in
+gcs/README.md.
 """
 
 from __future__ import annotations

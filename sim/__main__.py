@@ -1,24 +1,7 @@
 """`python -m sim`: the simulator process (plant + sensors behind PX4's simulator MAVLink API). I/O shell.
 
-Composition root: parses the command line, loads the vehicle profile, builds the Plant, the Sensors and
-the SimServer, and runs one of two clocks:
-
-- lockstep (default): the sim owns time. Each period it sends the state and sensors for time t, waits for
-  the fc's HIL_ACTUATOR_CONTROLS answering that HIL_SENSOR, holds its motor commands over physics_hz /
-  rate_hz plant steps, and advances t by one period. Until the first actuator message of a connection it
-  "freewheels" as PX4's plants do (paced at real time, motors 0); with no fc connected time stands still.
-  No wall time enters the physics or the noise: the same commands give the same trajectory at any speed.
-- real time (`--speed X`): periods are paced at period / X of wall time on absolute deadlines (select
-  with microsecond timeouts, then a short busy poll before each deadline unless the machine is crowded);
-  the latest actuator message is used, and the motors are cut after 0.5 s of wall time without one.
-
-`--world` (opt-in) adds the referee (sim.referee, sim.links.referee_link): a Zenoh session (peer, scouting off,
-default connect tcp/127.0.0.1:7447+instance, where the gcs listens) subscribed to the vehicle's obstacle
-stream; after every plant step the TRUE clearance of the TRUE vehicle is measured against those obstacles
-(extrapolated from the sim time they were received), every REPORT_EVERY_PERIODS periods a report goes out
-on `quadsitl/v{i+1}/sim/referee`, and a final one when the sim stops. Contact is logged as a CRASH warning
-once per onset; the physics is not altered. Without --world the period loop is exactly the one above.
-`--mission FILE` takes the spawn, the vehicle radius (for the referee) and the disturbance from a mission.
+Lockstep by default (the sim owns time; the same commands give the same trajectory at any speed), real time
+with `--speed X`; `--world` adds the referee. The clocks and options are in sim/README.md.
 """
 
 from __future__ import annotations

@@ -1,24 +1,7 @@
 """The simulator's referee: TRUE clearance of the TRUE vehicle against the streamed obstacles, per physics step. Pure.
 
-`RefereeMeter` is fed by the sim shell:
-
-- `set_obstacles(obstacles, t_rx_s)` with every obstacle set that fc.contracts.world_codec.decode_obstacles accepted,
-  stamped with the sim time at which the sim took it (`record_drop(drop)` for the others). The latest set
-  is the obstacle truth: each obstacle at p + v (t - t_rx). There is no sequence rule (one publisher per
-  key, in order; a restarted gcs starting again at seq 0 is simply the latest). A set not refreshed for
-  `stale_after_s` (1 s) of sim time is dropped: no clearance until the next one.
-- `observe(t_s, x)` after every plant step, with the plant's raw state x = (p NED, v NED, q_wxyz, w FRD):
-  clearance = |p - c| - r_obstacle - r_vehicle, the minimum over the obstacles and its obstacle, and the
-  tilt (angle between body z and world z). Contact is clearance < 0; each contact onset (no contact at the
-  previous step) appends a `Crash` to `pending` (the shell logs and clears it), as does an expiry.
-- `end_period(t1_s, saturated)` after the plant steps of one control period (`is_saturated` tells the
-  second argument); the period's samples are committed to the current report interval only then, so a
-  period cut short by a signal is not counted.
-- `report()` returns the `Report` of the interval [t0_s, t1_s) since the previous one and starts the next.
-
-The reports go on the wire through fc.contracts.referee_codec (the gcs decodes them).
-
-Plain floats below `numpy_above` obstacles (about 0.4 us per obstacle and step); numpy arrays above.
+Feed it `set_obstacles`, `observe` after every plant step and `end_period` per control period; `report()`
+cuts an interval (the wire form is fc.contracts.referee_codec). The rules are in sim/README.md.
 """
 
 from __future__ import annotations

@@ -1,23 +1,7 @@
 """Strict mission-file loader (interfaces.md 6): YAML -> frozen `Mission`, converted to NED once. Pure.
 
-Every section is a frozen dataclass read by the project's one loader, `fc.contracts.schema.from_dict`, so unknown
-keys, missing keys, wrong types, non-finite and out-of-range numbers are `ConfigError`s naming the file and
-the dotted key. On top of that this module checks what a schema cannot: an obstacle item with both or
-neither of `velocity` / `motion`, motion keys that do not belong to the motion type, duplicate obstacle ids,
-obstacles overlapping the spawn point, a target (start or any point of its motion) outside the arena,
-reflecting obstacles that start outside the arena, and bad `apf:` overrides.
-
-`frame: enu` files are converted once, here: NED = (y_enu, x_enu, -z_enu) for every position and velocity
-(the arena box is re-sorted), and an angular speed about the frame's z axis changes sign (z Up -> z Down),
-so a circle keeps its sense of rotation in space. The returned `Mission` is NED only; its `frame` field
-records what the file was written in. `velocity_scale` is stored as given (the world script applies it).
-
-`apf:` overrides are validated against the avoidance config schema the caller passes as `apf_schema`
-(`fc.avoidance.apf.ApfConfig`: gcs may import only fc.contracts.types/schema/geometry, tests/test_layering.py, so the
-composition roots hand the schema in); every key, type and range is then checked here with the mission
-file's name. Without a schema only the shape is checked (string keys, finite scalar values). The overrides
-are kept as a read-only mapping. `disturbance:` is kept as a read-only mapping for the simulator to validate
-(sim.plant.disturbances), with its own frame conventions.
+Errors are ConfigErrors naming the file and the dotted key; `config_overrides` is what a mission sets in the
+fc. The checks and the ENU conversion are in gcs/README.md.
 """
 
 from __future__ import annotations

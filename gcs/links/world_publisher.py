@@ -1,14 +1,6 @@
 """Zenoh world stream of the gcs (interfaces.md 5): liveliness token plus target and obstacle publishers. I/O shell.
 
-`WorldPublisher(session, vehicle)` declares the token `quadsitl/v{v}/gcs/alive` (held until `close()`)
-and one publisher per data key. `publish(snapshot)` sends the target (when the snapshot has one) and the
-obstacle set, both stamped with the same `seq` (one counter per publisher, starting at 0, +1 per publish,
-so each stream's seq strictly increases and the two messages of one snapshot can be paired) and with
-`t = snapshot.t_s`, the mission clock. Publishers use Zenoh's defaults for latest-value data
-(congestion control DROP: a slow link loses samples instead of blocking the gcs) plus `express` (no
-batching delay). The session is the caller's (`with zenoh.open(conf) as session:`); it is used through
-its methods only, so this module does not import zenoh. Encoding raises ValueError for non-finite values
-or an obstacle set over 64 KiB (about 600 obstacles): a mission that big is the gcs's error, not the fc's.
+The session is the caller's (this module does not import zenoh); the stamping rules are in gcs/README.md.
 """
 
 from __future__ import annotations

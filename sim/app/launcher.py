@@ -1,13 +1,6 @@
 """`quadsitl up [MISSION.yaml]`: start sim + fc (and with a mission the gcs) and supervise them. I/O shell.
 
-Prints where a ground station can connect, stops every child cleanly on Ctrl-C or SIGTERM, and if one
-child dies reports which and why, stops the rest and exits non-zero. Children get PR_SET_PDEATHSIG, so
-even a SIGKILLed launcher leaves no orphan behind.
-
-With a mission: the gcs starts first (it listens for Zenoh on 7447+i), then the sim (`--mission --world`:
-spawn, disturbance and the referee) and the fc (`--world`). sim and fc log into the run folder (sim.log,
-fc.log, fc.tlog) beside the gcs's files; the gcs's progress goes to stderr and its result to stdout. When
-the gcs is done the rest is stopped and its exit code is ours. Ctrl-C goes to the gcs first, which lands.
+Children die with the launcher (PR_SET_PDEATHSIG); the start order and logs are in sim/README.md.
 """
 
 from __future__ import annotations

@@ -1,16 +1,6 @@
 """`quadsitl report`: the paper's figures (PNG) and tables (one Markdown file) reproduced in process. I/O shell.
 
-What it runs (all in process, deterministic, in a process pool with `jobs` > 1):
-- the comparison scenarios (sim/app/scenarios.py) for ST-SMC and NT-ST-SMC; keys "S1", "S2", "S3" fly the
-  physical cascade, "S2:ideal", "S3:ideal" the paper-reproduction harness (control.md 2.7). The figures of
-  Figs 1-12 come from S3 in the physical loop: the paper's spiral "with disturbance" (Figs 6 and 12,
-  control.md 3); without S3 in the selection, from the first scenario selected.
-- the paper missions (missions/paper-m1..m4.yaml) for both controllers; the top-down and 3-D pictures
-  (gcs/plots.py) of the run with the mission's own controller are the paper's Figs 14-17, 22-23, 27-28, and
-  its top-down snapshots at chosen moments (`snapshot_moments`) the paper's Figs 18-21 and 24-26.
-Writes into `out`: one PNG per figure, named after the paper's figure number, and `report.md` that shows
-every figure and puts the paper's numbers beside ours. Pictures are drawn in East / North / Up for people
-(labelled); the data are NED / FRD.
+Deterministic; what it runs and writes is in sim/README.md.
 """
 
 from __future__ import annotations

@@ -1,18 +1,6 @@
-"""The paper-comparison scenarios S1-S3, their runs in the in-process simulator, and the metrics.
+"""The paper-comparison scenarios S1-S3, their runs in the in-process simulator, and the metrics. Pure.
 
-control.md 3. All scenarios hover-start at rest at NED (0, 0, -10) with eta0 = (0.2, 0.2, -0.3) rad and
-psi_d = 0. S1 regulates the attitude to zero with altitude held by the z law (5 s); S2 tracks a climbing
-spiral (30 s); S3 is S2 with a force/torque step in 10 <= t < 15 s and sinusoidal disturbances from 20 s.
-Disturbances are defined for the `paper` vehicle and scaled with mass and inertia for other profiles.
-
-Metrics (control.md 3, with the choices named in the README):
-- t_conv(y): last time in the first 10 s at which |y| > max(2 % of max|y|, floor) (0.02 m, 0.01 rad, 0.02 s).
-- surface convergence: t_conv of each channel's sliding variable (None where a channel is off: x, y in S1).
-- attitude error y = angle - raw command of the position loop (S1: the angle itself); t_conv and
-  overshoot = largest opposite-sign excursion of y / |y(0)| in %.
-- position RMS: |p - p_d| after 10 s (S1: |z - z_d| over the whole run, x and y being uncontrolled);
-  S3 disturbance peak |p - p_d| in 10-15 s and RMS after 20 s.
-- chattering: total variation of each U_i per second.
+control.md 3; the scenario definitions and the metric choices are in sim/README.md.
 """
 
 from __future__ import annotations

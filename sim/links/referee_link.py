@@ -1,14 +1,7 @@
 """Zenoh shell of the sim's referee: obstacle subscriber drained in the sim loop, report publisher. I/O shell.
 
-`RefereeLink(session, vehicle, meter)` declares on the caller's session a RingChannel subscriber on
-`quadsitl/v{v}/world/obstacles` (capacity 1: only the newest set is kept; Zenoh's threads only push into
-the ring, no callback does work and there are no locks) and a publisher on `quadsitl/v{v}/sim/referee` with
-congestion control BLOCK (reports are not lost on loopback: a stalled subscriber stalls the sim instead)
-and express (no batching delay). The sim loop calls `drain(t_s)` once per control period (payloads are
-decoded with fc.contracts.world_codec.decode_obstacles and handed to the sim.referee.RefereeMeter stamped with sim
-time t_s), `log_events()` when the meter has pending events, and `publish()` every REPORT_EVERY_PERIODS
-periods and once when it stops. Drops are logged per class: the first of each class as a warning, the
-rest at debug level, and a summary at `close()`.
+No callbacks (a RingChannel of 1, drained once per control period); reports are published with congestion
+control BLOCK. Details in sim/README.md.
 """
 
 from __future__ import annotations

@@ -1,19 +1,7 @@
 """The simulator's end of PX4's simulator MAVLink API: a TCP server for one fc at a time. I/O shell.
 
-`SimServer` listens on host:port (default 127.0.0.1:4560+instance, as PX4's simulators do), accepts one
-fc at a time (and the next one after a disconnect: an fc restart), and per control period sends
-HIL_STATE_QUATERNION (truth), HIL_GPS (when due) and HIL_SENSOR (`id` 0, the fc's clock) in that order in
-ONE `sendall`, so the fc holds the state of the same instant when the HIL_SENSOR makes it step.
-It receives HIL_ACTUATOR_CONTROLS with the fast codec (fc.contracts.hil_codec) and anything else through
-pymavlink's `MAVLink.parse_buffer` (HEARTBEAT, COMMAND_LONG: logged and otherwise ignored).
-
-Lockstep waits busy-poll briefly before blocking (`spin`, fc.contracts.spin_link.SpinPolicy: off while it does not
-pay). Answers (lockstep): `send` records the time_usec of the HIL_SENSOR just sent; an actuator message is its
-answer when it echoes that time or a later one, as PX4 does (its clock is the last HIL_SENSOR time).
-Older echoes are stale answers to HIL_SENSORs sent while freewheeling and are counted, not used. An fc
-whose time_usec is not the sim's clock at all (below the first time sent on the connection) is answered
-by arrival; `wait_answer` also falls back to arrival order, with a warning, if only stale-looking
-messages come for a second.
+State, GPS and HIL_SENSOR of one instant go out in ONE sendall; an actuator message answers the HIL_SENSOR
+whose time it echoes (or a later one). The answer rules are in sim/README.md.
 """
 
 from __future__ import annotations

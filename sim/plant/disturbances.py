@@ -1,22 +1,7 @@
 """External disturbances of the plant: force/torque steps, sinusoids, mean wind, 1-cos gusts, seeded turbulence. Pure.
 
-`DisturbanceConfig` is a strict frozen schema (fc.contracts.schema.from_dict; mission files carry it under
-`disturbance:`; `{}` is no disturbance). `Disturbance(cfg).update(t_s)` returns, for sim time t_s, the
-external force [N] NED and torque [N m] FRD acting on the body and the wind velocity [m/s] NED (which acts
-through the vehicle's linear drag K_d (v_wind - v)). Times are absolute sim times: a sinusoid is
-A sin(omega t + phase) with t the sim time, not the time since its start.
-
-Example (scenario S3 of control.md 3, `paper` scale):
-
-    steps: [{start_s: 10, end_s: 15, force_ned_n: [1.0, -1.0, -1.5], torque_frd_nm: [0.1, -0.1, -0.02]}]
-    sinusoids:
-      - start_s: 20
-        force_amplitude_ned_n: [0.5, 0.5, -0.5]     # 0.5 (sin 0.8t, -cos 0.8t, -sin 1.2t)
-        force_omega_rad_s: [0.8, 0.8, 1.2]
-        force_phase_rad: [0.0, -1.5707963267948966, 0.0]
-        torque_amplitude_frd_nm: [0.05, 0.05, -0.01]  # 0.05 (sin 2t, -cos 2t, -0.2 sin 3t)
-        torque_omega_rad_s: [2.0, 2.0, 3.0]
-        torque_phase_rad: [0.0, -1.5707963267948966, 0.0]
+`Disturbance(cfg).update(t_s)` takes ABSOLUTE sim time (a sinusoid is A sin(omega t + phase) of the sim
+time); the schema and an example are in sim/README.md.
 """
 
 from __future__ import annotations
