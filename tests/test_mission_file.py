@@ -296,3 +296,14 @@ def test_spawn_outside_the_arena_is_allowed(tmp_path: Path) -> None:
     # the paper spawn is on the ground (ENU z = 0), below the arena's z range [8, 18]: only targets are checked
     m = load_mission(_write(tmp_path, BASE))
     assert m.arena is not None and not m.arena.contains(m.vehicle.spawn)
+
+
+def test_config_overrides_are_controller_radius_takeoff_height_then_the_apf_overrides(tmp_path: Path) -> None:
+    from fc.contracts.mission_file import config_overrides
+
+    path = _write(tmp_path, _edit(lambda d: d.update(apf={"eta_m3_s": 8, "r_uav_m": 9.0})))
+    m = load_mission(path, apf_schema=ApfConfig)
+    pairs = config_overrides(m)
+    assert pairs == (("controller", m.controller), ("apf.r_uav_m", m.vehicle.radius_m),
+                     ("nav.takeoff_alt_m", m.vehicle.takeoff_alt_m), ("apf.eta_m3_s", 8.0))  # the vehicle's radius wins
+    assert config_overrides(m, "st_smc")[0] == ("controller", "st_smc")

@@ -40,3 +40,22 @@ def test_result_has_the_interface_keys():
             "follow_max_m", "max_tilt_deg", "motor_saturation_fraction", "sim_time_s", "wall_time_s"}
     assert keys <= r.keys()
     assert r["mission"] == "paper-m4" and r["controller"] == "nt_st_smc"
+
+
+@pytest.mark.parametrize("controller", (None, "st_smc"))
+def test_the_gcs_sets_exactly_the_parameters_of_the_config_simulate_flies(controller, tmp_path):
+    from fc.config.params import ParamStore, encode_value
+    from gcs.links.runner import mission_params
+    from sim.app.simulate import build_flight
+
+    text = (MISSIONS / "paper-m3.yaml").read_text().replace("apf: {}", "apf: {eta_m3_s: 8, variant: khatib}")
+    path = tmp_path / "m.yaml"
+    path.write_text(text)
+    mission = load_checked(path)
+    fc, _ = build_flight(mission, controller=controller)
+    store = ParamStore(fc.cfg)
+    sent = mission_params(mission, controller)
+    assert {name for name, _, _ in sent} >= {"SMC_MODE", "APF_RUAV", "MIS_TAKEOFF_ALT", "APF_ETA", "APF_VARIANT"}
+    for name, wire, ptype in sent:
+        spec = store.spec(name)
+        assert ptype == spec.mav_type and wire == encode_value(spec.kind, store.get(name)), name

@@ -1,9 +1,8 @@
 """`quadsitl simulate`: fly one mission in one process, the way the SITL stack flies it. Pure.
 
-Spawn on the ground, arm, take off to `takeoff_alt_m`, then start the mission clock and switch to
-Follow-target; the world (target and obstacles) is the mission's WorldScript evaluated on the mission
-clock, exactly what the gcs streams. The referee measures the clearance from the TRUE state against the
-TRUE obstacles at every control step (interfaces.md 1) and the follow figures from capture + 5 s on.
+The gcs's flight procedure (gcs.procedure) and mission-to-config mapping (config_overrides) drive the
+FlightController directly; the world is the mission's WorldScript on the mission clock, and the judge sees
+the TRUE state at every control step (interfaces.md 1).
 """
 
 from __future__ import annotations
