@@ -41,6 +41,7 @@ log = logging.getLogger(__name__)
 COMPILED_MODULES = (
     "fc.contracts.geometry",
     "fc.contracts.hil_codec",
+    "fc.contracts.spin_link",
     "fc.estimation.estimator",
     "fc.control.smc",
     "fc.control.attitude",
