@@ -88,7 +88,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     import zenoh
 
     from gcs.links.mav_link import MavClient
-    from gcs.links.runner import MissionRunner, Options, default_run_dir, install_interrupt, write_run
+    from gcs.links.runner import MissionRunner, Options, RefereeUse, default_run_dir, install_interrupt, write_run
 
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 
@@ -106,7 +106,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
         print(f"{prog}: error: cannot open {url} ({exc})", file=sys.stderr)
         return 2
     client.keep_seen = False
-    opts = Options(vehicle=i + 1, connect_timeout_s=args.connect_timeout, referee=args.referee,
+    opts = Options(vehicle=i + 1, connect_timeout_s=args.connect_timeout, referee=RefereeUse(args.referee),
                    controller=args.controller)
     runner = MissionRunner(mission, client, session, opts)
     old = install_interrupt()

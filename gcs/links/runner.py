@@ -6,6 +6,7 @@ start; the world goes out every 20 ms of it. The sequence, clock and judging rul
 
 from __future__ import annotations
 
+import enum
 import json
 import logging
 import math
@@ -44,6 +45,14 @@ _WAITING_FOR = {Phase.GROUND: "the fc's pre-arm checks (health)", Phase.CLIMB: "
                 Phase.MISSION: "the end of the mission", Phase.LANDING: "the landing and disarm"}
 
 
+class RefereeUse(enum.Enum):
+    """Whether the mission is judged from the sim referee's truth."""
+
+    REQUIRED = "required"  # no report within referee_timeout_s: the mission is not flown
+    AUTO = "auto"  # fall back to the fc's telemetry, with a warning
+    OFF = "off"  # judge from the fc's telemetry
+
+
 class GcsError(Exception):
     """A one-line reason the mission could not be flown (unreachable fc, refused command, ...)."""
 
@@ -54,7 +63,7 @@ class Options:
 
     vehicle: int = 1  # MAVLink system id = Zenoh vehicle number
     connect_timeout_s: float = 30.0  # wall time for the first heartbeat
-    referee: str = "auto"  # required | auto | off
+    referee: RefereeUse = RefereeUse.AUTO
     referee_timeout_s: float = 10.0
     subscriber_timeout_s: float = 15.0
     progress_wall_s: float = 2.0
@@ -100,7 +109,7 @@ class MissionRunner:
         self.track = Track()
         self.publisher = WorldPublisher(session, vehicle=opts.vehicle)
         self._referee_sub: Any = None
-        if opts.referee != "off":
+        if opts.referee is not RefereeUse.OFF:
             import zenoh
 
             self._referee_sub = session.declare_subscriber(referee_key(opts.vehicle), zenoh.handlers.RingChannel(8192))
@@ -303,12 +312,12 @@ class MissionRunner:
             raise GcsError(f"no heartbeat from system {sysid} within {self.opts.connect_timeout_s:g} s "
                            f"(is the fc running, and sending to this port?)") from None
         log.info("fc %d: heartbeat, mode %s", sysid, self.mode_name)
-        if self.opts.referee != "off":
+        if self.opts.referee is not RefereeUse.OFF:
             try:
                 self.wait("the sim referee", lambda: self.referee_seen, self.opts.referee_timeout_s)
                 log.info("sim referee: reporting")
             except GcsError:
-                if self.opts.referee == "required":
+                if self.opts.referee is RefereeUse.REQUIRED:
                     raise GcsError(f"no report from the sim referee ({referee_key(sysid)}) within "
                                    f"{self.opts.referee_timeout_s:g} s (is the sim running with --world?)") from None
                 log.warning("no sim referee: clearance and follow figures come from the fc's own estimate")
