@@ -76,19 +76,27 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     if not (math.isfinite(args.connect_timeout) and 0.0 < args.connect_timeout <= 3600.0):
         print(f"{prog}: error: --connect-timeout must be in (0, 3600] s, got {args.connect_timeout}", file=sys.stderr)
         return 2
-    from gcs.links.runner import GcsError, mission_params
+    from gcs.params import MissionParamError, mission_params
 
     try:
         mission = load_mission(args.mission)
         mission_params(mission, args.controller)  # every override is an fc parameter: fail before connecting
-    except (ConfigError, GcsError, OSError) as exc:
+    except (ConfigError, MissionParamError, OSError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     i = args.instance
     import zenoh
 
     from gcs.links.mav_link import MavClient
-    from gcs.links.runner import MissionRunner, Options, RefereeUse, default_run_dir, install_interrupt, write_run
+    from gcs.links.runner import (
+        GcsError,
+        MissionRunner,
+        Options,
+        RefereeUse,
+        default_run_dir,
+        install_interrupt,
+        write_run,
+    )
 
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 

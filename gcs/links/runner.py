@@ -18,15 +18,16 @@ from pathlib import Path
 from typing import Any
 
 from fc.contracts.mav import mav
-from fc.contracts.mission_file import Mission, config_overrides
+from fc.contracts.mission_file import Mission
 from fc.contracts.modes import CommandResult, LandedState, Mode
-from fc.contracts.param_wire import BY_PATH, TAKEOFF_TOL, encode_value, f32, mav_param_type
+from fc.contracts.param_wire import TAKEOFF_TOL, f32
 from fc.contracts.referee_codec import decode_report, referee_key
 from fc.contracts.types import Vec3
 from fc.contracts.world_codec import undeclare_all
 from gcs.judge import Judge, tilt_deg
 from gcs.links.mav_link import MavClient
 from gcs.links.world_publisher import WorldPublisher
+from gcs.params import MissionParamError, mission_params
 from gcs.procedure import Action, FlightProcedure, Observation, Phase, Plan
 from gcs.track import Track
 from gcs.world_script import WorldScript
@@ -68,22 +69,6 @@ class Options:
     subscriber_timeout_s: float = 15.0
     progress_wall_s: float = 2.0
     controller: str | None = None  # overrides the mission's
-
-
-def mission_params(mission: Mission, controller: str | None = None) -> list[tuple[str, float, int]]:
-    """(name, wire value, MAV_PARAM_TYPE) for the mission's controller, APF overrides, radius and takeoff height."""
-    out = []
-    for path, value in config_overrides(mission, controller):
-        spec = BY_PATH.get(path)
-        if spec is None:
-            raise GcsError(f"{mission.source}: {path} has no fc parameter")
-        if spec.enum is not None:
-            if value not in spec.enum:
-                raise GcsError(f"{mission.source}: {path} = {value!r} is not one of {spec.enum}")
-            out.append((spec.name, encode_value("int32", spec.enum.index(value)), mav_param_type("int32")))
-        else:
-            out.append((spec.name, encode_value("float", float(value)), mav_param_type("float")))
-    return out
 
 
 def _result_name(result: int) -> str:
@@ -291,7 +276,11 @@ class MissionRunner:
             raise GcsError(f"{what} refused ({_result_name(ack.result)}){why}")
 
     def set_params(self) -> None:
-        for name, wire, ptype in mission_params(self.mission, self.opts.controller):
+        try:
+            params = mission_params(self.mission, self.opts.controller)
+        except MissionParamError as exc:
+            raise GcsError(str(exc)) from None
+        for name, wire, ptype in params:
             try:
                 pv = self.client.param_set(name, wire, ptype, on_message=self.on_message)
             except TimeoutError as exc:
