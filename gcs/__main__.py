@@ -1,11 +1,7 @@
 """`python -m gcs MISSION.yaml` (`quadsitl gcs`): fly a mission file through a running fc + sim. I/O shell.
 
-Composition root of the ground-station script: parses the command line, loads the mission, opens the
-MAVLink connection (default `udpin:0.0.0.0:14540+i`, the fc's API link, so QGroundControl keeps 14550) and
-the Zenoh session (default: peer, LISTENING on tcp/127.0.0.1:7447+i, where the fc and the sim connect),
-runs gcs.runner.MissionRunner, prints the result (`--json`: one object on stdout) and writes the run
-folder (gcs.tlog, result.json, plots). Ctrl-C or SIGTERM lands the vehicle before exiting (exit 130).
-Exit codes: 0 mission flown and passed, 1 flown and failed, 2 bad input or the mission could not be flown.
+Exit codes: 0 mission flown and passed, 1 flown and failed, 2 bad input or the mission could not be flown;
+the defaults and the run folder are in gcs/README.md.
 """
 
 from __future__ import annotations
@@ -20,17 +16,26 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from fc.contracts.cli_args import OneLineParser
+from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError
+from fc.contracts.zenoh_config import (
+    MULTICAST_KEY,
+    ZenohSettings,
+    add_zenoh_arguments,
+    check_file_scouting,
+    default_endpoint,
+    settings_from_args,
+)
 
 if TYPE_CHECKING:
-    from gcs.runner import MissionRunner
+    import zenoh
+
+    from gcs.links.runner import MissionRunner
 
 log = logging.getLogger("gcs")
 
 
 def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
-    from fc.links.world_link import add_zenoh_arguments
-
     p = OneLineParser(prog=prog, description="quadsitl ground station: fly a mission file through a MAVLink fc, "
                                               "streaming the mission's target and obstacles over Zenoh")
     p.add_argument("mission", metavar="MISSION.yaml")
@@ -50,10 +55,15 @@ def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
     return p
 
 
-def format_result(res: dict[str, object]) -> str:
-    def fmt(v: object) -> str:
-        return f"{v:.3f}" if isinstance(v, float) else str(v)
-    return "\n".join(f"{k:<28} {fmt(v)}" for k, v in res.items())
+def session_config(settings: ZenohSettings) -> zenoh.Config:
+    """The zenoh.Config of fc.contracts.zenoh_config settings (zenoh.ZError for a bad endpoint or file)."""
+    import zenoh
+
+    conf = zenoh.Config() if settings.config_file is None else zenoh.Config.from_file(settings.config_file)
+    for key, value in settings.inserts:
+        conf.insert_json5(key, value)
+    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
+    return conf
 
 
 def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
@@ -66,24 +76,32 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     if not (math.isfinite(args.connect_timeout) and 0.0 < args.connect_timeout <= 3600.0):
         print(f"{prog}: error: --connect-timeout must be in (0, 3600] s, got {args.connect_timeout}", file=sys.stderr)
         return 2
-    from sim.app.simulate import load_checked
+    from gcs.params import MissionParamError, mission_params
 
     try:
-        mission = load_checked(args.mission)
-    except (ConfigError, OSError) as exc:
+        mission = load_mission(args.mission)
+        mission_params(mission, args.controller)  # every override is an fc parameter: fail before connecting
+    except (ConfigError, MissionParamError, OSError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     i = args.instance
     import zenoh
 
-    from fc.links.world_link import config_from_args, default_endpoint
     from gcs.links.mav_link import MavClient
-    from gcs.runner import GcsError, MissionRunner, Options, default_run_dir, install_interrupt, write_run
+    from gcs.links.runner import (
+        GcsError,
+        MissionRunner,
+        Options,
+        RefereeUse,
+        default_run_dir,
+        install_interrupt,
+        write_run,
+    )
 
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 
     try:
-        conf = config_from_args(args, default_listen=(default_endpoint(i),))
+        conf = session_config(settings_from_args(args, default_listen=(default_endpoint(i),)))
         session = zenoh.open(conf)
     except Exception as exc:
         print(f"{prog}: error: cannot open the Zenoh session ({exc})", file=sys.stderr)
@@ -96,7 +114,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
         print(f"{prog}: error: cannot open {url} ({exc})", file=sys.stderr)
         return 2
     client.keep_seen = False
-    opts = Options(vehicle=i + 1, connect_timeout_s=args.connect_timeout, referee=args.referee,
+    opts = Options(vehicle=i + 1, connect_timeout_s=args.connect_timeout, referee=RefereeUse(args.referee),
                    controller=args.controller)
     runner = MissionRunner(mission, client, session, opts)
     old = install_interrupt()
@@ -126,6 +144,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
         session.close()
     if result is not None:
         result["run_dir"] = str(run_dir)
+        from gcs.judge import format_result
+
         print(json.dumps(result) if args.json else format_result(result), flush=True)
         files = write_run(run_dir, result, runner.track, mission, plot=not args.no_plot)
         log.info("run folder %s: %s", run_dir, ", ".join(f.name for f in [run_dir / "gcs.tlog", *files]))
@@ -134,7 +154,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
 
 def _land_after_abort(runner: MissionRunner, why: str) -> dict[str, object] | None:
     """After an error or Ctrl-C: land an armed vehicle (best effort); the partial result once the mission began."""
-    from gcs.runner import GcsError
+    from gcs.links.runner import GcsError
 
     try:
         if runner.armed:

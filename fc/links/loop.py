@@ -19,10 +19,11 @@ from collections.abc import Callable
 from typing import Protocol
 
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
+from fc.contracts.spin_link import SpinPolicy
 from fc.contracts.types import VehicleState, WorldSnapshot
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.controller import SEV_CRITICAL, SEV_INFO, FlightController
-from fc.links.sim_link import SimClient, SpinPolicy
+from fc.links.sim_link import SimClient
 
 log = logging.getLogger(__name__)
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from fc.config.tree import load_config
+from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
 from fc.contracts.types import Reference
 from fc.flight.commands import Arm, Takeoff
@@ -92,7 +93,8 @@ def fc_step_us(steps: int = 20_000) -> tuple[float, float]:
 def _airborne(gcs: Any) -> None:
     """Arm and take off to MIS_TAKEOFF_ALT through the ground-station link; returns once climbing is done."""
     gcs.wait_armable()
-    if gcs.command(400, 1).result != 0 or gcs.command(22, 0, 0, 0, math.nan, math.nan, math.nan, math.nan).result:
+    if (gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result != mav.MAV_RESULT_ACCEPTED
+            or gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, *(math.nan,) * 4).result != mav.MAV_RESULT_ACCEPTED):
         raise RuntimeError("bench: arm or takeoff refused")
     gcs.wait("LOCAL_POSITION_NED", lambda m: m.z < -2.3, 60.0)
 
@@ -119,7 +121,7 @@ def sitl_lockstep_steps_per_s(wall_s: float = 5.0) -> float:
 _ECHO_CHILD = """
 import socket, sys
 sys.path.insert(0, sys.argv[2])
-from fc.links.sim_link import spin_recv
+from fc.contracts.spin_link import spin_recv
 s = socket.create_connection(("127.0.0.1", int(sys.argv[1])))
 s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 answer = bytes(60)
@@ -131,14 +133,14 @@ while spin_recv(s, 4096, 1.0) not in (None, b""):
 def loopback_rtt_us(rounds: int = 20_000) -> tuple[float, float]:
     """p50 / p99 [us] of a lockstep period's transport alone: 150 bytes out, 60 back, over loopback TCP.
 
-    Two processes, TCP_NODELAY, both busy-polling as the lockstep does (fc.links.sim_link.spin_recv), no work in
+    Two processes, TCP_NODELAY, both busy-polling as the lockstep does (fc.contracts.spin_link.spin_recv), no work in
     between: the floor under `sitl_lockstep_steps_per_s` that no codec or control speed-up can lower.
     """
     import socket
     import subprocess
     import sys
 
-    from fc.links.sim_link import spin_recv
+    from fc.contracts.spin_link import spin_recv
 
     root = str(Path(__file__).resolve().parents[2])
     with socket.create_server(("127.0.0.1", 0)) as srv:
@@ -188,7 +190,7 @@ def command_ack_ms(n: int = 200) -> tuple[float, float]:
         for _ in range(n):
             gcs.drain()
             t0 = time.perf_counter()
-            gcs.command(511, 30, 100000)  # SET_MESSAGE_INTERVAL: a harmless command
+            gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 100000)  # a harmless command
             samples.append((time.perf_counter() - t0) * 1e3)
     return float(np.percentile(samples, 50)), float(np.percentile(samples, 99))
 

@@ -1,19 +1,7 @@
 """The simulator's end of PX4's simulator MAVLink API: a TCP server for one fc at a time. I/O shell.
 
-`SimServer` listens on host:port (default 127.0.0.1:4560+instance, as PX4's simulators do), accepts one
-fc at a time (and the next one after a disconnect: an fc restart), and per control period sends
-HIL_STATE_QUATERNION (truth), HIL_GPS (when due) and HIL_SENSOR (`id` 0, the fc's clock) in that order in
-ONE `sendall`, so the fc holds the state of the same instant when the HIL_SENSOR makes it step.
-It receives HIL_ACTUATOR_CONTROLS with the fast codec (fc.contracts.hil_codec) and anything else through
-pymavlink's `MAVLink.parse_buffer` (HEARTBEAT, COMMAND_LONG: logged and otherwise ignored).
-
-Lockstep waits busy-poll briefly before blocking (`spin`, fc.links.sim_link.SpinPolicy: off while it does not
-pay). Answers (lockstep): `send` records the time_usec of the HIL_SENSOR just sent; an actuator message is its
-answer when it echoes that time or a later one, as PX4 does (its clock is the last HIL_SENSOR time).
-Older echoes are stale answers to HIL_SENSORs sent while freewheeling and are counted, not used. An fc
-whose time_usec is not the sim's clock at all (below the first time sent on the connection) is answered
-by arrival; `wait_answer` also falls back to arrival order, with a warning, if only stale-looking
-messages come for a second.
+State, GPS and HIL_SENSOR of one instant go out in ONE sendall; an actuator message answers the HIL_SENSOR
+whose time it echoes (or a later one). The answer rules are in sim/README.md.
 """
 
 from __future__ import annotations
@@ -29,8 +17,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from fc.contracts.hil_codec import (
     MSG_ID_HIL_ACTUATOR_CONTROLS,
     HilStreamParser,
@@ -38,16 +24,17 @@ from fc.contracts.hil_codec import (
     encode_hil_sensor,
     encode_hil_state_quaternion,
 )
+from fc.contracts.mav import mav
+from fc.contracts.spin_link import SpinPolicy, spin_recv
 from fc.contracts.types import fast_tuple
-from fc.links.sim_link import SpinPolicy, spin_recv
 from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, GpsSample, ImuSample, TruthSample
 
 log = logging.getLogger(__name__)
 
 BASE_PORT = 4560  # PX4: simulator TCP port = 4560 + instance
 SIM_COMPID = 51  # the simulator's component id on this link
-MODE_FLAG_SAFETY_ARMED = 128  # HIL_ACTUATOR_CONTROLS.mode armed bit (MAV_MODE_FLAG_SAFETY_ARMED)
-HIL_ACTUATOR_FLAG_LOCKSTEP = 1  # HIL_ACTUATOR_CONTROLS.flags bit 0
+MODE_FLAG_SAFETY_ARMED = mav.MAV_MODE_FLAG_SAFETY_ARMED  # HIL_ACTUATOR_CONTROLS.mode armed bit
+HIL_ACTUATOR_FLAG_LOCKSTEP = mav.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP  # HIL_ACTUATOR_CONTROLS.flags bit 0
 MOTORS_OFF: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
 RECV_BYTES = 65536
 STALL_LOG_S = 1.0  # wall time between "still waiting for the fc" checks in lockstep (PX4's plants poll 1 s)
@@ -58,7 +45,7 @@ class ActuatorInput(NamedTuple):
 
     time_usec: int  # the fc's time stamp (echo of the HIL_SENSOR it answers)
     motors: tuple[float, float, float, float]  # u_1..u_4 in [0, 1]; all 0 when disarmed
-    armed: bool  # mode & 128
+    armed: bool  # mode & MAV_MODE_FLAG_SAFETY_ARMED
     lockstep: bool  # flags & 1
     wall_s: float  # time.monotonic() at reception
 
@@ -115,7 +102,7 @@ class SimServer:
         self._conn_timeout: float | None = math.nan
         self._peer = ""
         self._parser = HilStreamParser()
-        self._mav = mavlink2.MAVLink(None, srcSystem=self._sysid, srcComponent=self._compid)
+        self._mav = mav.MAVLink(None, srcSystem=self._sysid, srcComponent=self._compid)
         self._mav.robust_parsing = True
         self._seq = 0
         self.stats = LinkStats()
