@@ -119,7 +119,7 @@ def stale_sources(root: Path = _ROOT, recorded: Path = MANIFEST) -> list[str]:
         built = json.loads(recorded.read_text())
         compiled, sources = built["compiled"], built["sources"]
     except (OSError, ValueError, KeyError, TypeError):
-        return [f"{recorded.name} (no readable manifest of the build)"]
+        return [f"{recorded.name} (missing or unreadable)"]
     changed = [f for f, h in sources.items() if not (root / f).is_file() or _digest(root / f) != h]
     if list(compiled) != list(COMPILED_MODULES):
         changed.append("fc/platform/accel.py (COMPILED_MODULES)")
@@ -155,8 +155,8 @@ def install_switch() -> None:
         return
     stale = stale_sources() if extension_files() else []
     if stale:
-        log.warning("running the compiled cores as Python: %s changed since they were built (pip install -e . "
-                    "compiles them again)", ", ".join(stale))
+        log.warning("running the compiled cores as Python (pip install -e . compiles them again); changed since "
+                    "they were built: %s", ", ".join(stale))
         use_source()
 
 
