@@ -44,7 +44,8 @@ def test_result_has_the_interface_keys():
 
 @pytest.mark.parametrize("controller", (None, "st_smc"))
 def test_the_gcs_sets_exactly_the_parameters_of_the_config_simulate_flies(controller, tmp_path):
-    from fc.config.params import ParamStore, encode_value
+    from fc.config.params import ParamStore
+    from fc.contracts.param_wire import encode_value
     from gcs.params import mission_params
     from sim.app.simulate import build_flight
 

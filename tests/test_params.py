@@ -16,12 +16,9 @@ from fc.config.params import (
     ParamError,
     ParamStore,
     broken_rules,
-    decode_value,
-    encode_value,
-    param_id_bytes,
-    param_id_str,
 )
 from fc.config.tree import FcConfig, load_config
+from fc.contracts.param_wire import decode_value, encode_value, param_id_bytes, param_id_str
 from fc.contracts.schema import ConfigError, load_yaml
 from fc.contracts.types import VehicleModel
 

@@ -27,11 +27,6 @@ from typing import Any, Literal
 
 from fc.config.tree import FcConfig
 from fc.contracts.param_wire import BY_PATH, ParamError, ParamKind, f32, mav_param_type
-from fc.contracts.param_wire import PARAM_ID_LEN as PARAM_ID_LEN  # re-exported for the fc's MAVLink server
-from fc.contracts.param_wire import decode_value as decode_value
-from fc.contracts.param_wire import encode_value as encode_value
-from fc.contracts.param_wire import param_id_bytes as param_id_bytes
-from fc.contracts.param_wire import param_id_str as param_id_str
 from fc.contracts.schema import ConfigError, from_dict
 
 MAV_PARAM_TYPE_INT32 = mav_param_type("int32")

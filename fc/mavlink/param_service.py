@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from fc.config.params import ParamError, ParamStore, decode_value, encode_value, param_id_bytes, param_id_str
+from fc.config.params import ParamStore
 from fc.contracts.mav import mav
+from fc.contracts.param_wire import ParamError, decode_value, encode_value, param_id_bytes, param_id_str
 from fc.flight.controller import FlightController
 from fc.mavlink.routing import Address, Handler, Rejections, Reply
 from fc.mavlink.telemetry import LinkState
