@@ -7,7 +7,7 @@ five times faster. Everything else on the same byte stream is framed and handed 
 `pymavlink`'s `MAVLink.parse_buffer` (see `HilStreamParser`).
 
 Wire layouts, CRC_EXTRA values and field orders are copied from pymavlink's generated common dialect
-(`MAVLink_hil_*_message.unpacker.format`, `crc_extra`, `fieldnames`); tests/test_hil_codec.py checks
+(`MAVLink_hil_*_message.unpacker.format`, `crc_extra`, `fieldnames`); tests/fc/contracts/test_hil_codec.py checks
 them against pymavlink. Argument names and order are pymavlink's `hil_*_encode`; decoded fields come in
 pymavlink's `fieldnames` order, arrays as tuples. Out-of-range values raise `struct.error` /
 `OverflowError` as pymavlink does; `seq` is taken modulo 256.

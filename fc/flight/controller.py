@@ -38,6 +38,7 @@ from fc.flight.context import FlightContext, Goal
 from fc.flight.events import SEV_CRITICAL, SEV_INFO, SEV_WARNING
 from fc.flight.failsafe import FailsafeAction, FailsafeReason, conditions, decide, requested_action
 from fc.flight.land_detector import LandEvent
+from fc.flight.mission_store import MissionStore
 from fc.flight.tasks import (
     FlightTask,
     FollowTargetTask,
@@ -50,9 +51,6 @@ from fc.flight.tasks import (
     RtlTask,
     TakeoffTask,
 )
-from fc.mavlink.mission_protocol import MissionStore
-
-__all__ = ["SEV_CRITICAL", "SEV_INFO", "FlightController", "Goal"]  # the severities: fc.links.loop imports them here
 
 _ACTION_MODES = {FailsafeAction.HOLD: Mode.HOLD, FailsafeAction.LAND: Mode.LAND, FailsafeAction.RTL: Mode.RTL}
 
@@ -147,11 +145,6 @@ class FlightController(FlightContext):
     @property
     def hold_ned_m(self) -> Vec3 | None:
         """The point Hold holds (None: where the vehicle is when Hold begins)."""
-        return self.hold.p_ned_m
-
-    @property
-    def _hold(self) -> Vec3 | None:
-        """The former name of `hold_ned_m` (tests/test_gcs_link.py reads it)."""
         return self.hold.p_ned_m
 
     # ------------------------------------------------------------------ commands and modes

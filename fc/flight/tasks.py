@@ -18,7 +18,7 @@ from fc.flight.context import FlightContext, Goal
 from fc.flight.events import SEV_INFO
 from fc.flight.failsafe import FailsafeReason
 from fc.flight.mission import NavAction
-from fc.mavlink.mission_protocol import MissionStore
+from fc.flight.mission_store import MissionStore
 
 
 def _start_point(last: Goal | None, state: VehicleState | None) -> Vec3 | None:

@@ -22,7 +22,8 @@ from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNIO
 from fc.contracts.spin_link import SpinPolicy
 from fc.contracts.types import VehicleState, WorldSnapshot
 from fc.estimation.estimator import TruthEstimator
-from fc.flight.controller import SEV_CRITICAL, SEV_INFO, FlightController
+from fc.flight.controller import FlightController
+from fc.flight.events import SEV_CRITICAL, SEV_INFO
 from fc.links.sim_link import SimClient
 
 log = logging.getLogger(__name__)

@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 
 # The modules of a control period's hot path: plant, sensors, codec, estimator, the control laws, the
 # FlightController, and the fc's loop and sim link (I/O shells, compiled all the same). They are fully typed:
-# mypyc runs an expression of type Any on boxed objects, with generic operations (tests/test_accel.py checks
+# mypyc runs an expression of type Any on boxed objects, with generic operations (tests/fc/platform/test_accel.py checks
 # there is none). Modules with attributes narrowed across a call that changes them stay Python: mypy keeps
 # the narrowed type (`self.x = None; self.fill(); if self.x is not None: ...`), and mypyc's checks on it
 # then raise TypeError at run time (seen compiling fc.avoidance.apf and sim.links.sim_link;

@@ -22,7 +22,7 @@ from fc.contracts.param_wire import decode_value, encode_value, param_id_bytes, 
 from fc.contracts.schema import ConfigError, load_yaml
 from fc.contracts.types import VehicleModel
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 # leaves that intentionally have no parameter, and why
 NO_PARAMETER = {

@@ -13,7 +13,7 @@ from fc.contracts.mission_file import Mission, load_mission, parse_mission
 from fc.contracts.types import WorldSnapshot
 from gcs.world_script import CircleMotion, LinearMotion, WaypointMotion, WorldScript, fold
 
-MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
 
 def _mission(target_motion: dict[str, Any] | None = None, items: list[dict[str, Any]] | None = None,

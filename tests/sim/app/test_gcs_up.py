@@ -23,7 +23,7 @@ from pymavlink import mavutil
 from sim.app.harness import LineReader
 from sim.app.simulate import load_checked, simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 MISSIONS = ROOT / "missions"
 RUN_TIMEOUT_S = 240.0  # wall bound of one mission through the stack (about 15 s when the machine is quiet)
 _SIMULATED: dict[str, dict] = {}

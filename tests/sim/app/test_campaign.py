@@ -6,7 +6,7 @@ from pathlib import Path
 from sim.app.campaign import percentiles, summarise, vary
 from sim.app.simulate import load_checked
 
-M3 = load_checked(Path(__file__).resolve().parents[1] / "missions" / "paper-m3.yaml")
+M3 = load_checked(Path(__file__).resolve().parents[3] / "missions" / "paper-m3.yaml")
 
 
 def test_same_seed_same_variation_and_different_seeds_differ():

@@ -9,7 +9,7 @@ from fc.config.tree import FcConfig, load_config
 from fc.contracts.schema import ConfigError, from_dict, load_yaml, read_yaml
 from fc.contracts.types import Axis, VehicleModel
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_default_config_has_the_paper_gains():

@@ -250,7 +250,7 @@ def test_command_validation_classes(bench):
     assert bench.command(ARM, 1).result == 0
     assert bench.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == 0
     bench.pump(15 * 500)
-    mode, hold = bench.fc.mode, bench.fc._hold
+    mode, hold = bench.fc.mode, bench.fc.hold_ned_m
     # unknown command: UNSUPPORTED
     assert bench.command(31000).result == 3
     # DO_REPOSITION as COMMAND_LONG (PX4: COMMAND_INT only): UNSUPPORTED
@@ -264,7 +264,7 @@ def test_command_validation_classes(bench):
     # disarm in the air without the magic number: DENIED
     assert bench.command(ARM, 0).result == 2
     # Then nothing changed
-    assert bench.fc.armed and bench.fc.mode is mode and bench.fc._hold == hold
+    assert bench.fc.armed and bench.fc.mode is mode and bench.fc.hold_ned_m == hold
 
 
 def test_follow_target_message_is_tracked(bench):

@@ -16,7 +16,7 @@ from fc.avoidance.apf import ApfConfig
 from fc.contracts.mission_file import Mission, enu_to_ned, load_mission
 from fc.contracts.schema import ConfigError
 
-MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 PAPER = ["paper-m1", "paper-m2", "paper-m3", "paper-m4", "paper-m3-literal"]
 
 BASE: dict[str, Any] = {

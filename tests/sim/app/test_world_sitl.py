@@ -47,7 +47,7 @@ TARGET = (5.0, 3.0, -4.0)
 PERIOD_S = 0.002  # the fc's control period (500 Hz)
 # Measurement slack of the upper bound H - X in lockstep (~8x): delivery of the last sample (a few steps)
 # plus the tick granularity of the telemetry (2 ms of wall time, ~16 ms of fc time), with margin for a
-# loaded machine. The exact figure on the control grid is 1.002 s (tests/test_world_codec.py).
+# loaded machine. The exact figure on the control grid is 1.002 s (tests/fc/contracts/test_world_codec.py).
 MEASURE_SLACK_S = 0.15
 
 PUBLISHER = """

@@ -28,7 +28,7 @@ from sim.app.report import (
 )
 from sim.app.scenarios import compare
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 M1 = str(MISSIONS_DIR / "paper-m1.yaml")
 M3 = str(MISSIONS_DIR / "paper-m3.yaml")
 M3_SNAPSHOT = re.compile(r"fig(18|19|20|21)_paper-m3_t\d+\.\ds\.png")

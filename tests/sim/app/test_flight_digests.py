@@ -1,8 +1,8 @@
 """Flights are bit-identical across refactors: S1-S3 and the paper missions, both controllers, against stored digests.
 
-`tests/data/flight_digests.json` holds one digest per flight (the first 16 hex digits of a SHA-256 of the flown
+`tests/sim/app/data/flight_digests.json` holds one digest per flight (the first 16 hex digits of a SHA-256 of the flown
 trace). A change that is meant to change flights updates it with
-`python tests/test_flight_digests.py > tests/data/flight_digests.json` and says why in its commit.
+`python tests/sim/app/test_flight_digests.py > tests/sim/app/data/flight_digests.json` and says why in its commit.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from fc.contracts.mission_file import load_mission
 from sim.app.scenarios import run, scenario
 from sim.app.simulate import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 STORED = json.loads((Path(__file__).with_name("data") / "flight_digests.json").read_text())
 SCENARIOS = ("S1", "S2", "S3")
 MISSIONS = ("paper-m1", "paper-m2", "paper-m3", "paper-m4")

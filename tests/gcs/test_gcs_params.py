@@ -9,7 +9,7 @@ from fc.contracts.mission_file import load_mission
 from fc.contracts.param_wire import encode_value
 from gcs.params import MissionParamError, mission_params
 
-M1 = Path(__file__).resolve().parents[1] / "missions" / "paper-m1.yaml"
+M1 = Path(__file__).resolve().parents[2] / "missions" / "paper-m1.yaml"
 
 
 def mission(tmp_path, apf):

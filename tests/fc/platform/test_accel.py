@@ -11,7 +11,7 @@ import pytest
 
 from fc.platform import accel
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[3]
 PURE = accel.pure_requested()
 
 # A scenario with a disturbance under both controllers, and a paper mission through modes, APF and world:

@@ -13,7 +13,7 @@ import zenoh
 from fc.links.world_link import zenoh_config
 from sim.app.harness import Stack, free_port
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 M1 = ROOT / "missions" / "paper-m1.yaml"
 
 

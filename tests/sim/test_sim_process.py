@@ -32,7 +32,7 @@ from fc.contracts.hil_codec import (
 from sim.app.harness import LineReader
 from sim.links.sim_link import MOTORS_OFF, SimServer, motors_from_controls
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HOVER = 1.0 / math.sqrt(2.0)
 ARMED = 128 | 1
 HOME_ALT_MM = 488_000

@@ -11,12 +11,12 @@ import pytest
 from fc.contracts.geometry import geodetic_to_ned
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.mission import MissionItem, MissionResult, MissionState, MissionType
+from fc.flight.mission_store import MissionStore
 from fc.mavlink.mission_protocol import (
     MISSION_MODE_ACTIVE,
     MISSION_MODE_SUSPENDED,
     TOTAL_NO_MISSION,
     MissionProtocol,
-    MissionStore,
     OutAck,
     OutCount,
     OutCurrent,

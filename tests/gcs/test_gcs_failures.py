@@ -15,7 +15,7 @@ from pathlib import Path
 
 from sim.app.harness import Gcs, LineReader, Stack, free_port
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 M1 = ROOT / "missions" / "paper-m1.yaml"
 FOLLOW, HOLD = (4 << 16) | (8 << 24), (4 << 16) | (3 << 24)
 WALL_S = 240.0

@@ -18,7 +18,7 @@ from fc.control.refgen import ReferenceGenerator, RefGenConfig
 from gcs.world_script import WorldScript
 from sim.app.bench_apf import random_scene
 
-MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 P0: Vec3 = (0.0, 0.0, -12.0)
 FIELD = ApfConfig(vo_t_h_s=0.0)  # the dynamic field alone: no sidestep, so its repulsion gain is eta_m3_s
 

@@ -17,7 +17,7 @@ from fc.contracts.world_codec import target_key
 from fc.links.world_link import zenoh_config
 from sim.app.harness import free_port
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 M1 = ROOT / "missions" / "paper-m1.yaml"
 TIMEOUT_S = 60.0
 

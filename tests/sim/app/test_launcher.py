@@ -12,7 +12,7 @@ import pytest
 
 from sim.app.harness import Gcs
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 INSTANCE = 7  # ports 4567, 18577 -> 14550, 14587 -> 14547
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from sim.app.simulate import load_checked, simulate
 
-MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 PAPER = ("paper-m1", "paper-m2", "paper-m3", "paper-m4")
 
 
