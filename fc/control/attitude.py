@@ -10,9 +10,9 @@ cancels the rigid-body and rotor-gyro coupling:
 
 from __future__ import annotations
 
-from fc.config.tree import FcConfig
 from fc.contracts.geometry import wrap_pi
 from fc.contracts.types import Axis
+from fc.control.config import ControlConfig
 from fc.control.smc import SmcAxis
 
 
@@ -52,7 +52,7 @@ class AttitudeController:
 
     __slots__ = ("_ixx", "_iyy", "_izz", "pitch", "roll", "yaw")
 
-    def __init__(self, cfg: FcConfig):
+    def __init__(self, cfg: ControlConfig):
         dt = cfg.control_dt_s
         self.roll = SmcAxis(cfg.axis_gains(Axis.ROLL), dt)
         self.pitch = SmcAxis(cfg.axis_gains(Axis.PITCH), dt)

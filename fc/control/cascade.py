@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import math
 
-from fc.config.tree import FcConfig
 from fc.contracts.geometry import euler_from_quat, euler_rates
 from fc.contracts.types import ActuatorCommand, ControlStatus, Reference, StepOutput, VehicleState, fast_tuple
 from fc.control.attitude import AttitudeController, CommandFilter
+from fc.control.config import ControlConfig
 from fc.control.mixer import Mixer
 from fc.control.position import PositionController
 
@@ -27,7 +27,7 @@ class Cascade:
     __slots__ = ("_fresh", "_h", "_jtp", "_limit", "att", "cfg", "last_status", "mixer", "pitch_ref", "pos",
                  "roll_ref")
 
-    def __init__(self, cfg: FcConfig):
+    def __init__(self, cfg: ControlConfig):
         self.cfg = cfg
         self.pos = PositionController(cfg)
         self.att = AttitudeController(cfg)

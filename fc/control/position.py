@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import math
 
-from fc.config.tree import FcConfig
 from fc.contracts.types import G_M_S2, Axis, Reference, Vec3
+from fc.control.config import ControlConfig
 from fc.control.smc import SmcAxis
 
 
@@ -23,7 +23,7 @@ class PositionController:
 
     __slots__ = ("_cos_min", "_f_min", "_m", "_tan_tilt", "_u1_max", "x", "y", "z")
 
-    def __init__(self, cfg: FcConfig):
+    def __init__(self, cfg: ControlConfig):
         dt = cfg.control_dt_s
         self.x = SmcAxis(cfg.axis_gains(Axis.X), dt)
         self.y = SmcAxis(cfg.axis_gains(Axis.Y), dt)
