@@ -107,3 +107,50 @@ def test_the_rules_catch_what_they_forbid():
     assert package_rule_broken(ROOT / "sim" / "app" / "cli.py", "gcs.judge") is None
     assert is_shell(ROOT / "gcs" / "links" / "runner.py") and is_shell(ROOT / "sim" / "__main__.py")
     assert not is_shell(ROOT / "gcs" / "procedure.py") and not is_shell(ROOT / "fc" / "contracts" / "types.py")
+
+
+def subpackage_graph():
+    """Which unit imports which: a unit is a subpackage (fc.control, sim.plant, gcs.links, ...), a package's own
+    top-level modules (gcs: judge, procedure, ...) or a process entry point (gcs.__main__)."""
+    def unit(name):
+        parts = name.split(".")
+        if len(parts) > 2 or (len(parts) == 2 and ROOT.joinpath(*parts).is_dir()):
+            return ".".join(parts[:2])
+        return name if parts[-1] == "__main__" else parts[0]
+
+    graph = {}
+    for path in modules():
+        src = unit(".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__"))
+        for name in imports(ast.parse(path.read_text())):
+            if name.split(".")[0] in PACKAGES and unit(name) != src:
+                graph.setdefault(src, set()).add(unit(name))
+    return graph
+
+
+def find_cycle(graph):
+    """One import cycle of `graph` as a list of units ([] when there is none)."""
+    state = {}
+
+    def visit(node, path):
+        state[node] = "open"
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == "open":
+                return [*path[path.index(nxt):], nxt]
+            if nxt not in state and (cycle := visit(nxt, [*path, nxt])):
+                return cycle
+        state[node] = "done"
+        return []
+
+    for node in sorted(graph):
+        if node not in state and (cycle := visit(node, [node])):
+            return cycle
+    return []
+
+
+def test_no_cycles_between_subpackages():
+    """Units import each other in one direction only (fc.contracts <- fc.control <- ... <- fc.links)."""
+    graph = subpackage_graph()
+    assert "fc.contracts" in graph["fc.control"]  # the graph was read
+    assert find_cycle(graph) == [], " -> ".join(find_cycle(graph))
+    assert find_cycle({"fc.control": {"fc.config"}, "fc.config": {"fc.control"}}) == ["fc.config", "fc.control",
+                                                                                       "fc.config"]
