@@ -343,7 +343,7 @@ class MissionRunner:
     def drive(self, proc: FlightProcedure) -> None:
         """Pump telemetry and carry out the procedure's actions until it is done; GcsError when a phase times out."""
         handlers: dict[Action, Callable[[], None]] = {
-            Action.ARM: lambda: self.command("arm", mav.MAV_CMD_COMPONENT_ARM_DISARM, 1),
+            Action.ARM: self._arm,
             # NaN altitude: the fc takes off to MIS_TAKEOFF_ALT, which set_params() sent
             Action.TAKEOFF: lambda: self.command("takeoff", mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, *(math.nan,) * 4),
             Action.START_MISSION: lambda: self._start_mission(proc),
@@ -365,6 +365,12 @@ class MissionRunner:
                 raise GcsError(f"timed out after {timeouts[phase]:g} s waiting for {_WAITING_FOR[phase]}")
             self.pump(0.2)
         log.info("landed and disarmed")
+
+    def _arm(self) -> None:
+        self.command("arm", mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        # accepted: armed now, though the next HEARTBEAT (1 Hz of wall time) may come after the whole climb in
+        # lockstep; a Ctrl-C before it must still land the vehicle
+        self.armed = True
 
     def _start_mission(self, proc: FlightProcedure) -> None:
         self.t_start_fc_s = proc.t_start_s
