@@ -18,18 +18,9 @@ from typing import TYPE_CHECKING
 from fc.contracts.cli_args import OneLineParser
 from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError
-from fc.contracts.zenoh_config import (
-    MULTICAST_KEY,
-    ZenohSettings,
-    add_zenoh_arguments,
-    check_file_scouting,
-    default_endpoint,
-    settings_from_args,
-)
+from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint, session_config, settings_from_args
 
 if TYPE_CHECKING:
-    import zenoh
-
     from gcs.links.runner import MissionRunner
 
 log = logging.getLogger("gcs")
@@ -53,17 +44,6 @@ def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
     add_zenoh_arguments(p)
     return p
-
-
-def session_config(settings: ZenohSettings) -> zenoh.Config:
-    """The zenoh.Config of fc.contracts.zenoh_config settings (zenoh.ZError for a bad endpoint or file)."""
-    import zenoh
-
-    conf = zenoh.Config() if settings.config_file is None else zenoh.Config.from_file(settings.config_file)
-    for key, value in settings.inserts:
-        conf.insert_json5(key, value)
-    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
-    return conf
 
 
 def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
@@ -101,7 +81,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     run_dir = Path(args.run_dir) if args.run_dir else default_run_dir(mission.name, i)
 
     try:
-        conf = session_config(settings_from_args(args, default_listen=(default_endpoint(i),)))
+        conf = session_config(zenoh, settings_from_args(args, default_listen=(default_endpoint(i),)))
         session = zenoh.open(conf)
     except Exception as exc:
         print(f"{prog}: error: cannot open the Zenoh session ({exc})", file=sys.stderr)

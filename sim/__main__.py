@@ -22,7 +22,7 @@ from fc.contracts.cli_args import OneLineParser
 from fc.contracts.geometry import quat_from_euler
 from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError, from_dict
-from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint, settings_from_args
+from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint, session_config, settings_from_args
 from sim.links.sim_link import BASE_PORT, MOTORS_OFF, SIM_COMPID, SimServer, SpinPolicy
 from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.params import load_profile
@@ -179,10 +179,10 @@ class SimSetup:
         self.zenoh_config: zenoh.Config | None = None
         if self.world:
             try:
-                from sim.links.referee_link import session_config
+                import zenoh
 
                 settings = settings_from_args(args, default_connect=(default_endpoint(args.instance),))
-                self.zenoh_config = session_config(settings)
+                self.zenoh_config = session_config(zenoh, settings)
             except Exception as exc:  # ValueError, zenoh.ZError (a bad endpoint or config file)
                 raise ConfigError(f"bad Zenoh option: {exc}") from exc
 

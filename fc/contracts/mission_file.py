@@ -12,13 +12,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal
 
 from fc.contracts.schema import ConfigError, from_dict, num, read_yaml
 from fc.contracts.types import Vec3
 
 MotionType = Literal["static", "linear", "waypoints", "circle"]
-C = TypeVar("C")
 
 _MOTION_KEYS: Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]] = MappingProxyType({
     # type: (required keys, optional keys) besides `type`
@@ -150,14 +149,9 @@ class Mission:
     obstacles: ObstaclesSpec = field(default_factory=ObstaclesSpec)
     arena: ArenaSpec | None = None
     success: SuccessSpec = field(default_factory=SuccessSpec)
-    apf: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # overrides of fc.avoidance.apf.ApfConfig fields
+    apf: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # fc.avoidance.config.ApfConfig field overrides
     disturbance: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # raw, for sim.plant.disturbances
     source: str = ""  # the file it came from
-
-    def apf_config(self, base: C) -> C:
-        """`base` (an ApfConfig instance) with this mission's `apf:` overrides applied and validated."""
-        merged = {**dataclasses.asdict(base), **self.apf}  # type: ignore[call-overload]
-        return from_dict(type(base), merged, source=self.source, prefix="apf")
 
 
 # ---------------------------------------------------------------------- what a mission sets in the fc
@@ -178,7 +172,8 @@ def config_overrides(mission: Mission, controller: str | None = None) -> tuple[t
 def load_mission(path: str | Path, *, apf_schema: type | None = None) -> Mission:
     """Read and validate a mission file; returns it in NED. Raises ConfigError naming the file and key.
 
-    `apf_schema` (fc.avoidance.apf.ApfConfig) validates the `apf:` overrides fully; see the module docstring.
+    `apf_schema` (fc.avoidance.config.ApfConfig) validates the `apf:` overrides fully; see gcs/README.md ("The
+    mission file loader").
     """
     return parse_mission(read_yaml(path), source=str(path), apf_schema=apf_schema)
 

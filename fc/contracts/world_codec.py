@@ -1,66 +1,8 @@
 """Zenoh world stream codec (interfaces.md 5): keys, strict JSON decode into typed messages, WorldBuffer. Pure.
 
-Wire payloads (compact UTF-8 JSON, one object each; `t` is the publisher's mission clock [s]):
-
-- `quadsitl/v{v}/world/target`:    `{"seq", "t", "id": "target", "p_ned_m": [3], "v_ned_m_s": [3]}`
-- `quadsitl/v{v}/world/obstacles`: `{"seq", "t", "obstacles": [{"id", "p_ned_m", "v_ned_m_s", "radius_m"}]}`
-- `quadsitl/v{v}/gcs/alive`:       liveliness token of the publisher
-
-`decode_target` / `decode_obstacles` never raise on any input: they return a message or a `Drop` class.
-The checks, in order (the first failure decides the class):
-
-1. OVERSIZE: more than `MAX_PAYLOAD_BYTES` (64 KiB), checked on the length before anything is parsed.
-2. NOT_JSON: invalid UTF-8 (no UTF-16/32 sniffing), a BOM, invalid JSON, nesting deep enough to raise
-   RecursionError, an integer longer than Python's int-string limit (ValueError), duplicate object keys
-   (`json` would keep the last one silently).
-3. NON_FINITE: `NaN` / `Infinity` / `-Infinity` literals (rejected by `parse_constant` while parsing), and
-   any used number that is not finite (`1e400` parses to inf; caught by the range checks after parsing).
-4. WRONG_TYPE: the schema, strictly: exactly the documented keys (a missing or an unknown key is a drop),
-   numbers are int or float but never bool, vectors are lists of exactly 3, `seq` an int in
-   [0, 2**63 - 1], `t` within +-1e9 s, positions within +-1e6 m, velocities within +-1e3 m/s, radius in
-   [0, 1e4] m, ids non-empty printable strings of at most 64 characters, the target's id "target",
-   at most `MAX_OBSTACLES` obstacles with unique ids. A finite number out of its range is WRONG_TYPE.
-
-`WorldBuffer` holds the last good target and obstacle set and applies the stream rules (all on the fc's
-clock `now_s`, which the caller passes in: the same clock for offers and snapshots):
-
-- NON_INCREASING_SEQ: each stream (target, obstacles) keeps its last accepted `seq`; a message with
-  `seq <=` it is dropped. Gaps are allowed (counted in `seq_gaps`). `reset_sequence()` forgets both, for a
-  publisher restart (the link calls it when the gcs liveliness token (re)appears). A restart whose token
-  PUT was missed still recovers: RESTART_RUN (25) consecutive dropped samples that are in order among
-  themselves (seq increasing, t not decreasing) are taken as a new publisher (counted in `restarts`).
-- STALE, our reading of "older than 1 s by the fc's clock": the publisher's mission clock `t` and the
-  fc's clock are different clocks (different processes, lockstep vs wall time), so `t` is never compared
-  with `now_s`. Instead each accepted message is stamped with its RECEIVE time on the fc's clock, and
-  `snapshot(now_s)` serves it only while `now_s - rx_s <= stale_after_s` (+1 ns, so the float rounding of
-  the difference does not decide); past that the item is removed and counted as STALE once. On the fc's
-  500 Hz grid a sample received at step k is served up to step k + 500 (exactly 1 s old) and gone at
-  k + 501: Follow-target holds 1.002 s after the last sample arrived. A message whose `t` is older than
-  the last accepted `t` of its stream (the mission clock going backwards) is dropped as STALE at offer
-  time; equal `t` is accepted.
-- No extrapolation: obstacles are served as received (position and velocity at their `t`); at 50 Hz the
-  age is at most a few tens of ms, and the APF gets the velocity if it wants to predict.
-
-Counters: `drops` maps every `Drop` value to a count (all present from the start); `counters()` adds the
-accepted, expired and cleared counts, the sequence gaps and whether each stream holds a fresh item.
-`clear_target()` drops the held target at once (the link calls it when the gcs liveliness token goes away;
-obstacles are kept until stale).
-
-Ground-station view of the counters (`named_values()`, sent by fc.mavlink.server as NAMED_VALUE_INT, names of
-at most 10 characters, so a gcs can import them from here):
-
-- `WD_OVRSIZE`, `WD_NOTJSON`, `WD_NONFIN`, `WD_TYPE`, `WD_STALE`, `WD_SEQ`: the drop count of each class
-  (oversize, not_json, non_finite, wrong_type, stale, non_increasing_seq), since the fc started;
-- `WD_TOTAL`: their sum;
-- `WORLD_OK`: a bit mask, 1 = the gcs liveliness token is present, 2 = a fresh target is held, 4 = a fresh
-  obstacle set is held (7: all well).
-
-`drop_summary()` is the STATUSTEXT of a change, e.g. `World: 3 dropped (not_json 2, stale 1)` (cumulative,
-the non-zero classes in Drop order; longer than 50 characters it is sent in MAVLink 2 chunks).
-
-Encoders quantise positions, velocities and radii to 0.1 mm (mm/s) and `t` to 1 us to keep payloads
-compact (100-110 bytes per obstacle with realistic values, so about 600 obstacles fit in 64 KiB); they
-raise ValueError on non-finite input or on a payload over the limit, so a publisher bug is loud there.
+`decode_target` / `decode_obstacles` never raise on any input: they return a message or a `Drop` class; the
+wire format, the checks in order, the stream rules and the ground-station names are in fc/contracts/README.md
+("World stream codec").
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 `session_settings()` gives the hardened session: multicast and gossip scouting off, only the endpoints
 given, 128 KiB rx message cap, 2 s lease (a frozen gcs loses its liveliness token within about 2 s). A shell
 applies it in order: `zenoh.Config.from_file(s.config_file)` if a file is given, else `zenoh.Config()`, then
-`insert_json5(key, value)` for each of `s.inserts`. The topologies this supports are in sim/README.md.
+`insert_json5(key, value)` for each of `s.inserts`: `session_config(zenoh, s)` does that, given the zenoh module.
+The topologies this supports are in sim/README.md.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from fc.contracts.world_codec import MAX_PAYLOAD_BYTES
 
@@ -81,6 +83,20 @@ def check_file_scouting(settings: ZenohSettings, multicast_json: str) -> None:
     """Warn when the config file leaves multicast scouting on (`multicast_json`: the file's MULTICAST_KEY value)."""
     if settings.config_file is not None and json.loads(multicast_json) is not False:
         log.warning("zenoh config %s does not turn multicast scouting off (it is on by default)", settings.config_file)
+
+
+def session_config(zenoh_module: Any, settings: ZenohSettings) -> Any:
+    """The `zenoh_module.Config` of `settings` (the caller's imported zenoh, so this module stays pure).
+
+    Starts from the config file if one is given, applies the inserts in order, then warns if the file leaves
+    multicast scouting on. Raises zenoh.ZError for a bad endpoint or file.
+    """
+    conf = zenoh_module.Config() if settings.config_file is None else zenoh_module.Config.from_file(
+        settings.config_file)
+    for key, value in settings.inserts:
+        conf.insert_json5(key, value)
+    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
+    return conf
 
 
 def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:

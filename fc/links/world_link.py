@@ -27,13 +27,7 @@ from fc.contracts.world_codec import (
     target_key,
     undeclare_all,
 )
-from fc.contracts.zenoh_config import (
-    MULTICAST_KEY,
-    ZenohSettings,
-    check_file_scouting,
-    session_settings,
-    settings_from_args,
-)
+from fc.contracts.zenoh_config import session_config, session_settings, settings_from_args
 
 log = logging.getLogger(__name__)
 
@@ -43,25 +37,16 @@ PACE_INTERVALS = 3.0  # a slow publisher is waited for only when this many of it
 DEFAULT_PACE_LAG_S = 0.06  # lockstep pacing: wait when the target stream is this far behind [fc s]
 
 
-def session_config(settings: ZenohSettings) -> zenoh.Config:
-    """The zenoh.Config of fc.contracts.zenoh_config settings (zenoh.ZError for a bad endpoint or file)."""
-    conf = zenoh.Config() if settings.config_file is None else zenoh.Config.from_file(settings.config_file)
-    for key, value in settings.inserts:
-        conf.insert_json5(key, value)
-    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
-    return conf
-
-
 def zenoh_config(mode: str | None = "peer", connect: Sequence[str] = (), listen: Sequence[str] = (),
                  config_file: str | Path | None = None) -> zenoh.Config:
     """The hardened session config (fc.contracts.zenoh_config.session_settings) as a zenoh.Config."""
-    return session_config(session_settings(mode, connect, listen, config_file))
+    return session_config(zenoh, session_settings(mode, connect, listen, config_file))
 
 
 def config_from_args(args: argparse.Namespace, default_connect: Sequence[str] = (),
                      default_listen: Sequence[str] = ()) -> zenoh.Config:
     """The session config from add_zenoh_arguments' flags (fc.contracts.zenoh_config.settings_from_args)."""
-    return session_config(settings_from_args(args, default_connect, default_listen))
+    return session_config(zenoh, settings_from_args(args, default_connect, default_listen))
 
 
 class WorldLink:

@@ -1,8 +1,8 @@
 """The fc's ground-station server: PX4-like MAVLink services on one or more links (fc.links.udp).
 
 No sockets; it reads the wall clock only for the 1 Hz HEARTBEAT and the GCS-loss watch (PX4 keeps both on wall
-time, also in lockstep). `GcsServer` wires the services together: `poll()` routes every message waiting on the links to its
-handler and sends the replies; `tick(state)` sends the HEARTBEAT at 1 Hz of wall time (even in lockstep),
+time, also in lockstep). `GcsServer` wires the services together: `poll()` routes every message waiting on the
+links to its handler and sends the replies; `tick(state)` sends the HEARTBEAT at 1 Hz of wall time (even in lockstep),
 the mission and event messages, and the telemetry streams on the fc's clock. fc/mavlink/README.md has the
 behaviour of each service.
 """

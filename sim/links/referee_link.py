@@ -13,19 +13,9 @@ import zenoh
 
 from fc.contracts.referee_codec import Report, encode_report, referee_key
 from fc.contracts.world_codec import MAX_PAYLOAD_BYTES, Drop, decode_obstacles, obstacles_key, undeclare_all
-from fc.contracts.zenoh_config import MULTICAST_KEY, ZenohSettings, check_file_scouting
 from sim.referee import Crash, RefereeMeter
 
 log = logging.getLogger(__name__)
-
-
-def session_config(settings: ZenohSettings) -> zenoh.Config:
-    """The zenoh.Config of fc.contracts.zenoh_config settings (zenoh.ZError for a bad endpoint or file)."""
-    conf = zenoh.Config() if settings.config_file is None else zenoh.Config.from_file(settings.config_file)
-    for key, value in settings.inserts:
-        conf.insert_json5(key, value)
-    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
-    return conf
 
 
 class RefereeLink:

@@ -12,8 +12,9 @@ from typing import Any
 import pytest
 import yaml
 
-from fc.avoidance.apf import ApfConfig
-from fc.contracts.mission_file import Mission, enu_to_ned, load_mission
+from fc.avoidance.config import ApfConfig
+from fc.config.tree import load_config
+from fc.contracts.mission_file import Mission, config_overrides, enu_to_ned, load_mission
 from fc.contracts.schema import ConfigError
 
 MISSIONS = Path(__file__).resolve().parents[3] / "missions"
@@ -138,17 +139,30 @@ def test_apf_overrides_are_validated_and_applied(tmp_path: Path) -> None:
     data = _edit(lambda d: d.update(apf={"eta_m3_s": 8, "variant": "khatib"}))
     m = load_mission(_write(tmp_path, data), apf_schema=ApfConfig)
     assert dict(m.apf) == {"eta_m3_s": 8.0, "variant": "khatib"}
-    cfg = m.apf_config(ApfConfig())
+    cfg = _applied(m).apf
     assert isinstance(cfg, ApfConfig) and cfg.eta_m3_s == 8.0 and cfg.variant == "khatib" and cfg.k_p_1_s == 0.25
     with pytest.raises(TypeError):
         m.apf["eta_m3_s"] = 1.0  # type: ignore[index]
 
 
+def _applied(m: Mission) -> Any:
+    """The fc config with the mission's config_overrides merged in (what sim.app.simulate.build_flight does)."""
+    overrides: dict[str, Any] = {}
+    for path, value in config_overrides(m):
+        *parents, leaf = path.split(".")
+        node = overrides
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[leaf] = value
+    return load_config(overrides=overrides)
+
+
 def test_apf_overrides_without_a_schema_are_checked_for_shape_and_validated_when_applied(tmp_path: Path) -> None:
     path = _write(tmp_path, _edit(lambda d: d.update(apf={"k_p": 1.0})))
     m = load_mission(path)  # the key is unknown to ApfConfig, but no schema was given
-    with pytest.raises(ConfigError, match=rf"{path}: apf\.k_p: unknown key"):
-        m.apf_config(ApfConfig())
+    assert ("apf.k_p", 1.0) in config_overrides(m)
+    with pytest.raises(ConfigError, match=r"apf\.k_p: unknown key"):  # the fc's config rejects it when applied
+        _applied(m)
     bad = _write(tmp_path, _edit(lambda d: d.update(apf={"eta_m3_s": math.inf})), "inf.yaml")
     with pytest.raises(ConfigError, match=rf"{bad}: apf\.eta_m3_s: must be a finite number"):
         load_mission(bad)
@@ -299,8 +313,6 @@ def test_spawn_outside_the_arena_is_allowed(tmp_path: Path) -> None:
 
 
 def test_config_overrides_are_controller_radius_takeoff_height_then_the_apf_overrides(tmp_path: Path) -> None:
-    from fc.contracts.mission_file import config_overrides
-
     path = _write(tmp_path, _edit(lambda d: d.update(apf={"eta_m3_s": 8, "r_uav_m": 9.0})))
     m = load_mission(path, apf_schema=ApfConfig)
     pairs = config_overrides(m)

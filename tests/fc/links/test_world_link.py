@@ -101,28 +101,24 @@ def test_config_file_is_the_base_and_flags_override_it(tmp_path, caplog):
     assert "multicast scouting" in caplog.text
 
 
-def test_settings_are_pure_data_and_every_process_builds_the_same_config_from_them(tmp_path):
-    from gcs.__main__ import session_config as gcs_config
-    from sim.links.referee_link import session_config as sim_config
+def test_settings_are_pure_data_and_one_function_builds_the_config_every_process_uses(tmp_path, caplog):
+    import gcs.__main__
+    import sim.__main__
+    from fc.contracts import zenoh_config as zc
 
     s = session_settings("client", connect=["tcp/127.0.0.1:7447"])
     assert s.config_file is None and ("mode", '"client"') in s.inserts and ("connect/timeout_ms", "30000") in s.inserts
+    c = zc.session_config(zenoh, s)
+    assert cfg(c, "mode") == "client" and cfg(c, "connect/endpoints") == ["tcp/127.0.0.1:7447"]
+    assert cfg(c, "scouting/multicast/enabled") is False and cfg(c, "connect/timeout_ms") == 30000
+    assert cfg(c, "transport/link/rx/max_message_size") == zc.RX_MAX_MESSAGE_BYTES
     f = tmp_path / "z.json5"
-    f.write_text("{ mode: 'peer', scouting: { multicast: { enabled: false } } }")
-    keys = ("mode", "connect/endpoints", "listen/endpoints", "scouting/multicast/enabled", "scouting/gossip/enabled",
-            "transport/link/rx/max_message_size", "transport/link/tx/lease", "connect/retry", "connect/timeout_ms")
-    for settings in (s, session_settings("router", listen=["tcp/127.0.0.1:7448"]),
-                     session_settings(None, connect=["tcp/127.0.0.1:9"], config_file=f)):
-        fc_conf, sim_conf, gcs_conf = (zenoh_config_of(settings) for zenoh_config_of in
-                                       (world_link_config, sim_config, gcs_config))
-        for key in keys:
-            assert cfg(fc_conf, key) == cfg(sim_conf, key) == cfg(gcs_conf, key), key
-
-
-def world_link_config(settings):
-    from fc.links.world_link import session_config
-
-    return session_config(settings)
+    f.write_text("{ mode: 'peer' }")  # multicast left on: warned
+    c = zc.session_config(zenoh, session_settings(None, connect=["tcp/127.0.0.1:9"], config_file=f))
+    assert cfg(c, "mode") == "peer" and cfg(c, "connect/endpoints") == ["tcp/127.0.0.1:9"]
+    assert "multicast scouting" in caplog.text
+    # the shells use that one function with their own zenoh
+    assert gcs.__main__.session_config is zc.session_config and sim.__main__.session_config is zc.session_config
 
 
 def test_command_line_flags():
