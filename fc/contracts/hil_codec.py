@@ -20,7 +20,7 @@ import operator
 import struct
 from collections.abc import Callable, Mapping, Sequence
 from types import MappingProxyType
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
 from fc.contracts.types import fast_tuple
 
@@ -63,10 +63,10 @@ def mcrf4xx(data: bytes, crc: int = 0xFFFF) -> int:
 # Message layouts (MAVLink wire order: fields sorted by type size, extensions appended as declared)
 # --------------------------------------------------------------------------------------------------
 
-MSG_ID_HIL_ACTUATOR_CONTROLS = 93
-MSG_ID_HIL_SENSOR = 107
-MSG_ID_HIL_GPS = 113
-MSG_ID_HIL_STATE_QUATERNION = 115
+MSG_ID_HIL_ACTUATOR_CONTROLS: Final = 93
+MSG_ID_HIL_SENSOR: Final = 107
+MSG_ID_HIL_GPS: Final = 113
+MSG_ID_HIL_STATE_QUATERNION: Final = 115
 HIL_MSG_IDS = frozenset(
     (MSG_ID_HIL_ACTUATOR_CONTROLS, MSG_ID_HIL_SENSOR, MSG_ID_HIL_GPS, MSG_ID_HIL_STATE_QUATERNION)
 )
@@ -177,7 +177,7 @@ def encode_hil_sensor(
 ) -> bytes:  # fmt: skip
     """One HIL_SENSOR (107) MAVLink 2 frame, byte-identical to pymavlink's `pack`."""
     body = _BODY_SENSOR.pack(
-        65, 0, 0, seq & 0xFF, sysid, compid, 107, 0, time_usec, xacc, yacc, zacc, xgyro, ygyro, zgyro,
+        65, 0, 0, seq & 0xFF, sysid, compid, MSG_ID_HIL_SENSOR, 0, time_usec, xacc, yacc, zacc, xgyro, ygyro, zgyro,
         xmag, ymag, zmag, abs_pressure, diff_pressure, pressure_alt, temperature, fields_updated, id,
     )  # fmt: skip
     return _frame(body, _EXTRA_SENSOR)
@@ -190,7 +190,7 @@ def encode_hil_gps(
 ) -> bytes:  # fmt: skip
     """One HIL_GPS (113) MAVLink 2 frame, byte-identical to pymavlink's `pack`."""
     body = _BODY_GPS.pack(
-        39, 0, 0, seq & 0xFF, sysid, compid, 113, 0, time_usec, lat, lon, alt, eph, epv, vel, vn, ve, vd,
+        39, 0, 0, seq & 0xFF, sysid, compid, MSG_ID_HIL_GPS, 0, time_usec, lat, lon, alt, eph, epv, vel, vn, ve, vd,
         cog, fix_type, satellites_visible, id, yaw,
     )  # fmt: skip
     return _frame(body, _EXTRA_GPS)
@@ -206,7 +206,7 @@ def encode_hil_state_quaternion(
     `attitude_quaternion` is [w, x, y, z] (exactly 4 values, else `struct.error`).
     """
     body = _BODY_STATE.pack(
-        64, 0, 0, seq & 0xFF, sysid, compid, 115, 0, time_usec, *attitude_quaternion, rollspeed,
+        64, 0, 0, seq & 0xFF, sysid, compid, MSG_ID_HIL_STATE_QUATERNION, 0, time_usec, *attitude_quaternion, rollspeed,
         pitchspeed, yawspeed, lat, lon, alt, vx, vy, vz, ind_airspeed, true_airspeed, xacc, yacc, zacc,
     )  # fmt: skip
     return _frame(body, _EXTRA_STATE)
@@ -229,7 +229,8 @@ def encode_hil_actuator_controls(
 
     `controls` holds exactly 16 values (else `struct.error`).
     """
-    body = _BODY_ACT.pack(81, 0, 0, seq & 0xFF, sysid, compid, 93, 0, time_usec, flags, *controls, mode)
+    body = _BODY_ACT.pack(81, 0, 0, seq & 0xFF, sysid, compid, MSG_ID_HIL_ACTUATOR_CONTROLS, 0, time_usec, flags,
+                          *controls, mode)
     return _frame(body, _EXTRA_ACT)
 
 

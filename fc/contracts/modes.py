@@ -32,9 +32,9 @@ class Mode(enum.Enum):
     @classmethod
     def from_px4(cls, main: int, sub: int) -> Mode | None:
         """The mode for PX4's (main, sub); POSCTL sub-modes and AUTO with sub 0 map sensibly; None if unknown."""
-        if main == 3:
+        if main == cls.POSCTL.value[0]:  # PX4_CUSTOM_MAIN_MODE_POSCTL, any sub-mode
             return cls.POSCTL
-        if main == 4 and sub == 0:
+        if main == cls.HOLD.value[0] and sub == 0:  # PX4_CUSTOM_MAIN_MODE_AUTO without a sub-mode
             return cls.HOLD
         for m in cls:
             if m.value == (main, sub):

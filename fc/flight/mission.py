@@ -39,73 +39,74 @@ from types import MappingProxyType
 from typing import Any
 
 from fc.contracts.geometry import wrap_pi
+from fc.contracts.mav import mav
 from fc.contracts.types import Vec3
 
-# (lat_deg, lon_deg, alt_amsl_m) -> NED [m] relative to the local origin (as fc.mavlink.commands.GeoToNed)
+# (lat_deg, lon_deg, alt_amsl_m) -> NED [m] relative to the local origin (fc.mavlink.commands uses it too)
 GeoToNed = Callable[[float, float, float], Vec3]
 
 
 class MissionResult(enum.IntEnum):
     """MAV_MISSION_RESULT."""
 
-    ACCEPTED = 0
-    ERROR = 1
-    UNSUPPORTED_FRAME = 2
-    UNSUPPORTED = 3
-    NO_SPACE = 4
-    INVALID = 5
-    INVALID_PARAM1 = 6
-    INVALID_PARAM2 = 7
-    INVALID_PARAM3 = 8
-    INVALID_PARAM4 = 9
-    INVALID_PARAM5_X = 10
-    INVALID_PARAM6_Y = 11
-    INVALID_PARAM7 = 12
-    INVALID_SEQUENCE = 13
-    DENIED = 14
-    OPERATION_CANCELLED = 15
+    ACCEPTED = mav.MAV_MISSION_ACCEPTED
+    ERROR = mav.MAV_MISSION_ERROR
+    UNSUPPORTED_FRAME = mav.MAV_MISSION_UNSUPPORTED_FRAME
+    UNSUPPORTED = mav.MAV_MISSION_UNSUPPORTED
+    NO_SPACE = mav.MAV_MISSION_NO_SPACE
+    INVALID = mav.MAV_MISSION_INVALID
+    INVALID_PARAM1 = mav.MAV_MISSION_INVALID_PARAM1
+    INVALID_PARAM2 = mav.MAV_MISSION_INVALID_PARAM2
+    INVALID_PARAM3 = mav.MAV_MISSION_INVALID_PARAM3
+    INVALID_PARAM4 = mav.MAV_MISSION_INVALID_PARAM4
+    INVALID_PARAM5_X = mav.MAV_MISSION_INVALID_PARAM5_X
+    INVALID_PARAM6_Y = mav.MAV_MISSION_INVALID_PARAM6_Y
+    INVALID_PARAM7 = mav.MAV_MISSION_INVALID_PARAM7
+    INVALID_SEQUENCE = mav.MAV_MISSION_INVALID_SEQUENCE
+    DENIED = mav.MAV_MISSION_DENIED
+    OPERATION_CANCELLED = mav.MAV_MISSION_OPERATION_CANCELLED
 
 
 class MissionState(enum.IntEnum):
     """MISSION_STATE (MISSION_CURRENT.mission_state)."""
 
-    UNKNOWN = 0
-    NO_MISSION = 1
-    NOT_STARTED = 2
-    ACTIVE = 3
-    PAUSED = 4
-    COMPLETE = 5
+    UNKNOWN = mav.MISSION_STATE_UNKNOWN
+    NO_MISSION = mav.MISSION_STATE_NO_MISSION
+    NOT_STARTED = mav.MISSION_STATE_NOT_STARTED
+    ACTIVE = mav.MISSION_STATE_ACTIVE
+    PAUSED = mav.MISSION_STATE_PAUSED
+    COMPLETE = mav.MISSION_STATE_COMPLETE
 
 
 class MissionType(enum.IntEnum):
     """MAV_MISSION_TYPE."""
 
-    MISSION = 0
-    FENCE = 1
-    RALLY = 2
-    ALL = 255
+    MISSION = mav.MAV_MISSION_TYPE_MISSION
+    FENCE = mav.MAV_MISSION_TYPE_FENCE
+    RALLY = mav.MAV_MISSION_TYPE_RALLY
+    ALL = mav.MAV_MISSION_TYPE_ALL
 
 
 class Frame(enum.IntEnum):
     """The MAV_FRAME values a mission item may name."""
 
-    GLOBAL = 0
-    LOCAL_NED = 1
-    MISSION = 2
-    GLOBAL_RELATIVE_ALT = 3
-    GLOBAL_INT = 5
-    GLOBAL_RELATIVE_ALT_INT = 6
+    GLOBAL = mav.MAV_FRAME_GLOBAL
+    LOCAL_NED = mav.MAV_FRAME_LOCAL_NED
+    MISSION = mav.MAV_FRAME_MISSION
+    GLOBAL_RELATIVE_ALT = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT
+    GLOBAL_INT = mav.MAV_FRAME_GLOBAL_INT
+    GLOBAL_RELATIVE_ALT_INT = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
 class MissionCommand(enum.IntEnum):
     """The MAV_CMD values we fly in a mission."""
 
-    NAV_WAYPOINT = 16
-    NAV_LOITER_TIME = 19
-    NAV_RETURN_TO_LAUNCH = 20
-    NAV_LAND = 21
-    NAV_TAKEOFF = 22
-    DO_CHANGE_SPEED = 178
+    NAV_WAYPOINT = mav.MAV_CMD_NAV_WAYPOINT
+    NAV_LOITER_TIME = mav.MAV_CMD_NAV_LOITER_TIME
+    NAV_RETURN_TO_LAUNCH = mav.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    NAV_LAND = mav.MAV_CMD_NAV_LAND
+    NAV_TAKEOFF = mav.MAV_CMD_NAV_TAKEOFF
+    DO_CHANGE_SPEED = mav.MAV_CMD_DO_CHANGE_SPEED
 
 
 GLOBAL_FRAMES = frozenset({Frame.GLOBAL, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT_INT})

@@ -17,13 +17,19 @@ import socket
 import struct
 
 from fc.contracts.hil_codec import Frame, HilStreamParser, encode_heartbeat, encode_hil_actuator_controls
+from fc.contracts.hil_numbers import (
+    HEARTBEAT_MAVLINK_VERSION,
+    HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP,
+    MAV_AUTOPILOT_PX4,
+    MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+    MAV_MODE_FLAG_SAFETY_ARMED,
+    MAV_STATE_UNINIT,
+    MAV_TYPE_QUADROTOR,
+)
 from fc.contracts.spin_link import SpinPolicy, spin_recv
 
 log = logging.getLogger(__name__)
 
-MODE_CUSTOM = 1
-MODE_ARMED = 128
-FLAG_LOCKSTEP = 1
 _PAD12 = (0.0,) * 12
 RECV_BYTES = 65536
 SEND_TIMEOUT_S = 1.0  # a send blocked this long (the sim stopped reading) drops the link
@@ -83,7 +89,8 @@ class SimClient:
 
     def _heartbeat(self) -> bytes:
         """One MAVLink 2 HEARTBEAT as PX4's simulator_mavlink sends it (quadrotor, PX4 autopilot)."""
-        return encode_heartbeat(0, self.sysid, self.compid, 2, 12, 0, 0, 0, 3)
+        return encode_heartbeat(0, self.sysid, self.compid, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_PX4, 0, 0,
+                                MAV_STATE_UNINIT, HEARTBEAT_MAVLINK_VERSION)
 
     def close(self) -> None:
         if self.sock is not None:
@@ -145,7 +152,8 @@ class SimClient:
             return False
         frame = encode_hil_actuator_controls(
             self._seq, self.sysid, self.compid, time_usec, motors + _PAD12,
-            MODE_CUSTOM | (MODE_ARMED if armed else 0), FLAG_LOCKSTEP if lockstep else 0,
+            MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV_MODE_FLAG_SAFETY_ARMED if armed else 0),
+            HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP if lockstep else 0,
         )
         self._seq = (self._seq + 1) & 0xFF
         try:

@@ -13,6 +13,7 @@ from typing import Any
 
 from fc.contracts.geometry import euler_from_quat, ned_to_geodetic
 from fc.contracts.hil_codec import FastFrame
+from fc.contracts.hil_numbers import HEARTBEAT_MAVLINK_VERSION
 from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
 from fc.contracts.types import VehicleState
@@ -31,7 +32,6 @@ from fc.mavlink.mission_protocol import (
 
 # reported as PX4 v1.16.0 release (QGC decodes major << 24 | minor << 16 | patch << 8 | type)
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | mav.FIRMWARE_VERSION_TYPE_OFFICIAL
-HEARTBEAT_MAVLINK_VERSION = 3  # HEARTBEAT.mavlink_version, as every MAVLink 2 autopilot sends it
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2

@@ -13,16 +13,10 @@ from dataclasses import dataclass
 
 from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult, Mode
-from fc.contracts.types import Vec3
 from fc.flight.commands import Arm, Command, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
+from fc.flight.mission import GLOBAL_FRAMES, LAT_E7_MAX, LON_E7_MAX, RELATIVE_FRAMES, GeoToNed
 
 FORCE_DISARM_MAGIC = 21196.0  # COMPONENT_ARM_DISARM param2: disarm even in flight
-GLOBAL_FRAMES = (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                 mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-RELATIVE_FRAMES = (mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-
-# (lat_deg, lon_deg, alt_amsl_m) -> NED [m] relative to the local origin; and the home altitude AMSL
-GeoToNed = Callable[[float, float, float], Vec3]
 
 
 def _finite(x: float) -> bool:
@@ -111,7 +105,8 @@ def _reposition(r: Request) -> Command | CommandResult:
     z = r.p[6]
     yaw = r.p[3]
     x, y = r.x, r.y
-    if not _finite(z) or not (-90e7 <= x <= 90e7) or not (-180e7 <= y <= 180e7) or (x == 0 and y == 0):
+    in_range = -LAT_E7_MAX <= x <= LAT_E7_MAX and -LON_E7_MAX <= y <= LON_E7_MAX
+    if not _finite(z) or not in_range or (x == 0 and y == 0):
         return CommandResult.DENIED
     if not math.isnan(yaw) and not _finite(yaw):
         return CommandResult.DENIED

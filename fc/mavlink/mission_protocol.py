@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from fc.contracts.mav import mav
+from fc.flight.events import SEV_CRITICAL, SEV_WARNING
 from fc.flight.mission import (
     TIME_EPS_S,
     MissionItem,
@@ -30,7 +30,6 @@ TOTAL_NO_MISSION = 0xFFFF  # MISSION_CURRENT.total without a mission (PX4: UINT1
 
 # MISSION_CURRENT.mission_mode (the MISSION_MODE enum is newer than pymavlink's common dialect)
 MISSION_MODE_UNKNOWN, MISSION_MODE_ACTIVE, MISSION_MODE_SUSPENDED = 0, 1, 2
-SEV_CRITICAL, SEV_WARNING, SEV_INFO = mav.MAV_SEVERITY_CRITICAL, mav.MAV_SEVERITY_WARNING, mav.MAV_SEVERITY_INFO
 
 _TRANSFER_TYPES = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
 

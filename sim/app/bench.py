@@ -190,7 +190,7 @@ def command_ack_ms(n: int = 200) -> tuple[float, float]:
         for _ in range(n):
             gcs.drain()
             t0 = time.perf_counter()
-            gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 100000)  # a harmless command
+            gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_ATTITUDE, 100000)  # a harmless command
             samples.append((time.perf_counter() - t0) * 1e3)
     return float(np.percentile(samples, 50)), float(np.percentile(samples, 99))
 

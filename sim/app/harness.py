@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 os.environ["MAVLINK20"] = "1"
+from fc.contracts.mav import mav
 from gcs.links.mav_link import MavClient
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -154,7 +155,7 @@ def running_stack(tmp: Path, **kw: Any) -> Iterator[tuple[Stack, Gcs]]:
     try:
         stack.start_sim()
         stack.start_fc()
-        gcs.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1, 20.0)
+        gcs.wait("HEARTBEAT", lambda m: m.get_srcComponent() == mav.MAV_COMP_ID_AUTOPILOT1, 20.0)
         yield stack, gcs
     except BaseException:
         sys.stderr.write(stack.logs() + "\n")

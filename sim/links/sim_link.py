@@ -24,6 +24,7 @@ from fc.contracts.hil_codec import (
     encode_hil_sensor,
     encode_hil_state_quaternion,
 )
+from fc.contracts.hil_numbers import HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP, MAV_MODE_FLAG_SAFETY_ARMED
 from fc.contracts.mav import mav
 from fc.contracts.spin_link import SpinPolicy, spin_recv
 from fc.contracts.types import fast_tuple
@@ -33,8 +34,6 @@ log = logging.getLogger(__name__)
 
 BASE_PORT = 4560  # PX4: simulator TCP port = 4560 + instance
 SIM_COMPID = 51  # the simulator's component id on this link
-MODE_FLAG_SAFETY_ARMED = mav.MAV_MODE_FLAG_SAFETY_ARMED  # HIL_ACTUATOR_CONTROLS.mode armed bit
-HIL_ACTUATOR_FLAG_LOCKSTEP = mav.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP  # HIL_ACTUATOR_CONTROLS.flags bit 0
 MOTORS_OFF: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
 RECV_BYTES = 65536
 STALL_LOG_S = 1.0  # wall time between "still waiting for the fc" checks in lockstep (PX4's plants poll 1 s)
@@ -52,7 +51,7 @@ class ActuatorInput(NamedTuple):
 
 def motors_from_controls(controls: Sequence[float], mode: int) -> tuple[float, float, float, float]:
     """controls[0..3] clipped to [0, 1] (NaN -> 0), or all 0 unless `mode` has the armed bit."""
-    if not mode & MODE_FLAG_SAFETY_ARMED:
+    if not mode & MAV_MODE_FLAG_SAFETY_ARMED:
         return MOTORS_OFF
     c0, c1, c2, c3 = controls[0], controls[1], controls[2], controls[3]
     if 0.0 <= c0 <= 1.0 and 0.0 <= c1 <= 1.0 and 0.0 <= c2 <= 1.0 and 0.0 <= c3 <= 1.0:
@@ -324,8 +323,8 @@ class SimServer:
 
     def _on_actuators(self, time_usec: int, controls: Sequence[float], mode: int, flags: int) -> None:
         act = fast_tuple(ActuatorInput, (time_usec, motors_from_controls(controls, mode),  # (a step's hot path)
-                                         bool(mode & MODE_FLAG_SAFETY_ARMED), bool(flags & HIL_ACTUATOR_FLAG_LOCKSTEP),
-                                         time.monotonic()))
+                                         bool(mode & MAV_MODE_FLAG_SAFETY_ARMED),
+                                         bool(flags & HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP), time.monotonic()))
         self.stats.actuator_msgs += 1
         self._latest = act
         if time_usec >= self._await_us or time_usec < self._first_us or not self._echo:
@@ -354,6 +353,6 @@ class SimServer:
                 if not self._heartbeat_seen:
                     self._heartbeat_seen = True
                     log.info("fc heartbeat: sysid %d, autopilot %d, type %d, armed %s", m.get_srcSystem(),
-                             m.autopilot, m.type, bool(m.base_mode & MODE_FLAG_SAFETY_ARMED))
+                             m.autopilot, m.type, bool(m.base_mode & MAV_MODE_FLAG_SAFETY_ARMED))
             else:
                 log.debug("ignored %s from the fc", name)

@@ -29,18 +29,32 @@ from typing import NamedTuple
 import numpy as np
 
 from fc.contracts.geometry import EARTH_RADIUS_M
+from fc.contracts.hil_numbers import (
+    GPS_FIX_TYPE_3D_FIX,
+    HIL_SENSOR_UPDATED_ABS_PRESSURE,
+    HIL_SENSOR_UPDATED_DIFF_PRESSURE,
+    HIL_SENSOR_UPDATED_PRESSURE_ALT,
+    HIL_SENSOR_UPDATED_TEMPERATURE,
+    HIL_SENSOR_UPDATED_XACC,
+    HIL_SENSOR_UPDATED_XGYRO,
+    HIL_SENSOR_UPDATED_XMAG,
+    HIL_SENSOR_UPDATED_YACC,
+    HIL_SENSOR_UPDATED_YGYRO,
+    HIL_SENSOR_UPDATED_YMAG,
+    HIL_SENSOR_UPDATED_ZACC,
+    HIL_SENSOR_UPDATED_ZGYRO,
+    HIL_SENSOR_UPDATED_ZMAG,
+)
 from fc.contracts.schema import num
 from fc.contracts.types import G_M_S2, ZERO3, Quat, Vec3, fast_tuple, mypyc_attr
 
 # HIL_SENSOR.fields_updated bits (MAVLink HIL_SENSOR_UPDATED_FLAGS; PX4 SimulatorMavlink.hpp SensorSource)
-HIL_SENSOR_ACCEL = 0b111
-HIL_SENSOR_GYRO = 0b111000
-HIL_SENSOR_MAG = 0b111000000
-HIL_SENSOR_BARO = 0b1101000000000  # abs_pressure (bit 9), pressure_alt (bit 11), temperature (bit 12)
-HIL_SENSOR_DIFF_PRESS = 0b10000000000  # bit 10: not simulated (no airspeed sensor on a quadrotor)
+HIL_SENSOR_ACCEL = HIL_SENSOR_UPDATED_XACC | HIL_SENSOR_UPDATED_YACC | HIL_SENSOR_UPDATED_ZACC
+HIL_SENSOR_GYRO = HIL_SENSOR_UPDATED_XGYRO | HIL_SENSOR_UPDATED_YGYRO | HIL_SENSOR_UPDATED_ZGYRO
+HIL_SENSOR_MAG = HIL_SENSOR_UPDATED_XMAG | HIL_SENSOR_UPDATED_YMAG | HIL_SENSOR_UPDATED_ZMAG
+HIL_SENSOR_BARO = HIL_SENSOR_UPDATED_ABS_PRESSURE | HIL_SENSOR_UPDATED_PRESSURE_ALT | HIL_SENSOR_UPDATED_TEMPERATURE
+HIL_SENSOR_DIFF_PRESS = HIL_SENSOR_UPDATED_DIFF_PRESSURE  # not simulated (no airspeed sensor on a quadrotor)
 HIL_SENSOR_FIELDS_UPDATED = HIL_SENSOR_ACCEL | HIL_SENSOR_GYRO | HIL_SENSOR_MAG | HIL_SENSOR_BARO  # 0x1BFF
-
-GPS_FIX_TYPE_3D = 3
 
 # International Standard Atmosphere, troposphere (valid to 11 km AMSL)
 ISA_P0_PA = 101325.0  # sea-level pressure [Pa]
@@ -336,7 +350,7 @@ class Sensors:
             cog += 360.0
         cog_cdeg = round(cog * 100.0)
         return GpsSample(
-            GPS_FIX_TYPE_3D,
+            GPS_FIX_TYPE_3D_FIX,
             round(self._lat0_e7 + pn * self._deg_e7_per_m_lat),
             round(self._lon0_e7 + pe * self._deg_e7_per_m_lon),
             round((self._alt0 - pd) * 1000.0),

@@ -1,0 +1,39 @@
+"""The MAVLink numbers of the sim <-> fc HIL link, typed `int` for the compiled modules that use them. Pure.
+
+(pymavlink's dialect is untyped: a compiled module reading `mav.MAV_TYPE_QUADROTOR` itself would hold an Any.)
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+from fc.contracts.mav import mav
+
+# HEARTBEAT (the fc greets the sim with one, as PX4's simulator_mavlink does)
+MAV_TYPE_QUADROTOR: Final[int] = mav.MAV_TYPE_QUADROTOR
+MAV_AUTOPILOT_PX4: Final[int] = mav.MAV_AUTOPILOT_PX4
+MAV_STATE_UNINIT: Final[int] = mav.MAV_STATE_UNINIT
+HEARTBEAT_MAVLINK_VERSION: Final[int] = 3  # HEARTBEAT.mavlink_version as MAVLink 2 autopilots send it (unnamed)
+
+# HIL_ACTUATOR_CONTROLS.mode (MAV_MODE_FLAG) and .flags (HIL_ACTUATOR_CONTROLS_FLAGS)
+MAV_MODE_FLAG_CUSTOM_MODE_ENABLED: Final[int] = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+MAV_MODE_FLAG_SAFETY_ARMED: Final[int] = mav.MAV_MODE_FLAG_SAFETY_ARMED
+HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP: Final[int] = mav.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
+
+# HIL_SENSOR.fields_updated bits (HIL_SENSOR_UPDATED_FLAGS)
+HIL_SENSOR_UPDATED_XACC: Final[int] = mav.HIL_SENSOR_UPDATED_XACC
+HIL_SENSOR_UPDATED_YACC: Final[int] = mav.HIL_SENSOR_UPDATED_YACC
+HIL_SENSOR_UPDATED_ZACC: Final[int] = mav.HIL_SENSOR_UPDATED_ZACC
+HIL_SENSOR_UPDATED_XGYRO: Final[int] = mav.HIL_SENSOR_UPDATED_XGYRO
+HIL_SENSOR_UPDATED_YGYRO: Final[int] = mav.HIL_SENSOR_UPDATED_YGYRO
+HIL_SENSOR_UPDATED_ZGYRO: Final[int] = mav.HIL_SENSOR_UPDATED_ZGYRO
+HIL_SENSOR_UPDATED_XMAG: Final[int] = mav.HIL_SENSOR_UPDATED_XMAG
+HIL_SENSOR_UPDATED_YMAG: Final[int] = mav.HIL_SENSOR_UPDATED_YMAG
+HIL_SENSOR_UPDATED_ZMAG: Final[int] = mav.HIL_SENSOR_UPDATED_ZMAG
+HIL_SENSOR_UPDATED_ABS_PRESSURE: Final[int] = mav.HIL_SENSOR_UPDATED_ABS_PRESSURE
+HIL_SENSOR_UPDATED_DIFF_PRESSURE: Final[int] = mav.HIL_SENSOR_UPDATED_DIFF_PRESSURE
+HIL_SENSOR_UPDATED_PRESSURE_ALT: Final[int] = mav.HIL_SENSOR_UPDATED_PRESSURE_ALT
+HIL_SENSOR_UPDATED_TEMPERATURE: Final[int] = mav.HIL_SENSOR_UPDATED_TEMPERATURE
+
+# HIL_GPS.fix_type (GPS_FIX_TYPE)
+GPS_FIX_TYPE_3D_FIX: Final[int] = mav.GPS_FIX_TYPE_3D_FIX
