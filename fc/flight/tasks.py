@@ -21,13 +21,6 @@ from fc.flight.mission import NavAction
 from fc.flight.mission_store import MissionStore
 
 
-def _start_point(last: Goal | None, state: VehicleState | None) -> Vec3 | None:
-    """Where a holding task starts: the goal handed over, else the vehicle's position (None before any state)."""
-    if last is not None:
-        return last.p_ned_m
-    return state.p_ned_m if state is not None else None
-
-
 def land_goal(ctx: FlightContext, x_m: float, y_m: float) -> Goal:
     """Down to home's height (0 without a home) over (x, y), at the land speed."""
     home = ctx.home_ned_m
@@ -48,6 +41,20 @@ class FlightTask:
 
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         raise NotImplementedError
+
+
+class AnchoredTask(FlightTask):
+    """A task that starts at a point: the goal handed over, else where the vehicle is (None before any state)."""
+
+    def __init__(self, ctx: FlightContext) -> None:
+        super().__init__(ctx)
+        self.p_ned_m: Vec3 | None = None
+
+    def activate(self, last: Goal | None, state: VehicleState | None) -> None:
+        if last is not None:
+            self.p_ned_m = last.p_ned_m
+        else:
+            self.p_ned_m = state.p_ned_m if state is not None else None
 
 
 class FollowTargetTask(FlightTask):
@@ -82,17 +89,13 @@ class FollowTargetTask(FlightTask):
         return Goal(target.p_ned_m, target.v_ned_m_s, None)
 
 
-class HoldTask(FlightTask):
+class HoldTask(AnchoredTask):
     """AUTO.LOITER: hold a point; while `watching` (the target was lost) follow again once it is back."""
 
     def __init__(self, ctx: FlightContext, follow: FollowTargetTask) -> None:
         super().__init__(ctx)
         self.follow = follow
-        self.p_ned_m: Vec3 | None = None
         self.watching = False
-
-    def activate(self, last: Goal | None, state: VehicleState | None) -> None:
-        self.p_ned_m = _start_point(last, state)
 
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         k = self.ctx.cfg.nav.k_goto_1_s
@@ -106,15 +109,8 @@ class HoldTask(FlightTask):
         return fast_tuple(Goal, (hold, ZERO3, k))
 
 
-class PositionTask(FlightTask):
+class PositionTask(AnchoredTask):
     """POSCTL (no sticks in SITL): hold where the mode began."""
-
-    def __init__(self, ctx: FlightContext) -> None:
-        super().__init__(ctx)
-        self.p_ned_m: Vec3 | None = None
-
-    def activate(self, last: Goal | None, state: VehicleState | None) -> None:
-        self.p_ned_m = _start_point(last, state)
 
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         return fast_tuple(Goal, (self.p_ned_m or state.p_ned_m, ZERO3, self.ctx.cfg.nav.k_goto_1_s))
@@ -156,15 +152,8 @@ class TakeoffTask(FlightTask):
         return Goal(tgt, ZERO3, k)
 
 
-class LandTask(FlightTask):
+class LandTask(AnchoredTask):
     """AUTO.LAND: descend at the land speed over where the mode began."""
-
-    def __init__(self, ctx: FlightContext) -> None:
-        super().__init__(ctx)
-        self.p_ned_m: Vec3 | None = None
-
-    def activate(self, last: Goal | None, state: VehicleState | None) -> None:
-        self.p_ned_m = _start_point(last, state)
 
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         h = self.p_ned_m or state.p_ned_m
@@ -211,18 +200,17 @@ class RtlTask(FlightTask):
         return land_goal(ctx, home[0], home[1])
 
 
-class MissionTask(FlightTask):
+class MissionTask(AnchoredTask):
     """AUTO.MISSION: the mission runner's current item as a goal (its RTL item flies the RTL task's way)."""
 
     def __init__(self, ctx: FlightContext, store: MissionStore, reached: deque[int]) -> None:
         super().__init__(ctx)
         self.store = store
         self.reached = reached  # the sequence numbers reached, for MISSION_ITEM_REACHED
-        self.rtl = RtlTask(ctx)
-        self.p_ned_m: Vec3 | None = None  # held when the runner has no item to fly
+        self.rtl = RtlTask(ctx)  # p_ned_m: held when the runner has no item to fly
 
     def activate(self, last: Goal | None, state: VehicleState | None) -> None:
-        self.p_ned_m = _start_point(last, state)
+        super().activate(last, state)
         self.rtl.activate(last, state)
 
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:

@@ -1,6 +1,7 @@
 """The ground-station server's tables: every handled message, stream and link command has its entry."""
 
 import pytest
+from fake_link import FakeLink
 
 from fc.config.tree import load_config
 from fc.contracts.mav import mav
@@ -9,31 +10,6 @@ from fc.flight.controller import FlightController
 from fc.mavlink import builders, telemetry
 from fc.mavlink.routing import HANDLED
 from fc.mavlink.server import GcsServer
-
-
-class FakeLink:
-    """A link without a socket: what the server sends is kept in `sent` / `frames`."""
-
-    def __init__(self, name="gcs", onboard=False, sysid=1):
-        self.name = name
-        self.onboard = onboard
-        self.mav = mav.MAVLink(None, sysid, 1)
-        self.inbox = []
-        self.sent = []
-        self.frames = []
-
-    def fileno(self):
-        return -1
-
-    def recv(self):
-        out, self.inbox = self.inbox, []
-        return out
-
-    def send(self, msg):
-        self.sent.append(msg)
-
-    def send_frames(self, frames):
-        self.frames.extend(frames)
 
 
 @pytest.fixture

@@ -3,6 +3,7 @@
 import math
 
 import pytest
+from fake_link import GCS_COMPID, GCS_SYSID, FakeLink
 
 from fc.config.tree import load_config
 from fc.contracts.mav import mav
@@ -12,41 +13,6 @@ from fc.flight.controller import FlightController
 from fc.mavlink import builders
 from fc.mavlink.ftp import nak_payload
 from fc.mavlink.server import GcsServer
-
-GCS_SYSID, GCS_COMPID = 255, 190
-
-
-class FakeLink:
-    """A link without a socket: messages queued in `inbox` are received, what the server sends is kept."""
-
-    def __init__(self, name, onboard=False):
-        self.name = name
-        self.onboard = onboard
-        self.mav = mav.MAVLink(None, 1, 1)
-        self.client = mav.MAVLink(None, GCS_SYSID, GCS_COMPID)
-        self.inbox = []
-        self.sent = []
-        self.frames = []
-
-    def fileno(self):
-        return -1
-
-    def recv(self):
-        out, self.inbox = self.inbox, []
-        return out
-
-    def send(self, msg):
-        self.sent.append(msg)
-
-    def send_frames(self, frames):
-        self.frames.extend(frames)
-
-    def deliver(self, msg):
-        """`msg` as the ground station sends it (packed and parsed, so it carries its sender)."""
-        self.inbox.extend(self.client.parse_buffer(msg.pack(self.client)))
-
-    def types(self):
-        return [m.get_type() for m in self.sent]
 
 
 @pytest.fixture
