@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Protocol
 
 from fc.contracts.types import ZERO3, Obstacle, Vec3, WorldSnapshot
@@ -141,20 +142,38 @@ def _scaled(v: Vec3, s: float) -> Vec3:
     return (v[0] * s, v[1] * s, v[2] * s)
 
 
+def _linear(start: Vec3, spec: MotionSpec, scale: float) -> Motion:
+    assert spec.velocity is not None
+    return LinearMotion(start, _scaled(spec.velocity, scale), spec.stop_at)
+
+
+def _waypoints(start: Vec3, spec: MotionSpec, scale: float) -> Motion:
+    assert spec.points is not None and spec.speed is not None
+    return WaypointMotion(start, spec.points, spec.speed * scale, bool(spec.loop))
+
+
+def _circle(start: Vec3, spec: MotionSpec, scale: float) -> Motion:
+    assert spec.center is not None and spec.radius is not None and spec.angular_speed is not None
+    return CircleMotion(start, spec.center, spec.radius, spec.angular_speed * scale)
+
+
+# One row per motion type of the mission file (fc.contracts.mission_file.MotionType): a new type is one row.
+MOTIONS: dict[str, Callable[[Vec3, MotionSpec, float], Motion]] = {
+    "static": lambda start, _spec, _scale: StaticMotion(start),
+    "linear": _linear,
+    "waypoints": _waypoints,
+    "circle": _circle,
+}
+
+
 def motion_from_spec(start: Vec3, spec: MotionSpec | None, scale: float = 1.0) -> Motion:
     """The motion a (NED) MotionSpec describes, speeds multiplied by `scale`; None is static."""
-    if spec is None or spec.type == "static":
+    if spec is None:
         return StaticMotion(start)
-    if spec.type == "linear":
-        assert spec.velocity is not None
-        return LinearMotion(start, _scaled(spec.velocity, scale), spec.stop_at)
-    if spec.type == "waypoints":
-        assert spec.points is not None and spec.speed is not None
-        return WaypointMotion(start, spec.points, spec.speed * scale, bool(spec.loop))
-    if spec.type == "circle":
-        assert spec.center is not None and spec.radius is not None and spec.angular_speed is not None
-        return CircleMotion(start, spec.center, spec.radius, spec.angular_speed * scale)
-    raise ValueError(f"unknown motion type {spec.type!r}")
+    build = MOTIONS.get(spec.type)
+    if build is None:
+        raise ValueError(f"unknown motion type {spec.type!r}")
+    return build(start, spec, scale)
 
 
 class WorldScript:

@@ -215,3 +215,12 @@ def test_paper_m3_obstacle_velocities_are_table_6_scaled() -> None:
 def test_linear_motion_class_directly() -> None:
     m = LinearMotion((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), stop_at=(-5.0, 0.0, 0.0))  # behind: stops at once
     assert m.state(3.0) == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+def test_every_motion_type_of_the_mission_file_has_its_row():
+    from typing import get_args
+
+    from fc.contracts.mission_file import MotionType
+    from gcs.world_script import MOTIONS
+
+    assert set(MOTIONS) == set(get_args(MotionType))
