@@ -23,6 +23,7 @@ from typing import Any
 
 from fc.config.tree import load_config
 from fc.contracts.cli_args import OneLineParser
+from fc.contracts.names import CONTROLLERS
 from fc.contracts.schema import ConfigError
 from fc.contracts.tlog import TlogWriter
 from fc.contracts.types import WorldSnapshot
@@ -51,7 +52,7 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
                        description="quadsitl flight controller: ST-SMC / NT-ST-SMC + APF, PX4-compatible MAVLink")
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
     p.add_argument("--config", help="YAML overrides of fc/config/default.yaml")
-    p.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the config's controller")
+    p.add_argument("--controller", choices=CONTROLLERS, help="override the config's controller")
     p.add_argument("--sim", type=_hostport, help="simulator HOST:PORT (default 127.0.0.1:4560+i)")
     p.add_argument("--gcs-bind", type=int, help="GCS link local UDP port (default 18570+i)")
     p.add_argument("--gcs-remote", type=_hostport, default=("127.0.0.1", 14550),

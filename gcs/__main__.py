@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from fc.contracts.cli_args import OneLineParser
 from fc.contracts.mission_file import load_mission
+from fc.contracts.names import CONTROLLERS
 from fc.contracts.schema import ConfigError
 from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint, session_config, settings_from_args
 
@@ -33,7 +34,7 @@ def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N",
                    help="vehicle instance: system id N+1, MAVLink udpin port 14540+N, Zenoh port 7447+N")
     p.add_argument("--mavlink", metavar="URL", help="pymavlink connection (default udpin:0.0.0.0:14540+N)")
-    p.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the mission's controller")
+    p.add_argument("--controller", choices=CONTROLLERS, help="override the mission's controller")
     p.add_argument("--referee", choices=("auto", "required", "off"), default="auto",
                    help="use the sim's truth referee: auto (fall back to telemetry with a warning), required, off")
     p.add_argument("--connect-timeout", type=float, default=30.0, metavar="S",

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
+from fc.contracts.names import ApfVariant
 from fc.contracts.schema import ConfigError, num
 
 
@@ -12,7 +12,7 @@ from fc.contracts.schema import ConfigError, num
 class ApfConfig:
     """Avoidance field parameters (control.md 4.3 defaults; `apf:` in missions, APF_* parameters)."""
 
-    variant: Literal["dynamic", "khatib"] = "dynamic"
+    variant: ApfVariant = "dynamic"
     k_p_1_s: float = num(0.25, lo=0.0, lo_open=True, hi=10.0, unit="1/s", doc="attraction gain")
     eta_m3_s: float = num(4.0, lo=0.0, hi=1000.0, unit="m^3/s", doc="repulsion gain (paper's 'm')")
     rho_0_m: float = num(5.0, lo=0.0, lo_open=True, hi=100.0, unit="m", doc="influence distance")

@@ -14,6 +14,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Literal
 
+from fc.contracts.names import ControllerName
 from fc.contracts.schema import ConfigError, from_dict, num, read_yaml
 from fc.contracts.types import Vec3
 
@@ -145,7 +146,7 @@ class Mission:
     vehicle: VehicleSpec
     target: TargetSpec
     description: str = ""
-    controller: Literal["st_smc", "nt_st_smc"] = "nt_st_smc"
+    controller: ControllerName = "nt_st_smc"
     obstacles: ObstaclesSpec = field(default_factory=ObstaclesSpec)
     arena: ArenaSpec | None = None
     success: SuccessSpec = field(default_factory=SuccessSpec)

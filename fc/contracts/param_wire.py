@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from fc.contracts.mav import mav
+from fc.contracts.names import APF_VARIANTS, CONTROLLERS
 
 PARAM_ID_LEN = 16  # PARAM_VALUE.param_id: char[16], NUL-padded, no NUL when all 16 are used
 _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
@@ -38,10 +39,10 @@ class ParamName:
 
 # The parameters a mission file sets (fc/contracts/mission_file.config_overrides), in the fc's table order.
 MISSION_PARAMS: tuple[ParamName, ...] = (
-    ParamName("SMC_MODE", "controller", ("st_smc", "nt_st_smc")),
+    ParamName("SMC_MODE", "controller", CONTROLLERS),
     ParamName("MIS_TAKEOFF_ALT", "nav.takeoff_alt_m"),
     ParamName("NAV_MC_ALT_RAD", "nav.takeoff_tol_m"),  # read by the gcs: the fc's takeoff-complete tolerance
-    ParamName("APF_VARIANT", "apf.variant", ("dynamic", "khatib")),
+    ParamName("APF_VARIANT", "apf.variant", APF_VARIANTS),
     ParamName("APF_KP", "apf.k_p_1_s"),
     ParamName("APF_ETA", "apf.eta_m3_s"),
     ParamName("APF_RHO0", "apf.rho_0_m"),

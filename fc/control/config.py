@@ -9,11 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from fc.contracts.names import ControllerName
 from fc.contracts.schema import num
 from fc.contracts.types import Axis, VehicleModel
 from fc.control.smc import SmcGains, Surface
 
-ControllerName = Literal["st_smc", "nt_st_smc"]
 InnerLoop = Literal["physical", "ideal"]
 
 

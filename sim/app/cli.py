@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from fc.contracts.cli_args import OneLineParser
+from fc.contracts.names import APF_VARIANTS, CONTROLLERS
 from fc.contracts.schema import ConfigError
 from gcs.judge import format_result, format_value
 
@@ -96,7 +97,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         raise ConfigError("--seeds: must be >= 1")
     variants = [v for arg in args.apf_variant for v in arg.split(",") if v]
     for v in variants:
-        if v not in ("dynamic", "khatib"):
+        if v not in APF_VARIANTS:
             raise ConfigError(f"--apf-variant: must be dynamic or khatib, got {v!r}")
     res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=not args.json)
     if args.json:
@@ -167,8 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("simulate", help="fly one mission in one process (no sockets), print its result")
     s.add_argument("mission", metavar="MISSION.yaml")
-    s.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the mission's controller")
-    s.add_argument("--apf-variant", choices=("dynamic", "khatib"), help="avoidance field (default dynamic)")
+    s.add_argument("--controller", choices=CONTROLLERS, help="override the mission's controller")
+    s.add_argument("--apf-variant", choices=APF_VARIANTS, help="avoidance field (default dynamic)")
     s.add_argument("--seed", type=int, help="fly campaign variation N of the mission instead of the nominal one")
     s.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
     s.add_argument("--strict", action="store_true", help="exit 1 when the mission fails")
@@ -179,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("missions", nargs="+", metavar="MISSION.yaml")
     m.add_argument("--seeds", type=int, required=True, help="variations per mission (seeds 0..N-1)")
     m.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
-    m.add_argument("--controller", choices=("st_smc", "nt_st_smc"), help="override the missions' controller")
+    m.add_argument("--controller", choices=CONTROLLERS, help="override the missions' controller")
     m.add_argument("--apf-variant", nargs="+", default=["dynamic"], metavar="V",
                    help="one or more of dynamic, khatib (compared on identical seeds)")
     m.add_argument("--json", action="store_true", help="print one JSON object")

@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 
+from fc.contracts.names import CONTROLLERS
 from fc.contracts.schema import ConfigError
 from gcs.track import Track, closest_approach, moving_obstacles, ned_to_enu
 
 log = logging.getLogger("quadsitl.report")
 
-CONTROLLERS = ("st_smc", "nt_st_smc")
 LABEL = {"st_smc": "ST-SMC", "nt_st_smc": "NT-ST-SMC"}
 SCENARIO_KEYS = ("S1", "S2", "S3", "S2:ideal", "S3:ideal")
 DEFAULT_SCENARIOS = SCENARIO_KEYS

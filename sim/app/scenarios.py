@@ -15,6 +15,7 @@ import numpy as np
 
 from fc.config.tree import FcConfig, load_config
 from fc.contracts.geometry import euler_from_quat, quat_from_euler
+from fc.contracts.names import CONTROLLERS
 from fc.contracts.schema import from_dict
 from fc.contracts.types import Reference, VehicleModel
 from fc.control.cascade import Cascade
@@ -264,7 +265,7 @@ def compare_result(name: str, inner_loop: str, profile: str, ms: dict[str, dict[
         "inner_loop": inner_loop,
         "profile": profile,
         "paper": PAPER,
-        "controllers": {c: ms[c] for c in ("st_smc", "nt_st_smc")},
+        "controllers": {c: ms[c] for c in CONTROLLERS},
         "nt_over_st": _ratio(ms["nt_st_smc"], ms["st_smc"]),
     }
 
@@ -273,4 +274,4 @@ def compare(name: str, inner_loop: str = "physical", profile: str = "paper") -> 
     """The compare JSON object of interfaces.md 1: both controllers on one scenario, the paper beside."""
     sc = scenario(name)
     return compare_result(name, inner_loop, profile,
-                          {c: metrics(sc, run(sc, c, inner_loop, profile)) for c in ("st_smc", "nt_st_smc")})
+                          {c: metrics(sc, run(sc, c, inner_loop, profile)) for c in CONTROLLERS})
