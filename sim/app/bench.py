@@ -24,7 +24,7 @@ from fc.contracts.types import Reference
 from fc.flight.commands import Arm, Takeoff
 from fc.flight.controller import FlightController
 from fc.platform import accel
-from sim.app.bench_apf import bench_apf_us
+from sim.app.benchmarks.apf import bench_apf_us
 from sim.app.scenarios import Scenario, build_sim
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile

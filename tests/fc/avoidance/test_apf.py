@@ -16,7 +16,7 @@ from fc.contracts.schema import ConfigError, from_dict
 from fc.contracts.types import ZERO3, Obstacle, Vec3, WorldSnapshot
 from fc.control.refgen import ReferenceGenerator, RefGenConfig
 from gcs.world_script import WorldScript
-from sim.app.bench_apf import random_scene
+from sim.app.benchmarks.apf import random_scene
 
 MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 P0: Vec3 = (0.0, 0.0, -12.0)

@@ -13,7 +13,7 @@ from fc.avoidance.arrays import ArrayScan, ObstacleArrays
 from fc.avoidance.config import ApfConfig
 from fc.avoidance.fields import DynamicField, KhatibField
 from fc.avoidance.sidestep import Sidestep
-from sim.app.bench_apf import random_scene
+from sim.app.benchmarks.apf import random_scene
 
 U_NORTH = (1.0, 0.0, 0.0)
 

@@ -1,8 +1,8 @@
-"""Tests of the avoidance planner's benchmark (sim/app/bench_apf.py)."""
+"""Tests of the avoidance planner's benchmark (sim/app/benchmarks/apf.py)."""
 
 from __future__ import annotations
 
-from sim.app.bench_apf import bench_apf_us, random_scene
+from sim.app.benchmarks.apf import bench_apf_us, random_scene
 
 
 def test_bench_returns_a_positive_time() -> None:
