@@ -58,6 +58,15 @@ class FailsafeConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class LinkConfig:
+    """Who may talk to the fc on its MAVLink links (PX4 / ArduPilot parameter names in brackets)."""
+
+    gcs_sysid: float = num(255.0, lo=1.0, hi=255.0,
+                           doc="system id of the configured ground station; only its heartbeats feed the "
+                               "GCS-loss failsafe and only it may move a pinned link [MAV_GCS_SYSID]")
+
+
+@dataclass(frozen=True, slots=True)
 class FcConfig(ControlConfig):
     """The whole flight-controller configuration: the laws' settings and the rest."""
 
@@ -65,6 +74,7 @@ class FcConfig(ControlConfig):
     apf: ApfConfig = ApfConfig()
     refgen: RefGenConfig = RefGenConfig()
     failsafe: FailsafeConfig = FailsafeConfig()
+    link: LinkConfig = LinkConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> FcConfig:
