@@ -76,3 +76,4 @@ failsafe:                      # link-loss failsafes; PX4 parameter names in fc/
 
 link:                          # who may talk to the fc; PX4/ArduPilot parameter names in fc/config/tree.py LinkConfig
   gcs_sysid: 255               # MAV_GCS_SYSID: the configured ground station (QGC, MAVProxy and the gcs script use 255)
+  api_sysid: 245               # MAV_API_SYSID: the configured client of the API link (MAVSDK's default)

@@ -234,6 +234,7 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("FT_LOSS_T", "failsafe.target_loss_s"),
     # links
     _p("MAV_GCS_SYSID", "link.gcs_sysid"),
+    _p("MAV_API_SYSID", "link.api_sysid"),
     # vehicle model the model-based laws assume: readable, fixed at start
     _p("MDL_MASS", "model.mass_kg", "Vehicle mass", readonly=_MODEL_RO),
     _p("MDL_IXX", "model.inertia_kg_m2[0]", "Vehicle inertia Ixx (FRD)", readonly=_MODEL_RO),

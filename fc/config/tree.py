@@ -64,6 +64,9 @@ class LinkConfig:
     gcs_sysid: float = num(255.0, lo=1.0, hi=255.0,
                            doc="system id of the configured ground station; only its heartbeats feed the "
                                "GCS-loss failsafe and only it may move a pinned link [MAV_GCS_SYSID]")
+    api_sysid: float = num(245.0, lo=1.0, hi=255.0,
+                           doc="system id of the configured API client on the API link (MAVSDK's default "
+                               "ground station is 245); counts as a ground station there")
 
 
 @dataclass(frozen=True, slots=True)
