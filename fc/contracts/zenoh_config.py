@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,6 +30,10 @@ KEEP_ALIVE = 4  # keep-alives per lease
 RETRY_INIT_MS, RETRY_MAX_MS = 100, 1000  # connect retries (zenoh's 1 s .. 4 s would delay a late listener)
 CLIENT_CONNECT_TIMEOUT_MS = 30000  # client mode: zenoh.open waits this long for its router, then fails
 MULTICAST_KEY = "scouting/multicast/enabled"
+GOSSIP_KEY = "scouting/gossip/enabled"
+RX_MAX_KEY = "transport/link/rx/max_message_size"
+LEASE_KEY = "transport/link/tx/lease"
+LISTEN_KEY = "listen/endpoints"
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,23 +83,62 @@ def session_settings(mode: str | None = "peer", connect: Sequence[str] = (), lis
     return ZenohSettings(None if config_file is None else str(config_file), tuple(inserts))
 
 
+HARDENED_FALSE = (MULTICAST_KEY, GOSSIP_KEY)
+WILDCARD_HOSTS = ("0.0.0.0", "[::]")
+
+
+def hardening_gaps(get_json: Callable[[str], str]) -> list[tuple[str, str]]:
+    """Where a config departs from the hardened session: (key, why) pairs, [] when it keeps every default.
+
+    `get_json(key)` gives the config's JSON value of a key (`zenoh.Config.get_json`). Checked: multicast and
+    gossip scouting off, the rx message cap at most 128 KiB, the lease at most 2 s, no listener on every
+    interface (0.0.0.0 or [::]). Authentication and ACLs are the file's choice and are not judged here.
+    """
+    gaps: list[tuple[str, str]] = []
+    for key in HARDENED_FALSE:
+        if json.loads(get_json(key)) is not False:
+            gaps.append((key, f"{key.split('/')[1]} scouting is on (it is by default)"))
+    for key, limit, unit in ((RX_MAX_KEY, RX_MAX_MESSAGE_BYTES, "bytes"), (LEASE_KEY, LEASE_MS, "ms")):
+        value = json.loads(get_json(key))
+        if not isinstance(value, int) or value > limit:
+            gaps.append((key, f"{key} is {value} {unit}, above the hardened {limit} {unit}"))
+    listen = json.loads(get_json(LISTEN_KEY))
+    endpoints = [e for v in listen.values() for e in v] if isinstance(listen, dict) else list(listen or [])
+    for e in endpoints:
+        if any(f"/{host}:" in str(e) for host in WILDCARD_HOSTS):
+            gaps.append((LISTEN_KEY, f"listens on every interface ({e})"))
+    return gaps
+
+
 def check_file_scouting(settings: ZenohSettings, multicast_json: str) -> None:
     """Warn when the config file leaves multicast scouting on (`multicast_json`: the file's MULTICAST_KEY value)."""
     if settings.config_file is not None and json.loads(multicast_json) is not False:
         log.warning("zenoh config %s does not turn multicast scouting off (it is on by default)", settings.config_file)
 
 
+def check_file_hardening(settings: ZenohSettings, get_json: Callable[[str], str]) -> None:
+    """Warn once per hardening gap (hardening_gaps) of a config built from a file; silent without a file."""
+    if settings.config_file is None:
+        return
+    for key, why in hardening_gaps(get_json):
+        if key == MULTICAST_KEY:
+            check_file_scouting(settings, get_json(key))
+        else:
+            log.warning("zenoh config %s: %s", settings.config_file, why)
+
+
 def session_config(zenoh_module: Any, settings: ZenohSettings) -> Any:
     """The `zenoh_module.Config` of `settings` (the caller's imported zenoh, so this module stays pure).
 
-    Starts from the config file if one is given, applies the inserts in order, then warns if the file leaves
-    multicast scouting on. Raises zenoh.ZError for a bad endpoint or file.
+    Starts from the config file if one is given, applies the inserts in order, then warns of each way the
+    result departs from the hardened session (hardening_gaps: multicast scouting left on, ...).
+    Raises zenoh.ZError for a bad endpoint or file.
     """
     conf = zenoh_module.Config() if settings.config_file is None else zenoh_module.Config.from_file(
         settings.config_file)
     for key, value in settings.inserts:
         conf.insert_json5(key, value)
-    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
+    check_file_hardening(settings, conf.get_json)
     return conf
 
 
