@@ -135,8 +135,18 @@ def cmd_up(args: argparse.Namespace) -> int:
         from sim.app.simulate import load_checked
 
         load_checked(args.mission)  # a bad file is a one-line error before anything starts
+    zenoh_dir = None
+    if args.zenoh_config is not None:
+        from sim.app.launcher import zenoh_config_files
+
+        if args.mission is None:
+            raise ConfigError("--zenoh-config: needs a MISSION (only a mission run streams the world)")
+        zenoh_dir = Path(args.zenoh_config)
+        missing = [str(f) for f in zenoh_config_files(zenoh_dir).values() if not f.is_file()]
+        if missing:
+            raise ConfigError(f"--zenoh-config {zenoh_dir}: no {', '.join(missing)}")
     return run_up(args.instance, args.speed is None, args.speed, mission=args.mission,
-                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json)
+                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json, zenoh_dir=zenoh_dir)
 
 
 def cmd_process(args: argparse.Namespace) -> int:
@@ -194,6 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
     clock.add_argument("--speed", type=float, metavar="X", help="real time at X times wall clock")
     u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
+    u.add_argument("--zenoh-config", metavar="DIR", help="Zenoh config files of the gcs, sim and fc: DIR/gcs.json5, "
+                   "DIR/sim.json5, DIR/fc.json5 (e.g. examples/zenoh/usrpwd; see examples/zenoh/README.md)")
     u.set_defaults(func=cmd_up)
 
     for name, what in (("sim", "the simulator process alone (see `quadsitl sim -h`)"),

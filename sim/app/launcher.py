@@ -11,7 +11,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
@@ -110,21 +110,35 @@ class Stack:
         return None
 
 
+def zenoh_config_files(directory: Path) -> dict[str, Path]:
+    """`quadsitl up --zenoh-config DIR`: the Zenoh config file of each process, DIR/{gcs,sim,fc}.json5."""
+    return {name: directory / f"{name}.json5" for name in ("gcs", "sim", "fc")}
+
+
 def mission_argv(mission: str, instance: int, lockstep: bool, speed: float | None, run_dir: Path,
-                 json_out: bool = False, extra_gcs: Sequence[str] = ()) -> dict[str, list[str]]:
-    """gcs, sim and fc command lines for flying `mission` (the gcs first: it listens for Zenoh)."""
+                 json_out: bool = False, extra_gcs: Sequence[str] = (),
+                 zenoh_configs: Mapping[str, Path] | None = None) -> dict[str, list[str]]:
+    """gcs, sim and fc command lines for flying `mission` (the gcs first: it listens for Zenoh).
+
+    `zenoh_configs` (zenoh_config_files): each process gets `--zenoh-config FILE` and keeps the file's endpoints.
+    """
+    zc = {name: ["--zenoh-config", str(path)] for name, path in (zenoh_configs or {}).items()}
     base = child_argv(instance, lockstep, speed,
-                      extra_sim=["--mission", mission, "--world", "--log-level", "warning"],
-                      extra_fc=["--world", "--tlog", str(run_dir / "fc.tlog"), "--log-level", "warning"])
+                      extra_sim=["--mission", mission, "--world", "--log-level", "warning", *zc.get("sim", [])],
+                      extra_fc=["--world", "--tlog", str(run_dir / "fc.tlog"), "--log-level", "warning",
+                                *zc.get("fc", [])])
     gcs = [sys.executable, "-m", "gcs", mission, "-i", str(instance), "--run-dir", str(run_dir),
-           "--referee", "required", *(["--json"] if json_out else []), *extra_gcs]
+           "--referee", "required", *(["--json"] if json_out else []), *zc.get("gcs", []), *extra_gcs]
     return {"gcs": gcs, **base}
 
 
 def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
            extra_sim: Sequence[str] = (), extra_fc: Sequence[str] = (), mission: str | None = None,
-           run_dir: Path | None = None, json_out: bool = False) -> int:
-    """Start sim + fc (and the gcs flying `mission`), print the connection points, supervise; the exit code."""
+           run_dir: Path | None = None, json_out: bool = False, zenoh_dir: Path | None = None) -> int:
+    """Start sim + fc (and the gcs flying `mission`), print the connection points, supervise; the exit code.
+
+    `zenoh_dir` (with a mission): the directory of the processes' Zenoh config files (zenoh_config_files).
+    """
     if mission is not None:
         if run_dir is None:
             from fc.contracts.mission_file import load_mission
@@ -132,7 +146,8 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
 
             run_dir = default_run_dir(load_mission(mission).name, instance)
         run_dir.mkdir(parents=True, exist_ok=True)
-        stack = Stack(mission_argv(mission, instance, lockstep, speed, run_dir, json_out),
+        configs = zenoh_config_files(zenoh_dir) if zenoh_dir is not None else None
+        stack = Stack(mission_argv(mission, instance, lockstep, speed, run_dir, json_out, zenoh_configs=configs),
                       logs={"sim": run_dir / "sim.log", "fc": run_dir / "fc.log"})
     else:
         stack = Stack(child_argv(instance, lockstep, speed, extra_sim, extra_fc))

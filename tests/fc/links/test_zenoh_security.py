@@ -214,6 +214,20 @@ def test_the_default_config_has_every_hardening_gap_named():
             "transport/link/tx/lease"} <= {key for key, _ in gaps}
 
 
+def test_a_config_file_is_warned_of_each_hardening_gap_by_name(tmp_path, caplog):
+    f = tmp_path / "weak.json5"
+    f.write_text('{ listen: { endpoints: ["tcp/0.0.0.0:7447"] }, scouting: { multicast: { enabled: false } },'
+                 '  transport: { link: { tx: { lease: 10000 } } } }')
+    conf = session_config(zenoh, session_settings(None, config_file=f))
+    assert [key for key, _ in hardening_gaps(conf.get_json)] == [
+        "scouting/gossip/enabled", "transport/link/rx/max_message_size", "transport/link/tx/lease",
+        "listen/endpoints"]
+    warned = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert len(warned) == 4 and all(str(f) in w for w in warned)
+    assert any("every interface (tcp/0.0.0.0:7447)" in w for w in warned)
+    assert not any("multicast" in w for w in warned)
+
+
 # ---------------------------------------------------------------------------------------------- usrpwd + ACL
 
 
