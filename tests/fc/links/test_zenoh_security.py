@@ -160,6 +160,10 @@ def tls_root(tmp_path_factory):
     subprocess.run(["openssl", "req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes",
                     "-days", "2", "-subj", "/CN=fc", "-keyout", str(root / "rogue-key.pem"),
                     "-out", str(root / "rogue.pem")], check=True, capture_output=True)
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes",
+                    "-days", "2", "-subj", "/CN=gcs", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost",
+                    "-keyout", str(root / "rogue-gcs-key.pem"), "-out", str(root / "rogue-gcs.pem")],
+                   check=True, capture_output=True)
     return root
 
 
@@ -361,6 +365,45 @@ def test_tls_a_client_the_ca_did_not_sign_gets_no_session_and_no_data(in_tls_roo
                 stream.close()
         with pytest.raises(zenoh.ZError):
             zenoh.open(peer_config("tls", "fc", tls_endpoint, mode="client", connect__timeout_ms=1000, **inserts))
+
+
+def test_tls_the_fc_refuses_a_rogue_gcs_whose_certificate_the_ca_did_not_sign(in_tls_root, tls_endpoint):
+    """The certificate names the right address (IP 127.0.0.1) but is self-signed: the fc never opens a session."""
+    conf = session_config(zenoh, session_settings(None, listen=[tls_endpoint], config_file=example("tls", "gcs")))
+    conf.insert_json5("transport/link/tls/listen_certificate", json.dumps(str(in_tls_root / "rogue-gcs.pem")))
+    conf.insert_json5("transport/link/tls/listen_private_key", json.dumps(str(in_tls_root / "rogue-gcs-key.pem")))
+    with zenoh.open(conf) as rogue_gcs, open_fc("tls", tls_endpoint) as fc:
+        stream = Stream(rogue_gcs, fc)
+        try:
+            for _ in range(FENCE_SAMPLES):  # the fc's open has already been refused at least once (see above)
+                stream.step()
+            assert stream.link.received == dict.fromkeys(stream.link.received, 0) and not stream.link.gcs_alive
+            assert list(fc.info.peers_zid()) == [] and list(rogue_gcs.info.peers_zid()) == []
+        finally:
+            stream.close()
+
+
+@pytest.mark.parametrize("dictionary", [None, "fc:a-guess\n"], ids=["no-usrpwd", "wrong-dictionary"])
+def test_usrpwd_a_listener_that_does_not_know_the_fc_s_password_gets_no_session(in_repo, tmp_path, tcp_endpoint,
+                                                                                 dictionary):
+    """A stock zenoh impostor on the gcs's port: refused by the fc (no usrpwd) or refusing it (wrong password).
+
+    This is the listener failing to check the fc, not the fc checking the listener: usrpwd gives the fc no
+    credential of the gcs (examples/zenoh/README.md); mutual TLS does (the test above).
+    """
+    conf = session_config(zenoh, session_settings(listen=[tcp_endpoint]))
+    if dictionary is not None:
+        (tmp_path / "users.txt").write_text(dictionary)
+        conf.insert_json5("transport/auth/usrpwd/dictionary_file", json.dumps(str(tmp_path / "users.txt")))
+    with zenoh.open(conf) as impostor, open_fc("usrpwd", tcp_endpoint) as fc:
+        stream = Stream(impostor, fc)
+        try:
+            for _ in range(FENCE_SAMPLES):  # the fc's open has already been refused at least once
+                stream.step()
+            assert stream.link.received == dict.fromkeys(stream.link.received, 0) and not stream.link.gcs_alive
+            assert list(fc.info.peers_zid()) == [] and list(impostor.info.peers_zid()) == []
+        finally:
+            stream.close()
 
 
 def test_tls_acl_matches_the_certificate_common_name(in_tls_root, tls_endpoint):
