@@ -1,12 +1,9 @@
 """The example Zenoh configs of examples/zenoh (usrpwd + ACL, mutual TLS + ACL) on loopback with real sessions.
 
-The gcs listens with the example gcs.json5, the fc and sim connect with theirs (endpoints moved to a free port),
-as `quadsitl up --zenoh-config DIR` runs them. What is refused and how: a connecting peer with a wrong or
-missing password, or a certificate the CA did not sign, gets no session (zenoh.open returns in peer mode but
-the handshake is refused, so the gcs never lists it as a peer and no sample reaches it; in client mode
-zenoh.open raises). A put outside the ACL is dropped: checked against a fence key that is allowed, published
-after every forbidden put on the same link, and against the same puts without the ACL, which do arrive.
-Waits poll a condition against a deadline; nothing sleeps.
+The gcs listens with its example file, the fc and sim connect with theirs (endpoints moved to a free port).
+A refused peer gets no session: in peer mode zenoh.open returns but the gcs never lists it as a peer and no
+sample reaches it; in client mode zenoh.open raises. A dropped put is checked against an allowed fence key
+published after it, and against the same puts without the ACL, which arrive. Nothing sleeps.
 """
 
 import json
@@ -281,9 +278,12 @@ def test_usrpwd_bad_credentials_get_no_session_and_no_data(in_repo, tcp_endpoint
 
 
 def test_usrpwd_acl_drops_the_fc_s_puts_it_may_only_read(in_repo, tcp_endpoint):
+    """A forged target, obstacle set, referee report and fc command from the fc's login never reach the gcs.
+
+    The fc may send no data at all, so the fence is the sim's referee stream (another link): it shows the
+    gcs was receiving while the fc published.
+    """
     with open_gcs("usrpwd", tcp_endpoint) as gcs, open_fc("usrpwd", tcp_endpoint) as fc:
-        # a forged target, a forged referee report and an fc command, all from the fc's session; the
-        # fence (the sim's referee key) is not allowed to the fc either, so fence from an allowed sender:
         with zenoh.open(peer_config("usrpwd", "sim", tcp_endpoint)) as sim:
             fence = sim.declare_publisher(REFEREE)
             keys = [target_key(1), obstacles_key(1), FC_CMD, REFEREE]
@@ -304,6 +304,8 @@ def test_usrpwd_acl_drops_the_fc_s_puts_it_may_only_read(in_repo, tcp_endpoint):
 
             until(lambda: fenced[0] >= FENCE_SAMPLES, each=round_, what="the sim's referee reports at the gcs")
             assert counts == dict.fromkeys(keys, 0)
+            # how: the gcs's subscriptions are never declared to the fc, so the fc has no one to send them to
+            assert not any(p.matching_status.matching for p in pubs.values())
 
 
 def test_usrpwd_acl_drops_gcs_puts_outside_the_fc_s_world_keys(in_repo, tcp_endpoint):
