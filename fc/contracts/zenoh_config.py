@@ -3,8 +3,8 @@
 `session_settings()` gives the hardened session: multicast and gossip scouting off, only the endpoints
 given, 128 KiB rx message cap, 2 s lease (a frozen gcs loses its liveliness token within about 2 s). A shell
 applies it in order: `zenoh.Config.from_file(s.config_file)` if a file is given, else `zenoh.Config()`, then
-`insert_json5(key, value)` for each of `s.inserts`: `session_config(zenoh, s)` does that, given the zenoh module.
-The topologies this supports are in sim/README.md.
+`insert_json5(key, value)` for each of `s.inserts`: `session_config(zenoh, s)` does that, given the zenoh module
+(and checks that the files a config file names exist). The topologies this supports are in sim/README.md.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,8 @@ GOSSIP_KEY = "scouting/gossip/enabled"
 RX_MAX_KEY = "transport/link/rx/max_message_size"
 LEASE_KEY = "transport/link/tx/lease"
 LISTEN_KEY = "listen/endpoints"
+FILE_KEYS = ("transport/auth/usrpwd/dictionary_file", *(f"transport/link/tls/{k}" for k in (
+    "root_ca_certificate", "listen_certificate", "listen_private_key", "connect_certificate", "connect_private_key")))
 
 
 @dataclass(frozen=True, slots=True)
@@ -127,17 +130,44 @@ def check_file_hardening(settings: ZenohSettings, get_json: Callable[[str], str]
             log.warning("zenoh config %s: %s", settings.config_file, why)
 
 
+def referenced_files(get_json: Callable[[str], str]) -> list[tuple[str, str]]:
+    """The (key, path) of every file a config names (the usrpwd dictionary, the TLS certificates and keys)."""
+    found = []
+    for key in FILE_KEYS:
+        value = json.loads(get_json(key))
+        if isinstance(value, str):
+            found.append((key, value))
+    return found
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line, without zenoh's source location (`at /.../lib.rs:1484.`)."""
+    return re.sub(r"\s+at \S+\.rs:\d+\.?", "", " ".join(str(exc).split())).strip() or type(exc).__name__
+
+
 def session_config(zenoh_module: Any, settings: ZenohSettings) -> Any:
     """The `zenoh_module.Config` of `settings` (the caller's imported zenoh, so this module stays pure).
 
     Starts from the config file if one is given, applies the inserts in order, then warns of each way the
-    result departs from the hardened session (hardening_gaps: multicast scouting left on, ...).
-    Raises zenoh.ZError for a bad endpoint or file.
+    result departs from the hardened session (hardening_gaps: multicast scouting left on, ...). A file that
+    does not load, or names a dictionary / certificate / key that is not there (zenoh would only find out
+    when a link opens, and retry for ever), raises ValueError("zenoh config FILE: why", one line).
+    Raises zenoh.ZError for a bad endpoint.
     """
-    conf = zenoh_module.Config() if settings.config_file is None else zenoh_module.Config.from_file(
-        settings.config_file)
+    file = settings.config_file
+    if file is None:
+        conf = zenoh_module.Config()
+    else:
+        try:
+            conf = zenoh_module.Config.from_file(file)
+        except Exception as exc:  # zenoh.ZError: missing file, JSON5 syntax, unknown key, bad value
+            raise ValueError(f"zenoh config {file}: {one_line(exc)}") from None
     for key, value in settings.inserts:
         conf.insert_json5(key, value)
+    if file is not None:
+        missing = [f"{key} {path}" for key, path in referenced_files(conf.get_json) if not Path(path).is_file()]
+        if missing:
+            raise ValueError(f"zenoh config {file}: no such file: {'; '.join(missing)}")
     check_file_hardening(settings, conf.get_json)
     return conf
 

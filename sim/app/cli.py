@@ -142,9 +142,19 @@ def cmd_up(args: argparse.Namespace) -> int:
         if args.mission is None:
             raise ConfigError("--zenoh-config: needs a MISSION (only a mission run streams the world)")
         zenoh_dir = Path(args.zenoh_config)
-        missing = [str(f) for f in zenoh_config_files(zenoh_dir).values() if not f.is_file()]
+        files = zenoh_config_files(zenoh_dir)
+        missing = [str(f) for f in files.values() if not f.is_file()]
         if missing:
             raise ConfigError(f"--zenoh-config {zenoh_dir}: no {', '.join(missing)}")
+        import zenoh
+
+        from fc.contracts.zenoh_config import session_config, session_settings
+
+        for f in files.values():  # a bad file, or a certificate not made yet: one line before anything starts
+            try:
+                session_config(zenoh, session_settings(None, config_file=f))
+            except (ValueError, zenoh.ZError) as exc:
+                raise ConfigError(f"--zenoh-config: {exc}") from None
     return run_up(args.instance, args.speed is None, args.speed, mission=args.mission,
                   run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json, zenoh_dir=zenoh_dir)
 

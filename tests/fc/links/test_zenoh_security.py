@@ -229,6 +229,26 @@ def test_a_config_file_is_warned_of_each_hardening_gap_by_name(tmp_path, caplog)
     assert not any("multicast" in w for w in warned)
 
 
+@pytest.mark.parametrize("text", [None, '{ mode: "peer" ', '{ transport: { auth: { usrpwd: { usr: "fc" } } } }'],
+                         ids=["missing", "not-json5", "unknown-key"])
+def test_a_bad_config_file_is_one_line_naming_the_file(tmp_path, text):
+    f = tmp_path / "z.json5"
+    if text is not None:
+        f.write_text(text)
+    with pytest.raises(ValueError) as err:
+        session_config(zenoh, session_settings(None, config_file=f))
+    msg = str(err.value)
+    assert msg.startswith(f"zenoh config {f}: ") and "\n" not in msg and ".rs:" not in msg
+
+
+def test_a_config_naming_files_that_are_not_there_is_refused_before_any_link(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # neither users.txt nor the certificates are here
+    for kind, who, named in (("usrpwd", "gcs", "users.txt"), ("tls", "fc", "fc-key.pem"), ("tls", "gcs", "ca.pem")):
+        with pytest.raises(ValueError, match="no such file") as err:
+            session_config(zenoh, session_settings(None, config_file=example(kind, who)))
+        assert str(example(kind, who)) in str(err.value) and named in str(err.value)
+
+
 # ---------------------------------------------------------------------------------------------- usrpwd + ACL
 
 

@@ -51,3 +51,12 @@ def test_a_directory_without_the_three_files_is_a_one_line_error_naming_them(tmp
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and str(tmp_path / "sim.json5") in err and str(tmp_path / "fc.json5") in err
     assert str(tmp_path / "gcs.json5") not in err.split(": no ")[1]
+
+
+def test_a_config_naming_missing_certificates_is_a_one_line_error_before_anything_starts(tmp_path, monkeypatch,
+                                                                                          capsys):
+    monkeypatch.chdir(tmp_path)  # the TLS files name certs/ relative to here, and make-certs.sh has not run
+    assert quadsitl(["up", MISSION, "--zenoh-config", str(EXAMPLES / "tls")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and str(EXAMPLES / "tls" / "gcs.json5") in err
+    assert "no such file" in err and "examples/zenoh/tls/certs/ca.pem" in err
