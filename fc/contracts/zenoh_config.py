@@ -150,8 +150,9 @@ def session_config(zenoh_module: Any, settings: ZenohSettings) -> Any:
 
     Starts from the config file if one is given, applies the inserts in order, then warns of each way the
     result departs from the hardened session (hardening_gaps: multicast scouting left on, ...). A file that
-    does not load, or names a dictionary / certificate / key that is not there (zenoh would only find out
-    when a link opens, and retry for ever), raises ValueError("zenoh config FILE: why", one line).
+    does not load, or names a dictionary / certificate / key that is not there (a connecting session would
+    only find out when its link opens, and retry for ever), raises ValueError("zenoh config FILE: why")
+    on one line.
     Raises zenoh.ZError for a bad endpoint.
     """
     file = settings.config_file
