@@ -1,28 +1,56 @@
 """One UDP MAVLink 2 endpoint of the fc (a ground-station or API link). I/O shell.
 
-It binds a local port and sends to the peer it last heard from (the configured remote until then), as PX4
-does; every frame in and out goes to the .tlog, flushed per record.
+It binds a local port and sends to the remote it is given until a valid frame arrives; then the peer is pinned
+to that frame's address and moves only on a valid (and on a signed-only link, signed) frame from the
+configured system id, as PX4 learns its partner. Each datagram is parsed on its own; every frame in and out
+goes to the .tlog, flushed per record. What is refused is counted per `Drop` class.
 """
 
 from __future__ import annotations
 
+import enum
 import logging
 import socket
 from typing import Any
 
 from fc.contracts.mav import mav
+from fc.contracts.signing import UNSIGNED_ALLOWED
 from fc.contracts.tlog import TlogWriter
 
 log = logging.getLogger(__name__)
 
 DATAGRAM_BYTES = 1400  # telemetry frames due together share a UDP datagram up to this size (an Ethernet MTU)
+_V1_MARKER = mav.PROTOCOL_MARKER_V1  # 0xFE
+_BAD_DATA = mav.MAVLINK_MSG_ID_BAD_DATA
+_UNKNOWN = mav.MAVLINK_MSG_ID_UNKNOWN
+_INVALID_SIGNATURE = "Invalid signature"  # pymavlink's BAD_DATA reason after a refused signature
+
+
+class Drop(enum.Enum):
+    """Why a received frame (or the bytes of a datagram) was refused."""
+
+    BAD_DATA = "bad_data"  # framing or CRC error
+    TRUNCATED = "truncated"  # a partial frame left at the end of a datagram
+    UNKNOWN = "unknown"  # a message id outside our dialect (its CRC cannot be checked)
+    MAVLINK1 = "mavlink1"
+    OVERLONG = "overlong"  # payload longer than the message definition (extensions included)
+    FOREIGN = "foreign"  # from an address other than the pinned peer, and not the configured system
+    UNSIGNED = "unsigned"  # unsigned on a signed-only link (outside the discovery allowlist)
+    BAD_SIGNATURE = "bad_signature"
+    REPLAY = "replay"
+    STALE = "stale"
+
+
+_SIG_DROP = {"bad_signature": Drop.BAD_SIGNATURE, "replay": Drop.REPLAY, "stale": Drop.STALE}
 
 
 class MavUdpLink:
-    """One UDP MAVLink 2 endpoint: bind locally, send to the learned peer, parse robustly."""
+    """One UDP MAVLink 2 endpoint: bind locally, send to the pinned peer, parse each datagram robustly."""
 
     def __init__(self, name: str, bind: tuple[str, int], remote: tuple[str, int], sysid: int, compid: int = 1,
-                 tlog: TlogWriter | None = None, onboard: bool = False):
+                 tlog: TlogWriter | None = None, onboard: bool = False, peer_sysid: int | None = None,
+                 accept_mavlink1: bool = False, accept_unknown: bool = False, signed_only: bool = False,
+                 provisioning: bool = False):
         self.name = name
         self.onboard = onboard
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -31,17 +59,29 @@ class MavUdpLink:
         self.sock.setblocking(False)
         self.peer = remote
         self.peer_learned = False
+        self.peer_sysid = peer_sysid  # the configured system: only it may move a pinned peer (None: any)
+        self.accept_mavlink1 = accept_mavlink1
+        self.accept_unknown = accept_unknown
+        self.signed_only = signed_only  # refuse unsigned frames but HEARTBEAT / RADIO_STATUS (discovery only)
+        self.provisioning = provisioning  # SETUP_SIGNING may come on this link (from a loopback peer)
         self.mav = mav.MAVLink(None, sysid, compid)
         self.mav.robust_parsing = True
+        self.mav.signing.rejects = []
+        self.mav.signing.refused = False
         self.tlog = tlog
-        self.drops: dict[str, int] = {"bad_data": 0, "unknown": 0, "mavlink1": 0}
+        self.drops: dict[Drop, int] = dict.fromkeys(Drop, 0)
         self.rx = 0
 
     def fileno(self) -> int:
         return self.sock.fileno()
 
+    @property
+    def peer_is_loopback(self) -> bool:
+        """Whether the peer frames come from is on this machine (127.0.0.0/8)."""
+        return self.peer_learned and self.peer[0].startswith("127.")
+
     def recv(self) -> list[Any]:
-        """Every message waiting on the socket (bad frames dropped and counted)."""
+        """Every message waiting on the socket that passes the link's checks (the rest dropped and counted)."""
         out: list[Any] = []
         while True:
             try:
@@ -51,35 +91,79 @@ class MavUdpLink:
             except OSError as exc:  # e.g. ICMP port unreachable surfacing on Linux
                 log.debug("%s: recv error %s", self.name, exc)
                 return out
-            if addr != self.peer:
-                self.peer = addr
-                self.peer_learned = True
             if self.tlog is not None:
                 self.tlog.write(data)
-            try:
-                msgs = self.mav.parse_buffer(data) or []
-            except Exception:
-                self.drops["bad_data"] += 1
+            self._datagram(data, addr, out)
+
+    def _datagram(self, data: bytes, addr: tuple[str, int], out: list[Any]) -> None:
+        """The frames of one datagram: parsed alone (nothing carried over to the next one), checked, appended."""
+        p = self.mav
+        p.buf = bytearray()
+        p.buf_index = 0
+        p.expected_length = mav.HEADER_LEN_V1 + 2
+        p.have_prefix_error = False
+        drops = self.drops
+        try:
+            msgs = p.parse_buffer(data) or []
+        except Exception:  # robust parsing raises nothing we know of; never let a datagram stop the loop
+            drops[Drop.BAD_DATA] += 1
+            msgs = []
+        signing = p.signing
+        if signing.rejects:
+            for why in signing.rejects:
+                drops[_SIG_DROP[why.value]] += 1
+            signing.rejects.clear()
+        if len(p.buf) > p.buf_index:
+            drops[Drop.TRUNCATED] += 1
+        for m in msgs:
+            msgid = m.get_msgId()
+            if msgid == _BAD_DATA:
+                if m.reason != _INVALID_SIGNATURE:  # a refused signature is counted by its reason above
+                    drops[Drop.BAD_DATA] += 1
                 continue
-            for m in msgs:
-                t = m.get_type()
-                if t == "BAD_DATA":
-                    self.drops["bad_data"] += 1
-                elif t.startswith("UNKNOWN"):
-                    self.drops["unknown"] += 1
-                elif m.get_header().mlen and getattr(m, "_mavlink_version", 2) == 1:
-                    self.drops["mavlink1"] += 1
-                else:
-                    self.rx += 1
-                    out.append(m)
+            if msgid == _UNKNOWN:
+                if not self.accept_unknown:
+                    drops[Drop.UNKNOWN] += 1
+                    continue
+            elif m.get_header().mlen > type(m).unpacker.size:
+                drops[Drop.OVERLONG] += 1
+                continue
+            if m.get_msgbuf()[0] == _V1_MARKER and (not self.accept_mavlink1 or self.signed_only):
+                drops[Drop.MAVLINK1] += 1
+                continue
+            trusted = m._signed or not self.signed_only  # may pin or move the peer
+            if not trusted and m.get_type() not in UNSIGNED_ALLOWED:
+                drops[Drop.UNSIGNED] += 1
+                continue
+            if addr != self.peer or not self.peer_learned:
+                if not self._repin(addr, m, trusted):
+                    drops[Drop.FOREIGN] += 1
+                    continue
+            self.rx += 1
+            out.append(m)
+
+    def _repin(self, addr: tuple[str, int], m: Any, trusted: bool) -> bool:
+        """A valid frame from a new address: pin the peer to it (the first trusted frame, or a trusted one from the
+        configured system); whether the frame is accepted."""
+        if not self.peer_learned:
+            if trusted:
+                self.peer = addr
+                self.peer_learned = True
+                log.info("%s: peer %s:%d (system %d)", self.name, *addr, m.get_srcSystem())
+            return True  # before a peer is known, untrusted discovery frames pass but do not pin
+        if trusted and (self.peer_sysid is None or m.get_srcSystem() == self.peer_sysid):
+            log.info("%s: peer moved %s:%d -> %s:%d (system %d)", self.name, *self.peer, *addr, m.get_srcSystem())
+            self.peer = addr
+            return True
+        return False
 
     def send(self, msg: Any) -> None:
         self.send_frame(msg.pack(self.mav))
 
     def send_frame(self, buf: bytes) -> None:
         """Send one frame packed with `self.mav.seq` (and log it); the link's sequence number moves on by one."""
-        mav = self.mav
-        mav.seq = (mav.seq + 1) & 0xFF  # MAVLink.send would; pack() alone does not
+        mav_ = self.mav
+        mav_.seq = (mav_.seq + 1) & 0xFF  # MAVLink.send would; pack() alone does not
         self._sendto(buf)
         if self.tlog is not None:
             self.tlog.write(buf)
@@ -104,6 +188,10 @@ class MavUdpLink:
             self.sock.sendto(data, self.peer)
         except OSError as exc:
             log.debug("%s: send error %s", self.name, exc)
+
+    def drop_counts(self) -> dict[str, int]:
+        """The non-zero drop counters by class name."""
+        return {d.value: n for d, n in self.drops.items() if n}
 
     def close(self) -> None:
         self.sock.close()

@@ -1,7 +1,8 @@
 """The MISSION_* handlers: decode, call fc.mavlink.mission_protocol, turn its outputs into replies. Pure.
 
 MISSION_CURRENT goes to every link, the protocol's STATUSTEXT to the controller's events, the rest to the
-link the request came on; `tick` adds the upload timeouts, MISSION_ITEM_REACHED and MISSION_CURRENT on change.
+link the request came on; `tick` adds the upload timeouts (for the link the upload came on, `upload_link`),
+MISSION_ITEM_REACHED and MISSION_CURRENT on change.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ class MissionService:
         self.fc = fc
         self.address = address
         self._current: tuple[int, int, int] | None = None  # the last MISSION_CURRENT told (seq, total, state)
+        self.upload_link: LinkState | None = None  # the link the upload in progress came on (its re-requests go there)
 
     def handlers(self) -> dict[str, Handler]:
         return {
@@ -58,7 +60,11 @@ class MissionService:
     def on_mission_count(self, ls: LinkState, msg: Any, now_wall_s: float) -> list[Reply]:
         if not self.address.mission(msg):
             return []
-        return self.replies(self.protocol.on_count(_sender(msg), msg.count, msg.mission_type, now_wall_s))
+        sender = _sender(msg)
+        out = self.replies(self.protocol.on_count(sender, msg.count, msg.mission_type, now_wall_s))
+        if self.protocol.uploading == sender:
+            self.upload_link = ls
+        return out
 
     def on_mission_item_int(self, ls: LinkState, msg: Any, now_wall_s: float) -> list[Reply]:
         if not self.address.mission(msg):
@@ -98,7 +104,7 @@ class MissionService:
         return self.replies(self.protocol.on_set_current(_sender(msg), msg.seq, now_wall_s))
 
     def tick(self, now_wall_s: float) -> list[Reply]:
-        """Upload timeouts (to the first link), MISSION_ITEM_REACHED, and MISSION_CURRENT when it changed."""
+        """Upload timeouts (for `upload_link`), MISSION_ITEM_REACHED, and MISSION_CURRENT when it changed."""
         protocol = self.protocol
         out = self.replies(protocol.tick(now_wall_s)) if protocol.uploading is not None else []
         reached = self.fc.mission_reached

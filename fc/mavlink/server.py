@@ -115,7 +115,8 @@ class GcsServer:
             self._hb_due = now + HEARTBEAT_PERIOD_S
             self.broadcast(builders.heartbeat(self.view))
         self.gcs_watch.check(now)
-        self._send(self.links[0], self.mission_service.tick(now))
+        ms = self.mission_service
+        self._send(ms.upload_link or self.links[0], ms.tick(now))  # re-requests on the link that asked
         events = self.fc.events
         while events:
             self.statustext(*events.popleft())
