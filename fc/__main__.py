@@ -6,6 +6,7 @@ or SIGTERM. Ports follow PX4 (interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i 
 14580+i -> 14540+i; system id i+1. With --world, the Zenoh world stream of vehicle i+1: without endpoint
 flags the fc connects to tcp/127.0.0.1:7447+i (where that instance's gcs listens), so instances never
 share a stream; its counters go to the ground stations (NAMED_VALUE_INT WD_*, WORLD_OK) and --stats-out.
+With --signing-key FILE the links sign and check MAVLink 2 signatures (fc/mavlink/README.md, "Signing").
 """
 
 from __future__ import annotations
@@ -31,12 +32,18 @@ from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint
 from fc.estimation.estimator import HomeOrigin, TruthEstimator
 from fc.flight.controller import FlightController
 from fc.links.loop import FcLoop
+from fc.links.signing_keys import KeyFileError, KeyStore
 from fc.links.sim_link import SimClient
 from fc.links.udp import MavUdpLink
 from fc.links.world_link import DEFAULT_PACE_LAG_S, WorldLink, config_from_args
 from fc.mavlink.server import GcsServer
 
 log = logging.getLogger("fc")
+SIGNING_POLICIES = ("auto", "required", "off")
+
+
+def _loopback(host: str) -> bool:
+    return host.startswith("127.") or host == "localhost"
 
 
 def _hostport(text: str) -> tuple[str, int]:
@@ -59,6 +66,15 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
                    help="GCS HOST:PORT (default 127.0.0.1:14550)")
     p.add_argument("--api-bind", type=int, help="API/offboard link local UDP port (default 14580+i)")
     p.add_argument("--api-remote", type=_hostport, help="API HOST:PORT (default 127.0.0.1:14540+i)")
+    p.add_argument("--api-host", help="API link local address (default 0.0.0.0; 127.0.0.1 with --signing-key while "
+                                      "the API link is unsigned, which must stay on this machine)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing key file (32 B key + 8 B timestamp, mode 0600; PX4's format); a missing "
+                        "file is created by the first SETUP_SIGNING")
+    for name in ("gcs", "api"):
+        p.add_argument(f"--{name}-signing", choices=SIGNING_POLICIES,
+                       help=f"{name.upper()} link signing: auto (signed-only once a key exists), required, off "
+                            f"(default: the config's link.{name}_signing)")
     clock = p.add_mutually_exclusive_group()
     clock.add_argument("--lockstep", action="store_true", help="the sim drives time and waits for us (default)")
     clock.add_argument("--realtime", action="store_true", help="the sim runs on the wall clock")
@@ -81,8 +97,10 @@ def world_config(args: argparse.Namespace) -> Any:
     return config_from_args(args, default_connect=(default_endpoint(args.instance),))
 
 
-def write_stats(path: str, loop: FcLoop, world: Mapping[str, int] | None = None) -> None:
-    """Loop counters, the control-period error |interval - period| percentiles [ms], the world counters."""
+def write_stats(path: str, loop: FcLoop, world: Mapping[str, int] | None = None,
+                links: Sequence[MavUdpLink] = ()) -> None:
+    """Loop counters, the control-period error |interval - period| percentiles [ms], the world counters, the links'
+    drop counters by class."""
     st = loop.stats
     period = loop.fc.cfg.control_dt_s
     err = sorted(abs(dt - period) * 1e3 for dt in list(st.intervals_s)[50:])  # skip the start-up
@@ -95,6 +113,7 @@ def write_stats(path: str, loop: FcLoop, world: Mapping[str, int] | None = None)
         "sim_connects": st.sim_connects, "sim_losses": st.sim_losses,
         "period_error_ms_p50": pct(0.5), "period_error_ms_p99": pct(0.99), "intervals": len(err),
         "world_errors": st.world_errors, "world": dict(world) if world is not None else None,
+        "links": {lk.name: {"rx": lk.rx, "drops": lk.drop_counts()} for lk in links},
     }))
 
 
@@ -118,13 +137,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     sysid = i + 1
     home = HomeOrigin(*args.home) if args.home else HomeOrigin()
     sim_host, sim_port = args.sim or ("127.0.0.1", 4560 + i)
+    lc = cfg.link
+    gcs_policy = args.gcs_signing or lc.gcs_signing
+    api_policy = args.api_signing or lc.api_signing
+    api_remote = args.api_remote or ("127.0.0.1", 14540 + i)
+    api_unsigned = args.signing_key is not None and api_policy == "off"
+    api_host = args.api_host or ("127.0.0.1" if api_unsigned else "0.0.0.0")
+    if api_unsigned and not (_loopback(api_host) and _loopback(api_remote[0])):
+        print("python -m fc: error: an unsigned API link of a signing fc must stay on 127.0.0.1 "
+              "(--api-host / --api-remote), or sign it (--api-signing auto)", file=sys.stderr)
+        return 2
     tlog = TlogWriter(args.tlog or Path("runs") / f"fc-{i}.tlog")
+    policy = {"accept_mavlink1": lc.mavlink1 == "accept", "accept_unknown": lc.unknown_msgs == "accept"}
     try:
-        gcs_link = MavUdpLink("gcs", ("0.0.0.0", args.gcs_bind or 18570 + i), args.gcs_remote, sysid, tlog=tlog)
-        api_link = MavUdpLink("api", ("0.0.0.0", args.api_bind or 14580 + i),
-                              args.api_remote or ("127.0.0.1", 14540 + i), sysid, tlog=tlog, onboard=True)
+        gcs_link = MavUdpLink("gcs", ("0.0.0.0", args.gcs_bind or 18570 + i), args.gcs_remote, sysid, tlog=tlog,
+                              peer_sysid=int(lc.gcs_sysid), **policy)
+        api_link = MavUdpLink("api", (api_host, args.api_bind or 14580 + i), api_remote, sysid, tlog=tlog,
+                              onboard=True, peer_sysid=int(lc.api_sysid), **policy)
     except OSError as exc:
         print(f"python -m fc: error: cannot bind the MAVLink ports ({exc.strerror})", file=sys.stderr)
+        return 2
+    keys = KeyStore(Path(args.signing_key) if args.signing_key else None,
+                    [(gcs_link, gcs_policy), (api_link, api_policy)])
+    try:
+        keys.load()
+    except KeyFileError as exc:
+        print(f"python -m fc: error: --signing-key {exc}", file=sys.stderr)
         return 2
     fc = FlightController(cfg, home)
     world_link: WorldLink | None = None
@@ -148,7 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),
                   GcsServer(fc, [gcs_link, api_link], home, sysid,
-                            world_counters=world_link.counters if world_link is not None else None),
+                            world_counters=world_link.counters if world_link is not None else None,
+                            signing=keys),
                   lockstep=not args.realtime,
                   world=world if world_link is not None else None, record_intervals=args.stats_out is not None)
 
@@ -157,13 +196,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, _stop)
     signal.signal(signal.SIGTERM, _stop)
-    log.info("fc %d up: sim %s:%d, GCS udp %d -> %s:%d, API udp %d -> %s:%d, tlog %s", i, sim_host, sim_port,
-             args.gcs_bind or 18570 + i, *args.gcs_remote, args.api_bind or 14580 + i,
-             *(args.api_remote or ("127.0.0.1", 14540 + i)), tlog.path)
+    log.info("fc %d up: sim %s:%d, GCS udp %d -> %s:%d, API udp %s:%d -> %s:%d, tlog %s, signing %s", i, sim_host,
+             sim_port, args.gcs_bind or 18570 + i, *args.gcs_remote, api_host, args.api_bind or 14580 + i,
+             *api_remote, tlog.path,
+             "off" if keys.key is None and not keys.can_store else
+             f"{'keyed' if keys.key is not None else 'no key yet'} (gcs {gcs_policy}, api {api_policy})")
     try:
         loop.run()
     finally:
         loop.sim.close()
+        keys.save()
         gcs_link.close()
         api_link.close()
         tlog.close()
@@ -172,7 +214,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if session is not None:
             session.close()
         if args.stats_out:
-            write_stats(args.stats_out, loop, world_link.counters() if world_link is not None else None)
+            write_stats(args.stats_out, loop, world_link.counters() if world_link is not None else None,
+                        (gcs_link, api_link))
         log.info("fc %d stopped after %d steps", i, loop.stats.steps)
     return 0
 

@@ -77,3 +77,8 @@ failsafe:                      # link-loss failsafes; PX4 parameter names in fc/
 link:                          # who may talk to the fc; PX4/ArduPilot parameter names in fc/config/tree.py LinkConfig
   gcs_sysid: 255               # MAV_GCS_SYSID: the configured ground station (QGC, MAVProxy and the gcs script use 255)
   api_sysid: 245               # MAV_API_SYSID: the configured client of the API link (MAVSDK's default)
+  mavlink1: drop               # MAV_PROTO_V1: drop | accept MAVLink 1 frames (never on a signed-only link)
+  unknown_msgs: drop           # MAV_UNKNOWN_MSG: drop | accept message ids outside the dialect
+  gcs_signing: auto            # MAV_GCS_SIGN: auto (signed-only once a key exists) | required | off
+  api_signing: "off"           # MAV_API_SIGN: off (unsigned, MAVSDK cannot sign; loopback bind only) | auto | required
+  signing_setup: gcs           # MAV_SIGN_SETUP: the link SETUP_SIGNING may come on (from 127.0.0.1): off | gcs | api

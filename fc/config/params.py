@@ -154,6 +154,7 @@ def _rules(tag: str, section: str, title: str) -> Iterator[ParamSpec]:
 
 
 _MODEL_RO = "the vehicle model is fixed at start (fc config `model:`); restart the fc to change it"
+_LINK_RO = "the links read it when they are built (fc config `link:`); restart the fc to change it"
 
 PARAMS: tuple[ParamSpec, ...] = (
     # controller selection
@@ -235,6 +236,16 @@ PARAMS: tuple[ParamSpec, ...] = (
     # links
     _p("MAV_GCS_SYSID", "link.gcs_sysid"),
     _p("MAV_API_SYSID", "link.api_sysid"),
+    _p("MAV_PROTO_V1", "link.mavlink1", "MAVLink 1 frames (0 drop, 1 accept; never on a signed-only link)",
+       enum=("drop", "accept"), readonly=_LINK_RO),
+    _p("MAV_UNKNOWN_MSG", "link.unknown_msgs", "Unknown message ids (0 drop, 1 accept)",
+       enum=("drop", "accept"), readonly=_LINK_RO),
+    _p("MAV_GCS_SIGN", "link.gcs_signing", "GCS link signing (0 auto: signed-only with a key, 1 required, 2 off)",
+       enum=("auto", "required", "off"), readonly=_LINK_RO),
+    _p("MAV_API_SIGN", "link.api_signing", "API link signing (0 auto, 1 required, 2 off: unsigned, loopback only)",
+       enum=("auto", "required", "off"), readonly=_LINK_RO),
+    _p("MAV_SIGN_SETUP", "link.signing_setup", "Link accepting SETUP_SIGNING from 127.0.0.1 (0 off, 1 GCS, 2 API)",
+       enum=("off", "gcs", "api"), readonly=_LINK_RO),
     # vehicle model the model-based laws assume: readable, fixed at start
     _p("MDL_MASS", "model.mass_kg", "Vehicle mass", readonly=_MODEL_RO),
     _p("MDL_IXX", "model.inertia_kg_m2[0]", "Vehicle inertia Ixx (FRD)", readonly=_MODEL_RO),

@@ -57,6 +57,11 @@ class FailsafeConfig:
                                 doc="hold this long before the failsafe action [COM_FAIL_ACT_T]")
 
 
+LinkAccept = Literal["drop", "accept"]
+SigningPolicy = Literal["auto", "required", "off"]
+SigningSetupLink = Literal["off", "gcs", "api"]
+
+
 @dataclass(frozen=True, slots=True)
 class LinkConfig:
     """Who may talk to the fc on its MAVLink links (PX4 / ArduPilot parameter names in brackets)."""
@@ -67,6 +72,12 @@ class LinkConfig:
     api_sysid: float = num(245.0, lo=1.0, hi=255.0,
                            doc="system id of the configured API client on the API link (MAVSDK's default "
                                "ground station is 245); counts as a ground station there")
+    # frame policy and signing: read when the links are built (fixed at start)
+    mavlink1: LinkAccept = "drop"  # MAVLink 1 frames; never accepted on a signed-only link [MAV_PROTO_V1]
+    unknown_msgs: LinkAccept = "drop"  # message ids outside our dialect (their CRC cannot be checked) [MAV_UNKNOWN_MSG]
+    gcs_signing: SigningPolicy = "auto"  # GCS link: auto = signed-only once a key exists [MAV_GCS_SIGN]
+    api_signing: SigningPolicy = "off"  # API link: off = unsigned (MAVSDK cannot sign), loopback only [MAV_API_SIGN]
+    signing_setup: SigningSetupLink = "gcs"  # the link SETUP_SIGNING may come on, from 127.0.0.1 [MAV_SIGN_SETUP]
 
 
 @dataclass(frozen=True, slots=True)

@@ -8,13 +8,13 @@ goes to the .tlog, flushed per record. What is refused is counted per `Drop` cla
 
 from __future__ import annotations
 
-import enum
 import logging
 import socket
 from typing import Any
 
+from fc.contracts.link_drops import Drop
 from fc.contracts.mav import mav
-from fc.contracts.signing import UNSIGNED_ALLOWED
+from fc.contracts.signing import UNSIGNED_ALLOWED, SigReject
 from fc.contracts.tlog import TlogWriter
 
 log = logging.getLogger(__name__)
@@ -24,24 +24,7 @@ _V1_MARKER = mav.PROTOCOL_MARKER_V1  # 0xFE
 _BAD_DATA = mav.MAVLINK_MSG_ID_BAD_DATA
 _UNKNOWN = mav.MAVLINK_MSG_ID_UNKNOWN
 _INVALID_SIGNATURE = "Invalid signature"  # pymavlink's BAD_DATA reason after a refused signature
-
-
-class Drop(enum.Enum):
-    """Why a received frame (or the bytes of a datagram) was refused."""
-
-    BAD_DATA = "bad_data"  # framing or CRC error
-    TRUNCATED = "truncated"  # a partial frame left at the end of a datagram
-    UNKNOWN = "unknown"  # a message id outside our dialect (its CRC cannot be checked)
-    MAVLINK1 = "mavlink1"
-    OVERLONG = "overlong"  # payload longer than the message definition (extensions included)
-    FOREIGN = "foreign"  # from an address other than the pinned peer, and not the configured system
-    UNSIGNED = "unsigned"  # unsigned on a signed-only link (outside the discovery allowlist)
-    BAD_SIGNATURE = "bad_signature"
-    REPLAY = "replay"
-    STALE = "stale"
-
-
-_SIG_DROP = {"bad_signature": Drop.BAD_SIGNATURE, "replay": Drop.REPLAY, "stale": Drop.STALE}
+_SIG_DROP = {r: Drop(r.value) for r in SigReject}  # a refused signature's reason -> its drop class
 
 
 class MavUdpLink:
@@ -49,8 +32,7 @@ class MavUdpLink:
 
     def __init__(self, name: str, bind: tuple[str, int], remote: tuple[str, int], sysid: int, compid: int = 1,
                  tlog: TlogWriter | None = None, onboard: bool = False, peer_sysid: int | None = None,
-                 accept_mavlink1: bool = False, accept_unknown: bool = False, signed_only: bool = False,
-                 provisioning: bool = False):
+                 accept_mavlink1: bool = False, accept_unknown: bool = False, signed_only: bool = False):
         self.name = name
         self.onboard = onboard
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -63,7 +45,6 @@ class MavUdpLink:
         self.accept_mavlink1 = accept_mavlink1
         self.accept_unknown = accept_unknown
         self.signed_only = signed_only  # refuse unsigned frames but HEARTBEAT / RADIO_STATUS (discovery only)
-        self.provisioning = provisioning  # SETUP_SIGNING may come on this link (from a loopback peer)
         self.mav = mav.MAVLink(None, sysid, compid)
         self.mav.robust_parsing = True
         self.mav.signing.rejects = []
@@ -111,7 +92,7 @@ class MavUdpLink:
         signing = p.signing
         if signing.rejects:
             for why in signing.rejects:
-                drops[_SIG_DROP[why.value]] += 1
+                drops[_SIG_DROP[why]] += 1
             signing.rejects.clear()
         if len(p.buf) > p.buf_index:
             drops[Drop.TRUNCATED] += 1

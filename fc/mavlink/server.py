@@ -23,11 +23,13 @@ from fc.mavlink import builders
 from fc.mavlink.command_service import CommandService
 from fc.mavlink.ftp import FtpNak
 from fc.mavlink.gcs_watch import GcsWatch
+from fc.mavlink.link_report import LinkReport
 from fc.mavlink.mission_protocol import MissionProtocol
 from fc.mavlink.mission_service import MissionService
 from fc.mavlink.offboard import OffboardService
 from fc.mavlink.param_service import ParamService
 from fc.mavlink.routing import Address, Rejections, Reply, Router
+from fc.mavlink.signing_service import SigningKeys, SigningService
 from fc.mavlink.telemetry import Link, LinkState, Telemetry
 from fc.mavlink.world_report import WorldReport
 
@@ -38,7 +40,8 @@ class GcsServer:
     """PX4-compatible ground-station surface over one or more MAVLink links."""
 
     def __init__(self, fc: FlightController, links: list[Link], home: HomeOrigin, sysid: int,
-                 compid: int = 1, hil: bool = True, world_counters: Callable[[], Mapping[str, int]] | None = None):
+                 compid: int = 1, hil: bool = True, world_counters: Callable[[], Mapping[str, int]] | None = None,
+                 signing: SigningKeys | None = None):
         if home != fc.origin:
             raise ValueError("the link and the controller must share one home origin")
         self.fc = fc
@@ -60,6 +63,8 @@ class GcsServer:
         self.param_service = ParamService(self.params, fc, address, self._reject)
         self.command_service = CommandService(fc, address, self.telemetry.link_commands())
         self.offboard = OffboardService(fc, address, self.view, self._reject)
+        self.signing = SigningService(fc, address, signing, self._reject)
+        self.link_report = LinkReport()
         self.router = Router({
             **self.gcs_watch.handlers(),
             **self.command_service.handlers(),
@@ -67,6 +72,7 @@ class GcsServer:
             **FtpNak(address).handlers(),
             **self.param_service.handlers(),
             **self.mission_service.handlers(),
+            **self.signing.handlers(),
         })
         self.ignored = self.router.ignored
         self.world = WorldReport(world_counters) if world_counters is not None else None
@@ -114,6 +120,9 @@ class GcsServer:
         if now >= self._hb_due:
             self._hb_due = now + HEARTBEAT_PERIOD_S
             self.broadcast(builders.heartbeat(self.view))
+            for severity, text in self.link_report.check(self.links):  # at most 1 Hz: off the per-step path
+                self.statustext(severity, text)
+            self.signing.tick()
         self.gcs_watch.check(now)
         ms = self.mission_service
         self._send(ms.upload_link or self.links[0], ms.tick(now))  # re-requests on the link that asked

@@ -7,12 +7,13 @@ when only STATE_FREE streams go out); a link's frames due together leave in one 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, Protocol
 
 from fc.contracts.hil_codec import FastFrame
+from fc.contracts.link_drops import Drop
 from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult
 from fc.contracts.types import VehicleState
@@ -25,6 +26,11 @@ class Link(Protocol):
     name: str
     onboard: bool
     mav: Any
+    signed_only: bool  # unsigned frames refused but HEARTBEAT / RADIO_STATUS (which arrive with msg._signed False)
+    drops: Mapping[Drop, int]  # refused frames by class
+
+    @property
+    def peer_is_loopback(self) -> bool: ...
 
     def fileno(self) -> int: ...
 

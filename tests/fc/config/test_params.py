@@ -106,7 +106,8 @@ def test_enum_parameters_are_int32_and_list_every_literal_value(cfg):
         assert s.kind == "int32" and s.mav_type == MAV_PARAM_TYPE_INT32
         assert (s.lo, s.hi) == (0.0, len(s.enum) - 1)
     assert [s.name for s in PARAMS if s.enum] == [
-        "SMC_MODE", "SMC_INNER", "APF_VARIANT", "COM_OBL_RC_ACT", "NAV_DLL_ACT"]
+        "SMC_MODE", "SMC_INNER", "APF_VARIANT", "COM_OBL_RC_ACT", "NAV_DLL_ACT",
+        "MAV_PROTO_V1", "MAV_UNKNOWN_MSG", "MAV_GCS_SIGN", "MAV_API_SIGN", "MAV_SIGN_SETUP"]
 
 
 def test_the_params_table_is_immutable():

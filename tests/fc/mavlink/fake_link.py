@@ -15,6 +15,9 @@ class FakeLink:
         self.inbox = []
         self.sent = []
         self.frames = []
+        self.signed_only = False
+        self.drops = {}
+        self.peer_is_loopback = True
 
     def fileno(self):
         return -1
