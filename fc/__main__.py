@@ -32,7 +32,7 @@ from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint
 from fc.estimation.estimator import HomeOrigin, TruthEstimator
 from fc.flight.controller import FlightController
 from fc.links.loop import FcLoop
-from fc.links.signing_keys import KeyFileError, KeyStore
+from fc.links.signing_keys import KeyFileError, KeyStore, read_key_file
 from fc.links.sim_link import SimClient
 from fc.links.udp import MavUdpLink
 from fc.links.world_link import DEFAULT_PACE_LAG_S, WorldLink, config_from_args
@@ -147,6 +147,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("python -m fc: error: an unsigned API link of a signing fc must stay on 127.0.0.1 "
               "(--api-host / --api-remote), or sign it (--api-signing auto)", file=sys.stderr)
         return 2
+    key_path = Path(args.signing_key) if args.signing_key else None
+    try:
+        if key_path is not None:
+            read_key_file(key_path)  # a bad file is a one-line error before anything binds
+    except KeyFileError as exc:
+        print(f"python -m fc: error: --signing-key {exc}", file=sys.stderr)
+        return 2
     tlog = TlogWriter(args.tlog or Path("runs") / f"fc-{i}.tlog")
     policy = {"accept_mavlink1": lc.mavlink1 == "accept", "accept_unknown": lc.unknown_msgs == "accept"}
     try:
@@ -157,12 +164,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"python -m fc: error: cannot bind the MAVLink ports ({exc.strerror})", file=sys.stderr)
         return 2
-    keys = KeyStore(Path(args.signing_key) if args.signing_key else None,
-                    [(gcs_link, gcs_policy), (api_link, api_policy)])
+    keys = KeyStore(key_path, [(gcs_link, gcs_policy), (api_link, api_policy)])
     try:
         keys.load()
-    except KeyFileError as exc:
+    except KeyFileError as exc:  # the file changed since the check above
         print(f"python -m fc: error: --signing-key {exc}", file=sys.stderr)
+        gcs_link.close()
+        api_link.close()
         return 2
     fc = FlightController(cfg, home)
     world_link: WorldLink | None = None

@@ -20,6 +20,7 @@ EPOCH_2015_UNIX_S = 1420070400  # MAVLink signing timestamps count 10 us units s
 TICKS_PER_S = 100_000
 NEW_STREAM_MAX_AGE_TICKS = 60 * TICKS_PER_S  # a new stream may start at most one minute behind our clock
 RESTART_MARGIN_TICKS = 60 * TICKS_PER_S  # ArduPilot: a stored timestamp is loaded as stored + 60 s
+CLOCK_SLACK_TICKS = 2 * TICKS_PER_S  # what our signing clock may have run ahead of the wall clock since the last save
 # Unsigned messages a signed-only link still accepts, for discovery only (PX4's allowlist, SITL subset).
 UNSIGNED_ALLOWED = frozenset({"HEARTBEAT", "RADIO_STATUS"})
 _TS = struct.Struct("<IH")
@@ -36,6 +37,15 @@ class SigReject(enum.Enum):
 def timestamp_ticks(unix_s: float) -> int:
     """A MAVLink signing timestamp (10 us units since 2015-01-01) from a Unix time [s]."""
     return max(0, int((unix_s - EPOCH_2015_UNIX_S) * TICKS_PER_S))
+
+
+def restart_timestamp(stored: int, now: int) -> int:
+    """Our signing clock after a restart [ticks], from the stored timestamp and the wall clock: never behind what we
+    may have sent before. Ahead of the wall clock, the stored value was not a wall time: stored + 60 s (ArduPilot);
+    else the wall clock plus the slack the saver allows (fc.links.signing_keys saves on a jump ahead)."""
+    if stored > now + CLOCK_SLACK_TICKS:
+        return stored + RESTART_MARGIN_TICKS
+    return max(stored, now) + CLOCK_SLACK_TICKS
 
 
 def is_zero_key(key: bytes) -> bool:

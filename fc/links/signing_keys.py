@@ -1,7 +1,8 @@
 """The fc's MAVLink signing key: its file (mode 0600, PX4's 32 B key + 8 B timestamp) and the links it signs. I/O shell.
 
-The key is loaded at start with its timestamp moved on by a minute (ArduPilot), installed on every link, and the
-latest timestamp is written back every `SAVE_PERIOD_S` and at close, so a restart never reuses a timestamp.
+The key is loaded at start with its timestamp past anything sent before the restart (fc.contracts.signing
+`restart_timestamp`), installed on every link, and the latest timestamp is written back every `SAVE_PERIOD_S`, at
+once when it ran ahead of the wall clock, and at close, so a restart never reuses a timestamp.
 Which links are signed-only follows each link's policy (`link.gcs_signing` / `link.api_signing`).
 """
 
@@ -14,10 +15,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from fc.contracts.signing import (
-    RESTART_MARGIN_TICKS,
+    TICKS_PER_S,
     decode_key_file,
     encode_key_file,
     install,
+    restart_timestamp,
     timestamp_ticks,
     uninstall,
 )
@@ -79,7 +81,7 @@ class KeyStore:
             got = read_key_file(self.path)
             if got is not None:
                 key, stored = got
-                self._install(key, max(stored + RESTART_MARGIN_TICKS, self.now_ticks()))
+                self._install(key, restart_timestamp(stored, self.now_ticks()))
                 self.save()
                 log.info("signing key loaded from %s", self.path)
         self._apply_policy()
@@ -114,16 +116,19 @@ class KeyStore:
         log.warning("signing disabled (file %s removed)", self.path)
 
     def tick(self) -> None:
-        """Keep the links' signing clock at least at the wall clock; save the timestamp every SAVE_PERIOD_S."""
-        now = self.clock()
-        if self.key is None or now < self._save_due:
+        """Keep the links' signing clock at least at the wall clock; save the timestamp every SAVE_PERIOD_S, or at
+        once when it ran more than a second ahead of the wall clock (a signed sender ahead of us pulls it)."""
+        if self.key is None:
             return
+        now = self.clock()
         ticks = timestamp_ticks(now)
         for lk, _ in self.links:
             s = lk.mav.signing
             if s.timestamp < ticks:
                 s.timestamp = ticks
-        self.save()
+        ts = self.timestamp()
+        if now >= self._save_due or (ts > ticks + TICKS_PER_S and ts != self._saved_ts):
+            self.save()
 
     def save(self) -> None:
         """Write the key and the latest timestamp (if it moved)."""

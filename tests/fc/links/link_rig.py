@@ -111,6 +111,13 @@ class Rig:
                     return m
         raise AssertionError("no matching message")
 
+    def until(self, cond, timeout_s=3.0):
+        """Pump until `cond()` holds (AssertionError at the deadline)."""
+        deadline = time.monotonic() + timeout_s
+        while not cond():
+            assert time.monotonic() < deadline, "condition not met"
+            self.pump(0.05)
+
     def ack(self, client, cmd, timeout_s=3.0):
         return self.wait_for(client, lambda m: m.get_type() == "COMMAND_ACK" and m.command == cmd, timeout_s)
 
