@@ -37,6 +37,8 @@ def build_parser(prog: str = "python -m gcs") -> argparse.ArgumentParser:
     p.add_argument("--controller", choices=CONTROLLERS, help="override the mission's controller")
     p.add_argument("--referee", choices=("auto", "required", "off"), default="auto",
                    help="use the sim's truth referee: auto (fall back to telemetry with a warning), required, off")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="sign MAVLink 2 with this key file (the fc's --signing-key file) and accept only signed frames")
     p.add_argument("--connect-timeout", type=float, default=30.0, metavar="S",
                    help="wall seconds to wait for the fc's heartbeat (default 30)")
     p.add_argument("--run-dir", metavar="DIR", help="run folder (default runs/<mission>-<UTC time>-i<N>)")
@@ -65,6 +67,16 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
     except (ConfigError, MissionParamError, OSError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+    signing_key = None
+    if args.signing_key:
+        from fc.contracts.signing import decode_key_file
+
+        try:
+            signing_key, _ = decode_key_file(Path(args.signing_key).read_bytes())
+        except (OSError, ValueError) as exc:
+            print(f"{prog}: error: --signing-key {args.signing_key}: {getattr(exc, 'strerror', None) or exc}",
+                  file=sys.stderr)
+            return 2
     i = args.instance
     import zenoh
 
@@ -89,8 +101,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m gcs") -> int:
         return 2
     url = args.mavlink or f"udpin:0.0.0.0:{14540 + i}"
     try:
-        client = MavClient(url, target_system=i + 1, tlog=run_dir / "gcs.tlog")
-    except OSError as exc:
+        client = MavClient(url, target_system=i + 1, tlog=run_dir / "gcs.tlog", signing_key=signing_key)
+    except (OSError, ValueError) as exc:
         session.close()
         print(f"{prog}: error: cannot open {url} ({exc})", file=sys.stderr)
         return 2

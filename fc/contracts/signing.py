@@ -2,7 +2,7 @@
 
 pymavlink's own `check_signature` records a stream's timestamp before it checks the tag, so one forged frame
 with a future timestamp locks the real sender out; `check_signature` here checks the tag first and moves the
-stream's timestamp only on success, and tells why each frame failed (`SigReject`s, in `signing.rejects`).
+stream's timestamp only on success, and counts why frames failed (`signing.rejects`: SigReject -> n).
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ def is_zero_key(key: bytes) -> bool:
 
 def check_signature(self: Any, msgbuf: bytearray, src_system: int, src_component: int) -> bool:
     """The signature check installed on a MAVLink object: tag first, then the stream timestamp (set only on
-    success); a refusal appends its reason to `self.signing.rejects`."""
+    success); a refusal is counted by reason in `self.signing.rejects`."""
     signing = self.signing
     tag = hashlib.sha256(signing.secret_key + msgbuf[:-6]).digest()[:6]
     if not hmac.compare_digest(tag, bytes(msgbuf[-6:])):
@@ -76,7 +76,7 @@ def check_signature(self: Any, msgbuf: bytearray, src_system: int, src_component
 
 
 def _refuse(signing: Any, why: SigReject) -> bool:
-    signing.rejects.append(why)
+    signing.rejects[why] = signing.rejects.get(why, 0) + 1
     signing.refused = True
     return False
 
@@ -89,8 +89,12 @@ def _unsigned_ok(mav_: Any, _msg_id: int) -> bool:
     return not refused
 
 
-def install(mav_: Any, key: bytes, timestamp: int, link_id: int = 0, sign_outgoing: bool = True) -> None:
-    """Sign (`sign_outgoing`) and check signatures on `mav_` with `key`, our clock at `timestamp` [ticks]."""
+def install(mav_: Any, key: bytes, timestamp: int, link_id: int = 0, sign_outgoing: bool = True,
+            pass_unsigned: bool = True) -> None:
+    """Sign (`sign_outgoing`) and check signatures on `mav_` with `key`, our clock at `timestamp` [ticks].
+
+    `pass_unsigned`: unsigned frames are returned (marked `_signed` False) for the caller's policy, as the fc's
+    links do; else pymavlink refuses them as BAD_DATA (a client that trusts only signed frames)."""
     if len(key) != KEY_BYTES:
         raise ValueError(f"a signing key has {KEY_BYTES} bytes, got {len(key)}")
     s = mav_.signing
@@ -99,9 +103,9 @@ def install(mav_: Any, key: bytes, timestamp: int, link_id: int = 0, sign_outgoi
     s.link_id = link_id & 0xFF
     s.sign_outgoing = sign_outgoing
     s.stream_timestamps = {}
-    s.rejects = []
+    s.rejects = {}
     s.refused = False
-    s.allow_unsigned_callback = _unsigned_ok
+    s.allow_unsigned_callback = _unsigned_ok if pass_unsigned else None
     mav_.check_signature = types.MethodType(check_signature, mav_)
 
 

@@ -47,7 +47,7 @@ class MavUdpLink:
         self.signed_only = signed_only  # refuse unsigned frames but HEARTBEAT / RADIO_STATUS (discovery only)
         self.mav = mav.MAVLink(None, sysid, compid)
         self.mav.robust_parsing = True
-        self.mav.signing.rejects = []
+        self.mav.signing.rejects = {}
         self.mav.signing.refused = False
         self.tlog = tlog
         self.drops: dict[Drop, int] = dict.fromkeys(Drop, 0)
@@ -91,8 +91,8 @@ class MavUdpLink:
             msgs = []
         signing = p.signing
         if signing.rejects:
-            for why in signing.rejects:
-                drops[_SIG_DROP[why]] += 1
+            for why, n in signing.rejects.items():
+                drops[_SIG_DROP[why]] += n
             signing.rejects.clear()
         if len(p.buf) > p.buf_index:
             drops[Drop.TRUNCATED] += 1

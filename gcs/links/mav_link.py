@@ -4,6 +4,7 @@
 QGroundControl and MAVSDK do). Every wait is a blocking socket read bounded by wall time, never a sleep.
 With `tlog=`, every frame received and sent is appended to a .tlog, one unbuffered record each.
 `target_system` filters what `recv()` returns to one vehicle (None: everything, for tests of several).
+With `signing_key=`, every frame sent is signed and only signed frames are received (fc.contracts.signing's check).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
 from fc.contracts.mav import mav
+from fc.contracts.signing import install, timestamp_ticks
 from fc.contracts.tlog import TlogWriter
 
 
@@ -25,9 +27,13 @@ class MavClient:
     """One MAVLink connection to an autopilot; `recv`/`wait` pump it, `command` gets the COMMAND_ACK."""
 
     def __init__(self, url: str, *, sysid: int = 255, compid: int = 190, target_system: int | None = 1,
-                 tlog: str | Path | None = None) -> None:
+                 tlog: str | Path | None = None, signing_key: bytes | None = None) -> None:
+        if signing_key is not None and mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":
+            raise ValueError("signing needs MAVLink 2: set MAVLINK20=1 before pymavlink's mavutil is imported")
         self.m = mavutil.mavlink_connection(url, source_system=sysid, source_component=compid)
         self.mav = self.m.mav
+        if signing_key is not None:
+            install(self.mav, signing_key, timestamp_ticks(time.time()), pass_unsigned=False)
         self.target_system = target_system
         self.seen: list[Any] = []
         self.keep_seen = True

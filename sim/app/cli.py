@@ -135,8 +135,17 @@ def cmd_up(args: argparse.Namespace) -> int:
         from sim.app.simulate import load_checked
 
         load_checked(args.mission)  # a bad file is a one-line error before anything starts
+    if args.signing_key is not None:
+        from fc.links.signing_keys import KeyFileError, read_key_file
+
+        try:
+            if read_key_file(Path(args.signing_key)) is None and args.mission is not None:
+                raise ConfigError(f"--signing-key {args.signing_key}: no such file (the gcs needs the key)")
+        except KeyFileError as exc:
+            raise ConfigError(f"--signing-key {exc}") from None
     return run_up(args.instance, args.speed is None, args.speed, mission=args.mission,
-                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json)
+                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json,
+                  signing_key=args.signing_key)
 
 
 def cmd_process(args: argparse.Namespace) -> int:
@@ -194,6 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
     clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
     clock.add_argument("--speed", type=float, metavar="X", help="real time at X times wall clock")
     u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
+    u.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file (32 B + 8 B timestamp) for the fc "
+                                                         "and the gcs (README, \"Signing\")")
     u.set_defaults(func=cmd_up)
 
     for name, what in (("sim", "the simulator process alone (see `quadsitl sim -h`)"),

@@ -48,8 +48,10 @@ class Stack:
     """`python -m sim` and `python -m fc` wired to each other on fresh ports."""
 
     def __init__(self, tmp: Path, *, sim_args: tuple[str, ...] = (), fc_args: tuple[str, ...] = (),
-                 lockstep: bool = True, speed: float = 1.0):
+                 lockstep: bool = True, speed: float = 1.0, signing_key: Path | None = None):
+        """`signing_key`: the fc's --signing-key file (its GCS link is then signed-only)."""
         self.tmp = tmp
+        self.signing_key = signing_key
         self.ports = Ports()
         self.lockstep = lockstep
         self.speed = speed
@@ -76,7 +78,9 @@ class Stack:
         self.fc = self._spawn([sys.executable, "-m", "fc", "--sim", f"127.0.0.1:{p.sim}",
                                "--gcs-bind", str(p.gcs_bind), "--gcs-remote", f"127.0.0.1:{p.gcs_remote}",
                                "--api-bind", str(p.api_bind), "--api-remote", f"127.0.0.1:{p.api_remote}",
-                               "--tlog", str(self.tmp / f"fc{self.fc_starts}.tlog"), *clock, *self.fc_args],
+                               "--tlog", str(self.tmp / f"fc{self.fc_starts}.tlog"), *clock,
+                               *(["--signing-key", str(self.signing_key)] if self.signing_key else []),
+                               *self.fc_args],
                               self.tmp / f"fc{self.fc_starts}.log")
 
     def kill(self, which: str, sig: int = signal.SIGKILL) -> None:
@@ -144,14 +148,21 @@ class LineReader:
 class Gcs(MavClient):
     """A pymavlink ground station listening where the fc sends (udpin), as QGroundControl does; sees every system."""
 
-    def __init__(self, port: int, sysid: int = 255):
-        super().__init__(f"udpin:127.0.0.1:{port}", sysid=sysid, target_system=None)
+    def __init__(self, port: int, sysid: int = 255, signing_key: bytes | None = None):
+        super().__init__(f"udpin:127.0.0.1:{port}", sysid=sysid, target_system=None, signing_key=signing_key)
 
 
 @contextlib.contextmanager
 def running_stack(tmp: Path, **kw: Any) -> Iterator[tuple[Stack, Gcs]]:
+    """A started stack and a ground station on its GCS link (signing with the key of `signing_key=FILE`, a key
+    file that must exist)."""
     stack = Stack(tmp, **kw)
-    gcs = Gcs(stack.ports.gcs_remote)
+    key = None
+    if stack.signing_key is not None:
+        from fc.contracts.signing import decode_key_file
+
+        key = decode_key_file(stack.signing_key.read_bytes())[0]
+    gcs = Gcs(stack.ports.gcs_remote, signing_key=key)
     try:
         stack.start_sim()
         stack.start_fc()

@@ -110,21 +110,33 @@ class Stack:
         return None
 
 
+def signing_argv(signing_key: str | None, gcs_flies: bool) -> tuple[list[str], list[str]]:
+    """The fc's and the gcs's signing options for one key file: the gcs flies on the API link, which is then signed
+    too; without the gcs the API link stays unsigned for MAVSDK (the fc keeps it on 127.0.0.1)."""
+    if signing_key is None:
+        return [], []
+    fc = ["--signing-key", signing_key, *(["--api-signing", "auto"] if gcs_flies else [])]
+    return fc, (["--signing-key", signing_key] if gcs_flies else [])
+
+
 def mission_argv(mission: str, instance: int, lockstep: bool, speed: float | None, run_dir: Path,
-                 json_out: bool = False, extra_gcs: Sequence[str] = ()) -> dict[str, list[str]]:
+                 json_out: bool = False, extra_gcs: Sequence[str] = (),
+                 signing_key: str | None = None) -> dict[str, list[str]]:
     """gcs, sim and fc command lines for flying `mission` (the gcs first: it listens for Zenoh)."""
+    fc_sign, gcs_sign = signing_argv(signing_key, gcs_flies=True)
     base = child_argv(instance, lockstep, speed,
                       extra_sim=["--mission", mission, "--world", "--log-level", "warning"],
-                      extra_fc=["--world", "--tlog", str(run_dir / "fc.tlog"), "--log-level", "warning"])
+                      extra_fc=["--world", "--tlog", str(run_dir / "fc.tlog"), "--log-level", "warning", *fc_sign])
     gcs = [sys.executable, "-m", "gcs", mission, "-i", str(instance), "--run-dir", str(run_dir),
-           "--referee", "required", *(["--json"] if json_out else []), *extra_gcs]
+           "--referee", "required", *(["--json"] if json_out else []), *gcs_sign, *extra_gcs]
     return {"gcs": gcs, **base}
 
 
 def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
            extra_sim: Sequence[str] = (), extra_fc: Sequence[str] = (), mission: str | None = None,
-           run_dir: Path | None = None, json_out: bool = False) -> int:
-    """Start sim + fc (and the gcs flying `mission`), print the connection points, supervise; the exit code."""
+           run_dir: Path | None = None, json_out: bool = False, signing_key: str | None = None) -> int:
+    """Start sim + fc (and the gcs flying `mission`), print the connection points, supervise; the exit code.
+    `signing_key`: the MAVLink signing key file of the fc (and of the gcs)."""
     if mission is not None:
         if run_dir is None:
             from fc.contracts.mission_file import load_mission
@@ -132,10 +144,11 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
 
             run_dir = default_run_dir(load_mission(mission).name, instance)
         run_dir.mkdir(parents=True, exist_ok=True)
-        stack = Stack(mission_argv(mission, instance, lockstep, speed, run_dir, json_out),
+        stack = Stack(mission_argv(mission, instance, lockstep, speed, run_dir, json_out, signing_key=signing_key),
                       logs={"sim": run_dir / "sim.log", "fc": run_dir / "fc.log"})
     else:
-        stack = Stack(child_argv(instance, lockstep, speed, extra_sim, extra_fc))
+        stack = Stack(child_argv(instance, lockstep, speed, extra_sim,
+                                 [*extra_fc, *signing_argv(signing_key, gcs_flies=False)[0]]))
 
     def _on_signal(sig: int, _frame: FrameType | None) -> None:
         gcs = stack.child("gcs")
@@ -150,9 +163,11 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
         i = instance
         print(f"quadsitl up: instance {i} ({'lockstep' if lockstep else f'real time x{speed}'}), sysid {i + 1}"
               + (f", mission {mission}, run folder {run_dir}" if mission else "") + "\n"
-              f"  QGroundControl / MAVProxy: udpin 0.0.0.0:14550  (fc sends from udp {18570 + i})\n"
+              f"  QGroundControl / MAVProxy: udpin 0.0.0.0:14550  (fc sends from udp {18570 + i})"
+              + (f"  [signed: {signing_key}]" if signing_key else "") + "\n"
               f"  MAVSDK / offboard API:     udpin://0.0.0.0:{14540 + i}  (fc sends from udp {14580 + i})"
-              + ("  [the gcs uses it]" if mission else "") + "\n"
+              + ("  [the gcs uses it]" if mission else "")
+              + ("  [unsigned, 127.0.0.1 only]" if signing_key and not mission else "") + "\n"
               f"  simulator link:            tcp 127.0.0.1:{4560 + i}\n"
               f"  Ctrl-C {'lands and ' if mission else ''}stops everything.", file=sys.stderr, flush=True)
         dead = stack.wait()
