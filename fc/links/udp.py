@@ -23,6 +23,7 @@ DATAGRAM_BYTES = 1400  # telemetry frames due together share a UDP datagram up t
 _V1_MARKER = mav.PROTOCOL_MARKER_V1  # 0xFE
 _BAD_DATA = mav.MAVLINK_MSG_ID_BAD_DATA
 _UNKNOWN = mav.MAVLINK_MSG_ID_UNKNOWN
+_FIRST_EXPECTED = mav.HEADER_LEN_V1 + 2  # a fresh pymavlink parser's expected_length
 _INVALID_SIGNATURE = "Invalid signature"  # pymavlink's BAD_DATA reason after a refused signature
 _SIG_DROP = {r: Drop(r.value) for r in SigReject}  # a refused signature's reason -> its drop class
 
@@ -77,27 +78,32 @@ class MavUdpLink:
             self._datagram(data, addr, out)
 
     def _datagram(self, data: bytes, addr: tuple[str, int], out: list[Any]) -> None:
-        """The frames of one datagram: parsed alone (nothing carried over to the next one), checked, appended."""
+        """The frames of one datagram: parsed alone (nothing carried over to the next one), checked, appended.
+
+        The parser starts each datagram empty: whatever it holds at the end (a partial frame) is dropped."""
         p = self.mav
-        p.buf = bytearray()
-        p.buf_index = 0
-        p.expected_length = mav.HEADER_LEN_V1 + 2
-        p.have_prefix_error = False
         drops = self.drops
         try:
-            msgs = p.parse_buffer(data) or []
+            msgs = p.parse_buffer(data) or ()
         except Exception:  # robust parsing raises nothing we know of; never let a datagram stop the loop
             drops[Drop.BAD_DATA] += 1
-            msgs = []
-        signing = p.signing
-        if signing.rejects:
-            for why, n in signing.rejects.items():
-                drops[_SIG_DROP[why]] += n
-            signing.rejects.clear()
+            msgs = ()
+            self._reset_parser()
         if len(p.buf) > p.buf_index:
             drops[Drop.TRUNCATED] += 1
-        for m in msgs:
-            msgid = m.get_msgId()
+            self._reset_parser()
+        rejects = p.signing.rejects
+        if rejects:
+            for why, n in rejects.items():
+                drops[_SIG_DROP[why]] += n
+            rejects.clear()
+        signed_only = self.signed_only
+        v1_ok = self.accept_mavlink1 and not signed_only
+        from_peer = self.peer_learned and addr == self.peer
+        n_before = len(out)
+        for m in msgs:  # private pymavlink fields: this is the per-datagram path (get_header() etc. cost a call)
+            h = m._header
+            msgid = h.msgId
             if msgid == _BAD_DATA:
                 if m.reason != _INVALID_SIGNATURE:  # a refused signature is counted by its reason above
                     drops[Drop.BAD_DATA] += 1
@@ -106,22 +112,30 @@ class MavUdpLink:
                 if not self.accept_unknown:
                     drops[Drop.UNKNOWN] += 1
                     continue
-            elif m.get_header().mlen > type(m).unpacker.size:
+            elif h.mlen > m.unpacker.size:
                 drops[Drop.OVERLONG] += 1
                 continue
-            if m.get_msgbuf()[0] == _V1_MARKER and (not self.accept_mavlink1 or self.signed_only):
+            if m._msgbuf[0] == _V1_MARKER and not v1_ok:
                 drops[Drop.MAVLINK1] += 1
                 continue
-            trusted = m._signed or not self.signed_only  # may pin or move the peer
-            if not trusted and m.get_type() not in UNSIGNED_ALLOWED:
+            trusted = m._signed or not signed_only  # may pin or move the peer
+            if not trusted and m._type not in UNSIGNED_ALLOWED:
                 drops[Drop.UNSIGNED] += 1
                 continue
-            if addr != self.peer or not self.peer_learned:
+            if not from_peer:
                 if not self._repin(addr, m, trusted):
                     drops[Drop.FOREIGN] += 1
                     continue
-            self.rx += 1
+                from_peer = self.peer_learned and addr == self.peer
             out.append(m)
+        self.rx += len(out) - n_before
+
+    def _reset_parser(self) -> None:
+        p = self.mav
+        p.buf = bytearray()
+        p.buf_index = 0
+        p.expected_length = _FIRST_EXPECTED
+        p.have_prefix_error = False
 
     def _repin(self, addr: tuple[str, int], m: Any, trusted: bool) -> bool:
         """A valid frame from a new address: pin the peer to it (the first trusted frame, or a trusted one from the
