@@ -154,13 +154,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyFileError as exc:
         print(f"python -m fc: error: --signing-key {exc}", file=sys.stderr)
         return 2
+    fc = FlightController(cfg, home)
     tlog = TlogWriter(args.tlog or Path("runs") / f"fc-{i}.tlog")
     policy = {"accept_mavlink1": lc.mavlink1 == "accept", "accept_unknown": lc.unknown_msgs == "accept"}
     try:
         gcs_link = MavUdpLink("gcs", ("0.0.0.0", args.gcs_bind or 18570 + i), args.gcs_remote, sysid, tlog=tlog,
-                              peer_sysid=int(lc.gcs_sysid), **policy)
+                              peer_sysid=lambda: int(fc.cfg.link.gcs_sysid), **policy)  # MAV_GCS_SYSID, live
         api_link = MavUdpLink("api", (api_host, args.api_bind or 14580 + i), api_remote, sysid, tlog=tlog,
-                              onboard=True, peer_sysid=int(lc.api_sysid), **policy)
+                              onboard=True, peer_sysid=lambda: int(fc.cfg.link.api_sysid), **policy)
     except OSError as exc:
         print(f"python -m fc: error: cannot bind the MAVLink ports ({exc.strerror})", file=sys.stderr)
         return 2
@@ -172,7 +173,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         gcs_link.close()
         api_link.close()
         return 2
-    fc = FlightController(cfg, home)
     world_link: WorldLink | None = None
     session = None
     if args.world:

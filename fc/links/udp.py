@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import socket
+from collections.abc import Callable
 from typing import Any
 
 from fc.contracts.link_drops import Drop
@@ -32,7 +33,7 @@ class MavUdpLink:
     """One UDP MAVLink 2 endpoint: bind locally, send to the pinned peer, parse each datagram robustly."""
 
     def __init__(self, name: str, bind: tuple[str, int], remote: tuple[str, int], sysid: int, compid: int = 1,
-                 tlog: TlogWriter | None = None, onboard: bool = False, peer_sysid: int | None = None,
+                 tlog: TlogWriter | None = None, onboard: bool = False, peer_sysid: Callable[[], int] | None = None,
                  accept_mavlink1: bool = False, accept_unknown: bool = False, signed_only: bool = False):
         self.name = name
         self.onboard = onboard
@@ -42,7 +43,7 @@ class MavUdpLink:
         self.sock.setblocking(False)
         self.peer = remote
         self.peer_learned = False
-        self.peer_sysid = peer_sysid  # the configured system: only it may move a pinned peer (None: any)
+        self.peer_sysid = peer_sysid  # the configured system (read live): only it may move a pinned peer (None: any)
         self.accept_mavlink1 = accept_mavlink1
         self.accept_unknown = accept_unknown
         self.signed_only = signed_only  # refuse unsigned frames but HEARTBEAT / RADIO_STATUS (discovery only)
@@ -146,7 +147,7 @@ class MavUdpLink:
                 self.peer_learned = True
                 log.info("%s: peer %s:%d (system %d)", self.name, *addr, m.get_srcSystem())
             return True  # before a peer is known, untrusted discovery frames pass but do not pin
-        if trusted and (self.peer_sysid is None or m.get_srcSystem() == self.peer_sysid):
+        if trusted and (self.peer_sysid is None or m.get_srcSystem() == self.peer_sysid()):
             log.info("%s: peer moved %s:%d -> %s:%d (system %d)", self.name, *self.peer, *addr, m.get_srcSystem())
             self.peer = addr
             return True

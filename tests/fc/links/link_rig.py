@@ -75,9 +75,9 @@ class Rig:
         self.fc = FlightController(load_config())
         self.remote = {"gcs": free_port(), "api": free_port()}
         self.gcs_link = MavUdpLink("gcs", ("127.0.0.1", 0), ("127.0.0.1", self.remote["gcs"]), 1,
-                                   peer_sysid=255, **link_kw)
+                                   peer_sysid=lambda: int(self.fc.cfg.link.gcs_sysid), **link_kw)
         self.api_link = MavUdpLink("api", ("127.0.0.1", 0), ("127.0.0.1", self.remote["api"]), 1, onboard=True,
-                                   peer_sysid=245, **link_kw)
+                                   peer_sysid=lambda: int(self.fc.cfg.link.api_sysid), **link_kw)
         self.key_path = tmp / "signing.key"
         self.keys = KeyStore(self.key_path, [(self.gcs_link, gcs_policy), (self.api_link, api_policy)])
         if key is not None:

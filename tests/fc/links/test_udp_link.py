@@ -168,3 +168,31 @@ def test_drop_counters_go_to_the_stats_file(rig, tmp_path):
     write_stats(str(out), _Loop(), None, (rig.gcs_link, rig.api_link))
     links = json.loads(out.read_text())["links"]
     assert links["gcs"] == {"rx": 1, "drops": {"mavlink1": 1}} and links["api"] == {"rx": 0, "drops": {}}
+
+
+def test_unknown_message_ids_may_be_passed_by_policy(tmp_path):
+    rig = Rig(tmp_path, accept_unknown=True)
+    try:
+        gcs = rig.client()
+        gcs.send_raw(bytes((0xFD, 4, 0, 0, 0, 255, 190)) + (704239).to_bytes(3, "little") + bytes(6))
+        gcs.command(REQUEST_MESSAGE, AUTOPILOT_VERSION)
+        rig.ack(gcs, REQUEST_MESSAGE)
+        assert rig.gcs_link.drops[Drop.UNKNOWN] == 0 and rig.server.ignored == {"UNKNOWN_704239": 1}
+    finally:
+        rig.close()
+
+
+def test_mav_gcs_sysid_set_live_decides_who_may_move_the_peer(rig):
+    from fc.contracts.param_wire import param_id_bytes
+
+    gcs = rig.client(sysid=255)
+    gcs.send(mav.MAVLink_param_set_message(1, 1, param_id_bytes("MAV_GCS_SYSID"), 200.0,
+                                           mav.MAV_PARAM_TYPE_REAL32))
+    rig.wait_for(gcs, lambda m: m.get_type() == "PARAM_VALUE" and m.param_value == 200.0)
+    old = rig.client(sysid=255)  # the old ground-station id on a new port: foreign now
+    old.command(ARM, 1.0)
+    new = rig.client(sysid=200)
+    new.command(REQUEST_MESSAGE, AUTOPILOT_VERSION)
+    rig.ack(new, REQUEST_MESSAGE)
+    assert rig.gcs_link.peer == ("127.0.0.1", new.port) and rig.gcs_link.drops[Drop.FOREIGN] == 1
+    assert not rig.fc.armed
