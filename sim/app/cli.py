@@ -155,8 +155,17 @@ def cmd_up(args: argparse.Namespace) -> int:
                 session_config(zenoh, session_settings(None, config_file=f))
             except (ValueError, zenoh.ZError) as exc:
                 raise ConfigError(f"--zenoh-config: {exc}") from None
+    if args.signing_key is not None:
+        from fc.links.signing_keys import KeyFileError, read_key_file
+
+        try:
+            if read_key_file(Path(args.signing_key)) is None and args.mission is not None:
+                raise ConfigError(f"--signing-key {args.signing_key}: no such file (the gcs needs the key)")
+        except KeyFileError as exc:
+            raise ConfigError(f"--signing-key {exc}") from None
     return run_up(args.instance, args.speed is None, args.speed, mission=args.mission,
-                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json, zenoh_dir=zenoh_dir)
+                  run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json, zenoh_dir=zenoh_dir,
+                  signing_key=args.signing_key)
 
 
 def cmd_process(args: argparse.Namespace) -> int:
@@ -216,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
     u.add_argument("--zenoh-config", metavar="DIR", help="Zenoh config files of the gcs, sim and fc: DIR/gcs.json5, "
                    "DIR/sim.json5, DIR/fc.json5 (e.g. examples/zenoh/usrpwd; see examples/zenoh/README.md)")
+    u.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file (32 B + 8 B timestamp) for the fc "
+                                                         "and the gcs (README, \"Signing\")")
     u.set_defaults(func=cmd_up)
 
     for name, what in (("sim", "the simulator process alone (see `quadsitl sim -h`)"),
