@@ -24,6 +24,7 @@ class Link(Protocol):
 
     name: str
     onboard: bool
+    signed_only: bool  # only signed frames count on this link (a ground station's unsigned heartbeat does not)
     mav: Any
 
     def fileno(self) -> int: ...

@@ -96,12 +96,14 @@ def test_ftp_nak_echoes_session_and_opcode_and_says_file_not_found_for_file_oper
     assert nak_payload(bytes([0, 0, 0, mav.MAV_FTP_OPCODE_WRITEFILE]) + bytes(8))[12] == mav.MAV_FTP_ERR_FAIL
 
 
-def test_gcs_link_loss_needs_a_first_heartbeat_and_is_told_once_until_regained(rig):
+def test_gcs_link_loss_is_watched_while_armed_and_is_told_once_until_regained(rig):
     server, gcs, _ = rig
     watch = server.gcs_watch
     loss_s = server.fc.cfg.failsafe.gcs_loss_s
     watch.check(1e9)
-    assert not watch.lost  # no ground station ever seen
+    assert not watch.lost  # disarmed: not watched
+    server.fc.armed = True
+    watch.check(0.0)
     gcs.deliver(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
     server.poll()
     seen = watch.heartbeat_wall_s
