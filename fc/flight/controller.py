@@ -32,6 +32,7 @@ from fc.contracts.types import (
 from fc.control.cascade import Cascade
 from fc.control.refgen import ReferenceGenerator
 from fc.estimation.estimator import HomeOrigin
+from fc.flight.blind_descent import BlindDescent, ImuSample
 from fc.flight.commander import Commander
 from fc.flight.commands import Command
 from fc.flight.context import FlightContext, Goal
@@ -93,6 +94,7 @@ class FlightController(FlightContext):
         self._last_u1 = self.hover_thrust_n
         self.apf_escaping = False
         self.min_clearance_m = math.inf
+        self.blind = BlindDescent(cfg.model, self.dt_s, cfg.nav.land_speed_m_s, cfg.nav.land_detect_s)
 
     # ------------------------------------------------------------------ live parameters
     def reconfigure(self, cfg: FcConfig) -> None:
@@ -120,6 +122,8 @@ class FlightController(FlightContext):
         if cfg.nav.takeoff_alt_m != self.cfg.nav.takeoff_alt_m:
             self.takeoff_alt_m = cfg.nav.takeoff_alt_m
         self.detector.land_detect_s = cfg.nav.land_detect_s
+        self.blind.land_speed_m_s = cfg.nav.land_speed_m_s
+        self.blind.land_detect_s = cfg.nav.land_detect_s
         self.cfg = cfg
         self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
 
@@ -171,11 +175,19 @@ class FlightController(FlightContext):
         self.detector.landed_since_s = None
         _, _, self.yaw_sp_rad = euler_from_quat(st.q_wxyz)
 
-    def disarm(self, why: str) -> None:
+    def disarm(self, why: str, severity: int = SEV_INFO) -> None:
+        """Disarmed: the rotors stop and every failsafe clears (PX4 clears them on disarm)."""
         self.armed = False
         self._flying = False
         self.cascade.reset()
-        self.event(SEV_INFO, why)
+        self._clear_failsafes()
+        self.event(severity, why)
+
+    def _clear_failsafes(self) -> None:
+        self.failsafe = None
+        self._gcs_lost_at = None
+        self._gcs_acted = False
+        self.blind.stop()
 
     # ------------------------------------------------------------------ offboard and external targets
     def set_offboard_setpoint(self, sp: OffboardSetpoint) -> None:
@@ -233,6 +245,45 @@ class FlightController(FlightContext):
                 self._failsafe(FailsafeReason.GCS_LINK_LOST, action)
                 self._gcs_acted = True
 
+    # ------------------------------------------------------------------ state lost, simulator replaced
+    def step_blind(self, imu: ImuSample) -> ActuatorCommand:
+        """A period without a good state (stale or rejected). In the air: the STATE_LOST failsafe, a blind
+        level descent on the IMU (fc.flight.blind_descent), the rotors cut (disarmed) only after touchdown.
+        Disarmed or on the ground: rotors off, as before any state."""
+        t_s = imu.t_s
+        blind = self.blind
+        if not blind.active:
+            st = self.last_state
+            in_air = self.armed and not self.landed and st is not None
+            now = conditions(FailsafeAction.DESCEND, in_air, self.home_ned_m is not None, False)
+            if st is None or decide(FailsafeReason.STATE_LOST, now) is not FailsafeAction.DESCEND:
+                return ActuatorCommand(t_s, (0.0, 0.0, 0.0, 0.0), False)
+            blind.start(st, self.yaw_sp_rad)
+            self.failsafe = FailsafeReason.STATE_LOST
+            self.event(SEV_CRITICAL, f"{FailsafeReason.STATE_LOST.value}: descending")
+        self.failsafe = FailsafeReason.STATE_LOST  # a mode command cannot end it: only a good state can
+        u = blind.update(imu)
+        if blind.touched_down:
+            self.disarm("Touchdown without a state: disarmed", SEV_CRITICAL)
+            return ActuatorCommand(t_s, (0.0, 0.0, 0.0, 0.0), False)
+        self._last_u1 = blind.u1_n
+        return ActuatorCommand(t_s, u, True)
+
+    def _state_regained(self, state: VehicleState) -> None:
+        """A good state after a blind descent: land from where we are (the laws restart on the state)."""
+        self.blind.stop()
+        if self.failsafe is FailsafeReason.STATE_LOST:
+            self.failsafe = None
+        self.refgen.reset(state.p_ned_m, state.v_ned_m_s)
+        self.cascade.reset()
+        self.event(SEV_WARNING, "State regained")
+        self.switch_mode(Mode.LAND)
+
+    def simulator_reconnected(self) -> None:
+        """The sim link came back (or a new sim connected): whatever vehicle is there now, do not fly it."""
+        if self.armed:
+            self.disarm("Simulator reconnected: disarmed", SEV_CRITICAL)
+
     # ------------------------------------------------------------------ step
     def _goal(self, st: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         """The active task's goal; a task that lost its input hands over to the failsafe supervisor's mode."""
@@ -268,6 +319,8 @@ class FlightController(FlightContext):
             elif self.home_ned_m is None:  # PX4 sets home on the ground once the position is valid
                 self.home_ned_m = state.p_ned_m
             return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
+        if self.blind.active:
+            self._state_regained(state)
         self._detect(state)
         lost_at = self._gcs_lost_at
         if lost_at is not None:

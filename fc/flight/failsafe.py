@@ -18,6 +18,7 @@ class FailsafeReason(enum.StrEnum):
     GCS_LINK_LOST = "GCS link lost"
     OFFBOARD_LOST = "Offboard setpoints lost"
     TARGET_LOST = "Target lost"  # Follow-target's fallback: Hold and watch (not flagged in the heartbeat)
+    STATE_LOST = "State lost"  # no good vehicle state in the air (stale or rejected): descend blind on the IMU
 
 
 class FailsafeAction(enum.Enum):
@@ -27,6 +28,7 @@ class FailsafeAction(enum.Enum):
     HOLD = "hold"
     LAND = "land"
     RTL = "rtl"
+    DESCEND = "descend"  # PX4's Descend, flown blind (fc.flight.blind_descent); no config asks for it
 
 
 class Condition(enum.IntFlag):
@@ -67,10 +69,16 @@ TRANSITIONS: dict[FailsafeReason, tuple[Transition, ...]] = {
     ),
     FailsafeReason.OFFBOARD_LOST: _REQUESTED,
     FailsafeReason.TARGET_LOST: (Transition(FailsafeAction.HOLD),),
+    # A lost state: in the air descend (never a motor cut), on the ground nothing (the rotors stay off)
+    FailsafeReason.STATE_LOST: (
+        Transition(FailsafeAction.DESCEND, when=Condition.IN_AIR),
+        Transition(FailsafeAction.NONE),
+    ),
 }
 
 _WANTS = {FailsafeAction.NONE: Condition.WANTS_OFF, FailsafeAction.HOLD: Condition.WANTS_HOLD,
-          FailsafeAction.LAND: Condition.WANTS_LAND, FailsafeAction.RTL: Condition.WANTS_RTL}
+          FailsafeAction.LAND: Condition.WANTS_LAND, FailsafeAction.RTL: Condition.WANTS_RTL,
+          FailsafeAction.DESCEND: Condition.NONE}
 
 
 def requested_action(reason: FailsafeReason, cfg: FailsafeConfig) -> FailsafeAction:
@@ -79,6 +87,8 @@ def requested_action(reason: FailsafeReason, cfg: FailsafeConfig) -> FailsafeAct
         return FailsafeAction(cfg.gcs_loss_action)
     if reason is FailsafeReason.OFFBOARD_LOST:
         return FailsafeAction(cfg.offboard_loss_action)
+    if reason is FailsafeReason.STATE_LOST:
+        return FailsafeAction.DESCEND
     return FailsafeAction.HOLD
 
 

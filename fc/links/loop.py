@@ -7,11 +7,17 @@ whenever they are readable and on a wall-clock tick (heartbeat at 1 Hz even when
 sim link is retried every 0.5 s of wall time until the sim is up, and again after it drops. The optional
 world source (fc --world: drain the Zenoh rings, then the fresh snapshot) is called once per control step
 on the fc's clock; if it raises, that step runs without a world (counted in `world_errors`).
+
+A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT) goes to the controller's
+`step_blind` with its IMU sample: on the ground the rotors stay off; in the air the vehicle descends level
+on the IMU (the STATE_LOST failsafe), never a motor cut. When the sim link comes back (or a new sim
+connects) after having been up, an armed controller disarms: whatever vehicle is there is not flown.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import select
 import time
 from collections import deque
@@ -19,9 +25,11 @@ from collections.abc import Callable
 from typing import Protocol
 
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
+from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT
 from fc.contracts.spin_link import SpinPolicy
 from fc.contracts.types import VehicleState, WorldSnapshot
 from fc.estimation.estimator import TruthEstimator
+from fc.flight.blind_descent import ImuSample
 from fc.flight.controller import FlightController
 from fc.flight.events import SEV_CRITICAL, SEV_INFO
 from fc.links.sim_link import SimClient
@@ -80,6 +88,7 @@ class FcLoop:
         self._next_connect = 0.0
         self._last_sensor_wall: float | None = None
         self._link_was_up = False
+        self._link_ever_up = False  # the sim link has been up once (a later up is a reconnect)
         self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
         self.stopped = False
 
@@ -147,7 +156,11 @@ class FcLoop:
             (log.info if up else log.warning)(text)
             if not up:
                 self.stats.sim_losses += 1
+            elif self._link_ever_up and self.fc.armed:
+                log.warning("simulator reconnected while armed: disarming")
+                self.fc.simulator_reconnected()
         self._link_was_up = up
+        self._link_ever_up = self._link_ever_up or up
         self.gcs.sim_link_ok = up
 
     def _serve_sim(self, timeout_s: float, spin: SpinPolicy | None = None) -> None:
@@ -167,7 +180,7 @@ class FcLoop:
                 sensor_id: int = fields[-1]
                 if sensor_id == 0:
                     time_usec: int = fields[0]
-                    self._control_step(time_usec)
+                    self._control_step(time_usec, fields)
         if frames and not self._link_was_up:
             self._set_link(True, "Simulator connected")
 
@@ -182,7 +195,7 @@ class FcLoop:
                 log.exception("world source failed (%d times)", self.stats.world_errors)
             return None
 
-    def _control_step(self, time_usec: int) -> None:
+    def _control_step(self, time_usec: int, sensor: tuple) -> None:
         t0 = time.monotonic()
         st = self.est.state()
         last = self._last_sensor_wall
@@ -195,7 +208,8 @@ class FcLoop:
         self._last_sensor_wall = t0
         if st is None or abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s:
             self.stats.no_state += 1
-            self.sim.send_actuators(time_usec, (0.0, 0.0, 0.0, 0.0), False, self.lockstep)
+            blind = self.fc.step_blind(imu_sample(time_usec, sensor))
+            self.sim.send_actuators(time_usec, blind.motors, blind.armed, self.lockstep)
             return
         world = self._world(st.t_s) if self.world is not None else None
         out = self.fc.step(st, world)
@@ -204,3 +218,10 @@ class FcLoop:
         self.stats.steps += 1
         if not self.lockstep and time.monotonic() - t0 > self._period_s:
             self.stats.overruns += 1
+
+
+def imu_sample(time_usec: int, f: tuple) -> ImuSample:
+    """The inertial part of HIL_SENSOR's decoded fields (fieldnames order); the baro only if it is marked updated."""
+    baro = float(f[12]) if f[14] & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
+    return ImuSample(time_usec * 1e-6, (float(f[1]), float(f[2]), float(f[3])), (float(f[4]), float(f[5]), float(f[6])),
+                     baro)

@@ -1,0 +1,173 @@
+"""The fc's loop when the state goes bad in a hover, and when the sim link comes back (real sim socket).
+
+The plant is stepped here, its frames sent to a real FcLoop over a real TCP socket (as the benchmark of one
+lockstep period does), and the loop's answer drives the plant.
+"""
+
+import math
+
+import pytest
+
+from fc.config.tree import load_config
+from fc.contracts.geometry import euler_from_quat
+from fc.contracts.hil_codec import encode_hil_state_quaternion
+from fc.contracts.modes import CommandResult
+from fc.estimation.estimator import HomeOrigin, TruthEstimator
+from fc.flight.commands import Arm
+from fc.flight.controller import FlightController
+from fc.flight.events import SEV_CRITICAL
+from fc.flight.failsafe import FailsafeReason
+from fc.links.loop import FcLoop
+from fc.links.sim_link import SimClient
+from sim.app.bench import hovering_fc
+from sim.links.sim_link import SIM_COMPID, SimServer
+from sim.plant.inprocess import InProcessSim
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
+from sim.plant.sensors import SensorConfig, Sensors
+
+NAN4 = (math.nan,) * 4
+
+
+class NoGroundStations:
+    """The loop's ground-station side, absent (the control path alone)."""
+
+    sim_link_ok = False
+
+    def fds(self):
+        return []
+
+    def poll(self):
+        pass
+
+    def tick(self, state):
+        pass
+
+
+class LoopRig:
+    """A hovering FlightController (Hold at 10 m) behind a real FcLoop and sim socket."""
+
+    def __init__(self, fc_sim=None):
+        self.fc, sim = fc_sim or hovering_fc()
+        self.plant = sim.plant
+        self.sensors = Sensors(SensorConfig(enabled=False), 500.0)
+        self.server = SimServer("127.0.0.1", 0, 1)
+        self.client = SimClient(*self.server.address, 1)
+        assert self.client.try_connect(1.0) and self.server.accept(1.0)
+        self.loop = FcLoop(self.fc, self.client, TruthEstimator(HomeOrigin()), NoGroundStations())
+        self.loop._set_link(True, "Simulator connected")
+        self.t_us = round(self.plant.t_s * 1e6)
+        self.last = None
+
+    def period(self, state="good"):
+        """One lockstep period: the frames (state "good", "nan": a non-unit quaternion, "none": no
+        HIL_STATE_QUATERNION), the loop's step, the plant driven by the answer; returns the answer."""
+        plant = self.plant
+        x = plant.raw_state
+        f = plant.specific_force_frd()
+        p, v, q, w = (x[0], x[1], x[2]), (x[3], x[4], x[5]), (x[6], x[7], x[8], x[9]), (x[10], x[11], x[12])
+        truth = self.sensors.truth(p, v, NAN4 if state == "nan" else q, w, f)
+        data = self.server.encode(self.t_us, truth, None, self.sensors.imu(q, w, f, 488.0 - x[2]))
+        if state == "none":
+            data = data[len(encode_hil_state_quaternion(0, 1, SIM_COMPID, self.t_us, *truth)):]
+        assert self.server.send(data, self.t_us)
+        self.loop._serve_sim(1.0, self.loop.spin)
+        ans = self.server.wait_answer(None)
+        assert ans is not None and ans.time_usec == self.t_us
+        for _ in range(2):
+            plant.step(ans.motors, 0.001)
+        self.t_us += 2000
+        self.last = ans
+        return ans
+
+    def close(self):
+        self.client.close()
+        self.server.close()
+
+
+@pytest.fixture
+def rig():
+    r = LoopRig()
+    yield r
+    r.close()
+
+
+@pytest.mark.parametrize("bad", ["nan", "none"])
+def test_a_state_lost_in_a_hover_is_a_level_slow_descent_and_the_motors_stop_only_on_the_ground(rig, bad):
+    fc, plant = rig.fc, rig.plant
+    for _ in range(50):
+        rig.period()
+    assert fc.armed and plant.raw_state[2] < -9.0
+    t_bad = plant.t_s
+    t_failsafe = t_cut = None
+    max_tilt = max_vd = 0.0
+    spinning_on_ground = 0
+    for _ in range(60 * 500):
+        ans = rig.period(bad)
+        x = plant.raw_state
+        phi, theta, _ = euler_from_quat((x[6], x[7], x[8], x[9]))
+        if t_failsafe is None and fc.failsafe is FailsafeReason.STATE_LOST:
+            t_failsafe = plant.t_s
+        if t_failsafe is not None:
+            max_tilt = max(max_tilt, abs(phi), abs(theta))
+            max_vd = max(max_vd, x[5])
+        if not ans.armed:
+            t_cut = plant.t_s
+            break
+        assert max(ans.motors) > 0.0  # never a motor cut in the air
+        spinning_on_ground += plant.on_ground
+    # Then the failsafe came one state timeout (COM_STATE_TOUT) after the first bad state
+    timeout_s = fc.cfg.nav.state_timeout_s
+    assert t_failsafe is not None and timeout_s <= t_failsafe - t_bad <= timeout_s + 0.01
+    assert "State lost: descending" in [t for _, t in fc.events] or rig.loop.stats.no_state > 0
+    # and the descent stayed level and slow, and the motors stopped only on the ground
+    assert math.degrees(max_tilt) < 5.0
+    assert max_vd < fc.cfg.nav.land_speed_m_s + 0.3
+    assert t_cut is not None and plant.on_ground and not fc.armed
+    assert 0 < spinning_on_ground and spinning_on_ground * 0.002 < 6.0  # touchdown seen within a few s
+    assert fc.failsafe is None  # disarmed: cleared
+    for _ in range(50):  # and stay off
+        assert not rig.period(bad).armed
+
+
+def test_a_good_state_back_in_the_blind_descent_lands_under_control(rig):
+    fc = rig.fc
+    for _ in range(400):
+        rig.period("nan")
+    assert fc.failsafe is FailsafeReason.STATE_LOST and fc.blind.active
+    rig.period()
+    assert fc.failsafe is None and not fc.blind.active and fc.mode.name == "LAND"
+    for _ in range(40 * 500):
+        if not rig.period().armed:
+            break
+    assert not fc.armed and rig.plant.on_ground
+    assert "Disarmed after landing" in [t for _, t in fc.events]
+
+
+def test_a_state_lost_on_the_ground_keeps_the_rotors_off():
+    fc = FlightController(load_config())
+    sim = InProcessSim(Plant(load_profile("paper")), control_hz=fc.cfg.control_rate_hz)
+    for _ in range(1000):
+        sim.advance(fc.step(sim.state()))
+    r = LoopRig((fc, sim))
+    try:
+        assert fc.landed and fc.command(Arm()) is CommandResult.ACCEPTED
+        assert max(r.period().motors) > 0.0  # armed: idling
+        outs = [r.period("none") for _ in range(300)]  # stale after COM_STATE_TOUT (0.5 s: 250 periods)
+        assert max(outs[0].motors) > 0.0 and all(o.motors == (0.0, 0.0, 0.0, 0.0) for o in outs[260:])
+        assert fc.failsafe is None and not fc.blind.active and fc.armed
+    finally:
+        r.close()
+
+
+def test_a_sim_link_back_while_armed_disarms_at_once(rig):
+    fc = rig.fc
+    rig.period()
+    assert fc.armed
+    rig.loop._set_link(False, "Simulator link lost")
+    assert fc.armed  # the link lost: nothing to fly (the sim cuts its motors on its own timeout)
+    rig.loop._set_link(True, "Simulator connected")
+    assert not fc.armed
+    assert (SEV_CRITICAL, "Simulator reconnected: disarmed") in list(fc.events)
+    assert not rig.period().armed
+
