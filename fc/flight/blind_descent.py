@@ -3,8 +3,9 @@
 PX4 treats a lost estimate in the air as a failsafe (Descend), never as a motor cut; this is our Descend
 without a state. From the last good state it propagates the attitude with the HIL_SENSOR gyro and holds
 it level at the last yaw (a PD law on the attitude error, body frame); it estimates the vertical speed
-from the accelerometer, corrected by the barometer's pressure altitude when there is one (a second-order
-complementary filter: the accelerometer's bias does not bias the speed), and commands the collective
+from the accelerometer, corrected by the barometer's pressure altitude when there is one (a third-order
+complementary filter that also estimates the accelerometer's vertical bias, so a bias does not bias the
+speed), and commands the collective
 thrust that brings the descent to the land speed, bounded to [DESCENT_THRUST_MIN, DESCENT_THRUST_MAX] of
 hover, so a poor estimate can neither climb fast nor drop the vehicle. Touchdown is the ground holding the
 vehicle up: the specific force stays near g while the thrust kept is well below hover, with the
@@ -66,6 +67,7 @@ class BlindDescent:
         self.q_d: Quat = (1.0, 0.0, 0.0, 0.0)  # level at the last yaw
         self.z_m = 0.0  # estimated down position [m]
         self.vd_m_s = 0.0  # estimated down speed [m/s]
+        self.acc_bias_m_s2 = 0.0  # estimated bias of the vertical specific force [m/s^2]
         self.u1_n = 0.0  # the collective thrust kept by the mixer [N]
         self.bad_samples = 0  # non-finite IMU samples (skipped; the last command is held)
         self._baro_offset_m = math.nan  # baro altitude + down position at the first baro sample
@@ -81,6 +83,7 @@ class BlindDescent:
         self.q_d = (math.cos(half), 0.0, 0.0, math.sin(half))
         self.z_m = state.p_ned_m[2]
         self.vd_m_s = state.v_ned_m_s[2]
+        self.acc_bias_m_s2 = 0.0
         self.u1_n = self.hover_thrust_n
         self._baro_offset_m = math.nan
         self._calm_s = 0.0
@@ -132,14 +135,16 @@ class BlindDescent:
         qw, qx, qy, qz = q
         f_down = (2.0 * (qx * qz - qw * qy) * acc[0] + 2.0 * (qy * qz + qw * qx) * acc[1]
                   + (1.0 - 2.0 * (qx * qx + qy * qy)) * acc[2])
-        self.vd_m_s += (f_down + G_M_S2) * dt
+        self.vd_m_s += (f_down + G_M_S2 - self.acc_bias_m_s2) * dt
         self.z_m += self.vd_m_s * dt
         if math.isfinite(baro_alt_m):
             if math.isnan(self._baro_offset_m):
                 self._baro_offset_m = baro_alt_m + self.z_m
             e = (self._baro_offset_m - baro_alt_m) - self.z_m
-            self.z_m += 2.0 * W_BARO_RAD_S * e * dt
-            self.vd_m_s += W_BARO_RAD_S * W_BARO_RAD_S * e * dt
+            w = W_BARO_RAD_S
+            self.z_m += 3.0 * w * e * dt  # the three poles at -w
+            self.vd_m_s += 3.0 * w * w * e * dt
+            self.acc_bias_m_s2 -= w * w * w * e * dt
 
     def _torque(self, q: Quat, w: Vec3) -> Vec3:
         """PD torque toward q_d: the error is the rotation from q to q_d in body axes [N m]."""
