@@ -142,10 +142,24 @@ class LineReader:
 
 
 class Gcs(MavClient):
-    """A pymavlink ground station listening where the fc sends (udpin), as QGroundControl does; sees every system."""
+    """A pymavlink ground station listening where the fc sends (udpin), as QGroundControl does; sees every system.
+
+    Like QGroundControl it sends its GCS HEARTBEAT at 1 Hz of wall time while it reads (the vehicle's GCS-loss
+    failsafe watches it from arming); `heartbeats = False` silences it, the way ArduPilot's autotest tests
+    the failsafe.
+    """
 
     def __init__(self, port: int, sysid: int = 255):
         super().__init__(f"udpin:127.0.0.1:{port}", sysid=sysid, target_system=None)
+        self.heartbeats = True
+        self._heartbeat_due = 0.0
+
+    def recv(self, timeout_s: float = 1.0) -> Any | None:
+        now = time.monotonic()
+        if self.heartbeats and now >= self._heartbeat_due:
+            self._heartbeat_due = now + 1.0
+            self.send_heartbeat()
+        return super().recv(timeout_s)
 
 
 @contextlib.contextmanager

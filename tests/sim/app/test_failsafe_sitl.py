@@ -1,0 +1,90 @@
+"""Failsafes with sim and fc as processes in lockstep: a replaced simulator, and the GCS link lost under spoofing."""
+
+import math
+import os
+import signal
+import time
+
+os.environ["MAVLINK20"] = "1"
+from pymavlink import mavutil
+
+from fc.contracts.mav import mav
+from sim.app.harness import running_stack
+
+ARM, TAKEOFF = mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_CMD_NAV_TAKEOFF
+SAFETY_ARMED = mav.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def armed(hb):
+    return bool(hb.base_mode & SAFETY_ARMED)
+
+
+def take_off(gcs, alt_amsl_m=493.0):
+    gcs.wait_armable()
+    assert gcs.command(ARM, 1).result == 0
+    assert gcs.command(TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, alt_amsl_m).result == 0
+
+
+def test_a_new_sim_after_a_kill_is_never_flown_the_fc_disarms_and_says_so(tmp_path):
+    with running_stack(tmp_path) as (stack, gcs):
+        take_off(gcs)
+        gcs.wait("LOCAL_POSITION_NED", lambda m: m.z < -3.0, 60.0)
+        stack.kill("sim", signal.SIGKILL)
+        gcs.wait("STATUSTEXT", lambda m: "Simulator link lost" in m.text, 20.0)
+        stack.start_sim()  # a new vehicle on the ground, same port
+        st = gcs.wait("STATUSTEXT", lambda m: "Simulator reconnected: disarmed" in m.text, 30.0)
+        assert st.severity == mav.MAV_SEVERITY_CRITICAL
+        gcs.wait("HEARTBEAT", lambda hb: hb.get_srcComponent() == 1 and not armed(hb), 10.0)
+        # the new vehicle stays on the ground: 3 s of its (sim) time
+        m = gcs.wait("LOCAL_POSITION_NED", lambda m: m.z > -0.05 and m.time_boot_ms < 5000, 30.0)
+        highest = m.z
+        while m.time_boot_ms < 3000:
+            m = gcs.wait("LOCAL_POSITION_NED", lambda _m: True, 10.0)
+            highest = min(highest, m.z)
+        assert highest > -0.05
+        hb = gcs.wait("HEARTBEAT", lambda hb: hb.get_srcComponent() == 1, 10.0)
+        assert not armed(hb)
+
+
+def test_gcs_loss_holds_then_lands_and_spoofed_heartbeats_do_not_delay_it(tmp_path):
+    cfg = tmp_path / "fc.yaml"
+    tmp_path.mkdir(exist_ok=True)
+    cfg.write_text("failsafe: {gcs_loss_s: 5.0, gcs_loss_action: land, action_delay_s: 2.0}\n"
+                   "nav: {disarm_preflight_s: 600}\n")
+    with running_stack(tmp_path, fc_args=("--config", str(cfg))) as (stack, gcs):
+        # spoofs: another system on the API link, and another sysid from our own address on the GCS link (a
+        # new address would take the link's replies: the pinned-link work's subject, not this test's)
+        spoof = mavutil.mavlink_connection(f"udpout:127.0.0.1:{stack.ports.api_bind}", source_system=254,
+                                           source_component=190)
+        try:
+            take_off(gcs)
+            gcs.wait("LOCAL_POSITION_NED", lambda m: m.z < -4.0, 60.0)
+            gcs.recv(0.0)  # a last heartbeat now
+            gcs.heartbeats = False
+            t_last = gcs._heartbeat_due - 1.0  # when it went (wall)
+            due = 0.0
+
+            def spoofing(_m):
+                nonlocal due
+                now = time.monotonic()
+                if now >= due:  # other systems' GCS heartbeats, 10 Hz
+                    due = now + 0.1
+                    spoof.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                    gcs.mav.srcSystem = 254
+                    gcs.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                    gcs.mav.srcSystem = 255
+
+            gcs.wait("STATUSTEXT", lambda m: m.text == "GCS link lost: AUTO.LOITER", 20.0, on_message=spoofing)
+            t_hold = time.monotonic()
+            gcs.wait("STATUSTEXT", lambda m: m.text == "GCS link lost: AUTO.LAND", 30.0, on_message=spoofing)
+            t_land = time.monotonic()
+            # loss -> Hold: COM_DL_LOSS_T of wall time after the last heartbeat (plus the telemetry's way back)
+            assert 5.0 <= t_hold - t_last < 5.0 + 0.5
+            # Hold -> Land: COM_FAIL_ACT_T of fc (sim) time; lockstep runs at least as fast as the wall
+            assert t_land - t_hold < 2.0 + 0.5
+            hb = gcs.wait("HEARTBEAT", lambda hb: hb.get_srcComponent() == 1, 5.0, on_message=spoofing)
+            assert hb.system_status == mav.MAV_STATE_CRITICAL
+            with open(tmp_path / "latency.txt", "w") as f:
+                f.write(f"loss->hold {t_hold - t_last:.3f} s, hold->land {t_land - t_hold:.3f} s wall\n")
+        finally:
+            spoof.close()
