@@ -10,8 +10,10 @@ on the fc's clock; if it raises, that step runs without a world (counted in `wor
 
 A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT) goes to the controller's
 `step_blind` with its IMU sample: on the ground the rotors stay off; in the air the vehicle descends level
-on the IMU (the STATE_LOST failsafe), never a motor cut. When the sim link comes back (or a new sim
-connects) after having been up, an armed controller disarms: whatever vehicle is there is not flown.
+on the IMU (the STATE_LOST failsafe), never a motor cut. A new sim connection after the first one (the
+sim restarted, or another sim on the port) while armed disarms the controller: whatever vehicle is there
+now is not flown. (A real-time stall of the same connection is the same vehicle: it flies on, through the
+state-loss failsafe if the state went stale; disarming there would be a motor cut in the air.)
 """
 
 from __future__ import annotations
@@ -88,7 +90,6 @@ class FcLoop:
         self._next_connect = 0.0
         self._last_sensor_wall: float | None = None
         self._link_was_up = False
-        self._link_ever_up = False  # the sim link has been up once (a later up is a reconnect)
         self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
         self.stopped = False
 
@@ -107,9 +108,7 @@ class FcLoop:
             now = time.monotonic()
             if not self.sim.connected and now >= self._next_connect:
                 self._next_connect = now + RECONNECT_S
-                if self.sim.try_connect(timeout_s=0.2):
-                    self.stats.sim_connects += 1
-                    self._set_link(True, "Simulator connected")
+                self.connect_sim()
             if self.sim.connected and not self.lockstep:
                 # real time: one select over every socket, so a ground-station message is answered at once
                 try:
@@ -150,17 +149,24 @@ class FcLoop:
                 self.gcs.poll()
             self.gcs.tick(self.est.state() if self._link_was_up else None)
 
+    def connect_sim(self, timeout_s: float = 0.2) -> bool:
+        """Try to (re)connect the sim link; a reconnection while armed disarms (a new vehicle is not flown)."""
+        if not self.sim.try_connect(timeout_s=timeout_s):
+            return False
+        self.stats.sim_connects += 1
+        if self.stats.sim_connects > 1 and self.fc.armed:
+            log.warning("simulator reconnected while armed: disarming")
+            self.fc.simulator_reconnected()
+        self._set_link(True, "Simulator connected")
+        return True
+
     def _set_link(self, up: bool, text: str) -> None:
         if up != self._link_was_up:
             self.fc.events.append((SEV_INFO if up else SEV_CRITICAL, text))
             (log.info if up else log.warning)(text)
             if not up:
                 self.stats.sim_losses += 1
-            elif self._link_ever_up and self.fc.armed:
-                log.warning("simulator reconnected while armed: disarming")
-                self.fc.simulator_reconnected()
         self._link_was_up = up
-        self._link_ever_up = self._link_ever_up or up
         self.gcs.sim_link_ok = up
 
     def _serve_sim(self, timeout_s: float, spin: SpinPolicy | None = None) -> None:

@@ -53,9 +53,8 @@ class LoopRig:
         self.sensors = Sensors(SensorConfig(enabled=False), 500.0)
         self.server = SimServer("127.0.0.1", 0, 1)
         self.client = SimClient(*self.server.address, 1)
-        assert self.client.try_connect(1.0) and self.server.accept(1.0)
         self.loop = FcLoop(self.fc, self.client, TruthEstimator(HomeOrigin()), NoGroundStations())
-        self.loop._set_link(True, "Simulator connected")
+        assert self.loop.connect_sim(1.0) and self.server.accept(1.0)
         self.t_us = round(self.plant.t_s * 1e6)
         self.last = None
 
@@ -160,14 +159,21 @@ def test_a_state_lost_on_the_ground_keeps_the_rotors_off():
         r.close()
 
 
-def test_a_sim_link_back_while_armed_disarms_at_once(rig):
+def test_a_new_sim_connection_while_armed_disarms_at_once(rig):
     fc = rig.fc
     rig.period()
     assert fc.armed
-    rig.loop._set_link(False, "Simulator link lost")
-    assert fc.armed  # the link lost: nothing to fly (the sim cuts its motors on its own timeout)
-    rig.loop._set_link(True, "Simulator connected")
+    rig.server.disconnect("the sim died")
+    rig.loop._serve_sim(1.0, rig.loop.spin)  # the fc sees the end of the stream
+    assert not rig.client.connected and fc.armed  # nothing to fly meanwhile
+    assert rig.loop.connect_sim(1.0) and rig.server.accept(1.0)
     assert not fc.armed
     assert (SEV_CRITICAL, "Simulator reconnected: disarmed") in list(fc.events)
     assert not rig.period().armed
 
+
+def test_the_same_connection_resuming_after_a_stall_flies_on(rig):
+    fc = rig.fc
+    rig.period()
+    rig.loop._set_link(False, "Simulator link lost (timeout)")  # real time: no HIL_SENSOR for 0.5 s
+    assert rig.period().armed and fc.armed  # the same vehicle: no motor cut in the air

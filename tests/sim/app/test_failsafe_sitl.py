@@ -9,6 +9,7 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
 from fc.contracts.mav import mav
+from sim.__main__ import TRAJECTORY_RECORD as RECORD
 from sim.app.harness import running_stack
 
 ARM, TAKEOFF = mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_CMD_NAV_TAKEOFF
@@ -26,7 +27,8 @@ def take_off(gcs, alt_amsl_m=493.0):
 
 
 def test_a_new_sim_after_a_kill_is_never_flown_the_fc_disarms_and_says_so(tmp_path):
-    with running_stack(tmp_path) as (stack, gcs):
+    traj = tmp_path / "sim.bin"  # each sim writes its own (the new one truncates it): the new vehicle's truth
+    with running_stack(tmp_path, sim_args=("--trajectory", str(traj))) as (stack, gcs):
         take_off(gcs)
         gcs.wait("LOCAL_POSITION_NED", lambda m: m.z < -3.0, 60.0)
         stack.kill("sim", signal.SIGKILL)
@@ -35,15 +37,15 @@ def test_a_new_sim_after_a_kill_is_never_flown_the_fc_disarms_and_says_so(tmp_pa
         st = gcs.wait("STATUSTEXT", lambda m: "Simulator reconnected: disarmed" in m.text, 30.0)
         assert st.severity == mav.MAV_SEVERITY_CRITICAL
         gcs.wait("HEARTBEAT", lambda hb: hb.get_srcComponent() == 1 and not armed(hb), 10.0)
-        # the new vehicle stays on the ground: 3 s of its (sim) time
-        m = gcs.wait("LOCAL_POSITION_NED", lambda m: m.z > -0.05 and m.time_boot_ms < 5000, 30.0)
-        highest = m.z
-        while m.time_boot_ms < 3000:
-            m = gcs.wait("LOCAL_POSITION_NED", lambda _m: True, 10.0)
-            highest = min(highest, m.z)
-        assert highest > -0.05
+        # 3 s of the new vehicle's (sim) time
+        gcs.wait(("HEARTBEAT", "LOCAL_POSITION_NED"), lambda _m: traj.stat().st_size > 1600 * RECORD.size, 60.0)
         hb = gcs.wait("HEARTBEAT", lambda hb: hb.get_srcComponent() == 1, 10.0)
         assert not armed(hb)
+    data = traj.read_bytes()
+    rows = [RECORD.unpack_from(data, k) for k in range(0, len(data) - RECORD.size + 1, RECORD.size)]
+    assert len(rows) >= 1500 and rows[0][0] == 0  # the new sim's own clock, from 0
+    assert all(max(r[1:5]) == 0.0 for r in rows)  # its rotors never turned
+    assert all(abs(r[7]) < 1e-9 for r in rows)  # and it stayed on the ground (p_D = 0)
 
 
 def test_gcs_loss_holds_then_lands_and_spoofed_heartbeats_do_not_delay_it(tmp_path):
