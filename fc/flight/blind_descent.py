@@ -1,15 +1,8 @@
 """BlindDescent: a slow, level descent flown on the IMU alone while the vehicle's state is lost in the air. Pure.
 
-PX4 treats a lost estimate in the air as a failsafe (Descend), never as a motor cut; this is our Descend
-without a state. From the last good state it propagates the attitude with the HIL_SENSOR gyro and holds
-it level at the last yaw (a PD law on the attitude error, body frame); it estimates the vertical speed
-from the accelerometer, corrected by the barometer's pressure altitude when there is one (a third-order
-complementary filter that also estimates the accelerometer's vertical bias, so a bias does not bias the
-speed), and commands the collective
-thrust that brings the descent to the land speed, bounded to [DESCENT_THRUST_MIN, DESCENT_THRUST_MAX] of
-hover, so a poor estimate can neither climb fast nor drop the vehicle. Touchdown is the ground holding the
-vehicle up: the specific force stays near g while the thrust kept is well below hover, with the
-vertical speed and the body rates near zero, for `land_detect_s`. Then the motors may be cut.
+PX4's Descend without a state: the gyro propagates the last good attitude, held level at the last yaw; the
+accelerometer, pulled toward the baro, gives the vertical speed; touchdown is the ground holding the vehicle
+up (specific force near g while the thrust kept is well below hover, at rest). fc/flight/README.md has more.
 """
 
 from __future__ import annotations

@@ -8,12 +8,9 @@ sim link is retried every 0.5 s of wall time until the sim is up, and again afte
 world source (fc --world: drain the Zenoh rings, then the fresh snapshot) is called once per control step
 on the fc's clock; if it raises, that step runs without a world (counted in `world_errors`).
 
-A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT) goes to the controller's
-`step_blind` with its IMU sample: on the ground the rotors stay off; in the air the vehicle descends level
-on the IMU (the STATE_LOST failsafe), never a motor cut. A new sim connection after the first one (the
-sim restarted, or another sim on the port) while armed disarms the controller: whatever vehicle is there
-now is not flown. (A real-time stall of the same connection is the same vehicle: it flies on, through the
-state-loss failsafe if the state went stale; disarming there would be a motor cut in the air.)
+A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT) goes with its IMU sample to
+the controller's `step_blind` (in the air a blind descent, never a motor cut). A new sim connection while
+armed disarms: whatever vehicle is there now is not flown (a stall of the same connection flies on).
 """
 
 from __future__ import annotations
