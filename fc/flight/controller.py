@@ -216,16 +216,19 @@ class FlightController(FlightContext):
                          self.home_ned_m is not None, delay_elapsed)
         return decide(reason, now)
 
-    def gcs_link_lost(self) -> None:
-        """The ground station went silent (the link measures it on the wall clock): Hold now, then act."""
+    def gcs_link_lost(self) -> bool:
+        """The ground station went silent (the link measures it on the wall clock): Hold now, then act.
+
+        False: nothing to do now (on the ground, or the action is off): the link asks again while silent."""
         if self._gcs_lost_at is not None:
-            return
+            return True
         action = self._decide(FailsafeReason.GCS_LINK_LOST, False)
         if action is FailsafeAction.NONE:
-            return
+            return False
         st = self.last_state
         self._gcs_lost_at = st.t_s if st is not None else 0.0
         self._failsafe(FailsafeReason.GCS_LINK_LOST, action)
+        return True
 
     def gcs_link_regained(self) -> None:
         if self._gcs_lost_at is not None:

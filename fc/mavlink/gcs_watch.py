@@ -55,7 +55,8 @@ class GcsWatch:
         return []
 
     def check(self, now_wall_s: float) -> None:
-        """Armed, and no trusted heartbeat for COM_DL_LOSS_T since arming or the last one: lost (told once)."""
+        """Armed, and no trusted heartbeat for COM_DL_LOSS_T since arming or the last one: lost (told once
+        the controller acts on it)."""
         if not self.fc.armed:
             self.armed_wall_s = None
             self.lost = False  # the controller clears its failsafes on disarm; a new arming starts afresh
@@ -68,5 +69,5 @@ class GcsWatch:
         last = self.heartbeat_wall_s
         since = armed if last is None or last < armed else last
         if now_wall_s - since > self.fc.cfg.failsafe.gcs_loss_s:
-            self.lost = True
-            self.fc.gcs_link_lost()
+            # lost once the controller takes it (on the ground it does not: asked again, e.g. after takeoff)
+            self.lost = self.fc.gcs_link_lost()

@@ -118,3 +118,15 @@ def test_loss_is_told_once_a_heartbeat_regains_it_and_a_disarm_starts_afresh(rig
     armed(server, 2000.0)
     watch.check(2000.0 + loss_s + 0.5)
     assert watch.lost and server.fc.failsafe is FailsafeReason.GCS_LINK_LOST
+
+
+def test_armed_silent_on_the_ground_the_loss_comes_at_takeoff(rig):
+    server, _, _ = rig
+    loss_s = server.fc.cfg.failsafe.gcs_loss_s
+    server.fc.detector.landed = True  # armed, idling on the ground
+    watch = armed(server, 0.0)
+    watch.check(loss_s + 1.0)
+    assert not watch.lost and server.fc.failsafe is None  # on the ground a GCS loss does nothing
+    server.fc.detector.landed = False  # took off, still silent
+    watch.check(loss_s + 2.0)
+    assert watch.lost and server.fc.failsafe is FailsafeReason.GCS_LINK_LOST
