@@ -11,9 +11,9 @@ import pytest
 from fc.config.tree import load_config
 from fc.contracts.geometry import euler_from_quat
 from fc.contracts.hil_codec import encode_hil_state_quaternion
-from fc.contracts.modes import CommandResult
+from fc.contracts.modes import CommandResult, Mode
 from fc.estimation.estimator import HomeOrigin, TruthEstimator
-from fc.flight.commands import Arm
+from fc.flight.commands import Arm, SetMode
 from fc.flight.controller import FlightController
 from fc.flight.events import SEV_CRITICAL
 from fc.flight.failsafe import FailsafeReason
@@ -134,8 +134,11 @@ def test_a_good_state_back_in_the_blind_descent_lands_under_control(rig):
     for _ in range(400):
         rig.period("nan")
     assert fc.failsafe is FailsafeReason.STATE_LOST and fc.blind.active
+    assert fc.command(SetMode(Mode.HOLD)) is CommandResult.ACCEPTED  # a pilot's mode cannot fly without a state
+    rig.period("nan")
+    assert fc.failsafe is FailsafeReason.STATE_LOST and fc.blind.active
     rig.period()
-    assert fc.failsafe is None and not fc.blind.active and fc.mode.name == "LAND"
+    assert fc.failsafe is None and not fc.blind.active and fc.mode is Mode.LAND
     for _ in range(40 * 500):
         if not rig.period().armed:
             break
