@@ -118,7 +118,9 @@ def test_a_state_lost_in_a_hover_is_a_level_slow_descent_and_the_motors_stop_onl
     # Then the failsafe came one state timeout (COM_STATE_TOUT) after the first bad state
     timeout_s = fc.cfg.nav.state_timeout_s
     assert t_failsafe is not None and timeout_s <= t_failsafe - t_bad <= timeout_s + 0.01
-    assert "State lost: descending" in [t for _, t in fc.events] or rig.loop.stats.no_state > 0
+    events = list(fc.events)
+    assert (SEV_CRITICAL, "State lost: descending") in events
+    assert (SEV_CRITICAL, "Touchdown without a state: disarmed") in events
     # and the descent stayed level and slow, and the motors stopped only on the ground
     assert math.degrees(max_tilt) < 5.0
     assert max_vd < fc.cfg.nav.land_speed_m_s + 0.3
