@@ -223,8 +223,14 @@ class FcLoop:
             self.stats.overruns += 1
 
 
+# HIL_SENSOR's decoded fields, in fieldnames order (fc.contracts.hil_codec): time_usec, xacc, yacc, zacc, xgyro,
+# ygyro, zgyro, xmag, ymag, zmag, abs_pressure, diff_pressure, pressure_alt, temperature, fields_updated, id
+_SensorFields = tuple[int, float, float, float, float, float, float, float, float, float, float, float, float, float,
+                      int, int]
+
+
 def imu_sample(time_usec: int, f: tuple) -> ImuSample:
-    """The inertial part of HIL_SENSOR's decoded fields (fieldnames order); the baro only if it is marked updated."""
-    baro = float(f[12]) if f[14] & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
-    return ImuSample(time_usec * 1e-6, (float(f[1]), float(f[2]), float(f[3])), (float(f[4]), float(f[5]), float(f[6])),
-                     baro)
+    """The inertial part of HIL_SENSOR's decoded fields; the baro only if it is marked updated."""
+    s: _SensorFields = f  # typed: compiled, the arithmetic below is native
+    baro = s[12] if s[14] & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
+    return ImuSample(time_usec * 1e-6, (s[1], s[2], s[3]), (s[4], s[5], s[6]), baro)
