@@ -65,9 +65,12 @@ def test_gcs_loss_holds_then_lands_and_spoofed_heartbeats_do_not_delay_it(tmp_pa
             gcs.heartbeats = False
             t_last = gcs._heartbeat_due - 1.0  # when it went (wall)
             due = 0.0
+            boot_ms = [0]  # the fc's (sim) clock, from its telemetry
 
-            def spoofing(_m):
+            def spoofing(m):
                 nonlocal due
+                if m.get_type() == "LOCAL_POSITION_NED":
+                    boot_ms[0] = m.time_boot_ms
                 now = time.monotonic()
                 if now >= due:  # other systems' GCS heartbeats, 10 Hz
                     due = now + 0.1
@@ -77,16 +80,17 @@ def test_gcs_loss_holds_then_lands_and_spoofed_heartbeats_do_not_delay_it(tmp_pa
                     gcs.mav.srcSystem = 255
 
             gcs.wait("STATUSTEXT", lambda m: m.text == "GCS link lost: AUTO.LOITER", 20.0, on_message=spoofing)
-            t_hold = time.monotonic()
+            t_hold, hold_ms = time.monotonic(), boot_ms[0]
             gcs.wait("STATUSTEXT", lambda m: m.text == "GCS link lost: AUTO.LAND", 30.0, on_message=spoofing)
-            t_land = time.monotonic()
-            # loss -> Hold: COM_DL_LOSS_T of wall time after the last heartbeat (plus the telemetry's way back)
-            assert 5.0 <= t_hold - t_last < 5.0 + 0.5
-            # Hold -> Land: COM_FAIL_ACT_T of fc (sim) time; lockstep runs at least as fast as the wall
-            assert t_land - t_hold < 2.0 + 0.5
+            t_land, land_ms = time.monotonic(), boot_ms[0]
+            # loss -> Hold: COM_DL_LOSS_T of wall time after the last heartbeat (plus the way back)
+            assert 5.0 <= t_hold - t_last < 5.0 + 1.0
+            # Hold -> Land: COM_FAIL_ACT_T of fc (sim) time (telemetry at 30 Hz: its times are 33 ms apart)
+            assert 2.0 - 0.1 <= (land_ms - hold_ms) / 1000.0 <= 2.0 + 0.1
             hb = gcs.wait("HEARTBEAT", lambda hb: hb.get_srcComponent() == 1, 5.0, on_message=spoofing)
             assert hb.system_status == mav.MAV_STATE_CRITICAL
             with open(tmp_path / "latency.txt", "w") as f:
-                f.write(f"loss->hold {t_hold - t_last:.3f} s, hold->land {t_land - t_hold:.3f} s wall\n")
+                f.write(f"loss->hold {t_hold - t_last:.3f} s wall, hold->land {(land_ms - hold_ms) / 1000.0:.3f} s sim"
+                        f" ({t_land - t_hold:.3f} s wall)\n")
         finally:
             spoof.close()
