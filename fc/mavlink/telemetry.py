@@ -25,6 +25,7 @@ class Link(Protocol):
 
     name: str
     onboard: bool
+    signed_only: bool  # only signed frames count on this link (a ground station's unsigned heartbeat does not)
     mav: Any
     signed_only: bool  # unsigned frames refused but HEARTBEAT / RADIO_STATUS (which arrive with msg._signed False)
     drops: Mapping[Drop, int]  # refused frames by class
