@@ -16,7 +16,6 @@ class FakeLink:
         self.inbox = []
         self.sent = []
         self.frames = []
-        self.signed_only = False
         self.drops = {}
         self.peer_is_loopback = True
 
