@@ -77,3 +77,15 @@ failsafe:                      # link-loss failsafes; PX4 parameter names in fc/
 link:                          # who may talk to the fc; PX4/ArduPilot parameter names in fc/config/tree.py LinkConfig
   gcs_sysid: 255               # MAV_GCS_SYSID: the configured ground station (QGC, MAVProxy and the gcs script use 255)
   api_sysid: 245               # MAV_API_SYSID: the configured client of the API link (MAVSDK's default)
+
+fence:                         # the geofence about home; PX4 parameter names in fc/config/tree.py FenceConfig
+  action: hold                 # GF_ACTION: none | warn | hold | rtl | land (PX4 numbering 0, 1, 2, 3, 5; no terminate)
+  max_hor_dist_m: 0.0          # GF_MAX_HOR_DIST: 0 = off
+  max_ver_dist_m: 0.0          # GF_MAX_VER_DIST: 0 = off
+  box_n_min_m: 0.0             # GF_BOX_N_MIN .. GF_BOX_D_MAX: a box about home (NED); an axis of zero size is off
+  box_n_max_m: 0.0
+  box_e_min_m: 0.0
+  box_e_max_m: 0.0
+  box_d_min_m: 0.0             # Down: minus the box's height above home
+  box_d_max_m: 0.0
+  margin_m: 1.0                # GF_MARGIN: a breach holds, and a follow goal stops, this far inside

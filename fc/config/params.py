@@ -235,6 +235,18 @@ PARAMS: tuple[ParamSpec, ...] = (
     # links
     _p("MAV_GCS_SYSID", "link.gcs_sysid"),
     _p("MAV_API_SYSID", "link.api_sysid"),
+    # geofence about home (PX4 numbering for the action; 4 Terminate is a hole: refused)
+    _p("GF_ACTION", "fence.action", "Geofence breach action (PX4 values: 0 None, 1 Warning, 2 Hold, 3 Return, 5 Land)",
+       enum=("none", "warn", "hold", "rtl", "", "land")),
+    _p("GF_MAX_HOR_DIST", "fence.max_hor_dist_m"),
+    _p("GF_MAX_VER_DIST", "fence.max_ver_dist_m"),
+    _p("GF_BOX_N_MIN", "fence.box_n_min_m"),
+    _p("GF_BOX_N_MAX", "fence.box_n_max_m"),
+    _p("GF_BOX_E_MIN", "fence.box_e_min_m"),
+    _p("GF_BOX_E_MAX", "fence.box_e_max_m"),
+    _p("GF_BOX_D_MIN", "fence.box_d_min_m"),
+    _p("GF_BOX_D_MAX", "fence.box_d_max_m"),
+    _p("GF_MARGIN", "fence.margin_m"),
     # vehicle model the model-based laws assume: readable, fixed at start
     _p("MDL_MASS", "model.mass_kg", "Vehicle mass", readonly=_MODEL_RO),
     _p("MDL_IXX", "model.inertia_kg_m2[0]", "Vehicle inertia Ixx (FRD)", readonly=_MODEL_RO),

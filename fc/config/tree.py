@@ -69,6 +69,29 @@ class LinkConfig:
                                "ground station is 245); counts as a ground station there")
 
 
+FenceAction = Literal["none", "warn", "hold", "rtl", "land"]
+
+
+@dataclass(frozen=True, slots=True)
+class FenceConfig:
+    """The geofence about home (PX4 parameter names in brackets; every limit 0 = off, as PX4's defaults)."""
+
+    action: FenceAction = "hold"  # [GF_ACTION] (PX4 numbering; Terminate is refused, as PX4 without CBRK_FLIGHTTERM)
+    max_hor_dist_m: float = num(0.0, lo=0.0, hi=10_000.0, unit="m",
+                                doc="maximum horizontal distance from home, 0 = off [GF_MAX_HOR_DIST]")
+    max_ver_dist_m: float = num(0.0, lo=0.0, hi=1_000.0, unit="m",
+                                doc="maximum height above home, 0 = off [GF_MAX_VER_DIST]")
+    box_n_min_m: float = num(0.0, lo=-10_000.0, hi=0.0, unit="m", doc="fence box about home: North minimum")
+    box_n_max_m: float = num(0.0, lo=0.0, hi=10_000.0, unit="m", doc="fence box about home: North maximum")
+    box_e_min_m: float = num(0.0, lo=-10_000.0, hi=0.0, unit="m", doc="fence box about home: East minimum")
+    box_e_max_m: float = num(0.0, lo=0.0, hi=10_000.0, unit="m", doc="fence box about home: East maximum")
+    box_d_min_m: float = num(0.0, lo=-1_000.0, hi=0.0, unit="m",
+                             doc="fence box about home: Down minimum (minus the box's height above home)")
+    box_d_max_m: float = num(0.0, lo=0.0, hi=1_000.0, unit="m", doc="fence box about home: Down maximum")
+    margin_m: float = num(1.0, lo=0.0, hi=100.0, unit="m",
+                          doc="a breach holds, and a follow goal stops, this far inside the fence")
+
+
 @dataclass(frozen=True, slots=True)
 class FcConfig(ControlConfig):
     """The whole flight-controller configuration: the laws' settings and the rest."""
@@ -78,6 +101,7 @@ class FcConfig(ControlConfig):
     refgen: RefGenConfig = RefGenConfig()
     failsafe: FailsafeConfig = FailsafeConfig()
     link: LinkConfig = LinkConfig()
+    fence: FenceConfig = FenceConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> FcConfig:

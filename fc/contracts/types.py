@@ -140,17 +140,17 @@ class VehicleModel:
     `model:`); by default they are the same profile.
     """
 
-    mass_kg: float = num(lo=0.0, lo_open=True, unit="kg")
-    inertia_kg_m2: Vec3 = num(lo=0.0, lo_open=True, unit="kg m^2", doc="Ixx, Iyy, Izz (FRD)")
-    arm_m: float = num(lo=0.0, lo_open=True, unit="m", doc="rotor distance from the centre")
-    c_thrust_n_s2: float = num(lo=0.0, lo_open=True, unit="N s^2", doc="thrust = c_T Omega^2")
-    c_drag_nm_s2: float = num(lo=0.0, lo_open=True, unit="N m s^2", doc="drag moment = c_d Omega^2")
-    rotor_inertia_kg_m2: float = num(6e-5, lo=0.0, unit="kg m^2", doc="J_tp")
+    mass_kg: float = num(lo=0.0, lo_open=True, hi=1000.0, unit="kg")
+    inertia_kg_m2: Vec3 = num(lo=0.0, lo_open=True, hi=100.0, unit="kg m^2", doc="Ixx, Iyy, Izz (FRD)")
+    arm_m: float = num(lo=0.0, lo_open=True, hi=10.0, unit="m", doc="rotor distance from the centre")
+    c_thrust_n_s2: float = num(lo=0.0, lo_open=True, hi=1.0, unit="N s^2", doc="thrust = c_T Omega^2")
+    c_drag_nm_s2: float = num(lo=0.0, lo_open=True, hi=1.0, unit="N m s^2", doc="drag moment = c_d Omega^2")
+    rotor_inertia_kg_m2: float = num(6e-5, lo=0.0, hi=1.0, unit="kg m^2", doc="J_tp")
     tau_motor_s: float = num(0.03, lo=0.0, hi=1.0, unit="s", doc="first-order motor lag")
     thrust_to_weight: float = num(2.0, lo=1.0, lo_open=True, hi=10.0, doc="sets Omega_max")
-    omega_min_rad_s: float = num(0.0, lo=0.0, unit="rad/s")
-    drag_n_s_m: float = num(0.0, lo=0.0, unit="N s/m", doc="linear translational drag (wind acts through it)")
-    radius_m: float = num(0.4, lo=0.0, unit="m", doc="collision radius")
+    omega_min_rad_s: float = num(0.0, lo=0.0, hi=10_000.0, unit="rad/s")
+    drag_n_s_m: float = num(0.0, lo=0.0, hi=100.0, unit="N s/m", doc="linear translational drag (wind acts through it)")
+    radius_m: float = num(0.4, lo=0.0, hi=10.0, unit="m", doc="collision radius")
 
     @property
     def omega_hover_rad_s(self) -> float:

@@ -21,8 +21,8 @@ InnerLoop = Literal["physical", "ideal"]
 class AxisGains:
     """One channel's row of Table 2 / Table 4: k1 = k2 = k and the surface slope lam."""
 
-    k: float = num(lo=0.0, lo_open=True, doc="reaching and integral gain (k1 = k2 = k)")
-    lam: float = num(lo=0.0, lo_open=True, unit="1/s", doc="surface slope")
+    k: float = num(lo=0.0, lo_open=True, hi=1000.0, doc="reaching and integral gain (k1 = k2 = k)")
+    lam: float = num(lo=0.0, lo_open=True, hi=100.0, unit="1/s", doc="surface slope")
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,7 +35,7 @@ class GainTable:
     roll: AxisGains
     pitch: AxisGains
     yaw: AxisGains
-    delta: float = num(lo=0.0, lo_open=True, doc="smoothing width of the integral sign")
+    delta: float = num(lo=0.0, lo_open=True, hi=10.0, doc="smoothing width of the integral sign")
     gamma: float = num(4.0 / 3.0, lo=1.0, lo_open=True, hi=2.0, doc="NT exponent p/q (ST ignores it)")
 
     def row(self, axis: Axis) -> AxisGains:
@@ -47,9 +47,9 @@ class AxisRules:
     """Discrete-time rules shared by a loop's channels (control.md 2.1 D4, D5; 2.5 w_max)."""
 
     rho: float = num(lo=0.0, lo_open=True, hi=1.0, doc="reaching exponent")
-    s_lin: float = num(lo=0.0, doc="D4 linear patch below |s| < s_lin")
-    eps: float = num(lo=0.0, doc="D5 NT linear damping below |e_dot| < eps")
-    w_max: float = num(lo=0.0, lo_open=True, doc="integral clamp [m/s^2 or rad/s^2]")
+    s_lin: float = num(lo=0.0, hi=10.0, doc="D4 linear patch below |s| < s_lin")
+    eps: float = num(lo=0.0, hi=10.0, doc="D5 NT linear damping below |e_dot| < eps")
+    w_max: float = num(lo=0.0, lo_open=True, hi=100.0, doc="integral clamp [m/s^2 or rad/s^2]")
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,14 +57,15 @@ class InnerLoopConfig:
     """What changes between the physical cascade and the paper's ideal inner loop (control.md 2.7)."""
 
     c_pos: float = num(lo=0.0, lo_open=True, hi=1.0, doc="scale on the position k")
-    filter_a_max_rad_s2: float = num(lo=0.0, lo_open=True, unit="rad/s^2", doc="command filter accel limit")
+    filter_a_max_rad_s2: float = num(lo=0.0, lo_open=True, hi=1000.0, unit="rad/s^2",
+                                     doc="command filter accel limit")
 
 
 @dataclass(frozen=True, slots=True)
 class CommandFilterConfig:
     """Second-order attitude-reference filter (control.md 2.5)."""
 
-    wn_rad_s: float = num(lo=0.0, lo_open=True, unit="rad/s")
+    wn_rad_s: float = num(lo=0.0, lo_open=True, hi=200.0, unit="rad/s")
     zeta: float = num(lo=0.0, lo_open=True, hi=5.0)
 
 

@@ -37,15 +37,15 @@ class SmcGains:
     """Gains and discrete-time rules of one axis (units: channel units, e.g. m or rad)."""
 
     surface: Surface
-    lam: float = num(lo=0.0, lo_open=True, doc="surface slope lambda [1/s]")
-    k1: float = num(lo=0.0, doc="reaching gain on sig(s)^rho")
-    k2: float = num(lo=0.0, doc="integral (super-twisting) gain")
+    lam: float = num(lo=0.0, lo_open=True, hi=100.0, doc="surface slope lambda [1/s]")
+    k1: float = num(lo=0.0, hi=1000.0, doc="reaching gain on sig(s)^rho")
+    k2: float = num(lo=0.0, hi=1000.0, doc="integral (super-twisting) gain")
     rho: float = num(0.5, lo=0.0, lo_open=True, hi=1.0, doc="reaching exponent (1/2: standard STA)")
-    delta: float = num(0.1, lo=0.0, lo_open=True, doc="smoothing width of the integral term's sign")
+    delta: float = num(0.1, lo=0.0, lo_open=True, hi=10.0, doc="smoothing width of the integral term's sign")
     gamma: float = num(4.0 / 3.0, lo=1.0, lo_open=True, hi=2.0, doc="NT exponent p/q, 1 < gamma < 2")
-    w_max: float = num(1.0, lo=0.0, doc="integral clamp |w| <= w_max [channel units/s^2]")
-    s_lin: float = num(0.0, lo=0.0, doc="D4: linear sig(s)^rho below |s| < s_lin (0 = off)")
-    eps: float = num(0.0, lo=0.0, doc="D5: linear NT damping below |e_dot| < eps (0 = off)")
+    w_max: float = num(1.0, lo=0.0, hi=100.0, doc="integral clamp |w| <= w_max [channel units/s^2]")
+    s_lin: float = num(0.0, lo=0.0, hi=10.0, doc="D4: linear sig(s)^rho below |s| < s_lin (0 = off)")
+    eps: float = num(0.0, lo=0.0, hi=10.0, doc="D5: linear NT damping below |e_dot| < eps (0 = off)")
 
     def validate(self) -> None:
         if self.gamma >= 2.0:

@@ -106,7 +106,7 @@ def test_enum_parameters_are_int32_and_list_every_literal_value(cfg):
         assert s.kind == "int32" and s.mav_type == MAV_PARAM_TYPE_INT32
         assert (s.lo, s.hi) == (0.0, len(s.enum) - 1)
     assert [s.name for s in PARAMS if s.enum] == [
-        "SMC_MODE", "SMC_INNER", "APF_VARIANT", "COM_OBL_RC_ACT", "NAV_DLL_ACT"]
+        "SMC_MODE", "SMC_INNER", "APF_VARIANT", "COM_OBL_RC_ACT", "NAV_DLL_ACT", "GF_ACTION"]
 
 
 def test_the_params_table_is_immutable():
@@ -151,7 +151,9 @@ def other_value(spec, current):
     """A different valid value (within range and the cross rules for the default config)."""
     if spec.enum is not None:
         return next(i for i, v in enumerate(spec.enum) if v and v != spec.enum[current])
-    return current * 0.9 if current else 0.1
+    if current:
+        return current * 0.9
+    return 0.1 if spec.hi is None or spec.hi > 0.0 else -0.1  # a box minimum is <= 0
 
 
 WRITABLE = [s for s in PARAMS if not s.readonly]
