@@ -11,9 +11,11 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from fc.contracts.modes import CommandResult, Mode
+from fc.contracts.types import Vec3
 from fc.flight.commands import Arm, Command, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
 from fc.flight.context import Goal
 from fc.flight.events import SEV_CRITICAL, SEV_INFO, SEV_WARNING
+from fc.flight.geofence import FenceVerdict
 
 if TYPE_CHECKING:
     from fc.flight.controller import FlightController
@@ -82,6 +84,10 @@ class Commander:
         if fc.armed and not fc.landed:
             fc.event(SEV_WARNING, "Takeoff denied: already in air")
             return CommandResult.DENIED
+        verdict = self._fence(self._takeoff_point(alt))
+        if verdict is not FenceVerdict.INSIDE:
+            fc.event(SEV_CRITICAL, f"Takeoff denied: {verdict.value}")
+            return CommandResult.DENIED
         fc.switch_mode(Mode.TAKEOFF)
         if fc.armed:
             fc.takeoff.start(alt)
@@ -122,7 +128,23 @@ class Commander:
             return CommandResult.DENIED
         if not fc.armed or fc.landed:
             return CommandResult.TEMPORARILY_REJECTED
+        verdict = self._fence(cmd.p_ned_m)
+        if verdict is not FenceVerdict.INSIDE:
+            fc.event(SEV_CRITICAL, f"Reposition denied: {verdict.value}")
+            return CommandResult.DENIED
         fc.switch_mode(Mode.HOLD, Goal(cmd.p_ned_m))
         if cmd.yaw_rad is not None:
             fc.yaw_sp_rad = cmd.yaw_rad
         return CommandResult.ACCEPTED
+
+    def _takeoff_point(self, alt_m: float) -> Vec3:
+        """Where a takeoff to `alt_m` above home ends: over the vehicle (home, the origin before either)."""
+        fc = self.fc
+        home = fc.home_ned_m
+        st = fc.last_state
+        here = st.p_ned_m if st is not None else home if home is not None else (0.0, 0.0, 0.0)
+        return (here[0], here[1], (home[2] if home is not None else here[2]) - alt_m)
+
+    def _fence(self, p_ned_m: Vec3) -> FenceVerdict:
+        """A target against the geofence and the physical limits, about home."""
+        return self.fc.geofence.check(p_ned_m, self.fc.home_ned_m)

@@ -36,8 +36,10 @@ from fc.flight.commander import Commander
 from fc.flight.commands import Command
 from fc.flight.context import FlightContext, Goal
 from fc.flight.events import SEV_CRITICAL, SEV_INFO, SEV_WARNING
-from fc.flight.failsafe import FailsafeAction, FailsafeReason, conditions, decide, requested_action
+from fc.flight.failsafe import FailsafeAction, FailsafeReason, conditions, decide, fence_action, requested_action
+from fc.flight.geofence import FenceVerdict, Geofence
 from fc.flight.land_detector import LandEvent
+from fc.flight.mission import MissionItem, MissionResult, fence_result, validate_item
 from fc.flight.mission_store import MissionStore
 from fc.flight.tasks import (
     FlightTask,
@@ -61,6 +63,7 @@ class FlightController(FlightContext):
     def __init__(self, cfg: FcConfig, origin: HomeOrigin | None = None) -> None:
         super().__init__(cfg, origin)
         self.mission = MissionStore()
+        self.mission.item_check = self._mission_item_check
         self.mission_reached: deque[int] = deque(maxlen=256)
         self.cascade = Cascade(cfg)
         self.apf = ApfPlanner(cfg.apf)
@@ -69,6 +72,7 @@ class FlightController(FlightContext):
         self.failsafe: FailsafeReason | None = None  # the failsafe in effect (heartbeat CRITICAL), None when clear
         self._gcs_lost_at: float | None = None  # fc time the GCS link was lost (None: connected)
         self._gcs_acted = False  # the GCS-loss action after the delay was taken
+        self._fence_breached = False  # GF_ACTION was taken for this breach (re-armed back inside)
         self.follow = FollowTargetTask(self)
         self.hold = HoldTask(self, self.follow)
         self.takeoff = TakeoffTask(self)
@@ -117,6 +121,8 @@ class FlightController(FlightContext):
             self.apf = ApfPlanner(cfg.apf)
             self.apf.carry_escapes(escapes)
         self.refgen.cfg = cfg.refgen
+        if cfg.fence != self.cfg.fence:
+            self.geofence = Geofence(cfg.fence)
         if cfg.nav.takeoff_alt_m != self.cfg.nav.takeoff_alt_m:
             self.takeoff_alt_m = cfg.nav.takeoff_alt_m
         self.detector.land_detect_s = cfg.nav.land_detect_s
@@ -177,6 +183,14 @@ class FlightController(FlightContext):
         self.cascade.reset()
         self.event(SEV_INFO, why)
 
+    def _mission_item_check(self, item: MissionItem) -> MissionResult | None:
+        """An uploaded item: valid, and (with a home) inside the geofence and the physical limits."""
+        result = validate_item(item)
+        home = self.home_ned_m
+        if result is not None or home is None:
+            return result
+        return fence_result(item, self.geofence, home, self.geo_to_ned)
+
     # ------------------------------------------------------------------ offboard and external targets
     def set_offboard_setpoint(self, sp: OffboardSetpoint) -> None:
         """Take a validated offboard setpoint (the link checks frame, mask and values)."""
@@ -189,9 +203,9 @@ class FlightController(FlightContext):
         self.follow.set_external(target, st.t_s if st is not None else None)
 
     # ------------------------------------------------------------------ failsafes
-    def _failsafe(self, reason: FailsafeReason, action: FailsafeAction) -> None:
+    def _failsafe(self, reason: FailsafeReason, action: FailsafeAction, last: Goal | None = None) -> None:
         """Take the supervisor's action on `reason`: a failsafe flags the heartbeat, a lost target watches."""
-        self.switch_mode(_ACTION_MODES[action])
+        self.switch_mode(_ACTION_MODES[action], last)
         if reason is FailsafeReason.TARGET_LOST:
             self.hold.watching = True
             self.event(SEV_WARNING, "Target lost: holding")
@@ -233,6 +247,28 @@ class FlightController(FlightContext):
                 self._failsafe(FailsafeReason.GCS_LINK_LOST, action)
                 self._gcs_acted = True
 
+    def _check_fence(self, st: VehicleState) -> None:
+        """At the APF rate, fence on: a breach takes GF_ACTION once (Hold: at the nearest point inside)."""
+        fence, home = self.geofence, self.home_ned_m
+        verdict = fence.check(st.p_ned_m, home)
+        if verdict is FenceVerdict.INSIDE:
+            if self._fence_breached:
+                self._fence_breached = False
+                if self.failsafe is FailsafeReason.GEOFENCE_BREACH:
+                    self.failsafe = None
+            return
+        if self._fence_breached or self.landed:
+            return
+        self._fence_breached = True
+        action = decide(FailsafeReason.GEOFENCE_BREACH, conditions(
+            fence_action(self.cfg.fence), True, home is not None, False))
+        if action is FailsafeAction.NONE:
+            if fence.action != "none":
+                self.event(SEV_WARNING, f"Geofence violation: {verdict.value}")
+            return
+        last = Goal(fence.clamp(st.p_ned_m, home)) if action is FailsafeAction.HOLD else None
+        self._failsafe(FailsafeReason.GEOFENCE_BREACH, action, last)
+
     # ------------------------------------------------------------------ step
     def _goal(self, st: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         """The active task's goal; a task that lost its input hands over to the failsafe supervisor's mode."""
@@ -272,6 +308,8 @@ class FlightController(FlightContext):
         lost_at = self._gcs_lost_at
         if lost_at is not None:
             self._check_gcs_failsafe(lost_at, state.t_s)
+        if self.geofence.enabled and self._tick % self._apf_div == 0:
+            self._check_fence(state)
         nav = self.cfg.nav
         goal = self._goal(state, world)
         climb = goal is not None and goal.p_ned_m[2] < state.p_ned_m[2] - 0.3

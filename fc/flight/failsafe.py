@@ -9,7 +9,7 @@ from __future__ import annotations
 import enum
 from typing import NamedTuple
 
-from fc.config.tree import FailsafeConfig
+from fc.config.tree import FailsafeConfig, FenceConfig
 
 
 class FailsafeReason(enum.StrEnum):
@@ -18,6 +18,7 @@ class FailsafeReason(enum.StrEnum):
     GCS_LINK_LOST = "GCS link lost"
     OFFBOARD_LOST = "Offboard setpoints lost"
     TARGET_LOST = "Target lost"  # Follow-target's fallback: Hold and watch (not flagged in the heartbeat)
+    GEOFENCE_BREACH = "Geofence breached"  # GF_ACTION, once per breach (inside again re-arms it)
 
 
 class FailsafeAction(enum.Enum):
@@ -67,7 +68,21 @@ TRANSITIONS: dict[FailsafeReason, tuple[Transition, ...]] = {
     ),
     FailsafeReason.OFFBOARD_LOST: _REQUESTED,
     FailsafeReason.TARGET_LOST: (Transition(FailsafeAction.HOLD),),
+    FailsafeReason.GEOFENCE_BREACH: (  # GF_ACTION none / warn: no mode change; nor on the ground
+        Transition(FailsafeAction.NONE, when=Condition.WANTS_OFF),
+        Transition(FailsafeAction.NONE, unless=Condition.IN_AIR),
+        *_REQUESTED,
+    ),
 }
+
+# GF_ACTION (FenceConfig.action) -> the action asked for; Warning is no action (the link tells the breach)
+_FENCE_ACTIONS = {"none": FailsafeAction.NONE, "warn": FailsafeAction.NONE, "hold": FailsafeAction.HOLD,
+                  "rtl": FailsafeAction.RTL, "land": FailsafeAction.LAND}
+
+
+def fence_action(cfg: FenceConfig) -> FailsafeAction:
+    """The action GF_ACTION asks for on a geofence breach."""
+    return _FENCE_ACTIONS[cfg.action]
 
 _WANTS = {FailsafeAction.NONE: Condition.WANTS_OFF, FailsafeAction.HOLD: Condition.WANTS_HOLD,
           FailsafeAction.LAND: Condition.WANTS_LAND, FailsafeAction.RTL: Condition.WANTS_RTL}

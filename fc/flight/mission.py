@@ -41,6 +41,7 @@ from typing import Any
 from fc.contracts.geometry import wrap_pi
 from fc.contracts.mav import mav
 from fc.contracts.types import Vec3
+from fc.flight.geofence import FenceVerdict, Geofence
 
 # (lat_deg, lon_deg, alt_amsl_m) -> NED [m] relative to the local origin (fc.mavlink.commands uses it too)
 GeoToNed = Callable[[float, float, float], Vec3]
@@ -114,6 +115,7 @@ RELATIVE_FRAMES = frozenset({Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_AL
 TIME_EPS_S = 1e-9  # hold times compare with this slack: the caller's t_s is a sum of periods
 LAT_E7_MAX = 900_000_000
 LON_E7_MAX = 1_800_000_000
+ALT_LIMIT_M = 20_000.0  # no altitude on the wire, AMSL or relative, lies farther from 0 [m] (MAVLink z, param 7)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -179,6 +181,16 @@ def _nonneg(v: float) -> bool:
     return _finite(v) and v >= 0.0
 
 
+def _alt(v: float) -> bool:
+    """An altitude [m]: finite and within +-ALT_LIMIT_M."""
+    return _finite(v) and -ALT_LIMIT_M <= v <= ALT_LIMIT_M
+
+
+def _alt_or_nan(v: float) -> bool:
+    """An altitude, or NaN for "the ground here" (NAV_LAND)."""
+    return _nan(v) or _alt(v)
+
+
 def _reserved(v: float) -> bool:
     return _nan(v) or v == 0.0
 
@@ -210,12 +222,12 @@ class _Spec:
 
 
 _SPECS = MappingProxyType({
-    MissionCommand.NAV_WAYPOINT: _Spec(GLOBAL_FRAMES, (_nonneg, _nonneg, _any, _any), "required", _finite),
-    MissionCommand.NAV_LOITER_TIME: _Spec(GLOBAL_FRAMES, (_nonneg, _any, _any, _any), "required", _finite),
+    MissionCommand.NAV_WAYPOINT: _Spec(GLOBAL_FRAMES, (_nonneg, _nonneg, _any, _any), "required", _alt),
+    MissionCommand.NAV_LOITER_TIME: _Spec(GLOBAL_FRAMES, (_nonneg, _any, _any, _any), "required", _alt),
     MissionCommand.NAV_RETURN_TO_LAUNCH: _Spec(GLOBAL_FRAMES | {Frame.MISSION},
                                                (_reserved, _reserved, _reserved, _reserved), "ignored", _any),
-    MissionCommand.NAV_LAND: _Spec(GLOBAL_FRAMES, (_any, _land_mode, _reserved, _any), "optional", _any),
-    MissionCommand.NAV_TAKEOFF: _Spec(GLOBAL_FRAMES, (_any, _reserved, _any, _any), "optional", _finite),
+    MissionCommand.NAV_LAND: _Spec(GLOBAL_FRAMES, (_any, _land_mode, _reserved, _any), "optional", _alt_or_nan),
+    MissionCommand.NAV_TAKEOFF: _Spec(GLOBAL_FRAMES, (_any, _reserved, _any, _any), "optional", _alt),
     MissionCommand.DO_CHANGE_SPEED: _Spec(frozenset({Frame.MISSION}), (_speed_type, _speed, _any, _any), "zero",
                                           _reserved),
 })
@@ -266,6 +278,32 @@ def validate_item(item: MissionItem) -> MissionResult | None:
     if not spec.z(item.z):
         return MissionResult.INVALID_PARAM7
     return None
+
+
+_POSITIONED = frozenset({MissionCommand.NAV_WAYPOINT, MissionCommand.NAV_LOITER_TIME, MissionCommand.NAV_TAKEOFF,
+                         MissionCommand.NAV_LAND})
+
+
+def fence_result(item: MissionItem, fence: Geofence, home_ned_m: Vec3, geo_to_ned: GeoToNed) -> MissionResult | None:
+    """None if a valid item's altitude and position lie inside the geofence and the physical limits about home,
+    else INVALID_PARAM7 (the altitude), INVALID_PARAM6_Y (the fence box's East) or INVALID_PARAM5_X."""
+    if item.command not in _POSITIONED or item.frame not in GLOBAL_FRAMES:
+        return None
+    home_alt = geo_to_ned(0.0, 0.0, 0.0)[2] - home_ned_m[2]  # flat tangent plane: NED z = origin alt - alt
+    z = item.z
+    has_alt = math.isfinite(z)
+    alt = (z + home_alt if item.frame in RELATIVE_FRAMES else z) if has_alt else home_alt
+    if has_alt:
+        z_ned = geo_to_ned(item.x * 1e-7, item.y * 1e-7, alt)[2]
+        if not fence.inside((home_ned_m[0], home_ned_m[1], z_ned), home_ned_m):
+            return MissionResult.INVALID_PARAM7
+    if item.x == 0 and item.y == 0:
+        return None  # here: no horizontal position of its own
+    p = geo_to_ned(item.x * 1e-7, item.y * 1e-7, alt)
+    verdict = fence.check((p[0], p[1], p[2] if has_alt else home_ned_m[2]), home_ned_m)
+    if verdict is FenceVerdict.INSIDE:
+        return None
+    return MissionResult.INVALID_PARAM6_Y if verdict is FenceVerdict.BOX_EAST else MissionResult.INVALID_PARAM5_X
 
 
 def validate_mission(items: Sequence[MissionItem]) -> None:

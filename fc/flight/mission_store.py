@@ -3,9 +3,18 @@ Mission task flies. Pure."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
-from fc.flight.mission import GeoToNed, MissionItem, MissionRunner, MissionState, MissionType, validate_mission
+from fc.flight.mission import (
+    GeoToNed,
+    MissionItem,
+    MissionResult,
+    MissionRunner,
+    MissionState,
+    MissionType,
+    validate_item,
+    validate_mission,
+)
 
 DEFAULT_CAPACITY = 500  # mission items the store accepts
 
@@ -26,6 +35,8 @@ class MissionStore:
         self._items: tuple[MissionItem, ...] = ()
         self._current = 0
         self._runner: MissionRunner | None = None
+        # what an uploaded item must pass (None: it may be stored); the controller adds its geofence
+        self.item_check: Callable[[MissionItem], MissionResult | None] = validate_item
 
     def items(self, mission_type: int = MissionType.MISSION) -> tuple[MissionItem, ...]:
         return self._items if mission_type == MissionType.MISSION else ()

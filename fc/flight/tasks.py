@@ -82,11 +82,20 @@ class FollowTargetTask(FlightTask):
                                          e.p_ned_m[2] + v[2] * age), v, 0.0)
         return target
 
+    def goal(self, target: Obstacle) -> Goal:
+        """Follow `target`, but stop inside the geofence: a target beyond it gives the nearest point, at rest."""
+        fence = self.ctx.geofence
+        if fence.enabled:
+            p = fence.clamp(target.p_ned_m, self.ctx.home_ned_m)
+            if p != target.p_ned_m:
+                return Goal(p, ZERO3, None)
+        return Goal(target.p_ned_m, target.v_ned_m_s, None)
+
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         target = self.target(state, world)
         if target is None:
             return None
-        return Goal(target.p_ned_m, target.v_ned_m_s, None)
+        return self.goal(target)
 
 
 class HoldTask(AnchoredTask):
@@ -104,7 +113,7 @@ class HoldTask(AnchoredTask):
             if target is not None:
                 self.ctx.switch_mode(Mode.FOLLOW_TARGET)
                 self.ctx.event(SEV_INFO, "Target back: following")
-                return Goal(target.p_ned_m, target.v_ned_m_s, None)
+                return self.follow.goal(target)
         hold = self.p_ned_m or state.p_ned_m
         return fast_tuple(Goal, (hold, ZERO3, k))
 
@@ -186,7 +195,9 @@ class RtlTask(FlightTask):
         nav = ctx.cfg.nav
         phase = self.phase
         if phase is RtlPhase.PLAN:
-            self.alt_d_m = min(p[2], home[2] - nav.rtl_alt_m)
+            alt_d = min(p[2], home[2] - nav.rtl_alt_m)
+            ceiling = ctx.geofence.ceiling_d_m(home)  # never above the fence (PX4 caps RTL_RETURN_ALT so too)
+            self.alt_d_m = alt_d if ceiling is None or alt_d >= ceiling else ceiling
             phase = self.phase = RtlPhase.RETURN
         if phase is RtlPhase.RETURN:
             alt_d = self.alt_d_m

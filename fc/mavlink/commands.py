@@ -14,13 +14,18 @@ from dataclasses import dataclass
 from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult, Mode
 from fc.flight.commands import Arm, Command, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
-from fc.flight.mission import GLOBAL_FRAMES, LAT_E7_MAX, LON_E7_MAX, RELATIVE_FRAMES, GeoToNed
+from fc.flight.mission import ALT_LIMIT_M, GLOBAL_FRAMES, LAT_E7_MAX, LON_E7_MAX, RELATIVE_FRAMES, GeoToNed
 
 FORCE_DISARM_MAGIC = 21196.0  # COMPONENT_ARM_DISARM param2: disarm even in flight
 
 
 def _finite(x: float) -> bool:
     return math.isfinite(x)
+
+
+def _altitude(x: float) -> bool:
+    """A param 7 altitude [m], AMSL or relative: finite and physical (the geofence is the commander's)."""
+    return math.isfinite(x) and -ALT_LIMIT_M <= x <= ALT_LIMIT_M
 
 
 @dataclass(frozen=True)
@@ -64,7 +69,7 @@ def _takeoff(r: Request) -> Command | CommandResult:
     alt = r.p[6]
     if math.isnan(alt):
         return Takeoff(None)  # PX4: MIS_TAKEOFF_ALT
-    if not _finite(alt):
+    if not _altitude(alt):
         return CommandResult.DENIED
     if r.is_int and r.frame in RELATIVE_FRAMES:
         return Takeoff(alt)
@@ -106,7 +111,7 @@ def _reposition(r: Request) -> Command | CommandResult:
     yaw = r.p[3]
     x, y = r.x, r.y
     in_range = -LAT_E7_MAX <= x <= LAT_E7_MAX and -LON_E7_MAX <= y <= LON_E7_MAX
-    if not _finite(z) or not in_range or (x == 0 and y == 0):
+    if not _altitude(z) or not in_range or (x == 0 and y == 0):
         return CommandResult.DENIED
     if not math.isnan(yaw) and not _finite(yaw):
         return CommandResult.DENIED

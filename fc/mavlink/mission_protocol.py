@@ -16,7 +16,6 @@ from fc.flight.mission import (
     MissionResult,
     MissionState,
     MissionType,
-    validate_item,
 )
 from fc.flight.mission_store import MissionStore
 
@@ -205,7 +204,7 @@ class MissionProtocol:
         if item.seq > expected:
             return self._abort(MissionResult.INVALID_SEQUENCE,
                                f"Mission upload: item {item.seq}, expected {expected}")
-        result = validate_item(item)
+        result = self.store.item_check(item)
         if result is not None:
             return self._abort(result, f"Mission item {item.seq} refused: {result.name}")
         up.items.append(item)

@@ -12,6 +12,8 @@ from typing import Any
 from fc.contracts.mav import mav
 from fc.contracts.types import Obstacle, OffboardSetpoint
 from fc.flight.controller import FlightController
+from fc.flight.geofence import FenceVerdict
+from fc.flight.mission import ALT_LIMIT_M
 from fc.mavlink.builders import VehicleView, yaw_rad
 from fc.mavlink.routing import Address, Handler, Rejections, Reply
 from fc.mavlink.telemetry import LinkState
@@ -111,8 +113,13 @@ class OffboardService:
         sp = offboard_setpoint(msg, yaw_rad(self.view))
         if isinstance(sp, str):
             self.reject("setpoint", sp)
-        else:
-            self.fc.set_offboard_setpoint(sp)
+            return []
+        if sp.p_ned_m is not None:
+            verdict = self.fc.geofence.check(sp.p_ned_m, self.fc.home_ned_m)
+            if verdict is not FenceVerdict.INSIDE:
+                self.reject("setpoint", verdict.value)
+                return []
+        self.fc.set_offboard_setpoint(sp)
         return []
 
     def on_follow_target(self, ls: LinkState, msg: Any, now_wall_s: float) -> list[Reply]:
@@ -120,7 +127,17 @@ class OffboardService:
         if not all(math.isfinite(v) for v in vals) or not (-90e7 <= msg.lat <= 90e7 and -180e7 <= msg.lon <= 180e7):
             self.reject("FOLLOW_TARGET", "bad position")
             return []
-        p = self.fc.geo_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt)
+        if not -ALT_LIMIT_M <= msg.alt <= ALT_LIMIT_M:
+            self.reject("FOLLOW_TARGET", "altitude out of range")
+            return []
         v = tuple(float(x) for x in msg.vel) if msg.est_capabilities & FOLLOW_TARGET_VEL else (0.0, 0.0, 0.0)
+        if math.hypot(v[0], v[1]) > MAX_HORIZONTAL_SPEED_M_S or abs(v[2]) > MAX_VERTICAL_SPEED_M_S:
+            self.reject("FOLLOW_TARGET", "velocity out of range")
+            return []
+        p = self.fc.geo_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt)
+        verdict = self.fc.geofence.check(p, self.fc.home_ned_m)
+        if verdict is FenceVerdict.NOT_FINITE or verdict is FenceVerdict.PHYSICAL:  # beyond the fence: followed to it
+            self.reject("FOLLOW_TARGET", verdict.value)
+            return []
         self.fc.set_external_target(Obstacle(FOLLOW_TARGET_ID, p, v, 0.0))  # type: ignore[arg-type]
         return []
