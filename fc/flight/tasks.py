@@ -95,7 +95,9 @@ class FollowTargetTask(FlightTask):
         target = self.target(state, world)
         if target is None:
             return None
-        return self.goal(target)
+        if self.ctx.geofence.enabled:
+            return self.goal(target)
+        return Goal(target.p_ned_m, target.v_ned_m_s, None)
 
 
 class HoldTask(AnchoredTask):
