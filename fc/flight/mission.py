@@ -18,6 +18,8 @@ MISSION_ITEM_INT), z is the altitude in metres in the item's frame.
 - latitude within +-90 deg, longitude within +-180 deg; (0, 0) means "here" for TAKEOFF and LAND and
   is refused for WAYPOINT / LOITER_TIME (a point 5000 km away is a client bug, not a plan).
 - current and autocontinue are 0 or 1 (else INVALID).
+- an altitude (z) is within +-ALT_LIMIT_M (else INVALID_PARAM7); `fence_result` then checks an item against
+  the geofence about home (the link calls both through `MissionStore.item_check`).
 
 `MissionRunner` flies an accepted mission, one `update(t_s, p_ned_m, landed)` per control step, and
 says what to do in a `MissionStep`: the action (GOTO / TAKEOFF / LAND / RTL so the controller can run

@@ -42,3 +42,13 @@ def test_a_hostile_or_out_of_range_set_is_refused_and_changes_nothing(spec):
         with pytest.raises(ParamError):
             store.set(spec.name, bad)
         assert store.cfg is before and store.get(spec.name) == value, (spec.name, bad)
+
+
+def test_gf_action_uses_px4_numbering_and_refuses_terminate():
+    store = ParamStore(load_config())
+    assert store.get("GF_ACTION") == 2  # Hold, PX4's default
+    assert [store.set("GF_ACTION", i).fence.action for i in (0, 1, 2, 3, 5)] == ["none", "warn", "hold", "rtl", "land"]
+    before = store.cfg
+    with pytest.raises(ParamError, match="unknown value 4"):
+        store.set("GF_ACTION", 4)  # Terminate: PX4 needs CBRK_FLIGHTTERM; we have no flight termination
+    assert store.cfg is before

@@ -83,3 +83,20 @@ def test_the_ceiling_is_the_lower_of_the_height_limit_and_the_box_top_less_the_m
     assert fence(max_ver_dist_m=20.0, margin_m=1.0).ceiling_d_m(HOME) == HOME[2] - 19.0
     assert fence(max_ver_dist_m=20.0, box_d_min_m=-12.0, margin_m=1.0).ceiling_d_m(HOME) == HOME[2] - 11.0
     assert fence(max_hor_dist_m=20.0).ceiling_d_m(HOME) is None
+
+
+def test_gf_action_maps_to_the_supervisor_and_a_breach_on_the_ground_does_nothing():
+    from typing import get_args
+
+    from fc.config.tree import FenceAction
+    from fc.flight.failsafe import FailsafeAction, FailsafeReason, conditions, decide, fence_action
+
+    expected = {"none": FailsafeAction.NONE, "warn": FailsafeAction.NONE, "hold": FailsafeAction.HOLD,
+                "rtl": FailsafeAction.RTL, "land": FailsafeAction.LAND}
+    assert set(get_args(FenceAction)) == set(expected)
+    breach = FailsafeReason.GEOFENCE_BREACH
+    for text, action in expected.items():
+        requested = fence_action(FenceConfig(action=text))
+        assert decide(breach, conditions(requested, True, True, False)) is action, text
+        assert decide(breach, conditions(requested, False, True, False)) is FailsafeAction.NONE, text
+    assert decide(breach, conditions(FailsafeAction.RTL, True, False, False)) is FailsafeAction.LAND  # no home

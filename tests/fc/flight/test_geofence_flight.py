@@ -95,3 +95,21 @@ def test_rtl_returns_below_the_fence_ceiling():
     # Then the return climbs to the ceiling less the margin (11 m), not to 30 m
     assert rig.fc.rtl.alt_d_m == rig.fc.home_ned_m[2] - 11.0
     assert max(tops) < 12.0 and rig.fc.failsafe is None
+
+
+@pytest.mark.parametrize(("action", "mode", "text"), [
+    ("warn", Mode.HOLD, "Geofence violation: beyond GF_MAX_HOR_DIST"),
+    ("land", Mode.LAND, "Geofence breached: AUTO.LAND"),
+    ("rtl", Mode.RTL, "Geofence breached: AUTO.RTL"),
+    ("none", Mode.HOLD, None),
+])
+def test_gf_action_decides_what_a_breach_does(action, mode, text):
+    push = ForceTorqueStep(start_s=12.0, end_s=15.0, force_ned_n=(40.0, 0.0, 0.0))
+    rig = Rig({"max_hor_dist_m": 6.0, "action": action}, steps=(push,))
+    assert rig.fly(10, until=lambda: not rig.inside())
+    rig.fly(0.1)
+    assert rig.fc.mode is mode
+    fence_texts = [t for t in rig.texts if t.startswith("Geofence")]
+    assert fence_texts == ([text] if text else [])
+    flagged = action in ("land", "rtl")
+    assert (rig.fc.failsafe is FailsafeReason.GEOFENCE_BREACH) is flagged
