@@ -84,7 +84,10 @@ class Geofence:
         return self.check(p_ned_m, home_ned_m) is FenceVerdict.INSIDE
 
     def clamp(self, p_ned_m: Vec3, home_ned_m: Vec3 | None) -> Vec3:
-        """The nearest point to `p_ned_m` inside the fence shrunk by the margin (home for a non-finite point)."""
+        """The nearest point to `p_ned_m` inside the fence shrunk by the margin (home for a non-finite point).
+
+        A point already inside is returned as it is (the same object: no rounding through home).
+        """
         h = home_ned_m if home_ned_m is not None else ZERO3
         dn, de, dd = p_ned_m[0] - h[0], p_ned_m[1] - h[1], p_ned_m[2] - h[2]
         if not (abs(dn) < math.inf and abs(de) < math.inf and abs(dd) < math.inf):
@@ -93,19 +96,24 @@ class Geofence:
         limits = ((-PHYSICAL_HOR_DIST_M, PHYSICAL_HOR_DIST_M), (-PHYSICAL_HOR_DIST_M, PHYSICAL_HOR_DIST_M),
                   (-PHYSICAL_VER_DIST_M, PHYSICAL_VER_DIST_M))
         d = [dn, de, dd]
+        moved = False
         for i in range(3):
             b = self._box[i]
             lo, hi = limits[i]
             if b is not None:
                 lo, hi = min(b[0] + m, 0.0), max(b[1] - m, 0.0)
-            d[i] = _clip(d[i], lo, hi)
-        if self._ver > 0.0:
-            d[2] = max(d[2], -max(self._ver - m, 0.0))
+            x = _clip(d[i], lo, hi)
+            if x != d[i]:
+                d[i], moved = x, True
+        if self._ver > 0.0 and d[2] < -max(self._ver - m, 0.0):
+            d[2], moved = -max(self._ver - m, 0.0), True
         r_max = max(self._hor - m, 0.0) if self._hor > 0.0 else PHYSICAL_HOR_DIST_M
         r = math.hypot(d[0], d[1])
         if r > r_max:  # toward home: stays inside the box, which holds home
             s = r_max / r
-            d[0], d[1] = d[0] * s, d[1] * s
+            d[0], d[1], moved = d[0] * s, d[1] * s, True
+        if not moved:
+            return p_ned_m
         return (h[0] + d[0], h[1] + d[1], h[2] + d[2])
 
     def ceiling_d_m(self, home_ned_m: Vec3) -> float | None:

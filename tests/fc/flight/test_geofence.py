@@ -64,8 +64,8 @@ def test_the_box_bounds_only_its_axes_of_nonzero_size():
 
 def test_clamp_is_the_nearest_point_inside_by_the_margin_and_leaves_inside_points():
     f = fence(max_hor_dist_m=30.0, max_ver_dist_m=20.0, margin_m=2.0)
-    inside = at(3.0, 4.0, -5.0)
-    assert f.clamp(inside, HOME) == inside
+    inside = (10.1, -4.7, -5.3)  # (p - home) + home would round
+    assert f.clamp(inside, HOME) is inside
     c = f.clamp(at(60.0, 80.0, -40.0), HOME)  # 100 m out at 40 m
     assert c == pytest.approx(at(16.8, 22.4, -18.0))
     assert f.check(c, HOME) is FenceVerdict.INSIDE
