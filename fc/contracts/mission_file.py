@@ -19,6 +19,7 @@ from fc.contracts.schema import ConfigError, from_dict, num, read_yaml
 from fc.contracts.types import Vec3
 
 MotionType = Literal["static", "linear", "waypoints", "circle"]
+ARENA_FENCE_MARGIN_M = 5.0  # the fc's fence box lies this far beyond a mission's arena [m]
 
 _MOTION_KEYS: Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]] = MappingProxyType({
     # type: (required keys, optional keys) besides `type`
@@ -160,12 +161,19 @@ def config_overrides(mission: Mission, controller: str | None = None) -> tuple[t
     """The fc config (dotted path, value) pairs a mission sets, in the order the gcs sends them as parameters.
 
     The controller (`controller` overrides the mission's), the vehicle radius as the planner's r_uav_m (it
-    wins over an `apf: r_uav_m`), the takeoff height, then the `apf:` overrides.
+    wins over an `apf: r_uav_m`), the takeoff height, the `apf:` overrides, then with an `arena` the fence
+    box about the spawn (home): the arena and the spawn's column, ARENA_FENCE_MARGIN_M further out.
     """
     pairs: list[tuple[str, Any]] = [("controller", controller or mission.controller),
                                     ("apf.r_uav_m", mission.vehicle.radius_m),
                                     ("nav.takeoff_alt_m", mission.vehicle.takeoff_alt_m)]
     pairs += [(f"apf.{k}", v) for k, v in mission.apf.items() if k != "r_uav_m"]
+    arena = mission.arena
+    if arena is not None:  # the fc's fence box about home (the spawn), the arena and the spawn column plus a margin
+        sp, m = mission.vehicle.spawn, ARENA_FENCE_MARGIN_M
+        for axis, k in (("n", 0), ("e", 1), ("d", 2)):
+            pairs += [(f"fence.box_{axis}_min_m", min(arena.min[k], sp[k]) - sp[k] - m),
+                      (f"fence.box_{axis}_max_m", max(arena.max[k], sp[k]) - sp[k] + m)]
     return tuple(pairs)
 
 

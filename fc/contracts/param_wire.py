@@ -68,6 +68,12 @@ MISSION_PARAMS: tuple[ParamName, ...] = (
     ParamName("APF_VO_K", "apf.vo_k"),
     ParamName("APF_VO_LAG", "apf.vo_lag_s"),
     ParamName("APF_VO_ETA", "apf.vo_eta_m3_s"),
+    ParamName("GF_BOX_N_MIN", "fence.box_n_min_m"),  # a mission's arena (plus a margin) as the fence box
+    ParamName("GF_BOX_N_MAX", "fence.box_n_max_m"),
+    ParamName("GF_BOX_E_MIN", "fence.box_e_min_m"),
+    ParamName("GF_BOX_E_MAX", "fence.box_e_max_m"),
+    ParamName("GF_BOX_D_MIN", "fence.box_d_min_m"),
+    ParamName("GF_BOX_D_MAX", "fence.box_d_max_m"),
 )
 BY_PATH: dict[str, ParamName] = {p.path: p for p in MISSION_PARAMS}
 TAKEOFF_TOL = BY_PATH["nav.takeoff_tol_m"].name

@@ -316,6 +316,27 @@ def test_config_overrides_are_controller_radius_takeoff_height_then_the_apf_over
     path = _write(tmp_path, _edit(lambda d: d.update(apf={"eta_m3_s": 8, "r_uav_m": 9.0})))
     m = load_mission(path, apf_schema=ApfConfig)
     pairs = config_overrides(m)
-    assert pairs == (("controller", m.controller), ("apf.r_uav_m", m.vehicle.radius_m),
-                     ("nav.takeoff_alt_m", m.vehicle.takeoff_alt_m), ("apf.eta_m3_s", 8.0))  # the vehicle's radius wins
+    assert pairs[:4] == (("controller", m.controller), ("apf.r_uav_m", m.vehicle.radius_m),
+                         ("nav.takeoff_alt_m", m.vehicle.takeoff_alt_m), ("apf.eta_m3_s", 8.0))  # the radius wins
+    assert all(path.startswith("fence.box_") for path, _ in pairs[4:])
     assert config_overrides(m, "st_smc")[0] == ("controller", "st_smc")
+
+
+def test_the_arena_and_the_spawn_column_plus_a_margin_set_the_fence_box_about_the_spawn(tmp_path: Path) -> None:
+    from fc.config.tree import load_config
+    from fc.contracts.mission_file import ARENA_FENCE_MARGIN_M
+    from fc.flight.geofence import FenceVerdict, Geofence
+
+    m = load_mission(_write(tmp_path, BASE))
+    box = dict(config_overrides(m)[-6:])
+    fence = {k.split(".")[1]: v for k, v in box.items()}
+    geofence = Geofence(load_config(overrides={"fence": fence}).fence)
+    home, margin = m.vehicle.spawn, ARENA_FENCE_MARGIN_M
+    lo, hi = m.arena.min, m.arena.max
+    assert geofence.check(home, home) is FenceVerdict.INSIDE  # on the ground at the spawn, below the arena
+    assert geofence.check(lo, home) is FenceVerdict.INSIDE and geofence.check(hi, home) is FenceVerdict.INSIDE
+    assert geofence.check((hi[0] + margin + 0.1, hi[1], hi[2]), home) is FenceVerdict.BOX_NORTH
+    assert geofence.check((lo[0], lo[1] - margin - 0.1, lo[2]), home) is FenceVerdict.BOX_EAST
+    assert geofence.check((lo[0], lo[1], lo[2] - margin - 0.1), home) is FenceVerdict.BOX_DOWN  # above the top
+    no_arena = load_mission(_write(tmp_path, _edit(lambda d: d.pop("arena")), "open.yaml"))
+    assert not any(path.startswith("fence.") for path, _ in config_overrides(no_arena))
