@@ -111,6 +111,11 @@ class Commander:
         if mode is Mode.MISSION and (fc.mission.count() == 0 or fc.home_ned_m is None):
             fc.event(SEV_WARNING, "Mission denied: no mission" if fc.home_ned_m else "Mission denied: no home")
             return CommandResult.DENIED
+        if mode is Mode.MISSION:  # uploaded before a home, or the fence changed since (PX4's feasibility check)
+            bad = next((it.seq for it in fc.mission.items() if fc.mission.item_check(it) is not None), None)
+            if bad is not None:
+                fc.event(SEV_CRITICAL, f"Mission denied: item {bad} outside the geofence")
+                return CommandResult.DENIED
         if mode is Mode.OFFBOARD and not fc.offboard.fresh(fc.last_state):
             fc.event(SEV_WARNING, "Offboard denied: no setpoint stream")
             return CommandResult.DENIED

@@ -113,3 +113,26 @@ def test_gf_action_decides_what_a_breach_does(action, mode, text):
     assert fence_texts == ([text] if text else [])
     flagged = action in ("land", "rtl")
     assert (rig.fc.failsafe is FailsafeReason.GEOFENCE_BREACH) is flagged
+
+
+def test_a_mission_outside_a_fence_set_after_its_upload_is_denied_at_start():
+    import dataclasses
+
+    from fc.contracts.geometry import ned_to_geodetic
+    from fc.contracts.mav import mav
+    from fc.flight.commands import SetMode
+    from fc.flight.mission import MissionItem
+
+    rig = Rig({"max_hor_dist_m": 50.0})
+    o = rig.fc.origin
+    lat, lon, _ = ned_to_geodetic((30.0, 0.0, 0.0), o.lat_deg, o.lon_deg, o.alt_m)
+    item = MissionItem(0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_CMD_NAV_WAYPOINT, x=round(lat * 1e7),
+                       y=round(lon * 1e7), z=5.0)
+    assert rig.fc.mission.item_check(item) is None
+    rig.fc.mission.replace([item])
+    # When the fence shrinks to 20 m after the upload
+    cfg = rig.fc.cfg
+    rig.fc.reconfigure(dataclasses.replace(cfg, fence=dataclasses.replace(cfg.fence, max_hor_dist_m=20.0)))
+    # Then the mission is refused at its start and nothing changes
+    assert rig.fc.command(SetMode(Mode.MISSION)) is CommandResult.DENIED
+    assert rig.fc.mode is Mode.HOLD and "Mission denied: item 0 outside the geofence" in [t for _, t in rig.fc.events]
