@@ -86,7 +86,7 @@ class Commander:
             return CommandResult.DENIED
         verdict = self._fence(self._takeoff_point(alt))
         if verdict is not FenceVerdict.INSIDE:
-            fc.event(SEV_CRITICAL, f"Takeoff denied: {verdict.value}")
+            fc.event(SEV_CRITICAL, f"Takeoff denied: {verdict.words}")
             return CommandResult.DENIED
         fc.switch_mode(Mode.TAKEOFF)
         if fc.armed:
@@ -135,7 +135,7 @@ class Commander:
             return CommandResult.TEMPORARILY_REJECTED
         verdict = self._fence(cmd.p_ned_m)
         if verdict is not FenceVerdict.INSIDE:
-            fc.event(SEV_CRITICAL, f"Reposition denied: {verdict.value}")
+            fc.event(SEV_CRITICAL, f"Reposition denied: {verdict.words}")
             return CommandResult.DENIED
         fc.switch_mode(Mode.HOLD, Goal(cmd.p_ned_m))
         if cmd.yaw_rad is not None:

@@ -264,7 +264,7 @@ class FlightController(FlightContext):
             fence_action(self.cfg.fence), True, home is not None, False))
         if action is FailsafeAction.NONE:
             if fence.action != "none":
-                self.event(SEV_WARNING, f"Geofence violation: {verdict.value}")
+                self.event(SEV_WARNING, f"Geofence violation: {verdict.words}")
             return
         last = Goal(fence.clamp(st.p_ned_m, home)) if action is FailsafeAction.HOLD else None
         self._failsafe(FailsafeReason.GEOFENCE_BREACH, action, last)

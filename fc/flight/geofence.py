@@ -31,6 +31,11 @@ class FenceVerdict(enum.Enum):
     BOX_DOWN = "outside the fence box (Down)"
 
     @property
+    def words(self) -> str:
+        """The refusal's words (typed: `value` is Any to a type checker)."""
+        return str(self.value)
+
+    @property
     def vertical(self) -> bool:
         """The altitude is what is wrong (a mission item's param 7)."""
         return self is FenceVerdict.MAX_VER_DIST or self is FenceVerdict.BOX_DOWN

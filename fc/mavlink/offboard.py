@@ -117,7 +117,7 @@ class OffboardService:
         if sp.p_ned_m is not None:
             verdict = self.fc.geofence.check(sp.p_ned_m, self.fc.home_ned_m)
             if verdict is not FenceVerdict.INSIDE:
-                self.reject("setpoint", verdict.value)
+                self.reject("setpoint", verdict.words)
                 return []
         self.fc.set_offboard_setpoint(sp)
         return []
@@ -137,7 +137,7 @@ class OffboardService:
         p = self.fc.geo_to_ned(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt)
         verdict = self.fc.geofence.check(p, self.fc.home_ned_m)
         if verdict is FenceVerdict.NOT_FINITE or verdict is FenceVerdict.PHYSICAL:  # beyond the fence: followed to it
-            self.reject("FOLLOW_TARGET", verdict.value)
+            self.reject("FOLLOW_TARGET", verdict.words)
             return []
         self.fc.set_external_target(Obstacle(FOLLOW_TARGET_ID, p, v, 0.0))  # type: ignore[arg-type]
         return []
