@@ -41,6 +41,10 @@ class FenceVerdict(enum.Enum):
         return self is FenceVerdict.MAX_VER_DIST or self is FenceVerdict.BOX_DOWN
 
 
+_INSIDE = FenceVerdict.INSIDE
+_PHYSICAL_HOR2 = PHYSICAL_HOR_DIST_M * PHYSICAL_HOR_DIST_M
+
+
 def _clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
@@ -62,16 +66,18 @@ class Geofence:
         self.enabled = self._hor > 0.0 or self._ver > 0.0 or any(b is not None for b in self._box)
 
     def check(self, p_ned_m: Vec3, home_ned_m: Vec3 | None) -> FenceVerdict:
-        """INSIDE, or the first limit `p_ned_m` breaks (finite, physical, height, distance, box N, E, D)."""
+        """INSIDE, or the first limit `p_ned_m` breaks (finite, physical, height, distance, box N, E, D).
+
+        (Written flat: it runs on every setpoint datagram and at the APF rate.)
+        """
         h = home_ned_m if home_ned_m is not None else ZERO3
         dn, de, dd = p_ned_m[0] - h[0], p_ned_m[1] - h[1], p_ned_m[2] - h[2]
-        if not (abs(dn) < math.inf and abs(de) < math.inf and abs(dd) < math.inf):  # False for NaN too
-            return FenceVerdict.NOT_FINITE
         r2 = dn * dn + de * de
-        if r2 > PHYSICAL_HOR_DIST_M * PHYSICAL_HOR_DIST_M or abs(dd) > PHYSICAL_VER_DIST_M:
-            return FenceVerdict.PHYSICAL
+        if not (r2 <= _PHYSICAL_HOR2 and -PHYSICAL_VER_DIST_M <= dd <= PHYSICAL_VER_DIST_M):  # NaN lands here too
+            finite = abs(dn) < math.inf and abs(de) < math.inf and abs(dd) < math.inf
+            return FenceVerdict.PHYSICAL if finite else FenceVerdict.NOT_FINITE
         if not self.enabled:
-            return FenceVerdict.INSIDE
+            return _INSIDE
         if self._ver > 0.0 and -dd > self._ver:
             return FenceVerdict.MAX_VER_DIST
         if self._hor > 0.0 and r2 > self._hor * self._hor:
@@ -83,7 +89,7 @@ class Geofence:
             return FenceVerdict.BOX_EAST
         if bd is not None and not bd[0] <= dd <= bd[1]:
             return FenceVerdict.BOX_DOWN
-        return FenceVerdict.INSIDE
+        return _INSIDE
 
     def inside(self, p_ned_m: Vec3, home_ned_m: Vec3 | None) -> bool:
         return self.check(p_ned_m, home_ned_m) is FenceVerdict.INSIDE
