@@ -262,12 +262,17 @@ class FlightController(FlightContext):
         self._fence_breached = True
         action = decide(FailsafeReason.GEOFENCE_BREACH, conditions(
             fence_action(self.cfg.fence), True, home is not None, False))
-        if action is FailsafeAction.NONE:
+        mode = self.mode
+        returning = mode is Mode.LAND or (mode is Mode.RTL and action is not FailsafeAction.LAND)
+        if action is FailsafeAction.NONE or returning:  # RTL and Land bring it home or down: kept (PX4: the worst wins)
             if fence.action != "none":
                 self.event(SEV_WARNING, f"Geofence violation: {verdict.words}")
             return
         last = Goal(fence.clamp(st.p_ned_m, home)) if action is FailsafeAction.HOLD else None
+        prior = self.failsafe
         self._failsafe(FailsafeReason.GEOFENCE_BREACH, action, last)
+        if prior is FailsafeReason.GCS_LINK_LOST:
+            self.failsafe = prior  # still in effect: its delayed action comes after the hold
 
     # ------------------------------------------------------------------ step
     def _goal(self, st: VehicleState, world: WorldSnapshot | None) -> Goal | None:

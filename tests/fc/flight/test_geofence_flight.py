@@ -20,8 +20,8 @@ from sim.plant.plant import Plant
 class Rig:
     """A FlightController with a fence flying the plant in process (with an optional push), hovering at 5 m."""
 
-    def __init__(self, fence, steps=()):
-        cfg = load_config(overrides={"fence": fence})
+    def __init__(self, fence, steps=(), **overrides):
+        cfg = load_config(overrides={"fence": fence, **overrides})
         self.fc = FlightController(cfg)
         dist = Disturbance(DisturbanceConfig(steps=steps)) if steps else None
         self.sim = InProcessSim(Plant(load_profile("paper"), dist), control_hz=cfg.control_rate_hz)
@@ -136,3 +136,31 @@ def test_a_mission_outside_a_fence_set_after_its_upload_is_denied_at_start():
     # Then the mission is refused at its start and nothing changes
     assert rig.fc.command(SetMode(Mode.MISSION)) is CommandResult.DENIED
     assert rig.fc.mode is Mode.HOLD and "Mission denied: item 0 outside the geofence" in [t for _, t in rig.fc.events]
+
+
+def test_a_breach_during_a_gcs_loss_holds_inside_and_the_gcs_loss_action_still_comes():
+    # Given the GCS link lost at about 6 s (Hold, RTL after COM_FAIL_ACT_T = 5 s) and a push out at 6.5 s
+    push = ForceTorqueStep(start_s=6.5, end_s=8.5, force_ned_n=(40.0, 0.0, 0.0))
+    rig = Rig({"max_hor_dist_m": 6.0}, steps=(push,), failsafe={"gcs_loss_action": "rtl"})
+    assert rig.sim.t_s < 6.5
+    rig.fc.gcs_link_lost()
+    lost_at = rig.sim.t_s
+    assert rig.fly(10, until=lambda: not rig.inside())
+    rig.fly(0.1)
+    # Then the breach holds inside, the GCS loss stays the failsafe in effect and its RTL follows on time
+    assert rig.fc.mode is Mode.HOLD and "Geofence breached: AUTO.LOITER" in rig.texts
+    assert rig.fc.failsafe is FailsafeReason.GCS_LINK_LOST
+    assert rig.fly(10, until=lambda: rig.fc.mode is Mode.RTL)
+    assert rig.sim.t_s - lost_at == pytest.approx(5.0, abs=0.01)
+
+
+def test_a_breach_while_returning_keeps_the_return():
+    # Given RTL (climbing to 30 m over home) and a push out of a 6 m fence on the way up
+    push = ForceTorqueStep(start_s=7.0, end_s=9.0, force_ned_n=(40.0, 0.0, 0.0))
+    rig = Rig({"max_hor_dist_m": 6.0}, steps=(push,))
+    assert rig.sim.t_s < 7.0 and rig.fc.command(ReturnToLaunch()) is CommandResult.ACCEPTED
+    assert rig.fly(10, until=lambda: not rig.inside())
+    rig.fly(0.1)
+    # Then it keeps returning (home is inside), and says so
+    assert rig.fc.mode is Mode.RTL and "Geofence violation: beyond GF_MAX_HOR_DIST" in rig.texts
+    assert rig.fly(30, until=rig.inside)
