@@ -10,13 +10,16 @@ Wire layouts, CRC_EXTRA values and field orders are copied from pymavlink's gene
 (`MAVLink_hil_*_message.unpacker.format`, `crc_extra`, `fieldnames`); tests/fc/contracts/test_hil_codec.py checks
 them against pymavlink. Argument names and order are pymavlink's `hil_*_encode`; decoded fields come in
 pymavlink's `fieldnames` order, arrays as tuples. Out-of-range values raise `struct.error` /
-`OverflowError` as pymavlink does; `seq` is taken modulo 256.
+`OverflowError` in the `encode_*` functions as pymavlink does (`FastFrame` clamps them instead); `seq` is taken
+modulo 256.
 """
 
 from __future__ import annotations
 
 import binascii
+import math
 import operator
+import re
 import struct
 from collections.abc import Callable, Mapping, Sequence
 from types import MappingProxyType
@@ -141,16 +144,82 @@ def _frame(body: bytes, extra: bytes) -> bytes:
     return _STX + body + _CRC.pack(_mcrf4xx(body + extra, 0xFFFF))
 
 
+# --------------------------------------------------------------------------------------------------
+# Wire ranges: what each payload slot can carry, from pymavlink's field types
+# --------------------------------------------------------------------------------------------------
+
+FLOAT32_MAX: Final = struct.unpack("<f", b"\xff\xff\x7f\x7f")[0]  # the largest finite float32
+_INT_TYPE = re.compile(r"(u?)int(8|16|32|64)_t")
+OPAQUE: Final = (0, -1)  # a char array (one bytes value on the wire): passed through as it is
+
+# One payload slot: (lo, hi) of an integer type (OPAQUE for a char array), or None for a float / double slot.
+WireSlot = tuple[int, int] | None
+
+
+def type_range(ftype: str) -> WireSlot:
+    """The (lo, hi) of a MAVLink integer type name ('int32_t', 'uint16_t', ...); None for float and double."""
+    m = _INT_TYPE.fullmatch(ftype)
+    if m is not None:
+        bits = int(m.group(2))
+        return (0, (1 << bits) - 1) if m.group(1) else (-(1 << (bits - 1)), (1 << (bits - 1)) - 1)
+    if ftype == "char":
+        return (-128, 127)
+    return None
+
+
+def wire_slots(cls: type) -> tuple[WireSlot, ...]:
+    """Each payload slot of a pymavlink message class in wire order (arrays flattened, a char array one slot),
+    read from the class's `fieldnames` and `fieldtypes` (fieldnames order), `ordered_fieldnames` and
+    `array_lengths` (wire order): (lo, hi) for an integer, None for a float."""
+    names: list[str] = cls.fieldnames  # type: ignore[attr-defined]
+    types: list[str] = cls.fieldtypes  # type: ignore[attr-defined]  # fieldnames order
+    lengths: list[int] = cls.array_lengths  # type: ignore[attr-defined]  # wire order
+    type_of = dict(zip(names, types, strict=True))
+    out: list[WireSlot] = []
+    for name, k in zip(cls.ordered_fieldnames, lengths, strict=True):  # type: ignore[attr-defined]
+        ftype = type_of[name]
+        if ftype == "char" and k:
+            out.append(OPAQUE)
+        else:
+            out.extend([type_range(ftype)] * max(k, 1))
+    return tuple(out)
+
+
+def clamp_value(x: object, slot: WireSlot, is_float32: bool) -> object:
+    """One payload value made packable, never raising: an integer slot takes the nearest integer in range (NaN: 0,
+    +-Inf: the range's end, a bool or non-number: 0); a float32 slot keeps NaN and +-Inf and clamps a finite value
+    to +-FLOAT32_MAX (a double slot takes any float). Values already fine come back as they are."""
+    if slot is None:
+        if type(x) is not float:
+            x = float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
+        if is_float32 and math.isfinite(x) and abs(x) > FLOAT32_MAX:
+            return math.copysign(FLOAT32_MAX, x)
+        return x
+    lo, hi = slot
+    if lo > hi:  # OPAQUE
+        return x
+    if type(x) is not int:
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            return 0
+        if math.isnan(x):
+            return 0
+        if not math.isfinite(x):
+            return hi if x > 0 else lo
+        x = round(x)
+    return lo if x < lo else hi if x > hi else x
+
+
 class FastFrame:
     """Byte-identical MAVLink 2 packing (unsigned) of one pymavlink message class from its payload values.
 
     `cls` is a generated pymavlink message class (e.g. `MAVLink_attitude_message`); `frame(seq, sysid,
     compid, *values)` takes the payload in wire order (`cls.ordered_fieldnames`, arrays flattened), as
     `cls.unpacker.pack` does, and returns what `cls(...).pack(mav)` would with mav.seq = seq, about five
-    times faster: no message object, one pack for header and payload.
+    times faster: no message object, one pack for header and payload. A payload that does not pack (a value
+    beyond its wire type) is packed clamped (`clamp`) instead of raising; values that pack cost nothing more.
     """
 
-    __slots__ = ("_body", "_extra", "_hi", "_len", "_lo", "msgid")
+    __slots__ = ("_body", "_extra", "_f32", "_hi", "_len", "_lo", "_slots", "clamped", "msgid")
 
     def __init__(self, cls: type) -> None:
         unpacker: struct.Struct = cls.unpacker  # type: ignore[attr-defined]
@@ -163,10 +232,42 @@ class FastFrame:
         self._lo = msgid & 0xFFFF
         self._hi = msgid >> 16
         self._len = unpacker.size
+        self._slots = wire_slots(cls)
+        self._f32 = _float32_slots(fmt)
+        self.clamped = 0  # payloads that had to be clamped to pack
 
     def frame(self, seq: int, sysid: int, compid: int, *values: object) -> bytes:
-        body = self._body.pack(self._len, 0, 0, seq & 0xFF, sysid, compid, self._lo, self._hi, *values)
+        try:
+            body = self._body.pack(self._len, 0, 0, seq & 0xFF, sysid, compid, self._lo, self._hi, *values)
+        except (struct.error, OverflowError, TypeError, ValueError):
+            body = self._body.pack(self._len, 0, 0, seq & 0xFF, sysid, compid, self._lo, self._hi,
+                                   *self.clamp(values))
         return _frame(body, self._extra)
+
+    def clamp(self, values: Sequence[object]) -> tuple[object, ...]:
+        """The payload made packable slot by slot (`clamp_value`); counted in `clamped`. Wrong length: ValueError."""
+        slots = self._slots
+        if len(values) != len(slots):
+            raise ValueError(f"msgid {self.msgid}: {len(values)} payload values for {len(slots)} slots")
+        self.clamped += 1
+        f32 = self._f32
+        return tuple(clamp_value(x, slots[k], f32[k]) for k, x in enumerate(values))
+
+    def checked(self, values: Sequence[object]) -> tuple[object, ...]:
+        """`values` as they are if they pack, else clamped: for building a pymavlink message that must pack."""
+        try:
+            self._body.pack(self._len, 0, 0, 0, 0, 0, self._lo, self._hi, *values)
+        except (struct.error, OverflowError, TypeError, ValueError):
+            return self.clamp(values)
+        return tuple(values)
+
+
+def _float32_slots(fmt: str) -> tuple[bool, ...]:
+    """Per payload slot of a struct format (MAVLink's: '<' then counts and codes), whether it is a float32."""
+    out: list[bool] = []
+    for count, code in re.findall(r"(\d*)([a-zA-Z?])", fmt):
+        out.extend([code == "f"] * (int(count) if count and code != "s" else 1))
+    return tuple(out)
 
 
 def encode_hil_sensor(

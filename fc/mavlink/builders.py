@@ -2,7 +2,9 @@
 
 `<name>_values(v)` is a hot stream's payload in wire order, packed by FAST_STREAMS[name] without a pymavlink
 object (the same bytes as packing `<name>(v)`); `<name>(v)` builds the pymavlink message (None: nothing to
-say yet). VALUES and BUILDERS are the tables by message name.
+say yet). VALUES and BUILDERS are the tables by message name. No state value can make a builder raise or build a message
+that does not pack: a float that has no integer (NaN, Inf) goes through `round_sat` / `trunc_sat` (NaN 0, Inf the
+wire range's end), and every integer field is clamped to its wire type's range (`FastFrame.clamp`, `fit`).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from fc.contracts.geometry import euler_from_quat, ned_to_geodetic
-from fc.contracts.hil_codec import FastFrame
+from fc.contracts.hil_codec import FLOAT32_MAX, FastFrame, type_range
 from fc.contracts.hil_numbers import HEARTBEAT_MAVLINK_VERSION
 from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
@@ -72,9 +74,56 @@ class VehicleView:
         self.sim_link_ok = False
 
 
+ToInt = Callable[[float], int]
+_BEYOND = 1 << 64  # +-Inf as an integer: beyond every wire range, so the packer clamps it to the range's end
+
+
+def round_sat(x: float) -> int:
+    """round(x) that never raises: NaN 0, +-Inf +-2^64 (then clamped to the field's range)."""
+    if x != x:
+        return 0
+    if x - x != 0.0:  # +-Inf
+        return _BEYOND if x > 0.0 else -_BEYOND
+    return round(x)
+
+
+def trunc_sat(x: float) -> int:
+    """int(x) that never raises, as `round_sat`."""
+    if x != x:
+        return 0
+    if x - x != 0.0:
+        return _BEYOND if x > 0.0 else -_BEYOND
+    return int(x)
+
+
+def fit(msg: Any) -> Any:
+    """`msg` (a pymavlink message) with every field made packable in place: integers clamped to their wire type's
+    range (NaN 0), float32 values beyond +-FLOAT32_MAX clamped; for the low-rate messages without a FastFrame."""
+    cls = type(msg)
+    for name, ftype in zip(cls.fieldnames, cls.fieldtypes, strict=True):
+        slot = type_range(ftype)
+        x = getattr(msg, name)
+        if isinstance(x, (list, tuple)):
+            setattr(msg, name, [_fit_value(e, slot, ftype) for e in x])
+        elif not isinstance(x, (bytes, str)):
+            setattr(msg, name, _fit_value(x, slot, ftype))
+    return msg
+
+
+def _fit_value(x: Any, slot: tuple[int, int] | None, ftype: str) -> Any:
+    if slot is None:
+        if ftype == "float" and math.isfinite(x) and abs(x) > FLOAT32_MAX:
+            return math.copysign(FLOAT32_MAX, x)
+        return x
+    lo, hi = slot
+    if type(x) is not int:
+        x = round_sat(x)
+    return lo if x < lo else hi if x > hi else x
+
+
 def boot_ms(v: VehicleView) -> int:
     st = v.state
-    return int(st.t_s * 1000) & 0xFFFFFFFF if st is not None else 0
+    return trunc_sat(st.t_s * 1000) & 0xFFFFFFFF if st is not None else 0
 
 
 def yaw_rad(v: VehicleView) -> float:
@@ -82,8 +131,8 @@ def yaw_rad(v: VehicleView) -> float:
     return euler_from_quat(st.q_wxyz)[2] if st is not None else 0.0
 
 
-def _i16(x: float) -> int:
-    return max(-32768, min(32767, round(x)))
+def _i16(x: float, rnd: ToInt = round) -> int:
+    return max(-32768, min(32767, rnd(x)))
 
 
 def heartbeat(v: VehicleView) -> Any:
@@ -115,42 +164,57 @@ def statustext(severity: int, text: str, last_id: int) -> tuple[list[Any], int]:
                                            text_id, i) for i in range(n)], text_id
 
 
-def attitude_values(v: VehicleView) -> tuple[Any, ...]:
+# The hot `*_values` below take the float->int conversions as arguments: the builtins, and on the rare state that
+# makes them raise (a NaN or Inf time or position) the same law again with `round_sat` / `trunc_sat`.
+_UNCONVERTIBLE = (ValueError, OverflowError)
+
+
+def attitude_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
     phi, theta, psi = euler_from_quat(st.q_wxyz)
     p, q, r = st.w_frd_rad_s
-    return int(st.t_s * 1000) & 0xFFFFFFFF, phi, theta, psi, p, q, r  # boot_ms(v), inlined (hot)
+    try:
+        return trunc(st.t_s * 1000) & 0xFFFFFFFF, phi, theta, psi, p, q, r  # boot_ms(v), inlined (hot)
+    except _UNCONVERTIBLE:
+        return attitude_values(v, trunc_sat)
 
 
 def attitude(v: VehicleView) -> Any:
-    return mav.MAVLink_attitude_message(*attitude_values(v))
+    return mav.MAVLink_attitude_message(*FAST_STREAMS["ATTITUDE"].checked(attitude_values(v)))
 
 
-def attitude_quaternion_values(v: VehicleView) -> tuple[Any, ...]:
+def attitude_quaternion_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
     w, x, y, z = st.q_wxyz
     p, q, r = st.w_frd_rad_s
-    return int(st.t_s * 1000) & 0xFFFFFFFF, w, x, y, z, p, q, r, 0.0, 0.0, 0.0, 0.0
+    try:
+        return trunc(st.t_s * 1000) & 0xFFFFFFFF, w, x, y, z, p, q, r, 0.0, 0.0, 0.0, 0.0
+    except _UNCONVERTIBLE:
+        return attitude_quaternion_values(v, trunc_sat)
 
 
 def attitude_quaternion(v: VehicleView) -> Any:
-    vals = attitude_quaternion_values(v)
+    vals = FAST_STREAMS["ATTITUDE_QUATERNION"].checked(attitude_quaternion_values(v))
     return mav.MAVLink_attitude_quaternion_message(*vals[:8], list(vals[8:]))
 
 
-def local_position_ned_values(v: VehicleView) -> tuple[Any, ...]:
+def local_position_ned_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
-    return int(st.t_s * 1000) & 0xFFFFFFFF, *st.p_ned_m, *st.v_ned_m_s
+    try:
+        return trunc(st.t_s * 1000) & 0xFFFFFFFF, *st.p_ned_m, *st.v_ned_m_s
+    except _UNCONVERTIBLE:
+        return local_position_ned_values(v, trunc_sat)
 
 
 def local_position_ned(v: VehicleView) -> Any:
-    return mav.MAVLink_local_position_ned_message(*local_position_ned_values(v))
+    return mav.MAVLink_local_position_ned_message(*FAST_STREAMS["LOCAL_POSITION_NED"].checked(
+        local_position_ned_values(v)))
 
 
-def global_position_int_values(v: VehicleView) -> tuple[Any, ...]:
+def global_position_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
     h = v.home
@@ -158,14 +222,18 @@ def global_position_int_values(v: VehicleView) -> tuple[Any, ...]:
     home = v.fc.home_ned_m or (0.0, 0.0, 0.0)
     rel = home[2] - st.p_ned_m[2]
     _, _, psi = euler_from_quat(st.q_wxyz)
-    hdg = round(math.degrees(psi) % 360.0 * 100) % 36000
     vel = st.v_ned_m_s
-    return (int(st.t_s * 1000) & 0xFFFFFFFF, round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
-            round(rel * 1000), _i16(vel[0] * 100), _i16(vel[1] * 100), _i16(vel[2] * 100), hdg)
+    try:
+        hdg = rnd(math.degrees(psi) % 360.0 * 100) % 36000
+        return (trunc(st.t_s * 1000) & 0xFFFFFFFF, rnd(lat * 1e7), rnd(lon * 1e7), rnd(alt * 1000),
+                rnd(rel * 1000), _i16(vel[0] * 100, rnd), _i16(vel[1] * 100, rnd), _i16(vel[2] * 100, rnd), hdg)
+    except _UNCONVERTIBLE:
+        return global_position_int_values(v, round_sat, trunc_sat)
 
 
 def global_position_int(v: VehicleView) -> Any:
-    return mav.MAVLink_global_position_int_message(*global_position_int_values(v))
+    return mav.MAVLink_global_position_int_message(*FAST_STREAMS["GLOBAL_POSITION_INT"].checked(
+        global_position_int_values(v)))
 
 
 def extended_sys_state_values(v: VehicleView) -> tuple[Any, ...]:
@@ -187,7 +255,7 @@ def sys_status_values(v: VehicleView) -> tuple[Any, ...]:
 
 
 def sys_status(v: VehicleView) -> Any:
-    vals = sys_status_values(v)
+    vals = FAST_STREAMS["SYS_STATUS"].checked(sys_status_values(v))
     return mav.MAVLink_sys_status_message(*vals[:6], vals[12], *vals[6:12], *vals[13:])
 
 
@@ -197,8 +265,8 @@ def home_position(v: VehicleView) -> Any | None:
         return None
     h = v.home
     lat, lon, alt = ned_to_geodetic(home, h.lat_deg, h.lon_deg, h.alt_m)
-    return mav.MAVLink_home_position_message(round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
-                                             home[0], home[1], home[2], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0)
+    return fit(mav.MAVLink_home_position_message(round_sat(lat * 1e7), round_sat(lon * 1e7), round_sat(alt * 1000),
+                                                 home[0], home[1], home[2], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0))
 
 
 def autopilot_version(v: VehicleView) -> Any:
@@ -206,62 +274,71 @@ def autopilot_version(v: VehicleView) -> Any:
                                                  [0] * 8, 0, 0, UID_QUAD | v.sysid, [0] * 18)
 
 
-def gps_raw_int_values(v: VehicleView) -> tuple[Any, ...]:
+def gps_raw_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
     h = v.home
     lat, lon, alt = ned_to_geodetic(st.p_ned_m, h.lat_deg, h.lon_deg, h.alt_m)
     vel = st.v_ned_m_s
     gs = math.hypot(vel[0], vel[1])
-    cog = round(math.degrees(math.atan2(vel[1], vel[0])) % 360.0 * 100) % 36000 if gs > COG_MIN_SPEED_M_S \
-        else COG_UNKNOWN
-    # wire order: time, lat, lon, alt, eph, epv, vel, cog, fix type, satellites, 6 extensions
-    return (int(st.t_s * 1e6), round(lat * 1e7), round(lon * 1e7), round(alt * 1000), GPS_EPH_CM, GPS_EPV_CM,
-            round(gs * 100), cog, mav.GPS_FIX_TYPE_3D_FIX, GPS_SATELLITES, 0, 0, 0, 0, 0, 0)
+    try:
+        cog = rnd(math.degrees(math.atan2(vel[1], vel[0])) % 360.0 * 100) % 36000 if gs > COG_MIN_SPEED_M_S \
+            else COG_UNKNOWN
+        # wire order: time, lat, lon, alt, eph, epv, vel, cog, fix type, satellites, 6 extensions
+        return (trunc(st.t_s * 1e6), rnd(lat * 1e7), rnd(lon * 1e7), rnd(alt * 1000), GPS_EPH_CM, GPS_EPV_CM,
+                rnd(gs * 100), cog, mav.GPS_FIX_TYPE_3D_FIX, GPS_SATELLITES, 0, 0, 0, 0, 0, 0)
+    except _UNCONVERTIBLE:
+        return gps_raw_int_values(v, round_sat, trunc_sat)
 
 
 def gps_raw_int(v: VehicleView) -> Any:
-    vals = gps_raw_int_values(v)
+    vals = FAST_STREAMS["GPS_RAW_INT"].checked(gps_raw_int_values(v))
     return mav.MAVLink_gps_raw_int_message(vals[0], vals[8], *vals[1:8], *vals[9:])
 
 
-def altitude_values(v: VehicleView) -> tuple[Any, ...]:
+def altitude_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
     home = v.fc.home_ned_m or (0.0, 0.0, 0.0)
     amsl = v.home.alt_m - st.p_ned_m[2]
     rel = home[2] - st.p_ned_m[2]
-    return int(st.t_s * 1e6), amsl, amsl, -st.p_ned_m[2], rel, float("nan"), -st.p_ned_m[2]
+    try:
+        return trunc(st.t_s * 1e6), amsl, amsl, -st.p_ned_m[2], rel, float("nan"), -st.p_ned_m[2]
+    except _UNCONVERTIBLE:
+        return altitude_values(v, trunc_sat)
 
 
 def altitude(v: VehicleView) -> Any:
-    return mav.MAVLink_altitude_message(*altitude_values(v))
+    return mav.MAVLink_altitude_message(*FAST_STREAMS["ALTITUDE"].checked(altitude_values(v)))
 
 
-def vfr_hud_values(v: VehicleView) -> tuple[Any, ...]:
+def vfr_hud_values(v: VehicleView, rnd: ToInt = round) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
     vel = st.v_ned_m_s
     gs = math.hypot(vel[0], vel[1])
-    hdg = round(math.degrees(yaw_rad(v)) % 360.0) % 360
     fc = v.fc
     cs = fc.cascade.last_status
-    thr = round(100 * min(1.0, cs.u[0] / fc.cfg.model.u1_max_n)) if cs and fc.armed else 0
+    try:
+        hdg = rnd(math.degrees(yaw_rad(v)) % 360.0) % 360
+        thr = rnd(100 * min(1.0, cs.u[0] / fc.cfg.model.u1_max_n)) if cs and fc.armed else 0
+    except _UNCONVERTIBLE:
+        return vfr_hud_values(v, round_sat)
     return gs, gs, v.home.alt_m - st.p_ned_m[2], -vel[2], hdg, thr  # wire order
 
 
 def vfr_hud(v: VehicleView) -> Any:
-    vals = vfr_hud_values(v)
+    vals = FAST_STREAMS["VFR_HUD"].checked(vfr_hud_values(v))
     return mav.MAVLink_vfr_hud_message(vals[0], vals[1], vals[4], vals[5], vals[2], vals[3])
 
 
 def battery_status(v: VehicleView) -> Any:
     b = v.battery
-    mv = int(b.voltage_v * 1000 / b.cells)
+    mv = trunc_sat(b.voltage_v * 1000 / b.cells)
     cells = [mv] * b.cells + [CELL_UNUSED_MV] * (BATTERY_CELLS_MAX - b.cells)
-    return mav.MAVLink_battery_status_message(0, mav.MAV_BATTERY_FUNCTION_ALL, mav.MAV_BATTERY_TYPE_LION,
-                                              BATTERY_TEMPERATURE_CDEGC, cells, int(b.current_a * 100),
-                                              int(b.consumed_mah), -1, round(100 * b.remaining))
+    return fit(mav.MAVLink_battery_status_message(0, mav.MAV_BATTERY_FUNCTION_ALL, mav.MAV_BATTERY_TYPE_LION,
+                                                  BATTERY_TEMPERATURE_CDEGC, cells, trunc_sat(b.current_a * 100),
+                                                  trunc_sat(b.consumed_mah), -1, round_sat(100 * b.remaining)))
 
 
 def mission_message(o: Any) -> Any | None:
