@@ -20,13 +20,13 @@ from fc.contracts.types import Obstacle, Vec3, WorldSnapshot
 log = logging.getLogger(__name__)
 
 MAX_PAYLOAD_BYTES = 65536  # interfaces.md 5: "> 64 KiB" is oversize
-MAX_OBSTACLES = 2000  # defence in depth: 64 KiB already limits a message to about 1000 minimal obstacles
+MAX_OBSTACLES = 1000  # the planner's benchmarked worst case; more is TOO_MANY_OBSTACLES (64 KiB holds ~1100)
 MAX_ID_CHARS = 64
 MAX_SEQ = 2**63 - 1
 MAX_ABS_T_S = 1e9
 MAX_ABS_POSITION_M = 1e6
 MAX_ABS_SPEED_M_S = 1e3
-MAX_RADIUS_M = 1e4
+MAX_RADIUS_M = 50.0  # beyond this a sphere is not an obstacle a quadrotor flies round: bad data (RADIUS)
 TARGET_ID = "target"
 DEFAULT_STALE_AFTER_S = 1.0
 RESTART_RUN = 25  # this many rejected samples in order among themselves (0.5 s at 50 Hz): a restarted publisher
@@ -70,6 +70,9 @@ class Drop(enum.Enum):
     WRONG_TYPE = "wrong_type"
     STALE = "stale"
     NON_INCREASING_SEQ = "non_increasing_seq"
+    TOO_MANY_OBSTACLES = "too_many_obstacles"  # more than MAX_OBSTACLES in one set
+    RADIUS = "radius"  # an obstacle radius outside [0, MAX_RADIUS_M]
+    SUPERSEDED = "superseded"  # replaced by a newer sample before the decode budget reached it (latest wins)
 
 
 class TargetMsg(NamedTuple):
@@ -206,8 +209,10 @@ def decode_obstacles(payload: bytes, *, max_bytes: int = MAX_PAYLOAD_BYTES) -> O
             raise _Reject(Drop.WRONG_TYPE)
         seq, t_s = _header(obj)
         items = obj["obstacles"]
-        if type(items) is not list or len(items) > MAX_OBSTACLES:
+        if type(items) is not list:
             raise _Reject(Drop.WRONG_TYPE)
+        if len(items) > MAX_OBSTACLES:
+            raise _Reject(Drop.TOO_MANY_OBSTACLES)
         keys, id_max, r_max = _OBSTACLE_KEYS, MAX_ID_CHARS, MAX_RADIUS_M
         pos_max, speed_max = MAX_ABS_POSITION_M, MAX_ABS_SPEED_M_S
         out = []
@@ -220,13 +225,55 @@ def decode_obstacles(payload: bytes, *, max_bytes: int = MAX_PAYLOAD_BYTES) -> O
                 raise _Reject(Drop.WRONG_TYPE)
             ids.add(oid)
             if type(r) is not float or not 0.0 <= r <= r_max:
-                r = _number(r, r_max)
-                if r < 0.0:
-                    raise _Reject(Drop.WRONG_TYPE)
+                r = _number(r, MAX_ABS_POSITION_M)
+                if not 0.0 <= r <= r_max:
+                    raise _Reject(Drop.RADIUS)
             out.append(Obstacle(oid, _vec3(o["p_ned_m"], pos_max), _vec3(o["v_ned_m_s"], speed_max), r))
     except _Reject as rej:
         return rej.drop
     return ObstaclesMsg(seq, t_s, tuple(out))
+
+
+# --------------------------------------------------------------------------------------------------
+# DecodeBudget: what a stream may cost the control loop
+# --------------------------------------------------------------------------------------------------
+
+# Payload bytes per second of fc time a stream may decode. A mission's 6 obstacles at 50 Hz are ~30 KB/s, its
+# target ~8 KB/s; a flood of 64 KiB sets decodes one set per 0.5 s (then per 2 s for the target) instead of one
+# per control step. Each saves up to MAX_PAYLOAD_BYTES, so a sample after a quiet spell is decoded at once.
+OBSTACLES_BUDGET_BYTES_PER_S = 131072.0
+TARGET_BUDGET_BYTES_PER_S = 32768.0
+
+
+class DecodeBudget:
+    """A token bucket of payload bytes on the fc's clock: `rate_bytes_per_s`, at most `capacity_bytes` saved up
+    (full at the start). Deterministic: what it allows depends only on the sequence of `refill` times and sizes."""
+
+    __slots__ = ("_t_s", "capacity_bytes", "rate_bytes_per_s", "tokens")
+
+    def __init__(self, rate_bytes_per_s: float, capacity_bytes: int = MAX_PAYLOAD_BYTES) -> None:
+        if not (math.isfinite(rate_bytes_per_s) and rate_bytes_per_s > 0.0 and capacity_bytes > 0):
+            raise ValueError(f"a decode budget needs a finite rate > 0 and a capacity > 0, not "
+                             f"{rate_bytes_per_s!r}, {capacity_bytes!r}")
+        self.rate_bytes_per_s = float(rate_bytes_per_s)
+        self.capacity_bytes = float(capacity_bytes)
+        self.tokens = self.capacity_bytes
+        self._t_s: float | None = None
+
+    def refill(self, now_s: float) -> None:
+        """Add what the time since the last refill earned (a clock going back earns nothing and restarts there)."""
+        t = self._t_s
+        if t is not None and now_s > t:
+            tokens = self.tokens + (now_s - t) * self.rate_bytes_per_s
+            self.tokens = tokens if tokens < self.capacity_bytes else self.capacity_bytes
+        self._t_s = now_s
+
+    def take(self, n_bytes: int) -> bool:
+        """Spend `n_bytes` if saved up (True), else nothing (False: wait)."""
+        if n_bytes <= self.tokens:
+            self.tokens -= n_bytes
+            return True
+        return False
 
 
 # --------------------------------------------------------------------------------------------------
@@ -377,6 +424,9 @@ DROP_NAMES: dict[Drop, str] = {
     Drop.WRONG_TYPE: "WD_TYPE",
     Drop.STALE: "WD_STALE",
     Drop.NON_INCREASING_SEQ: "WD_SEQ",
+    Drop.TOO_MANY_OBSTACLES: "WD_MANY",
+    Drop.RADIUS: "WD_RADIUS",
+    Drop.SUPERSEDED: "WD_SUPERS",
 }
 TOTAL_NAME = "WD_TOTAL"
 OK_NAME = "WORLD_OK"

@@ -1,7 +1,9 @@
 """Zenoh world stream of the fc (interfaces.md 5): RingChannel subscribers drained into the WorldBuffer. I/O shell.
 
 No callbacks: Zenoh's threads only fill the rings; the control loop calls `drain(now_s)` (and `pace()` in
-lockstep). The liveliness, pacing and topology rules are in sim/README.md ("The world stream").
+lockstep). A stream's newest sample waits for its decode budget (fc.contracts.world_codec.DecodeBudget), so a
+flood costs the loop a bounded share, latest sample wins. The liveliness, pacing and topology rules are in
+sim/README.md ("The world stream").
 """
 
 from __future__ import annotations
@@ -18,6 +20,9 @@ import zenoh
 from fc.contracts.types import WorldSnapshot
 from fc.contracts.world_codec import (
     MAX_PAYLOAD_BYTES,
+    OBSTACLES_BUDGET_BYTES_PER_S,
+    TARGET_BUDGET_BYTES_PER_S,
+    DecodeBudget,
     Drop,
     WorldBuffer,
     alive_key,
@@ -49,11 +54,25 @@ def config_from_args(args: argparse.Namespace, default_connect: Sequence[str] = 
     return session_config(zenoh, settings_from_args(args, default_connect, default_listen))
 
 
+class _Inbox:
+    """One data stream's subscriber, decoder, buffer entry and decode budget, and its sample waiting for the budget."""
+
+    __slots__ = ("budget", "decoder", "key", "offer", "pending", "pending_rx_s", "sub", "waits")
+
+    def __init__(self, key: str, sub: Any, decoder: Any, offer: Any, budget: DecodeBudget) -> None:
+        self.key, self.sub, self.decoder, self.offer, self.budget = key, sub, decoder, offer, budget
+        self.pending: Any = None  # the newest sample not yet decoded
+        self.pending_rx_s = 0.0  # the fc time it came
+        self.waits = 0  # drains that left the pending sample waiting for the budget
+
+
 class WorldLink:
     """The fc's subscriptions to one vehicle's world stream; `drain()` each tick, then `snapshot()`."""
 
     def __init__(self, session: zenoh.Session, vehicle: int = 1, buffer: WorldBuffer | None = None,
-                 capacity: int = 1, max_bytes: int = MAX_PAYLOAD_BYTES) -> None:
+                 capacity: int = 1, max_bytes: int = MAX_PAYLOAD_BYTES,
+                 obstacles_budget_bytes_per_s: float = OBSTACLES_BUDGET_BYTES_PER_S,
+                 target_budget_bytes_per_s: float = TARGET_BUDGET_BYTES_PER_S) -> None:
         if capacity < 1:
             raise ValueError(f"capacity must be >= 1, not {capacity}")
         self.vehicle = vehicle
@@ -78,13 +97,18 @@ class WorldLink:
         except BaseException:
             self.close()
             raise
-        self._streams = (("target", self._target_sub, decode_target, self.buffer.offer_target),
-                         ("obstacles", self._obstacles_sub, decode_obstacles, self.buffer.offer_obstacles))
+        cap_bytes = max(max_bytes, 1)
+        self._target = _Inbox("target", self._target_sub, decode_target, self.buffer.offer_target,
+                              DecodeBudget(target_budget_bytes_per_s, cap_bytes))
+        self._obstacles = _Inbox("obstacles", self._obstacles_sub, decode_obstacles, self.buffer.offer_obstacles,
+                                 DecodeBudget(obstacles_budget_bytes_per_s, cap_bytes))
+        self._streams = (self._target, self._obstacles)
         log.info("world link: vehicle %d on %s, %s, %s", vehicle, target_key(vehicle), obstacles_key(vehicle),
                  alive_key(vehicle))
 
     def drain(self, now_s: float) -> None:
-        """Empty the rings (at most `capacity` samples per key), decode, offer to the buffer at fc time `now_s`."""
+        """Empty the rings (at most `capacity` samples per key) at fc time `now_s`; per key the newest sample is
+        decoded and offered to the buffer when its budget allows (else it waits; one it replaces is SUPERSEDED)."""
         if self._alive_sub is None:
             return
         buf, cap, max_bytes, rx = self.buffer, self._capacity, self._max_bytes, self.received
@@ -104,25 +128,46 @@ class WorldLink:
                     log.warning("world link: gcs gone (%s): target dropped", s.key_expr)
                 self.gcs_alive = False
                 buf.clear_target()
-                for _ in range(cap):  # sent before the DELETE: not used
+                if self._target.pending is not None:  # sent before the DELETE: not used
+                    self._target.pending = None
+                    rx["target_discarded"] += 1
+                for _ in range(cap):
                     if self._target_sub.try_recv() is None:
                         break
                     rx["target_discarded"] += 1
-        for key, sub, decoder, offer in self._streams:
+        for box in self._streams:
+            key = box.key
+            sub = box.sub
             for _ in range(cap):
                 s = sub.try_recv()
                 if s is None:
                     break
                 rx[key] += 1
-                m = _decode(decoder, s, max_bytes)
-                if isinstance(m, Drop):
-                    buf.record_drop(m)
-                elif offer(m, now_s) is None and key == "target":
-                    last = self._last_target_rx_s
-                    if last is not None and now_s > last:
-                        self._target_interval_s = now_s - last
-                    self._last_target_rx_s = now_s
-                    self._pace_armed = True
+                if len(s.payload) > max_bytes:  # the length is checked before the payload is copied out of Zenoh
+                    buf.record_drop(Drop.OVERSIZE)
+                    continue
+                if box.pending is not None:
+                    buf.record_drop(Drop.SUPERSEDED)
+                box.pending, box.pending_rx_s = s, now_s
+            pending = box.pending
+            if pending is None:
+                continue
+            budget = box.budget
+            budget.refill(now_s)
+            if not budget.take(len(pending.payload)):
+                box.waits += 1
+                continue
+            box.pending = None
+            rx_s = box.pending_rx_s
+            m = box.decoder(pending.payload.to_bytes(), max_bytes=max_bytes)
+            if isinstance(m, Drop):
+                buf.record_drop(m)
+            elif box.offer(m, rx_s) is None and box is self._target:
+                last = self._last_target_rx_s
+                if last is not None and rx_s > last:
+                    self._target_interval_s = rx_s - last
+                self._last_target_rx_s = rx_s
+                self._pace_armed = True
 
     def pace(self, now_s: float, lag_s: float, timeout_wall_s: float = PACE_TIMEOUT_WALL_S) -> None:
         """Lockstep only: hold fc time `now_s` until the target stream is at most `lag_s` behind, then drain.
@@ -162,7 +207,8 @@ class WorldLink:
     def counters(self) -> dict[str, int]:
         """The buffer's counters, the received sample counts, and gcs_alive (0/1)."""
         return {**self.buffer.counters(), **{f"rx_{k}": v for k, v in self.received.items()},
-                **{f"pace_{k}": v for k, v in self.pacing.items()}, "gcs_alive": int(self.gcs_alive)}
+                **{f"pace_{k}": v for k, v in self.pacing.items()}, "gcs_alive": int(self.gcs_alive),
+                **{f"budget_waits_{b.key}": b.waits for b in self._streams}}
 
     def close(self) -> None:
         """Undeclare the subscribers (idempotent; the session stays open, it is the caller's)."""
@@ -174,10 +220,3 @@ class WorldLink:
     def __exit__(self, *_exc: object) -> None:
         self.close()
 
-
-def _decode(decoder: Any, sample: zenoh.Sample, max_bytes: int) -> Any:
-    """Decode one data sample; the length is checked before the payload is copied out of Zenoh."""
-    payload = sample.payload
-    if len(payload) > max_bytes:
-        return Drop.OVERSIZE
-    return decoder(payload.to_bytes(), max_bytes=max_bytes)

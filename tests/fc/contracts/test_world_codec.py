@@ -10,7 +10,9 @@ import pytest
 from fc.contracts import world_codec as wc
 from fc.contracts.types import Obstacle, WorldSnapshot
 from fc.contracts.world_codec import (
+    MAX_OBSTACLES,
     MAX_PAYLOAD_BYTES,
+    MAX_RADIUS_M,
     RESTART_RUN,
     Drop,
     ObstaclesMsg,
@@ -258,7 +260,7 @@ def test_non_bytes_are_a_drop_not_an_exception(payload):
 
 
 OBSTACLE_WRONG = [
-    {"radius_m": -0.1}, {"radius_m": True}, {"radius_m": "1"}, {"radius_m": None}, {"radius_m": 2e4},
+    {"radius_m": True}, {"radius_m": "1"}, {"radius_m": None}, {"radius_m": 1e7},
     {"radius_m": [1.0]}, {"id": ""}, {"id": 7}, {"id": None}, {"id": "x" * 65}, {"id": "tab\there"},
     {"id": "nl\n"}, {"p_ned_m": [0.0, 0.0]}, {"p_ned_m": [True, 0.0, 0.0]}, {"v_ned_m_s": [0.0, 0.0, 0.0, 0.0]},
     {"v_ned_m_s": [0.0, 0.0, "0"]}, {"extra": 1}, {"seq": 1},
@@ -268,6 +270,17 @@ OBSTACLE_WRONG = [
 @pytest.mark.parametrize("over", OBSTACLE_WRONG, ids=repr)
 def test_obstacle_wrong_type(over):
     assert decode_obstacles(raw(obstacles_doc(obstacle_doc(**over)))) is Drop.WRONG_TYPE
+
+
+@pytest.mark.parametrize("r", [-0.1, -1, 50.0001, 51, 1e4, 2e4, 999_999])
+def test_obstacle_radius_out_of_range_is_its_own_class(r):
+    assert decode_obstacles(raw(obstacles_doc(obstacle_doc(radius_m=r)))) is Drop.RADIUS
+
+
+@pytest.mark.parametrize("r", [0, 0.0, 2.0, 49.999, 50, MAX_RADIUS_M])
+def test_obstacle_radius_up_to_the_maximum_is_taken(r):
+    m = decode_obstacles(raw(obstacles_doc(obstacle_doc(radius_m=r))))
+    assert isinstance(m, ObstaclesMsg) and m.obstacles[0].radius_m == r
 
 
 def test_obstacle_id_limits():
@@ -293,7 +306,7 @@ def test_obstacle_missing_key(key):
     {"seq": 1, "t": 0.0, "obstacles": [1]},
     {"seq": 1, "t": 0.0, "obstacles": [[]]},
     {"seq": 1, "t": 0.0, "obstacles": [obstacle_doc(), obstacle_doc()]},  # duplicate ids
-    {"seq": 1, "t": 0.0, "obstacles": [obstacle_doc(), obstacle_doc(id="o2"), obstacle_doc(radius_m=-1)]},
+    {"seq": 1, "t": 0.0, "obstacles": [obstacle_doc(), obstacle_doc(id="o2"), obstacle_doc(radius_m="1")]},
     target_doc(),
 ], ids=repr)
 def test_obstacles_message_wrong_type(doc):
@@ -301,12 +314,24 @@ def test_obstacles_message_wrong_type(doc):
 
 
 def test_too_many_obstacles():
-    items = [{"id": f"{i}", "p_ned_m": [0, 0, 0], "v_ned_m_s": [0, 0, 0], "radius_m": 0} for i in range(2001)]
-    payload = raw({"seq": 1, "t": 0, "obstacles": items})
-    assert decode_obstacles(payload) is Drop.OVERSIZE
-    assert decode_obstacles(payload, max_bytes=BIG) is Drop.WRONG_TYPE
-    assert isinstance(decode_obstacles(raw({"seq": 1, "t": 0, "obstacles": items[:2000]}), max_bytes=BIG),
-                      ObstaclesMsg)
+    items = [{"id": f"{i}", "p_ned_m": [0, 0, 0], "v_ned_m_s": [0, 0, 0], "radius_m": 0}
+             for i in range(MAX_OBSTACLES + 1)]
+    payload = json.dumps({"seq": 1, "t": 0, "obstacles": items}, separators=(",", ":")).encode()
+    assert len(payload) <= MAX_PAYLOAD_BYTES  # within the size limit: the count is what is refused
+    assert decode_obstacles(payload) is Drop.TOO_MANY_OBSTACLES
+    ok = json.dumps({"seq": 1, "t": 0, "obstacles": items[:MAX_OBSTACLES]}, separators=(",", ":")).encode()
+    assert isinstance(decode_obstacles(ok), ObstaclesMsg)
+
+
+def test_missions_stay_within_the_bounds():
+    from pathlib import Path
+
+    from fc.contracts.mission_file import load_mission
+    for path in sorted(Path(__file__).parents[3].joinpath("missions").glob("*.yaml")):
+        m = load_mission(path)
+        assert len(m.obstacles.items) <= MAX_OBSTACLES, path
+        assert all(0.0 <= o.radius <= MAX_RADIUS_M for o in m.obstacles.items), path
+
 
 
 def test_an_obstacles_payload_is_not_a_target_and_vice_versa():
@@ -455,7 +480,8 @@ def test_stale_is_older_than_1_s_on_the_control_grid_whatever_the_float_digits(t
 def test_named_values_and_the_drop_summary():
     c = {d.value: 0 for d in Drop}
     assert wc.named_values(c) == {"WD_OVRSIZE": 0, "WD_NOTJSON": 0, "WD_NONFIN": 0, "WD_TYPE": 0, "WD_STALE": 0,
-                                  "WD_SEQ": 0, "WD_TOTAL": 0, "WORLD_OK": 0}
+                                  "WD_SEQ": 0, "WD_MANY": 0, "WD_RADIUS": 0, "WD_SUPERS": 0, "WD_TOTAL": 0,
+                                  "WORLD_OK": 0}
     assert tuple(wc.named_values(c)) == wc.NAMED_VALUE_NAMES
     assert all(len(n) <= 10 for n in wc.NAMED_VALUE_NAMES)  # NAMED_VALUE_INT.name is char[10]
     assert wc.drop_summary(c) == "World: 0 dropped"
@@ -581,3 +607,42 @@ def test_a_restarted_publisher_whose_token_put_was_missed_is_taken_after_a_stead
     for k in range(3 * RESTART_RUN):
         assert buf.offer_target(tmsg(k % 2, 0.0), 10.0) is Drop.NON_INCREASING_SEQ
     assert buf.restarts == 1
+
+
+# ---------------------------------------------------------------------------------------------- decode budget
+
+
+def test_decode_budget_starts_full_and_earns_its_rate_on_the_fc_clock():
+    b = wc.DecodeBudget(1000.0, capacity_bytes=5000)
+    b.refill(10.0)
+    assert b.take(5000) and not b.take(1)
+    b.refill(10.5)  # 0.5 s: 500 bytes
+    assert not b.take(501) and b.take(500)
+    b.refill(100.0)  # a long quiet spell saves up the capacity only
+    assert b.tokens == 5000.0
+
+
+def test_decode_budget_earns_nothing_on_a_clock_going_back():
+    b = wc.DecodeBudget(1000.0, capacity_bytes=5000)
+    b.refill(10.0)
+    assert b.take(5000)
+    b.refill(5.0)
+    assert b.tokens == 0.0
+    b.refill(5.25)  # earning restarts from the new clock
+    assert b.tokens == 250.0
+
+
+@pytest.mark.parametrize("rate, cap", [(0.0, 10), (-1.0, 10), (math.nan, 10), (math.inf, 10), (10.0, 0)])
+def test_decode_budget_refuses_a_bad_setting(rate, cap):
+    with pytest.raises(ValueError):
+        wc.DecodeBudget(rate, cap)
+
+
+def test_the_default_budgets_carry_a_mission_stream_and_a_full_size_set_within_the_staleness():
+    six = encode_obstacles(10**6, 1e5, [Obstacle(f"o{i}", (-12.3456, 30.1234, -15.0), (0.1234, -0.2, 0.0), 2.0)
+                                        for i in range(6)])
+    assert 50 * len(six) < wc.OBSTACLES_BUDGET_BYTES_PER_S / 2  # 50 Hz uses under half of it
+    target = encode_target(10**6, 1e5, Obstacle("target", (40.1234, 43.5678, -12.0), (-0.3, 0.0, 0.0)))
+    assert 50 * len(target) < wc.TARGET_BUDGET_BYTES_PER_S / 2
+    # the largest payload earns its bytes back well inside the 1 s staleness
+    assert MAX_PAYLOAD_BYTES / wc.OBSTACLES_BUDGET_BYTES_PER_S <= wc.DEFAULT_STALE_AFTER_S / 2

@@ -12,7 +12,15 @@ import pytest
 import zenoh
 
 from fc.contracts.types import Obstacle, WorldSnapshot
-from fc.contracts.world_codec import WorldBuffer, encode_target, obstacles_key, target_key
+from fc.contracts.world_codec import (
+    MAX_PAYLOAD_BYTES,
+    OBSTACLES_BUDGET_BYTES_PER_S,
+    WorldBuffer,
+    encode_obstacles,
+    encode_target,
+    obstacles_key,
+    target_key,
+)
 from fc.contracts.zenoh_config import DEFAULT_ENDPOINT, add_zenoh_arguments, default_endpoint, session_settings
 from fc.links.world_link import WorldLink, config_from_args, zenoh_config
 from gcs.links.world_publisher import WorldPublisher
@@ -385,3 +393,65 @@ def test_payload_json_is_the_interfaces_md_schema(fc_session, endpoint):
     assert [set(o) for o in got["obstacles"]["obstacles"]] == [{"id", "p_ned_m", "v_ned_m_s", "radius_m"}] * 2
     for s in subs:
         s.undeclare()
+
+
+# ---------------------------------------------------------------------------------------------- decode budget
+
+
+def big_set(k, n=550):
+    """A valid set of n obstacles (about 48 KB encoded) at step k."""
+    return encode_obstacles(k, k / 50.0, [Obstacle(f"o{i}", (i * 1.123456, -i * 0.5, -10.0), (0.1, 0.0, 0.0), 0.5)
+                                          for i in range(n)])
+
+
+def test_a_flood_of_large_sets_is_decoded_within_the_budget_latest_wins(fc_session, endpoint):
+    """Every drain is a 2 ms control step of fc time; sets come faster than the budget lets them be decoded."""
+    link = WorldLink(fc_session, vehicle=1)
+    payloads = [big_set(k) for k in range(1, 401)]
+    size = len(payloads[0])
+    with gcs_session(endpoint) as gs:
+        pub = gs.declare_publisher(obstacles_key(1), congestion_control=zenoh.CongestionControl.BLOCK)
+        now = NOW
+        k = 0
+
+        def publish_two_and_drain():
+            nonlocal now, k
+            for _ in range(2):
+                if k < len(payloads):
+                    pub.put(payloads[k])
+                    k += 1
+            link.drain(now)
+            now += 0.002
+
+        until(lambda: k >= len(payloads) and link.counters()["superseded"] > 0, each=publish_two_and_drain,
+              timeout_s=30.0)
+        c = link.counters()
+        fc_s = now - NOW
+        budget_sets = 1 + (MAX_PAYLOAD_BYTES + fc_s * OBSTACLES_BUDGET_BYTES_PER_S) / size
+        assert 1 <= c["obstacles_accepted"] <= budget_sets  # bounded by the budget, not by the arrivals
+        assert c["superseded"] >= 1 and c["budget_waits_obstacles"] >= 1
+        assert c["rx_obstacles"] == c["obstacles_accepted"] + c["superseded"] + int(link._obstacles.pending is not None)
+        # latest wins: the set decoded last is the newest that was waiting when the budget allowed
+        snap = link.snapshot(now)
+        assert snap is not None and len(snap.obstacles) == 550
+        pub.undeclare()
+    link.close()
+
+
+def test_a_mission_size_stream_is_never_held_back_by_the_budget(fc_session, endpoint):
+    link = WorldLink(fc_session, vehicle=1)
+    with gcs_session(endpoint) as gs, WorldPublisher(gs, vehicle=1) as pub:
+        now = NOW
+        for k in range(1, 101):  # 2 s of a 50 Hz stream, drained every 2 ms of fc time
+            pub.publish(world(k))
+
+            def both_in(k=k):
+                c = link.counters()
+                return (c["obstacles_accepted"] >= k and c["target_accepted"] >= k) or c["superseded"] > 0
+
+            until(both_in, each=lambda t=now: link.drain(t))
+            now += 0.02
+        c = link.counters()
+        assert c["obstacles_accepted"] == 100 and c["target_accepted"] == 100
+        assert c["superseded"] == 0 and c["budget_waits_obstacles"] == 0 and c["budget_waits_target"] == 0
+    link.close()

@@ -304,8 +304,9 @@ def test_bad_payloads_while_following_are_counted_on_mavlink_and_change_nothing(
         w.values.clear()
         w.until(lambda m: set(NAMED_VALUE_NAMES) <= set(w.values), 30.0, each=on_telemetry(publish),
                 what="all world values")
-        for name, n in injected.items():
-            assert w.values[name] - before[name] == n == 2, name
+        for name, n in injected.items():  # 2 of each class injected here; the classes not injected here stay
+            assert w.values[name] - before[name] == n, name
+        assert sorted(n for n in injected.values() if n) == [2] * 6
         assert w.values[TOTAL_NAME] - before[TOTAL_NAME] == sum(injected.values()) == 12
         assert w.values["WORLD_OK"] & OK_GCS_ALIVE and w.values["WORLD_OK"] & OK_TARGET
         w.until(lambda m: any(t.startswith("World: ") for t in w.texts[n_texts:]), 30.0,
