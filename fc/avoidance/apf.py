@@ -11,19 +11,23 @@ import math
 from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
+import numpy as np
+
 from fc.avoidance.arrays import ArrayScan, ObstacleArrays
 from fc.avoidance.config import ApfConfig
 from fc.avoidance.escape import LocalMinimumEscape
 from fc.avoidance.fields import DynamicField, Field, KhatibField
 from fc.avoidance.sidestep import Sidestep
-from fc.avoidance.terms import EPS_M, saturate_velocity
+from fc.avoidance.terms import EPS_M, floor_limit_m_s, full_speed_m_s, inside_exit_m_s, saturate_velocity
 from fc.contracts.types import ZERO3, Obstacle, Vec3, fast_tuple
 
-__all__ = ["NO_OBSTACLE_RHO_M", "ApfConfig", "ApfOutput", "ApfPlanner", "Composition", "ObstacleArrays"]
+__all__ = ["FLOOR_ABOVE_GROUND_M", "NO_OBSTACLE_RHO_M", "ApfConfig", "ApfOutput", "ApfPlanner", "Composition",
+           "ObstacleArrays"]
 
 log = logging.getLogger(__name__)
 
 NO_OBSTACLE_RHO_M = 1.0e6  # `min_rho_m` reported when no obstacle is seen (finite on purpose) [m]
+FLOOR_ABOVE_GROUND_M = 2.0  # the field never pushes the vehicle down below this height over the ground [m]
 
 
 class ApfOutput(NamedTuple):
@@ -93,13 +97,18 @@ class ApfPlanner:
 
     # ------------------------------------------------------------------ update
     def update(self, t_s: float, p_ned_m: Vec3, v_ned_m_s: Vec3, target: Obstacle | None,
-               obstacles: Sequence[Obstacle] | ObstacleArrays, *, k_p_1_s: float | None = None) -> ApfOutput:
+               obstacles: Sequence[Obstacle] | ObstacleArrays, *, k_p_1_s: float | None = None,
+               ground_z_ned_m: float | None = None) -> ApfOutput:
         """Velocity command [m/s] NED for the vehicle at `p_ned_m` [m] moving at `v_ned_m_s` [m/s].
 
         `target` None (or non-finite) holds position: zero attraction, repulsion still acts. `t_s` [s]
         drives the local-minimum timers; a time going backwards resets them. `k_p_1_s` [1/s] overrides
         the attraction gain for this call (e.g. a goto mode; None: `cfg.k_p_1_s`). Never returns NaN or
         Inf: a non-finite vehicle state gives a zero command.
+
+        `ground_z_ned_m` (the home's z; None: unknown) sets a floor FLOOR_ABOVE_GROUND_M over it, or at the goal's
+        height if that is lower (landing): repulsion and sidestep never push the vehicle below it (`floor_limit_m_s`).
+        Inside an obstacle (clearance < 0) the command is the way out of it (`inside_exit_m_s`), bounded.
         """
         c = self.cfg
         px, py, pz = p_ned_m
@@ -145,12 +154,45 @@ class ApfPlanner:
         else:
             fx, fy, fz, min_rho, n_active = field.scan(obstacles, px, py, pz, vx, vy, vz, ux, uy, uz, sidestep)
 
-        cx, cy, cz = saturate_velocity(ax + w_g * fx, ay + w_g * fy, az + w_g * fz, c.v_max_m_s, c.vz_max_m_s)
-        if sidestep is not None:
-            cx, cy, cz = sidestep.apply(px, py, pz, vx, vy, vz, cx, cy, cz)
+        floor_z: float | None = None
+        if ground_z_ned_m is not None and math.isfinite(ground_z_ned_m):
+            floor_z = ground_z_ned_m - FLOOR_ABOVE_GROUND_M
+            if goal is not None and goal[2] > floor_z:  # a goal lower than that (landing): the floor is the goal's
+                floor_z = goal[2]
+        if min_rho < 0.0:  # inside an obstacle (a collision): out of it the shortest free way, nothing else
+            if sidestep is not None:
+                sidestep.discard()
+            cx, cy, cz = self._way_out(obstacles, px, py, pz, ux, uy, floor_z)
+        else:
+            cx, cy, cz = saturate_velocity(ax + w_g * fx, ay + w_g * fy, az + w_g * fz, c.v_max_m_s, c.vz_max_m_s)
+            if sidestep is not None:
+                cx, cy, cz = sidestep.apply(px, py, pz, vx, vy, vz, cx, cy, cz)
+            if floor_z is not None:
+                cz = floor_limit_m_s(cz, pz, floor_z, az)
         if not math.isfinite(cx + cy + cz):
             log.warning("apf: non-finite command (bad obstacle data?), commanding zero velocity")
             cx = cy = cz = 0.0
         if not min_rho < NO_OBSTACLE_RHO_M:
             min_rho = NO_OBSTACLE_RHO_M
         return fast_tuple(ApfOutput, ((cx, cy, cz), min_rho, n_active, escaping, escape.escapes))
+
+    def _way_out(self, obstacles: Sequence[Obstacle] | ObstacleArrays, px: float, py: float, pz: float,
+                 ux: float, uy: float, floor_z: float | None) -> Vec3:
+        """The command out of every obstacle the vehicle is in: the sum of their shortest free exits weighted by
+        depth, at the largest speed within the limits along it (the slow path: collisions only)."""
+        c = self.cfg
+        r_uav = c.r_uav_m
+        if isinstance(obstacles, ObstacleArrays):
+            d = obstacles.data
+            dp = np.array((px, py, pz))[:, None] - d[0:3]
+            inside = (np.sqrt((dp * dp).sum(axis=0)) < d[6] + r_uav).nonzero()[0]
+            spheres = [(float(d[0, i]), float(d[1, i]), float(d[2, i]), float(d[6, i])) for i in inside.tolist()]
+        else:
+            spheres = [(*o.p_ned_m, o.radius_m) for o in obstacles]
+        sx = sy = sz = 0.0
+        for ox, oy, oz, r in spheres:
+            ex, ey, ez, depth = inside_exit_m_s(px - ox, py - oy, pz - oz, r + r_uav, ux, uy, pz, floor_z,
+                                                c.v_max_m_s, c.vz_max_m_s)
+            if depth > 0.0:
+                sx, sy, sz = sx + depth * ex, sy + depth * ey, sz + depth * ez
+        return full_speed_m_s(sx, sy, sz, c.v_max_m_s, c.vz_max_m_s)

@@ -63,6 +63,11 @@ class Sidestep:
         """Forget the latched directions."""
         self.sides.clear()
 
+    def discard(self) -> None:
+        """Drop the threats collected since the last `apply` (the planner did not apply this update's sidestep)."""
+        self.threats.clear()
+        self._rows = None
+
     def reach_m(self, vx: float, vy: float, vz: float) -> float:
         """What the vehicle moving at v [m/s] can close on a static point within the horizon [m]."""
         return math.sqrt(vx * vx + vy * vy + vz * vz) * min(self._cfg.vo_lag_s, self.horizon_s) + self._far_m

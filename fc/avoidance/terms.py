@@ -12,12 +12,13 @@ import math
 from fc.contracts.types import Vec3
 from fc.control.refgen import saturate_velocity
 
-__all__ = ["EPS_M", "EPS_V2", "add_with_priority_m_s", "attraction_m_s", "braking_rho_m", "closest_approach",
-           "goal_weight", "khatib_gain_m_s", "latched_tangent", "repulsion_m_s",
-           "saturate_velocity", "unit_e3_cross", "unit_of"]
+__all__ = ["EPS_M", "EPS_V2", "FLOOR_GAIN_1_S", "add_with_priority_m_s", "attraction_m_s", "braking_rho_m",
+           "closest_approach", "floor_limit_m_s", "full_speed_m_s", "goal_weight", "inside_exit_m_s",
+           "khatib_gain_m_s", "latched_tangent", "repulsion_m_s", "saturate_velocity", "unit_e3_cross", "unit_of"]
 
 EPS_M = 1e-9  # lengths below this are "zero" for normalisation [m]
 EPS_V2 = 1e-12  # squared relative speeds below this are "no relative motion" [m^2/s^2]
+FLOOR_GAIN_1_S = 1.0  # over the floor, a push down is at most this times the height above it [m/s per m]
 
 
 def unit_e3_cross(ax: float, ay: float) -> Vec3:
@@ -134,3 +135,59 @@ def add_with_priority_m_s(bx: float, by: float, bz: float, sx: float, sy: float,
         hx, hy = k * bx + sx, k * by + sy
     vz = bz + sz
     return hx, hy, (vz_max_m_s if vz > vz_max_m_s else -vz_max_m_s if vz < -vz_max_m_s else vz)
+
+
+def floor_limit_m_s(vz_m_s: float, pz_m: float, floor_z_m: float, vz_attraction_m_s: float) -> float:
+    """The vertical command [m/s] (NED, + down) over a floor at z `floor_z_m`: down no faster than
+    FLOOR_GAIN_1_S times the height above the floor (at or below it: not down), unless the attraction alone
+    asks for more; never changed upwards. Without repulsion or sidestep it changes nothing."""
+    lim = (floor_z_m - pz_m) * FLOOR_GAIN_1_S
+    if vz_attraction_m_s > lim:
+        lim = vz_attraction_m_s
+    if lim < 0.0:
+        lim = 0.0
+    return vz_m_s if vz_m_s <= lim else lim
+
+
+def full_speed_m_s(x: float, y: float, z: float, v_max_m_s: float, vz_max_m_s: float) -> Vec3:
+    """(x, y, z) scaled (direction kept) to the largest speed within |v_h| <= v_max and |v_z| <= vz_max [m/s]."""
+    h = math.hypot(x, y)
+    k = math.inf
+    if h > EPS_M:
+        k = v_max_m_s / h
+    if abs(z) > EPS_M:
+        kz = vz_max_m_s / abs(z)
+        if kz < k:
+            k = kz
+    if k == math.inf:
+        return (0.0, 0.0, 0.0)
+    return (x * k, y * k, z * k)
+
+
+def inside_exit_m_s(dx: float, dy: float, dz: float, rr_m: float, ux: float, uy: float, pz_m: float,
+                    floor_z_m: float | None, v_max_m_s: float, vz_max_m_s: float) -> tuple[float, float, float, float]:
+    """The shortest free way out of a sphere of radius rr = r + r_uav the vehicle is in: (unit direction, depth).
+
+    dp = p - c; depth = rr - |dp| (<= 0: not inside, zeros). Of radially out (unit(dp); at the centre sideways of
+    the goal line u), horizontally out and straight up, the one that reaches the surface first at full speed
+    (`full_speed_m_s`), radially only if it does not end below the floor `floor_z_m` (None: no floor).
+    """
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    depth = rr_m - d
+    if not depth > 0.0:
+        return (0.0, 0.0, 0.0, 0.0)
+    dh = math.hypot(dx, dy)
+    hx, hy, _ = (dx / dh, dy / dh, 0.0) if dh > EPS_M else unit_e3_cross(ux, uy)
+    options: list[tuple[Vec3, float]] = [((hx, hy, 0.0), math.sqrt(max(rr_m * rr_m - dz * dz, 0.0)) - dh),
+                                         ((0.0, 0.0, -1.0), dz + math.sqrt(max(rr_m * rr_m - dh * dh, 0.0)))]
+    n = unit_of(dx, dy, dz, d) or (hx, hy, 0.0)
+    if floor_z_m is None or n[2] <= 0.0 or pz_m + n[2] * depth <= floor_z_m:
+        options.append((n, depth))
+    best, best_t = options[0][0], math.inf
+    for e, dist in options:
+        vx, vy, vz = full_speed_m_s(e[0], e[1], e[2], v_max_m_s, vz_max_m_s)
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        t = max(dist, 0.0) / speed if speed > 0.0 else math.inf
+        if t < best_t:
+            best, best_t = e, t
+    return (best[0], best[1], best[2], depth)

@@ -294,7 +294,9 @@ class FlightController(FlightContext):
         if self._tick % self._apf_div == 0:
             obstacles = world.obstacles if world is not None else ()
             tgt = Obstacle("goal", goal.p_ned_m, goal.v_ned_m_s, 0.0)
-            plan = self.apf.update(state.t_s, state.p_ned_m, state.v_ned_m_s, tgt, obstacles, k_p_1_s=goal.k_p_1_s)
+            home = self.home_ned_m
+            plan = self.apf.update(state.t_s, state.p_ned_m, state.v_ned_m_s, tgt, obstacles, k_p_1_s=goal.k_p_1_s,
+                                   ground_z_ned_m=home[2] if home is not None else None)
             self._v_cmd = plan.v_cmd_ned_m_s
             self.apf_escaping = plan.escaping
             if plan.min_rho_m < self.min_clearance_m:
