@@ -154,3 +154,40 @@ def test_boot_ms_never_raises(view):
     assert builders.boot_ms(view) == 0
     view.state = EXTREMES["inf"]
     assert builders.boot_ms(view) == 0  # +Inf: 2^64, wrapped to 32 bits
+
+
+def test_the_reported_frames_go_through_parser_estimator_and_telemetry():
+    """The two HIL_STATE_QUATERNION that ended the fc (time_usec 2^64-1; alt -2^31 mm) after a good one."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from fake_link import FakeLink
+
+    from fc.contracts.hil_codec import HilStreamParser, encode_hil_state_quaternion
+    from fc.estimation.estimator import Reject, TruthEstimator
+    from fc.mavlink.server import GcsServer
+
+    lat, lon = round(HOME.lat_deg * 1e7), round(HOME.lon_deg * 1e7)
+    frames = [encode_hil_state_quaternion(0, 1, 1, 1_000_000, Q1, 0.0, 0.0, 0.0, lat, lon, 498_000, 0, 0, 0,
+                                          0, 0, 0, 0, 0),
+              encode_hil_state_quaternion(1, 1, 1, 2**64 - 1, Q1, 0.0, 0.0, 0.0, lat, lon, 498_000, 0, 0, 0,
+                                          0, 0, 0, 0, 0),
+              encode_hil_state_quaternion(2, 1, 1, 1_002_000, Q1, 0.0, 0.0, 0.0, lat, lon, -(2**31), 0, 0, 0,
+                                          0, 0, 0, 0, 0)]
+    fc = FlightController(load_config())
+    link = FakeLink(onboard=True)
+    server = GcsServer(fc, [link], HOME, 1)
+    server.sim_link_ok = True
+    est = TruthEstimator(HOME)
+    parser = HilStreamParser()
+    for f in parser.feed(b"".join(frames)):
+        est.update_hil_fields(f.fields)
+        st = est.state()
+        fc.step(st)
+        server.tick(st)
+    assert est.rejected[Reject.TIME_JUMP] == 1 and est.rejected[Reject.ALTITUDE] == 1
+    assert est.state().t_s == 1.0 and link.frames  # the good state kept, telemetry went out
+    # and if an estimator had taken them, telemetry still packs
+    for t, z in ((T_MAX_S, -10.0), (1.0, HOME.alt_m - ALT_MIN_M)):
+        server.tick(_state(t, (0.0, 0.0, z)))
