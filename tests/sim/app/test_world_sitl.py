@@ -320,5 +320,6 @@ def test_bad_payloads_while_following_are_counted_on_mavlink_and_change_nothing(
         assert worst < 0.5
     world = json.loads(stats.read_text())["world"]  # the fc's --stats-out at exit has the counters too
     for drop in Drop:
-        assert world[drop.value] >= 2 if drop is Drop.STALE else world[drop.value] == 2, drop
+        n = injected[DROP_NAMES[drop]]
+        assert world[drop.value] >= n if drop is Drop.STALE else world[drop.value] == n, drop
     assert world["target_accepted"] > 100 and world["gcs_alive"] == 1
