@@ -148,7 +148,7 @@ def _frame(body: bytes, extra: bytes) -> bytes:
 # Wire ranges: what each payload slot can carry, from pymavlink's field types
 # --------------------------------------------------------------------------------------------------
 
-FLOAT32_MAX: Final = struct.unpack("<f", b"\xff\xff\x7f\x7f")[0]  # the largest finite float32
+FLOAT32_MAX: Final[float] = struct.unpack("<f", b"\xff\xff\x7f\x7f")[0]  # the largest finite float32
 _INT_TYPE = re.compile(r"(u?)int(8|16|32|64)_t")
 OPAQUE: Final = (0, -1)  # a char array (one bytes value on the wire): passed through as it is
 
@@ -173,10 +173,11 @@ def wire_slots(cls: type) -> tuple[WireSlot, ...]:
     `array_lengths` (wire order): (lo, hi) for an integer, None for a float."""
     names: list[str] = cls.fieldnames  # type: ignore[attr-defined]
     types: list[str] = cls.fieldtypes  # type: ignore[attr-defined]  # fieldnames order
+    ordered: list[str] = cls.ordered_fieldnames  # type: ignore[attr-defined]  # wire order
     lengths: list[int] = cls.array_lengths  # type: ignore[attr-defined]  # wire order
     type_of = dict(zip(names, types, strict=True))
     out: list[WireSlot] = []
-    for name, k in zip(cls.ordered_fieldnames, lengths, strict=True):  # type: ignore[attr-defined]
+    for name, k in zip(ordered, lengths, strict=True):
         ftype = type_of[name]
         if ftype == "char" and k:
             out.append(OPAQUE)
@@ -190,11 +191,10 @@ def clamp_value(x: object, slot: WireSlot, is_float32: bool) -> object:
     +-Inf: the range's end, a bool or non-number: 0); a float32 slot keeps NaN and +-Inf and clamps a finite value
     to +-FLOAT32_MAX (a double slot takes any float). Values already fine come back as they are."""
     if slot is None:
-        if type(x) is not float:
-            x = float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
-        if is_float32 and math.isfinite(x) and abs(x) > FLOAT32_MAX:
-            return math.copysign(FLOAT32_MAX, x)
-        return x
+        f = float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
+        if is_float32 and math.isfinite(f) and abs(f) > FLOAT32_MAX:
+            return math.copysign(FLOAT32_MAX, f)
+        return x if type(x) is float else f
     lo, hi = slot
     if lo > hi:  # OPAQUE
         return x
@@ -265,7 +265,8 @@ class FastFrame:
 def _float32_slots(fmt: str) -> tuple[bool, ...]:
     """Per payload slot of a struct format (MAVLink's: '<' then counts and codes), whether it is a float32."""
     out: list[bool] = []
-    for count, code in re.findall(r"(\d*)([a-zA-Z?])", fmt):
+    pairs: list[tuple[str, str]] = re.findall(r"(\d*)([a-zA-Z?])", fmt)
+    for count, code in pairs:
         out.extend([code == "f"] * (int(count) if count and code != "s" else 1))
     return tuple(out)
 

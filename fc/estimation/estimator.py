@@ -70,7 +70,8 @@ _FIRST_US = round(MAX_FIRST_T_S * 1e6)
 def reject_reason(f: tuple, t_lo_us: int, t_hi_us: int) -> Reject | None:
     """The first `Reject` reason of decoded HIL_STATE_QUATERNION fields, with the accepted time window
     [t_lo_us, t_hi_us]; None when they are good. The slow path (the fast one tests the same bounds at once)."""
-    time_usec, q, r0, r1, r2, lat_e7, lon_e7, alt_mm, vx, vy, vz = f[:11]
+    fields: _StateFields = f[:11]
+    time_usec, q, r0, r1, r2, lat_e7, lon_e7, alt_mm, vx, vy, vz = fields
     if not all(math.isfinite(x) for x in (*q, r0, r1, r2)):
         return Reject.NON_FINITE
     if not abs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] - 1.0) < Q_NORM2_TOL:
