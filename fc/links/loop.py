@@ -151,6 +151,8 @@ class FcLoop:
         if not self.sim.try_connect(timeout_s=timeout_s):
             return False
         self.stats.sim_connects += 1
+        if self.stats.sim_connects > 1:
+            self.est.reset()  # a new sim: its clock and vehicle start afresh (not a time jump of the old one)
         if self.stats.sim_connects > 1 and self.fc.armed:
             log.warning("simulator reconnected while armed: disarming")
             self.fc.simulator_reconnected()

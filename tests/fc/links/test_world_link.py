@@ -317,7 +317,8 @@ def test_liveliness_history_and_a_restarted_publisher(fc_session, endpoint):
             link.drain(NOW)
 
         def served_from_restart():
-            target = link.snapshot(NOW).target
+            snap = link.snapshot(NOW)  # None while the old target is cleared and no new one is decoded yet
+            target = snap.target if snap is not None else None
             return target is not None and target.p_ned_m == (7.0, 7.0, 7.0)
         until(served_from_restart, each=publish_t0_and_drain)
         until(lambda: link.gcs_alive and link.counters()["rx_alive_put"] == 2, each=publish_t0_and_drain)
