@@ -1,0 +1,357 @@
+"""The in-process hostile-input target: the real fc behind its real UDP links, hovering, stepped in lockstep.
+
+A FlightController and its GcsServer on two real MavUdpLinks (the GCS link and the API link, loopback, free
+ports), the in-process plant stepped by the caller (one control step, then one poll and tick of the server),
+a legitimate ground station and API client (pymavlink's MAVLink on a plain UDP socket, sysid 255 and 245,
+heartbeating on the wall clock as QGroundControl and MAVSDK do) and an attacker socket on another port.
+`fingerprint()` is the state hostile input must not change; `run_batch` feeds datagrams between control
+steps and counts what escaped (crashes), how far the vehicle moved and what the links dropped.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+import traceback
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from fc.config.tree import FcConfig, load_config
+from fc.contracts.mav import mav
+from fc.contracts.modes import CommandResult, Mode
+from fc.contracts.types import VehicleState
+from fc.flight.controller import FlightController
+from fc.links.udp import MavUdpLink
+from fc.mavlink.server import GcsServer
+from sim.plant.inprocess import InProcessSim
+from sim.plant.params import load_profile
+from sim.plant.plant import Plant
+
+SYSID = 1  # the vehicle (instance 0)
+GCS_SYSID, API_SYSID, CLIENT_COMPID = 255, 245, mav.MAV_COMP_ID_MISSIONPLANNER  # QGC 255/190, MAVSDK 245/190
+ATTACKER_SYSID = 66
+HEARTBEAT_WALL_S = 0.5  # the clients heartbeat at least this often (wall clock, as the fc's GCS watch is)
+PER_STEP = 64  # hostile datagrams between two control steps: well inside the socket buffer, none lost
+RCVBUF_BYTES = 4 * 1024 * 1024
+HOVER_TIMEOUT_STEPS = 15_000  # 30 s of sim time to take off and settle
+CRASH_LOG = 20  # tracebacks kept
+
+
+def batch_size(default: int = 100_000) -> int:
+    """The issue's batch size, or QUADSITL_HOSTILE_N to run smaller locally."""
+    return int(os.environ.get("QUADSITL_HOSTILE_N", default))
+
+
+def udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Peer:
+    """One MAVLink endpoint on a plain UDP socket: packs with its own sysid, sends raw bytes, reads everything."""
+
+    def __init__(self, name: str, sysid: int, compid: int, port: int = 0):
+        self.name = name
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", port))
+        self.sock.setblocking(False)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
+        self.mav = mav.MAVLink(None, sysid, compid)  # packs (its seq moves on per frame)
+        self._rx = mav.MAVLink(None, sysid, compid)  # parses what comes back
+        self._rx.robust_parsing = True
+        self.inbox: list[Any] = []
+        self.sent = 0
+
+    @property
+    def address(self) -> tuple[str, int]:
+        host, port = self.sock.getsockname()
+        return str(host), int(port)
+
+    def pack(self, msg: Any) -> bytes:
+        buf: bytes = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        return buf
+
+    def send(self, msg: Any, to: tuple[str, int]) -> None:
+        self.send_raw(self.pack(msg), to)
+
+    def send_raw(self, data: bytes, to: tuple[str, int]) -> None:
+        try:
+            self.sock.sendto(data, to)
+        except OSError:  # e.g. a datagram over 64 KiB: the kernel refuses, nothing was sent
+            return
+        self.sent += 1
+
+    def heartbeat(self, to: tuple[str, int]) -> None:
+        self.send(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3), to)
+
+    def read(self) -> list[Any]:
+        """Every message waiting now (also kept in `inbox`)."""
+        out: list[Any] = []
+        while True:
+            try:
+                data = self.sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                continue
+            try:
+                msgs = self._rx.parse_buffer(data) or []
+            except Exception:
+                continue
+            out.extend(m for m in msgs if m.get_type() != "BAD_DATA")
+        self.inbox.extend(out)
+        return out
+
+    def clear(self) -> None:
+        self.read()
+        self.inbox.clear()
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def fingerprint(fc: FlightController, server: GcsServer) -> dict[str, str]:
+    """The state hostile input must not change, each part as its repr (NaN-safe to compare)."""
+    params = server.params
+    return {
+        "armed": repr(fc.armed),
+        "mode": repr(fc.mode),
+        "failsafe": repr(fc.failsafe),
+        "hold": repr(fc.hold_ned_m),
+        "offboard": repr(fc.offboard.setpoint),
+        "follow": repr(fc.follow.external),
+        "yaw_sp": repr(round(fc.yaw_sp_rad, 6)),
+        "takeoff_alt": repr(fc.takeoff_alt_m),
+        "mission": repr(fc.mission.items()),
+        "mission_current": repr(fc.mission.current_seq),
+        "home": repr(fc.home_ned_m),
+        "origin": repr(fc.origin),
+        "params": repr(tuple((n, params.get(n)) for n in params.names())),
+        "config": repr(fc.cfg is params.cfg),
+    }
+
+
+def changes(before: dict[str, str], after: dict[str, str]) -> list[str]:
+    """The parts that differ, as `part: before -> after` (shortened)."""
+    return [f"{k}: {before[k][:120]} -> {after.get(k, '?')[:120]}" for k in before if before[k] != after.get(k)]
+
+
+@dataclass
+class BatchResult:
+    """What one hostile batch did."""
+
+    sent: int = 0
+    steps: int = 0
+    crashes: int = 0
+    max_excursion_m: float = 0.0
+    changes: list[str] = field(default_factory=list)
+    drops: dict[str, int] = field(default_factory=dict)
+
+
+class HostileTarget:
+    """The real fc on real UDP links with the in-process plant, hovering; the caller steps it in lockstep."""
+
+    def __init__(self, cfg: FcConfig | None = None):
+        cfg = cfg or load_config()
+        self.fc = FlightController(cfg)
+        self.sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
+        self.gcs = Peer("gcs", GCS_SYSID, CLIENT_COMPID)
+        self.api = Peer("api", API_SYSID, CLIENT_COMPID)
+        self.attacker = Peer("attacker", ATTACKER_SYSID, 1)
+        self.gcs_link = MavUdpLink("gcs", ("127.0.0.1", udp_port()), self.gcs.address, SYSID)
+        self.api_link = MavUdpLink("api", ("127.0.0.1", udp_port()), self.api.address, SYSID, onboard=True)
+        for link in (self.gcs_link, self.api_link):
+            link.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
+        self.server = GcsServer(self.fc, [self.gcs_link, self.api_link], self.fc.origin, SYSID)
+        self.server.sim_link_ok = True
+        self.crashes = 0
+        self.crash_log: list[str] = []
+        self._hb_wall = -math.inf
+        self.hover_ned_m: tuple[float, float, float] | None = None
+        self.excursion_m = 0.0
+
+    # ------------------------------------------------------------------ addresses
+    @property
+    def gcs_addr(self) -> tuple[str, int]:
+        """Where the fc's GCS link listens."""
+        return self._addr(self.gcs_link)
+
+    @property
+    def api_addr(self) -> tuple[str, int]:
+        return self._addr(self.api_link)
+
+    @staticmethod
+    def _addr(link: MavUdpLink) -> tuple[str, int]:
+        host, port = link.sock.getsockname()
+        return str(host), int(port)
+
+    def peer_of(self, link: str) -> tuple[Peer, tuple[str, int]]:
+        """The legitimate client of a link ("gcs" or "api") and the fc address it talks to."""
+        return (self.gcs, self.gcs_addr) if link == "gcs" else (self.api, self.api_addr)
+
+    # ------------------------------------------------------------------ stepping
+    def _crash(self, where: str) -> None:
+        self.crashes += 1
+        if len(self.crash_log) < CRASH_LOG:
+            self.crash_log.append(f"{where}: {traceback.format_exc(limit=6)}")
+
+    def heartbeats(self) -> None:
+        """The clients' heartbeats, on the wall clock (the fc watches GCS liveness on the wall clock)."""
+        now = time.monotonic()
+        if now - self._hb_wall >= HEARTBEAT_WALL_S:
+            self._hb_wall = now
+            self.gcs.heartbeat(self.gcs_addr)
+            self.api.heartbeat(self.api_addr)
+
+    def step(self, n: int = 1) -> None:
+        """n control steps on sim time: the fc's step, the plant, then the server's poll and tick."""
+        fc, sim, server = self.fc, self.sim, self.server
+        for _ in range(n):
+            self.heartbeats()
+            st = sim.state()
+            try:
+                out = fc.step(st)
+            except Exception:
+                self._crash("fc.step")
+                out = None
+            if out is not None:
+                sim.advance(out)
+            try:
+                server.poll()
+            except Exception:
+                self._crash("server.poll")
+            try:
+                server.tick(st)
+            except Exception:
+                self._crash("server.tick")
+            self._track(st)
+
+    def _track(self, st: VehicleState) -> None:
+        ref = self.hover_ned_m
+        if ref is not None:
+            d = math.dist(st.p_ned_m, ref)
+            if d > self.excursion_m:
+                self.excursion_m = d
+
+    def step_until(self, cond: Callable[[], bool], max_steps: int, what: str) -> int:
+        """Step until `cond()` holds (AssertionError after max_steps); the steps it took."""
+        for k in range(max_steps):
+            if cond():
+                return k
+            self.step()
+        if cond():
+            return max_steps
+        raise AssertionError(f"{what}: not within {max_steps} steps (mode {self.fc.mode}, armed {self.fc.armed})")
+
+    # ------------------------------------------------------------------ legitimate traffic
+    def command(self, cmd: int, *params: float, link: str = "gcs", target: tuple[int, int] = (SYSID, 1),
+                steps: int = 3) -> list[Any]:
+        """One COMMAND_LONG from the link's client; every COMMAND_ACK for it received within `steps` steps."""
+        peer, addr = self.peer_of(link)
+        p = list(params) + [0.0] * (7 - len(params))
+        peer.clear()
+        peer.send(mav.MAVLink_command_long_message(target[0], target[1], cmd, 0, *p), addr)
+        return self.acks(peer, cmd, steps)
+
+    def acks(self, peer: Peer, cmd: int, steps: int = 3) -> list[Any]:
+        self.step(steps)
+        peer.read()
+        return [m for m in peer.inbox if m.get_type() == "COMMAND_ACK" and m.command == cmd]
+
+    def command_ok(self, cmd: int, *params: float, link: str = "gcs") -> None:
+        acks = self.command(cmd, *params, link=link)
+        assert [a.result for a in acks] == [mav.MAV_RESULT_ACCEPTED], (cmd, [a.result for a in acks])
+
+    def answered(self, link: str = "gcs") -> bool:
+        """A legitimate, state-free command (REQUEST_MESSAGE AUTOPILOT_VERSION) is ACKed once, ACCEPTED."""
+        acks = self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, link=link)
+        return [a.result for a in acks] == [mav.MAV_RESULT_ACCEPTED]
+
+    def telemetry_flows(self, link: str = "gcs", steps: int = 100) -> bool:
+        """The link's client receives the vehicle's ATTITUDE stream (>= 15 Hz on both links) over `steps` steps."""
+        peer, _ = self.peer_of(link)
+        peer.clear()
+        self.step(steps)
+        peer.read()
+        return any(m.get_type() == "ATTITUDE" and m.get_srcSystem() == SYSID for m in peer.inbox)
+
+    def hover(self) -> None:
+        """Arm and take off through the real GCS link (MIS_TAKEOFF_ALT), then settle in Hold."""
+        fc = self.fc
+        self.step_until(lambda: fc.prearm_ok(), HOVER_TIMEOUT_STEPS, "pre-arm")
+        self.command_ok(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        self.command_ok(mav.MAV_CMD_NAV_TAKEOFF, *([math.nan] * 7))
+        self.step_until(lambda: fc.mode is Mode.HOLD and not fc.landed, HOVER_TIMEOUT_STEPS, "takeoff")
+
+        def settled() -> bool:
+            st = self.sim.state()
+            return math.hypot(*st.v_ned_m_s) < 0.02 and math.hypot(*st.w_frd_rad_s) < 0.02
+
+        self.step_until(settled, HOVER_TIMEOUT_STEPS, "settle")
+        self.hover_ned_m = self.sim.state().p_ned_m
+        self.excursion_m = 0.0
+
+    # ------------------------------------------------------------------ hostile traffic
+    def fingerprint(self) -> dict[str, str]:
+        return fingerprint(self.fc, self.server)
+
+    def drops(self) -> dict[str, int]:
+        """Every drop counter of the links and the server, by name."""
+        out: dict[str, int] = {}
+        for link in (self.gcs_link, self.api_link):
+            for k, v in link.drops.items():
+                out[f"{link.name}.{k}"] = v
+        for k, v in self.server.rejected.items():
+            out[f"rejected.{k}"] = v
+        for k, v in self.server.ignored.items():
+            out[f"ignored.{k}"] = v
+        return out
+
+    def run_batch(self, datagrams: Iterable[bytes], send: Callable[[bytes], None], per_step: int = PER_STEP,
+                  settle_steps: int = 50) -> BatchResult:
+        """Send every datagram (`per_step` between two control steps), settle, and report what changed."""
+        before = self.fingerprint()
+        crashes0 = self.crashes
+        drops0 = self.drops()
+        self.excursion_m = 0.0
+        res = BatchResult()
+        k = 0
+        for data in datagrams:
+            send(data)
+            res.sent += 1
+            k += 1
+            if k == per_step:
+                k = 0
+                self.step()
+                res.steps += 1
+        self.step(settle_steps)
+        res.steps += settle_steps
+        res.crashes = self.crashes - crashes0
+        res.max_excursion_m = self.excursion_m
+        res.changes = changes(before, self.fingerprint())
+        after = self.drops()
+        res.drops = {k: v - drops0.get(k, 0) for k, v in after.items() if v != drops0.get(k, 0)}
+        return res
+
+    def sender(self, link: str, source: str) -> Callable[[bytes], None]:
+        """A raw sender to the link ("gcs" / "api") from the attacker's socket or the client's own ("peer")."""
+        peer, addr = self.peer_of(link)
+        sock = self.attacker if source == "attacker" else peer
+        return lambda data: sock.send_raw(data, addr)
+
+    def close(self) -> None:
+        for s in (self.gcs, self.api, self.attacker):
+            s.close()
+        self.gcs_link.close()
+        self.api_link.close()
+
+
+def refusal(result: int) -> bool:
+    """A COMMAND_ACK result that refuses (changes nothing)."""
+    return result in (CommandResult.DENIED, CommandResult.UNSUPPORTED, CommandResult.TEMPORARILY_REJECTED,
+                      CommandResult.FAILED, mav.MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME)
