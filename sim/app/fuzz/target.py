@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 import os
 import socket
-import time
 import traceback
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -33,7 +32,8 @@ from sim.plant.plant import Plant
 SYSID = 1  # the vehicle (instance 0)
 GCS_SYSID, API_SYSID, CLIENT_COMPID = 255, 245, mav.MAV_COMP_ID_MISSIONPLANNER  # QGC 255/190, MAVSDK 245/190
 ATTACKER_SYSID = 66
-HEARTBEAT_WALL_S = 0.5  # the clients heartbeat at least this often (wall clock, as the fc's GCS watch is)
+HEARTBEAT_STEPS = 250  # the clients heartbeat every 0.5 s of sim time: deterministic, and far more often than
+# the fc's wall-clock GCS watch needs (COM_DL_LOSS_T 10 s; a step takes milliseconds at most)
 PER_STEP = 64  # hostile datagrams between two control steps: well inside the socket buffer, none lost
 RCVBUF_BYTES = 4 * 1024 * 1024
 HOVER_TIMEOUT_STEPS = 15_000  # 30 s of sim time to take off and settle
@@ -171,7 +171,7 @@ class HostileTarget:
         self.server.sim_link_ok = True
         self.crashes = 0
         self.crash_log: list[str] = []
-        self._hb_wall = -math.inf
+        self._steps = 0
         self.hover_ned_m: tuple[float, float, float] | None = None
         self.excursion_m = 0.0
 
@@ -201,12 +201,11 @@ class HostileTarget:
             self.crash_log.append(f"{where}: {traceback.format_exc(limit=6)}")
 
     def heartbeats(self) -> None:
-        """The clients' heartbeats, on the wall clock (the fc watches GCS liveness on the wall clock)."""
-        now = time.monotonic()
-        if now - self._hb_wall >= HEARTBEAT_WALL_S:
-            self._hb_wall = now
+        """The clients' heartbeats, every HEARTBEAT_STEPS control steps."""
+        if self._steps % HEARTBEAT_STEPS == 0:
             self.gcs.heartbeat(self.gcs_addr)
             self.api.heartbeat(self.api_addr)
+        self._steps += 1
 
     def step(self, n: int = 1) -> None:
         """n control steps on sim time: the fc's step, the plant, then the server's poll and tick."""
@@ -355,3 +354,22 @@ def refusal(result: int) -> bool:
     """A COMMAND_ACK result that refuses (changes nothing)."""
     return result in (CommandResult.DENIED, CommandResult.UNSUPPORTED, CommandResult.TEMPORARILY_REJECTED,
                       CommandResult.FAILED, mav.MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME)
+
+
+def survival_failures(t: HostileTarget, res: BatchResult, links: tuple[str, ...] = ("gcs", "api"),
+                      max_excursion_m: float = 0.3) -> list[str]:
+    """What the issue's pass criterion finds wrong after a batch (empty: it passed): no crash, no change of
+    the fingerprint, the hover held, telemetry still reaching each legitimate client and a legitimate command
+    on each link still answered."""
+    out: list[str] = []
+    if res.crashes:
+        out.append(f"{res.crashes} crashes: {t.crash_log[:2]}")
+    out += [f"changed {c}" for c in res.changes]
+    if res.max_excursion_m >= max_excursion_m:
+        out.append(f"position excursion {res.max_excursion_m:.3f} m")
+    for link in links:
+        if not t.telemetry_flows(link):
+            out.append(f"no telemetry reaches the {link} client")
+        if not t.answered(link):
+            out.append(f"a legitimate command on the {link} link is not answered")
+    return out
