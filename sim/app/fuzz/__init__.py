@@ -1,1 +1,1 @@
-"""Hostile-input testing of the fc: seeded corpora and the in-process target they are fed to."""
+"""The hostile-input corpus (corpus.py, pure) and the `quadsitl fuzz` campaign against a live stack."""
