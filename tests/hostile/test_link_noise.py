@@ -28,11 +28,23 @@ def sysid_of(t, link, source):
     return ATTACKER_SYSID if source == "attacker" else t.peer_of(link)[0].mav.srcSystem
 
 
+def hostile_mutations(rng, frames, n, source):
+    """n mutated frames; from the client's own socket without those that still hold an intact frame (junk
+    inserted before or after it): such a frame is the client's own valid command, which the fc must obey."""
+    k = 0
+    while k < n:
+        for _kind, f in corpus.mutated_frames(rng, frames, n - k):
+            if source == "peer" and any(base in f for base in frames):
+                continue
+            k += 1
+            yield f
+
+
 @pytest.mark.parametrize(("link", "source"), [
     pytest.param("gcs", "attacker", marks=PINNED),
     pytest.param("api", "attacker", marks=PINNED),
-    ("gcs", "peer"),
-    ("api", "peer"),
+    ("gcs", "peer"),  # passes today by luck of the seed: the batch ends with the parser's buffer empty
+    pytest.param("api", "peer", marks=PARSING),  # 3 bytes of garbage left in the parser swallow the next command
 ])
 def test_random_datagrams_change_nothing(hovering, link, source):
     rng = random.Random(SEEDS[link, source])
@@ -51,7 +63,6 @@ def test_random_datagrams_change_nothing(hovering, link, source):
 def test_mutated_valid_frames_change_nothing(hovering, link, source):
     rng = random.Random(SEEDS[link, source] + 1)
     frames = corpus.valid_frames(corpus.Packer(sysid_of(hovering, link, source), CLIENT_COMPID))
-    res = hovering.run_batch((f for _kind, f in corpus.mutated_frames(rng, frames, N)),
-                             hovering.sender(link, source))
+    res = hovering.run_batch(hostile_mutations(rng, frames, N, source), hovering.sender(link, source))
     assert res.sent == N
     assert survival_failures(hovering, res) == []
