@@ -20,7 +20,7 @@ from typing import Any
 
 from fc.config.tree import FcConfig, load_config
 from fc.contracts.mav import mav
-from fc.contracts.modes import CommandResult, Mode
+from fc.contracts.modes import Mode
 from fc.contracts.types import VehicleState
 from fc.flight.controller import FlightController
 from fc.links.udp import MavUdpLink
@@ -38,6 +38,12 @@ PER_STEP = 64  # hostile datagrams between two control steps: well inside the so
 RCVBUF_BYTES = 4 * 1024 * 1024
 HOVER_TIMEOUT_STEPS = 15_000  # 30 s of sim time to take off and settle
 CRASH_LOG = 20  # tracebacks kept
+# The COMMAND_ACK results refusing a bad command; UNSUPPORTED_MAV_FRAME only where the dialect has it (newer than
+# pymavlink 2.4.50's common.xml).
+REFUSALS = frozenset({mav.MAV_RESULT_DENIED, mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_COMMAND_INT_ONLY,
+                      mav.MAV_RESULT_COMMAND_LONG_ONLY}
+                     | ({mav.MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME}
+                        if hasattr(mav, "MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME") else set()))
 
 
 def batch_size(default: int = 100_000) -> int:
@@ -350,12 +356,6 @@ class HostileTarget:
         self.api_link.close()
 
 
-def refusal(result: int) -> bool:
-    """A COMMAND_ACK result that refuses (changes nothing)."""
-    return result in (CommandResult.DENIED, CommandResult.UNSUPPORTED, CommandResult.TEMPORARILY_REJECTED,
-                      CommandResult.FAILED, mav.MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME)
-
-
 def survival_failures(t: HostileTarget, res: BatchResult, links: tuple[str, ...] = ("gcs", "api"),
                       max_excursion_m: float = 0.3) -> list[str]:
     """What the issue's pass criterion finds wrong after a batch (empty: it passed): no crash, no change of
@@ -373,3 +373,26 @@ def survival_failures(t: HostileTarget, res: BatchResult, links: tuple[str, ...]
         if not t.answered(link):
             out.append(f"a legitimate command on the {link} link is not answered")
     return out
+
+
+def send_and_ack(t: HostileTarget, msg: Any, command: int, link: str = "gcs", steps: int = 2) -> list[int]:
+    """Send one prepared COMMAND_LONG / COMMAND_INT from the link's client; the results of its COMMAND_ACKs."""
+    peer, addr = t.peer_of(link)
+    peer.clear()
+    peer.send(msg, addr)
+    return [a.result for a in t.acks(peer, command, steps)]
+
+
+def back_to_hold(t: HostileTarget) -> HostileTarget:
+    """After a command that changed the flight: Hold again where the vehicle is, through the GCS link (a new
+    hovering target if it is no longer armed, or holds a setpoint only a rebuild clears)."""
+    fc = t.fc
+    if fc.armed and fc.offboard.setpoint is None and fc.follow.external is None and not fc.mission.items():
+        t.command_ok(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, *Mode.HOLD.value)
+        t.step(5)
+        if fc.armed and fc.mode is Mode.HOLD:
+            return t
+    t.close()
+    fresh = HostileTarget(fc.cfg)
+    fresh.hover()
+    return fresh
