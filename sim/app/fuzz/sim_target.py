@@ -165,7 +165,7 @@ class SimTarget:
             self.loop.run()
         except Exception:
             self.crashes += 1
-            self.crash_log.append(traceback.format_exc(limit=8))
+            self.crash_log.append(traceback.format_exc(limit=-8))
 
     @property
     def alive(self) -> bool:

@@ -204,7 +204,7 @@ class HostileTarget:
     def _crash(self, where: str) -> None:
         self.crashes += 1
         if len(self.crash_log) < CRASH_LOG:
-            self.crash_log.append(f"{where}: {traceback.format_exc(limit=6)}")
+            self.crash_log.append(f"{where}: {traceback.format_exc(limit=-6)}")
 
     def heartbeats(self) -> None:
         """The clients' heartbeats, every HEARTBEAT_STEPS control steps."""
