@@ -21,7 +21,7 @@ from typing import Any
 from fc.config.tree import FcConfig, load_config
 from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
-from fc.contracts.types import VehicleState
+from fc.contracts.types import VehicleState, WorldSnapshot
 from fc.flight.controller import FlightController
 from fc.links.udp import MavUdpLink
 from fc.mavlink.server import GcsServer
@@ -162,8 +162,10 @@ class BatchResult:
 class HostileTarget:
     """The real fc on real UDP links with the in-process plant, hovering; the caller steps it in lockstep."""
 
-    def __init__(self, cfg: FcConfig | None = None):
+    def __init__(self, cfg: FcConfig | None = None, world: Callable[[float], WorldSnapshot | None] | None = None):
+        """`world`: the world source called once per control step on the fc's clock (as FcLoop's --world)."""
         cfg = cfg or load_config()
+        self.world = world
         self.fc = FlightController(cfg)
         self.sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
         self.gcs = Peer("gcs", GCS_SYSID, CLIENT_COMPID)
@@ -219,8 +221,14 @@ class HostileTarget:
         for _ in range(n):
             self.heartbeats()
             st = sim.state()
+            snap = None
+            if self.world is not None:
+                try:
+                    snap = self.world(st.t_s)
+                except Exception:
+                    self._crash("world")
             try:
-                out = fc.step(st)
+                out = fc.step(st, snap)
             except Exception:
                 self._crash("fc.step")
                 out = None
