@@ -18,8 +18,10 @@ from sim.app.fuzz.sim_target import SimTarget, hil_sensor_times
 
 GROUND_PERIODS = 600  # the land detector confirms the ground (pre-arm) within this many periods
 FRAMES_PER_FAULT = 200
-STATE_BOUNDS = pytest.mark.xfail(reason="needs bounds on HIL_STATE_QUATERNION: lat/lon/alt at the int32 extremes "
-                                        "are taken as the vehicle's state (25,000 km away)", strict=True)
+STATE_BOUNDS = pytest.mark.xfail(reason="needs bounds on HIL_STATE_QUATERNION and telemetry clamps: lat/lon/alt at "
+                                        "the int32 extremes are taken as the vehicle's state (25,000 km away), and "
+                                        "the next telemetry tick packs them out of range (struct.error): the fc "
+                                        "loop dies", strict=True)
 TIME_MAX = pytest.mark.xfail(reason="needs telemetry clamps and HIL time bounds: one HIL_STATE_QUATERNION with "
                                     "time_usec 2^64-1 is taken, then GcsServer.tick packs time_boot_ms out of range "
                                     "(struct.error) and the fc loop dies", strict=True)

@@ -15,6 +15,7 @@ import socket
 import threading
 import time
 import traceback
+from collections.abc import Callable
 from typing import Any
 
 from fc.config.tree import FcConfig, load_config
@@ -40,6 +41,7 @@ from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, SensorConfig, Sensors
 
 ANSWER_TIMEOUT_S = 5.0  # wall clock: an fc that has not answered by then has hung (a failure, not a wait)
 SIM_COMPID = 51
+ALIVE_CHECK_S = 0.05  # while waiting for an answer, check this often that the fc loop still runs
 
 
 def hil_sensor_times(data: bytes) -> list[int]:
@@ -65,6 +67,7 @@ class FakeSim:
         self._seq = 0
         self._parser = HilStreamParser()
         self.answers: list[tuple[int, tuple[float, ...], int]] = []  # (time_usec, controls[:4], mode)
+        self.peer_alive: Callable[[], bool] = lambda: True  # False: the fc is gone, stop waiting for it
 
     @property
     def port(self) -> int:
@@ -111,8 +114,10 @@ class FakeSim:
         deadline = time.monotonic() + timeout_s
         while len(got) < n:
             remaining = deadline - time.monotonic()
-            if remaining <= 0 or not select.select([self.conn], [], [], remaining)[0]:
+            if remaining <= 0 or not self.peer_alive():
                 break
+            if not select.select([self.conn], [], [], min(remaining, ALIVE_CHECK_S))[0]:
+                continue
             data = self.conn.recv(65536)
             if not data:
                 break
@@ -157,6 +162,7 @@ class SimTarget:
         self.crashes = 0
         self.crash_log: list[str] = []
         self._thread = threading.Thread(target=self._run, name="fc-loop", daemon=True)
+        self.sim.peer_alive = self._thread.is_alive
         self._thread.start()
         self.sim.accept(timeout_s=10.0)
 
