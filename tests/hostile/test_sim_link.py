@@ -82,14 +82,19 @@ def test_hostile_hil_frames_are_answered_rejected_and_change_nothing(on_ground, 
     assert t.periods(10) == 10  # the loop goes on in lockstep
 
 
-@TIME_MAX
 def test_the_vehicle_still_arms_after_hostile_hil_frames(on_ground):
+    """A seeded mix of every fault class but the two that kill the loop today (their own tests above guard
+    them: mixed in, whether the loop dies depends on when its wall-clock telemetry tick falls)."""
     t = on_ground
     rng = random.Random(7)
-    for _ in range(100):
+    for i in range(100):
         assert t.sim.period() is not None
         t_us = t.sim.t_us - t.sim.period_us
-        t.sim.send(b"".join(f for _fault, f in corpus.hostile_hil(rng, 5, t_us, plant_state(t))))
+        bad = b"".join(f for fault, f in corpus.hostile_hil(rng, 5, t_us, plant_state(t)) if fault not in XFAIL)
+        probe = t.sim.good_frames(t_us=t_us, with_state=False)
+        expected = len(hil_sensor_times(bad)) + 1
+        t.sim.send(bad + probe)
+        assert len(t.sim.wait_answers(expected)) == expected, f"period {i}"
     assert t.periods(GROUND_PERIODS) == GROUND_PERIODS
     assert [a.result for a in t.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)] == [mav.MAV_RESULT_ACCEPTED]
     assert t.crashes == 0 and t.alive
