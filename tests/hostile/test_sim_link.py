@@ -114,10 +114,10 @@ def critical_heartbeat(t, timeout_s=5.0):
 
 
 @pytest.mark.xfail(reason="needs the stale-state failsafe: with HIL_STATE_QUATERNION gone the loop only zeroes "
-                          "the motors (no_state), no failsafe is raised or reported", strict=True)
-def test_a_stale_state_while_armed_is_a_reported_failsafe(on_ground):
+                          "the motors in the air (no_state), no failsafe is raised or reported", strict=True)
+def test_a_stale_state_in_the_air_is_a_reported_failsafe(on_ground):
     t = on_ground
-    assert [a.result for a in t.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)] == [mav.MAV_RESULT_ACCEPTED]
+    assert t.take_off()
     stale = round(2 * t.fc.cfg.nav.state_timeout_s / t.fc.cfg.control_dt_s)
     assert t.periods(stale, with_state=False) == stale  # still answered, every one
     assert t.crashes == 0 and t.alive

@@ -27,6 +27,7 @@ from fc.contracts.hil_codec import (
     encode_hil_state_quaternion,
 )
 from fc.contracts.mav import mav
+from fc.contracts.modes import Mode
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.controller import FlightController
 from fc.links.loop import FcLoop
@@ -204,6 +205,18 @@ class SimTarget:
                 self.gcs.read()
                 return [m for m in self.gcs.inbox if m.get_type() == "COMMAND_ACK" and m.command == cmd]
         return []
+
+    def take_off(self, max_periods: int = 15_000) -> bool:
+        """Arm and take off (MIS_TAKEOFF_ALT) through the GCS link; whether it reached Hold in the air in time."""
+        for cmd, params in ((mav.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)), (mav.MAV_CMD_NAV_TAKEOFF, (math.nan,) * 7)):
+            if [a.result for a in self.command(cmd, *params)] != [mav.MAV_RESULT_ACCEPTED]:
+                return False
+        for _ in range(max_periods):
+            if self.fc.mode is Mode.HOLD and not self.fc.landed and self.sim.plant.raw_state[2] < -2.0:
+                return True
+            if self.sim.period() is None:
+                return False
+        return False
 
     def statustexts(self) -> list[str]:
         self.gcs.read()

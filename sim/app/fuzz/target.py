@@ -10,6 +10,7 @@ steps and counts what escaped (crashes), how far the vehicle moved and what the 
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 import socket
@@ -121,6 +122,18 @@ class Peer:
         self.sock.close()
 
 
+def link_policy(peer_sysid: Callable[[], int], cfg: FcConfig) -> dict[str, Any]:
+    """The keywords the fc process (fc/__main__.py) gives a MavUdpLink beyond its addresses: the configured peer
+    system (read live) and the link config's MAVLink 1 / unknown-message policy; only those this MavUdpLink
+    takes (the link-trust work adds them), so the target's links are built as the process builds its own."""
+    lc = cfg.link
+    wanted: dict[str, Any] = {"peer_sysid": peer_sysid,
+                              "accept_mavlink1": getattr(lc, "mavlink1", "reject") == "accept",
+                              "accept_unknown": getattr(lc, "unknown_msgs", "reject") == "accept"}
+    taken = inspect.signature(MavUdpLink).parameters
+    return {k: v for k, v in wanted.items() if k in taken}
+
+
 def fingerprint(fc: FlightController, server: GcsServer) -> dict[str, str]:
     """The state hostile input must not change, each part as its repr (NaN-safe to compare)."""
     params = server.params
@@ -171,8 +184,11 @@ class HostileTarget:
         self.gcs = Peer("gcs", GCS_SYSID, CLIENT_COMPID)
         self.api = Peer("api", API_SYSID, CLIENT_COMPID)
         self.attacker = Peer("attacker", ATTACKER_SYSID, 1)
-        self.gcs_link = MavUdpLink("gcs", ("127.0.0.1", udp_port()), self.gcs.address, SYSID)
-        self.api_link = MavUdpLink("api", ("127.0.0.1", udp_port()), self.api.address, SYSID, onboard=True)
+        fc = self.fc
+        self.gcs_link = MavUdpLink("gcs", ("127.0.0.1", udp_port()), self.gcs.address, SYSID,
+                                   **link_policy(lambda: int(fc.cfg.link.gcs_sysid), fc.cfg))
+        self.api_link = MavUdpLink("api", ("127.0.0.1", udp_port()), self.api.address, SYSID, onboard=True,
+                                   **link_policy(lambda: int(fc.cfg.link.api_sysid), fc.cfg))
         for link in (self.gcs_link, self.api_link):
             link.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
         self.server = GcsServer(self.fc, [self.gcs_link, self.api_link], self.fc.origin, SYSID)
@@ -318,7 +334,7 @@ class HostileTarget:
         out: dict[str, int] = {}
         for link in (self.gcs_link, self.api_link):
             for k, v in link.drops.items():
-                out[f"{link.name}.{k}"] = v
+                out[f"{link.name}.{getattr(k, 'value', k)}"] = v  # a str, or a drop class enum
         for k, v in self.server.rejected.items():
             out[f"rejected.{k}"] = v
         for k, v in self.server.ignored.items():
