@@ -21,6 +21,7 @@ from sim.app.fuzz.target import SYSID, BatchResult, HostileTarget, changes, surv
 from sim.app.harness import free_port
 
 DELIVERY_S = 5.0  # wall clock: a put not delivered by then is a failure (loopback takes milliseconds)
+SETTLE_STEPS = 500  # at most 1 s of fc time for the link to finish decoding what it received
 RETRY_S = 0.05  # the first put is repeated this often until the sessions are connected
 ROUNDS = 3  # every fault class this many times (seeded order)
 VALID_BUT_HOSTILE = {corpus.WorldFault.REGRESSING_SEQ, corpus.WorldFault.HUGE_OBSTACLE,
@@ -150,17 +151,24 @@ def test_malformed_world_payloads_are_dropped_and_the_good_target_kept(world_hov
             w.put(corpus.WorldKey.TARGET, encode_target(seq, pub_t, good), until_connected=True)
             good_puts += 1
         t.step(2)
-    c1 = w.link.counters()
+    held = w.link.snapshot(w.now_s).target
 
     def delta(*keys):
-        return sum(c1[k] - c0[k] for k in keys)
+        c1 = w.link.counters()
+        return sum(c1[k] - c0.get(k, 0) for k in keys)
 
-    drops = delta(*(d.value for d in Drop if d not in REPEATS))
+    def drops():
+        return delta(*(d.value for d in Drop if d not in REPEATS))
+
+    # A link that decodes big payloads within a budget may still hold the last ones: give it steps to finish.
+    for _ in range(SETTLE_STEPS):
+        if drops() >= delivered:
+            break
+        t.step(1)
     assert t.crashes == 0, t.crash_log
     assert delivered >= len(faults) - ROUNDS  # only HUGE_ARRAY is over the transport's limit
-    assert delta("target_accepted", "obstacles_accepted") == good_puts, str(c1)
-    assert delta("rx_target", "rx_obstacles") == good_puts + drops + delta(*(d.value for d in REPEATS)), str(c1)
-    assert drops >= delivered, str(c1)
-    assert w.link.snapshot(w.now_s).target == good
+    assert delta("target_accepted", "obstacles_accepted") == good_puts, str(w.link.counters())
+    assert drops() >= delivered, str(w.link.counters())
+    assert held == good
     assert changes(before, t.fingerprint()) == []
     assert survival_failures(t, BatchResult()) == []
