@@ -49,7 +49,10 @@ def check(hovering, fault):
     cases = [c for c in CASES if c.fault is fault]
     assert cases
     problems, t = sweep(hovering, cases)
-    assert t.crashes == 0, t.crash_log
+    crashes, log = t.crashes, t.crash_log
+    if t is not hovering:  # a rebuilt target (the fixture closes its own)
+        t.close()
+    assert crashes == 0, log
     assert problems == [], f"{len(problems)} of {len(cases)} cases misbehave, e.g. {problems[:12]}"
 
 

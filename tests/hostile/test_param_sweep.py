@@ -72,6 +72,10 @@ def test_every_bad_parameter_value_is_refused_with_the_old_value(hovering):
             problems.append(f"{case.name} {case.bad.name}: changed {[c.split(':')[0] for c in changed]}")
             if known:
                 t = restore(t, case.name, old)
-    assert t.crashes == 0, t.crash_log
-    assert problems == [], f"{len(problems)} problems in {len(CASES)} cases, e.g. {problems[:12]}"
-    assert survival_failures(t, BatchResult()) == []
+    try:
+        assert t.crashes == 0, t.crash_log
+        assert problems == [], f"{len(problems)} problems in {len(CASES)} cases, e.g. {problems[:12]}"
+        assert survival_failures(t, BatchResult()) == []
+    finally:
+        if t is not hovering:  # a rebuilt target (the fixture closes its own)
+            t.close()

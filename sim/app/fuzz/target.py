@@ -39,6 +39,8 @@ PER_STEP = 64  # hostile datagrams between two control steps: well inside the so
 RCVBUF_BYTES = 4 * 1024 * 1024
 HOVER_TIMEOUT_STEPS = 15_000  # 30 s of sim time to take off and settle
 CRASH_LOG = 20  # tracebacks kept
+ISSUE_BATCH = 100_000  # datagrams per batch (issue 12: 10^5 random and 10^5 mutated per link)
+BATCH_ENV = "QUADSITL_HOSTILE_N"
 # The COMMAND_ACK results refusing a bad command; UNSUPPORTED_MAV_FRAME only where the dialect has it (newer than
 # pymavlink 2.4.50's common.xml).
 REFUSALS = frozenset({mav.MAV_RESULT_DENIED, mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_COMMAND_INT_ONLY,
@@ -47,9 +49,9 @@ REFUSALS = frozenset({mav.MAV_RESULT_DENIED, mav.MAV_RESULT_UNSUPPORTED, mav.MAV
                         if hasattr(mav, "MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME") else set()))
 
 
-def batch_size(default: int = 100_000) -> int:
-    """The issue's batch size, or QUADSITL_HOSTILE_N to run smaller locally."""
-    return int(os.environ.get("QUADSITL_HOSTILE_N", default))
+def batch_size(default: int = ISSUE_BATCH) -> int:
+    """The issue's batch size, or QUADSITL_HOSTILE_N to run smaller locally (CI runs the issue's)."""
+    return int(os.environ.get(BATCH_ENV, default))
 
 
 def udp_port() -> int:
