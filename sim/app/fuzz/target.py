@@ -35,6 +35,7 @@ GCS_SYSID, API_SYSID, CLIENT_COMPID = 255, 245, mav.MAV_COMP_ID_MISSIONPLANNER  
 ATTACKER_SYSID = 66
 HEARTBEAT_STEPS = 250  # the clients heartbeat every 0.5 s of sim time: deterministic, and far more often than
 # the fc's wall-clock GCS watch needs (COM_DL_LOSS_T 10 s; a step takes milliseconds at most)
+TELEMETRY_WINDOW_STEPS = 100  # during a batch each client must get telemetry in every window of this many steps
 PER_STEP = 64  # hostile datagrams between two control steps: well inside the socket buffer, none lost
 RCVBUF_BYTES = 4 * 1024 * 1024
 HOVER_TIMEOUT_STEPS = 15_000  # 30 s of sim time to take off and settle
@@ -172,6 +173,7 @@ class BatchResult:
     max_excursion_m: float = 0.0
     changes: list[str] = field(default_factory=list)
     drops: dict[str, int] = field(default_factory=dict)
+    telemetry_gaps: dict[str, int] = field(default_factory=dict)  # client -> windows without its ATTITUDE stream
 
 
 class HostileTarget:
@@ -350,7 +352,9 @@ class HostileTarget:
         crashes0 = self.crashes
         drops0 = self.drops()
         self.excursion_m = 0.0
-        res = BatchResult()
+        res = BatchResult(telemetry_gaps={"gcs": 0, "api": 0})
+        for peer in (self.gcs, self.api):
+            peer.clear()
         k = 0
         for data in datagrams:
             send(data)
@@ -360,6 +364,8 @@ class HostileTarget:
                 k = 0
                 self.step()
                 res.steps += 1
+                if res.steps % TELEMETRY_WINDOW_STEPS == 0:
+                    self._check_telemetry(res)
         self.step(settle_steps)
         res.steps += settle_steps
         res.crashes = self.crashes - crashes0
@@ -368,6 +374,14 @@ class HostileTarget:
         after = self.drops()
         res.drops = {k: v - drops0.get(k, 0) for k, v in after.items() if v != drops0.get(k, 0)}
         return res
+
+    def _check_telemetry(self, res: BatchResult) -> None:
+        """One window of the batch: did each legitimate client get the ATTITUDE stream since the last one?"""
+        for name, peer in (("gcs", self.gcs), ("api", self.api)):
+            peer.read()
+            if not any(m.get_type() == "ATTITUDE" and m.get_srcSystem() == SYSID for m in peer.inbox):
+                res.telemetry_gaps[name] += 1
+            peer.inbox.clear()
 
     def sender(self, link: str, source: str) -> Callable[[bytes], None]:
         """A raw sender to the link ("gcs" / "api") from the attacker's socket or the client's own ("peer")."""
@@ -391,6 +405,8 @@ def survival_failures(t: HostileTarget, res: BatchResult, links: tuple[str, ...]
     if res.crashes:
         out.append(f"{res.crashes} crashes: {t.crash_log[:2]}")
     out += [f"changed {c}" for c in res.changes]
+    out += [f"{n} windows of {TELEMETRY_WINDOW_STEPS} steps without telemetry at the {c} client during the batch"
+            for c, n in res.telemetry_gaps.items() if n]
     if res.max_excursion_m >= max_excursion_m:
         out.append(f"position excursion {res.max_excursion_m:.3f} m")
     for link in links:
