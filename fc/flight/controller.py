@@ -32,12 +32,15 @@ from fc.contracts.types import (
 from fc.control.cascade import Cascade
 from fc.control.refgen import ReferenceGenerator
 from fc.estimation.estimator import HomeOrigin
+from fc.flight.blind_descent import BlindDescent, ImuSample
 from fc.flight.commander import Commander
 from fc.flight.commands import Command
 from fc.flight.context import FlightContext, Goal
 from fc.flight.events import SEV_CRITICAL, SEV_INFO, SEV_WARNING
-from fc.flight.failsafe import FailsafeAction, FailsafeReason, conditions, decide, requested_action
+from fc.flight.failsafe import FailsafeAction, FailsafeReason, conditions, decide, fence_action, requested_action
+from fc.flight.geofence import FenceVerdict, Geofence
 from fc.flight.land_detector import LandEvent
+from fc.flight.mission import MissionItem, MissionResult, fence_result, validate_item
 from fc.flight.mission_store import MissionStore
 from fc.flight.tasks import (
     FlightTask,
@@ -61,6 +64,7 @@ class FlightController(FlightContext):
     def __init__(self, cfg: FcConfig, origin: HomeOrigin | None = None) -> None:
         super().__init__(cfg, origin)
         self.mission = MissionStore()
+        self.mission.item_check = self._mission_item_check
         self.mission_reached: deque[int] = deque(maxlen=256)
         self.cascade = Cascade(cfg)
         self.apf = ApfPlanner(cfg.apf)
@@ -69,6 +73,7 @@ class FlightController(FlightContext):
         self.failsafe: FailsafeReason | None = None  # the failsafe in effect (heartbeat CRITICAL), None when clear
         self._gcs_lost_at: float | None = None  # fc time the GCS link was lost (None: connected)
         self._gcs_acted = False  # the GCS-loss action after the delay was taken
+        self._fence_breached = False  # GF_ACTION was taken for this breach (re-armed back inside)
         self.follow = FollowTargetTask(self)
         self.hold = HoldTask(self, self.follow)
         self.takeoff = TakeoffTask(self)
@@ -93,6 +98,7 @@ class FlightController(FlightContext):
         self._last_u1 = self.hover_thrust_n
         self.apf_escaping = False
         self.min_clearance_m = math.inf
+        self.blind = BlindDescent(cfg.model, self.dt_s, cfg.nav.land_speed_m_s, cfg.nav.land_detect_s)
 
     # ------------------------------------------------------------------ live parameters
     def reconfigure(self, cfg: FcConfig) -> None:
@@ -117,9 +123,13 @@ class FlightController(FlightContext):
             self.apf = ApfPlanner(cfg.apf)
             self.apf.carry_escapes(escapes)
         self.refgen.cfg = cfg.refgen
+        if cfg.fence != self.cfg.fence:
+            self.geofence = Geofence(cfg.fence)
         if cfg.nav.takeoff_alt_m != self.cfg.nav.takeoff_alt_m:
             self.takeoff_alt_m = cfg.nav.takeoff_alt_m
         self.detector.land_detect_s = cfg.nav.land_detect_s
+        self.blind.land_speed_m_s = cfg.nav.land_speed_m_s
+        self.blind.land_detect_s = cfg.nav.land_detect_s
         self.cfg = cfg
         self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
 
@@ -171,11 +181,27 @@ class FlightController(FlightContext):
         self.detector.landed_since_s = None
         _, _, self.yaw_sp_rad = euler_from_quat(st.q_wxyz)
 
-    def disarm(self, why: str) -> None:
+    def disarm(self, why: str, severity: int = SEV_INFO) -> None:
+        """Disarmed: the rotors stop and every failsafe clears (PX4 clears them on disarm)."""
         self.armed = False
         self._flying = False
         self.cascade.reset()
-        self.event(SEV_INFO, why)
+        self._clear_failsafes()
+        self.event(severity, why)
+
+    def _clear_failsafes(self) -> None:
+        self.failsafe = None
+        self._gcs_lost_at = None
+        self._gcs_acted = False
+        self.blind.stop()
+
+    def _mission_item_check(self, item: MissionItem) -> MissionResult | None:
+        """An uploaded item: valid, and (with a home) inside the geofence and the physical limits."""
+        result = validate_item(item)
+        home = self.home_ned_m
+        if result is not None or home is None:
+            return result
+        return fence_result(item, self.geofence, home, self.geo_to_ned)
 
     # ------------------------------------------------------------------ offboard and external targets
     def set_offboard_setpoint(self, sp: OffboardSetpoint) -> None:
@@ -189,9 +215,9 @@ class FlightController(FlightContext):
         self.follow.set_external(target, st.t_s if st is not None else None)
 
     # ------------------------------------------------------------------ failsafes
-    def _failsafe(self, reason: FailsafeReason, action: FailsafeAction) -> None:
+    def _failsafe(self, reason: FailsafeReason, action: FailsafeAction, last: Goal | None = None) -> None:
         """Take the supervisor's action on `reason`: a failsafe flags the heartbeat, a lost target watches."""
-        self.switch_mode(_ACTION_MODES[action])
+        self.switch_mode(_ACTION_MODES[action], last)
         if reason is FailsafeReason.TARGET_LOST:
             self.hold.watching = True
             self.event(SEV_WARNING, "Target lost: holding")
@@ -204,16 +230,19 @@ class FlightController(FlightContext):
                          self.home_ned_m is not None, delay_elapsed)
         return decide(reason, now)
 
-    def gcs_link_lost(self) -> None:
-        """The ground station went silent (the link measures it on the wall clock): Hold now, then act."""
+    def gcs_link_lost(self) -> bool:
+        """The ground station went silent (the link measures it on the wall clock): Hold now, then act.
+
+        False: nothing to do now (on the ground, or the action is off): the link asks again while silent."""
         if self._gcs_lost_at is not None:
-            return
+            return True
         action = self._decide(FailsafeReason.GCS_LINK_LOST, False)
         if action is FailsafeAction.NONE:
-            return
+            return False
         st = self.last_state
         self._gcs_lost_at = st.t_s if st is not None else 0.0
         self._failsafe(FailsafeReason.GCS_LINK_LOST, action)
+        return True
 
     def gcs_link_regained(self) -> None:
         if self._gcs_lost_at is not None:
@@ -232,6 +261,72 @@ class FlightController(FlightContext):
             if action is not FailsafeAction.NONE:
                 self._failsafe(FailsafeReason.GCS_LINK_LOST, action)
                 self._gcs_acted = True
+
+    # ------------------------------------------------------------------ state lost, simulator replaced
+    def step_blind(self, imu: ImuSample) -> ActuatorCommand:
+        """A period without a good state (stale or rejected). In the air: the STATE_LOST failsafe, a blind
+        level descent on the IMU (fc.flight.blind_descent), the rotors cut (disarmed) only after touchdown.
+        Disarmed or on the ground: rotors off, as before any state."""
+        t_s = imu.t_s
+        blind = self.blind
+        if not blind.active:
+            st = self.last_state
+            in_air = self.armed and not self.landed and st is not None
+            now = conditions(FailsafeAction.DESCEND, in_air, self.home_ned_m is not None, False)
+            if st is None or decide(FailsafeReason.STATE_LOST, now) is not FailsafeAction.DESCEND:
+                return ActuatorCommand(t_s, (0.0, 0.0, 0.0, 0.0), False)
+            blind.start(st, self.yaw_sp_rad)
+            self.failsafe = FailsafeReason.STATE_LOST
+            self.event(SEV_CRITICAL, f"{FailsafeReason.STATE_LOST.value}: descending")
+        self.failsafe = FailsafeReason.STATE_LOST  # a mode command cannot end it: only a good state can
+        u = blind.update(imu)
+        if blind.touched_down:
+            self.disarm("Touchdown without a state: disarmed", SEV_CRITICAL)
+            return ActuatorCommand(t_s, (0.0, 0.0, 0.0, 0.0), False)
+        self._last_u1 = blind.u1_n
+        return ActuatorCommand(t_s, u, True)
+
+    def _state_regained(self, state: VehicleState) -> None:
+        """A good state after a blind descent: land from where we are (the laws restart on the state)."""
+        self.blind.stop()
+        if self.failsafe is FailsafeReason.STATE_LOST:
+            self.failsafe = None
+        self.refgen.reset(state.p_ned_m, state.v_ned_m_s)
+        self.cascade.reset()
+        self.event(SEV_WARNING, "State regained")
+        self.switch_mode(Mode.LAND)
+
+    def simulator_reconnected(self) -> None:
+        """The sim link came back (or a new sim connected): whatever vehicle is there now, do not fly it."""
+        if self.armed:
+            self.disarm("Simulator reconnected: disarmed", SEV_CRITICAL)
+
+    def _check_fence(self, st: VehicleState) -> None:
+        """At the APF rate, fence on: a breach takes GF_ACTION once (Hold: at the nearest point inside)."""
+        fence, home = self.geofence, self.home_ned_m
+        verdict = fence.check(st.p_ned_m, home)
+        if verdict is FenceVerdict.INSIDE:
+            if self._fence_breached:
+                self._fence_breached = False
+                if self.failsafe is FailsafeReason.GEOFENCE_BREACH:
+                    self.failsafe = None
+            return
+        if self._fence_breached or self.landed:
+            return
+        self._fence_breached = True
+        action = decide(FailsafeReason.GEOFENCE_BREACH, conditions(
+            fence_action(self.cfg.fence), True, home is not None, False))
+        mode = self.mode
+        returning = mode is Mode.LAND or (mode is Mode.RTL and action is not FailsafeAction.LAND)
+        if action is FailsafeAction.NONE or returning:  # RTL and Land bring it home or down: kept (PX4: the worst wins)
+            if fence.action != "none":
+                self.event(SEV_WARNING, f"Geofence violation: {verdict.words}")
+            return
+        last = Goal(fence.clamp(st.p_ned_m, home)) if action is FailsafeAction.HOLD else None
+        prior = self.failsafe
+        self._failsafe(FailsafeReason.GEOFENCE_BREACH, action, last)
+        if prior is FailsafeReason.GCS_LINK_LOST:
+            self.failsafe = prior  # still in effect: its delayed action comes after the hold
 
     # ------------------------------------------------------------------ step
     def _goal(self, st: VehicleState, world: WorldSnapshot | None) -> Goal | None:
@@ -268,10 +363,14 @@ class FlightController(FlightContext):
             elif self.home_ned_m is None:  # PX4 sets home on the ground once the position is valid
                 self.home_ned_m = state.p_ned_m
             return self.cascade.step(state, Reference(state.p_ned_m), armed=False)
+        if self.blind.active:
+            self._state_regained(state)
         self._detect(state)
         lost_at = self._gcs_lost_at
         if lost_at is not None:
             self._check_gcs_failsafe(lost_at, state.t_s)
+        if self.geofence.enabled and self._tick % self._apf_div == 0:
+            self._check_fence(state)
         nav = self.cfg.nav
         goal = self._goal(state, world)
         climb = goal is not None and goal.p_ned_m[2] < state.p_ned_m[2] - 0.3

@@ -9,7 +9,7 @@ from __future__ import annotations
 import enum
 from typing import NamedTuple
 
-from fc.config.tree import FailsafeConfig
+from fc.config.tree import FailsafeConfig, FenceConfig
 
 
 class FailsafeReason(enum.StrEnum):
@@ -18,6 +18,8 @@ class FailsafeReason(enum.StrEnum):
     GCS_LINK_LOST = "GCS link lost"
     OFFBOARD_LOST = "Offboard setpoints lost"
     TARGET_LOST = "Target lost"  # Follow-target's fallback: Hold and watch (not flagged in the heartbeat)
+    STATE_LOST = "State lost"  # no good vehicle state in the air (stale or rejected): descend blind on the IMU
+    GEOFENCE_BREACH = "Geofence breached"  # GF_ACTION, once per breach (inside again re-arms it)
 
 
 class FailsafeAction(enum.Enum):
@@ -27,6 +29,7 @@ class FailsafeAction(enum.Enum):
     HOLD = "hold"
     LAND = "land"
     RTL = "rtl"
+    DESCEND = "descend"  # PX4's Descend, flown blind (fc.flight.blind_descent); no config asks for it
 
 
 class Condition(enum.IntFlag):
@@ -67,10 +70,31 @@ TRANSITIONS: dict[FailsafeReason, tuple[Transition, ...]] = {
     ),
     FailsafeReason.OFFBOARD_LOST: _REQUESTED,
     FailsafeReason.TARGET_LOST: (Transition(FailsafeAction.HOLD),),
+    # A lost state: in the air descend (never a motor cut), on the ground nothing (the rotors stay off)
+    FailsafeReason.STATE_LOST: (
+        Transition(FailsafeAction.DESCEND, when=Condition.IN_AIR),
+        Transition(FailsafeAction.NONE),
+    ),
+    FailsafeReason.GEOFENCE_BREACH: (  # GF_ACTION none / warn: no mode change; nor on the ground
+        Transition(FailsafeAction.NONE, when=Condition.WANTS_OFF),
+        Transition(FailsafeAction.NONE, unless=Condition.IN_AIR),
+        *_REQUESTED,
+    ),
 }
 
+# GF_ACTION (FenceConfig.action) -> the action asked for; Warning is no action (the link tells the breach)
+_FENCE_ACTIONS = {"none": FailsafeAction.NONE, "warn": FailsafeAction.NONE, "hold": FailsafeAction.HOLD,
+                  "rtl": FailsafeAction.RTL, "land": FailsafeAction.LAND}
+
+
+def fence_action(cfg: FenceConfig) -> FailsafeAction:
+    """The action GF_ACTION asks for on a geofence breach."""
+    return _FENCE_ACTIONS[cfg.action]
+
+
 _WANTS = {FailsafeAction.NONE: Condition.WANTS_OFF, FailsafeAction.HOLD: Condition.WANTS_HOLD,
-          FailsafeAction.LAND: Condition.WANTS_LAND, FailsafeAction.RTL: Condition.WANTS_RTL}
+          FailsafeAction.LAND: Condition.WANTS_LAND, FailsafeAction.RTL: Condition.WANTS_RTL,
+          FailsafeAction.DESCEND: Condition.NONE}
 
 
 def requested_action(reason: FailsafeReason, cfg: FailsafeConfig) -> FailsafeAction:
@@ -79,6 +103,8 @@ def requested_action(reason: FailsafeReason, cfg: FailsafeConfig) -> FailsafeAct
         return FailsafeAction(cfg.gcs_loss_action)
     if reason is FailsafeReason.OFFBOARD_LOST:
         return FailsafeAction(cfg.offboard_loss_action)
+    if reason is FailsafeReason.STATE_LOST:
+        return FailsafeAction.DESCEND
     return FailsafeAction.HOLD
 
 
