@@ -17,13 +17,6 @@ LINKS = ("gcs", "api")
 SOURCES = ("attacker", "peer")
 SEEDS = {(link, source): 1000 + 10 * i + j for i, link in enumerate(LINKS) for j, source in enumerate(SOURCES)}
 
-PINNED = pytest.mark.xfail(reason="needs pinned peers: any sender takes over the link (telemetry and replies go "
-                                  "to it) and its sysid is obeyed", strict=True)
-PARSING = pytest.mark.xfail(reason="needs per-datagram parsing and the v1/length checks: over-long, MAVLink 1 "
-                                   "and misparsed frames are obeyed, garbage swallows the next datagram",
-                            strict=True)
-
-
 def sysid_of(t, link, source):
     return ATTACKER_SYSID if source == "attacker" else t.peer_of(link)[0].mav.srcSystem
 
@@ -40,12 +33,8 @@ def hostile_mutations(rng, frames, n, source):
             yield f
 
 
-@pytest.mark.parametrize(("link", "source"), [
-    pytest.param("gcs", "attacker", marks=PINNED),
-    pytest.param("api", "attacker", marks=PINNED),
-    ("gcs", "peer"),  # passes today by luck of the seed: the batch ends with the parser's buffer empty
-    pytest.param("api", "peer", marks=PARSING),  # 3 bytes of garbage left in the parser swallow the next command
-])
+@pytest.mark.parametrize("source", SOURCES)
+@pytest.mark.parametrize("link", LINKS)
 def test_random_datagrams_change_nothing(hovering, link, source):
     rng = random.Random(SEEDS[link, source])
     res = hovering.run_batch(corpus.random_datagrams(rng, N), hovering.sender(link, source))
@@ -54,12 +43,8 @@ def test_random_datagrams_change_nothing(hovering, link, source):
     assert survival_failures(hovering, res) == []
 
 
-@pytest.mark.parametrize(("link", "source"), [
-    pytest.param("gcs", "attacker", marks=PINNED),
-    pytest.param("api", "attacker", marks=PINNED),
-    pytest.param("gcs", "peer", marks=PARSING),
-    pytest.param("api", "peer", marks=PARSING),
-])
+@pytest.mark.parametrize("source", SOURCES)
+@pytest.mark.parametrize("link", LINKS)
 def test_mutated_valid_frames_change_nothing(hovering, link, source):
     rng = random.Random(SEEDS[link, source] + 1)
     frames = corpus.valid_frames(corpus.Packer(sysid_of(hovering, link, source), CLIENT_COMPID))

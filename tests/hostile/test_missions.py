@@ -48,8 +48,6 @@ def test_the_corpus_has_every_mission_fault():
     assert {c.fault for c in CASES} == set(corpus.MissionFault)
 
 
-@pytest.mark.xfail(reason="needs pinned peers: the attacker's uploads are served (its count 0 clears the mission, "
-                          "its complete uploads replace it, its abandoned upload locks the GCS out)", strict=True)
 def test_hostile_uploads_from_an_attacker_change_nothing(with_mission):
     t = with_mission
     t.attacker.mav.srcSystem = ATTACKER_SYSID
@@ -64,7 +62,6 @@ def test_hostile_uploads_from_an_attacker_change_nothing(with_mission):
     assert survival_failures(t, BatchResult()) == []
 
 
-@pytest.mark.xfail(reason="needs bounds on mission items: a waypoint at z = 1e38 m is stored", strict=True)
 def test_hostile_uploads_from_the_gcs_leave_the_mission_and_the_flight_alone(with_mission):
     t = with_mission
     problems = []

@@ -5,7 +5,6 @@ nothing the fc holds changes (every parameter, the flight state). A PARAM_SET of
 PARAM_VALUE and changes nothing.
 """
 
-import pytest
 
 from fc.contracts.mav import mav
 from fc.contracts.param_wire import decode_value, encode_value, f32, param_id_str
@@ -46,9 +45,6 @@ def test_the_sweep_covers_every_parameter():
     assert len({c.name for c in CASES if c.bad is not corpus.BadParam.UNKNOWN_NAME}) == len(corpus.PARAMS)
 
 
-@pytest.mark.xfail(reason="needs bounds on parameters: 34 SMC_* gains, boundary layers and limits have no "
-                          "upper bound and take +1e38 (SMC_ST_X_K, SMC_NT_DELTA, SMC_POS_WMAX, SMC_FLT_WN, ...)",
-                   strict=True)
 def test_every_bad_parameter_value_is_refused_with_the_old_value(hovering):
     t = hovering
     problems = []

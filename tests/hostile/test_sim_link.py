@@ -8,7 +8,6 @@ stale state while armed is a failsafe the ground station is told of.
 """
 
 import random
-import time
 
 import pytest
 
@@ -18,13 +17,14 @@ from sim.app.fuzz.sim_target import SimTarget, hil_sensor_times
 
 GROUND_PERIODS = 600  # the land detector confirms the ground (pre-arm) within this many periods
 FRAMES_PER_FAULT = 200
-STATE_BOUNDS = pytest.mark.xfail(reason="needs bounds on HIL_STATE_QUATERNION and telemetry clamps: lat/lon/alt at "
+HEARTBEAT_WAIT_S = 3.0  # wall clock: the fc heartbeats at 1 Hz of wall time
+STATE_BOUNDS = pytest.mark.xfail(reason="needs wire-world (HIL state bounds, telemetry clamps): lat/lon/alt at "
                                         "the int32 extremes are taken as the vehicle's state (25,000 km away), and "
                                         "the next telemetry tick packs them out of range (struct.error): the fc "
                                         "loop dies", strict=True)
-TIME_MAX = pytest.mark.xfail(reason="needs telemetry clamps and HIL time bounds: one HIL_STATE_QUATERNION with "
-                                    "time_usec 2^64-1 is taken, then GcsServer.tick packs time_boot_ms out of range "
-                                    "(struct.error) and the fc loop dies", strict=True)
+TIME_MAX = pytest.mark.xfail(reason="needs wire-world (telemetry clamps, HIL time bounds): one "
+                                    "HIL_STATE_QUATERNION with time_usec 2^64-1 is taken, then GcsServer.tick packs "
+                                    "time_boot_ms out of range (struct.error) and the fc loop dies", strict=True)
 XFAIL = {corpus.HilFault.STATE_INT_EXTREMES: STATE_BOUNDS, corpus.HilFault.STATE_TIME_MAX: TIME_MAX}
 
 
@@ -100,21 +100,12 @@ def test_the_vehicle_still_arms_after_hostile_hil_frames(on_ground):
     assert t.crashes == 0 and t.alive
 
 
-def critical_heartbeat(t, timeout_s=5.0):
-    """Whether the fc's HEARTBEAT reports CRITICAL or EMERGENCY within timeout_s (it beats at 1 Hz of wall time;
-    the loop serves the GCS between sim frames)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        t.periods(1, with_state=False)
-        for m in t.gcs.read():
-            if m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1 and m.system_status in (
-                    mav.MAV_STATE_CRITICAL, mav.MAV_STATE_EMERGENCY):
-                return True
-    return False
+def critical(m):
+    """A HEARTBEAT of the fc in CRITICAL or EMERGENCY state."""
+    return m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1 and m.system_status in (
+        mav.MAV_STATE_CRITICAL, mav.MAV_STATE_EMERGENCY)
 
 
-@pytest.mark.xfail(reason="needs the stale-state failsafe: with HIL_STATE_QUATERNION gone the loop only zeroes "
-                          "the motors in the air (no_state), no failsafe is raised or reported", strict=True)
 def test_a_stale_state_in_the_air_is_a_reported_failsafe(on_ground):
     t = on_ground
     assert t.take_off()
@@ -122,4 +113,8 @@ def test_a_stale_state_in_the_air_is_a_reported_failsafe(on_ground):
     assert t.periods(stale, with_state=False) == stale  # still answered, every one
     assert t.crashes == 0 and t.alive
     assert t.fc.failsafe is not None
-    assert critical_heartbeat(t)
+    told = [m for m in t.gcs.inbox if m.get_type() == "STATUSTEXT" and m.severity <= mav.MAV_SEVERITY_CRITICAL]
+    assert told or t.gcs.wait(lambda m: m.get_type() == "STATUSTEXT" and m.severity <= mav.MAV_SEVERITY_CRITICAL,
+                              HEARTBEAT_WAIT_S) is not None
+    # the sim waits (lockstep: the vehicle's time stands still), the fc's 1 Hz wall-clock HEARTBEAT tells it
+    assert t.gcs.wait(critical, HEARTBEAT_WAIT_S) is not None

@@ -13,7 +13,9 @@ from __future__ import annotations
 import inspect
 import math
 import os
+import select
 import socket
+import time
 import traceback
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -116,6 +118,16 @@ class Peer:
             out.extend(m for m in msgs if m.get_type() != "BAD_DATA")
         self.inbox.extend(out)
         return out
+
+    def wait(self, cond: Callable[[Any], bool], timeout_s: float) -> Any | None:
+        """The first message received that satisfies `cond`, blocking on the socket up to timeout_s of wall time."""
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            select.select([self.sock], [], [], remaining)
+            for m in self.read():
+                if cond(m):
+                    return m
+        return None
 
     def clear(self) -> None:
         self.read()
