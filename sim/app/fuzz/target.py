@@ -3,7 +3,7 @@
 A FlightController and its GcsServer on two real MavUdpLinks (the GCS link and the API link, loopback, free
 ports), the in-process plant stepped by the caller (one control step, then one poll and tick of the server),
 a legitimate ground station and API client (pymavlink's MAVLink on a plain UDP socket, sysid 255 and 245,
-heartbeating on the wall clock as QGroundControl and MAVSDK do) and an attacker socket on another port.
+heartbeating every 0.5 s of sim time: deterministic) and an attacker socket on another port.
 `fingerprint()` is the state hostile input must not change; `run_batch` feeds datagrams between control
 steps and counts what escaped (crashes), how far the vehicle moved and what the links dropped.
 """
