@@ -10,7 +10,6 @@ steps and counts what escaped (crashes), how far the vehicle moved and what the 
 
 from __future__ import annotations
 
-import inspect
 import math
 import os
 import select
@@ -139,14 +138,10 @@ class Peer:
 
 def link_policy(peer_sysid: Callable[[], int], cfg: FcConfig) -> dict[str, Any]:
     """The keywords the fc process (fc/__main__.py) gives a MavUdpLink beyond its addresses: the configured peer
-    system (read live) and the link config's MAVLink 1 / unknown-message policy; only those this MavUdpLink
-    takes (the link-trust work adds them), so the target's links are built as the process builds its own."""
+    system (read live) and the link config's MAVLink 1 / unknown-message policy."""
     lc = cfg.link
-    wanted: dict[str, Any] = {"peer_sysid": peer_sysid,
-                              "accept_mavlink1": getattr(lc, "mavlink1", "reject") == "accept",
-                              "accept_unknown": getattr(lc, "unknown_msgs", "reject") == "accept"}
-    taken = inspect.signature(MavUdpLink).parameters
-    return {k: v for k, v in wanted.items() if k in taken}
+    return {"peer_sysid": peer_sysid, "accept_mavlink1": lc.mavlink1 == "accept",
+            "accept_unknown": lc.unknown_msgs == "accept"}
 
 
 def fingerprint(fc: FlightController, server: GcsServer) -> dict[str, str]:
