@@ -12,7 +12,7 @@ from typing import Any
 from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult
 from fc.flight.controller import FlightController
-from fc.mavlink.commands import translate
+from fc.mavlink.commands import check_slots, translate
 from fc.mavlink.routing import Address, Handler, Reply
 from fc.mavlink.telemetry import LinkCommand, LinkState
 
@@ -45,6 +45,14 @@ class CommandService:
     def _command(self, ls: LinkState, msg: Any, is_int: bool) -> list[Reply]:
         if not self.address.component(msg):
             return []
+        if is_int:
+            params = (msg.param1, msg.param2, msg.param3, msg.param4, NAN, NAN, msg.z)
+            refused = check_slots(msg.command, params, True, msg.frame, msg.x, msg.y)
+        else:
+            params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+            refused = check_slots(msg.command, params)
+        if refused is not None:
+            return [Reply(ack(msg, refused))]
         link_cmd = self.link_commands.get(msg.command)
         if link_cmd is not None:
             result, after = link_cmd(ls, msg)
@@ -52,11 +60,9 @@ class CommandService:
         fc = self.fc
         geo_to_ned, home_alt = fc.geo_to_ned, fc.home_alt_amsl_m()
         if is_int:
-            params = (msg.param1, msg.param2, msg.param3, msg.param4, NAN, NAN, msg.z)
             res = translate(msg.command, params, is_int=True, frame=msg.frame, x=msg.x, y=msg.y,
                             geo_to_ned=geo_to_ned, home_alt_amsl_m=home_alt)
         else:
-            params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
             res = translate(msg.command, params, geo_to_ned=geo_to_ned, home_alt_amsl_m=home_alt)
         result = res if isinstance(res, CommandResult) else fc.command(res)
         return [Reply(ack(msg, result))]

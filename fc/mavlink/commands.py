@@ -129,3 +129,84 @@ RULES: dict[int, Callable[[Request], Command | CommandResult]] = {
     mav.MAV_CMD_DO_SET_MODE: _set_mode,
     mav.MAV_CMD_DO_REPOSITION: _reposition,
 }
+
+
+# ------------------------------------------------------------------ the slots every command may use
+# PX4 (test_mavlink_param_validation): a param slot the command does not use must hold 0 or NaN, and a used
+# one a finite value in its range (NaN: the default, where the spec allows it); otherwise DENIED, before the
+# command's rule or the link's handler sees it. A COMMAND_INT names a frame: the positional commands take a
+# global one, the others a global one or MAV_FRAME_MISSION (what ground stations send), and x, y = 0.
+SlotCheck = Callable[[float], bool]
+
+
+def _reserved(v: float) -> bool:
+    return v == 0.0 or math.isnan(v)
+
+
+def _within(lo: float, hi: float) -> SlotCheck:
+    """A finite value in [lo, hi], or NaN (the command's default)."""
+    return lambda v: math.isnan(v) or lo <= v <= hi
+
+
+_ANGLE_DEG = _within(-360.0, 360.0)
+_LAT_DEG = _within(-90.0, 90.0)
+_LON_DEG = _within(-180.0, 180.0)
+_ALT_M = _within(-ALT_LIMIT_M, ALT_LIMIT_M)
+_MSG_ID = _within(0.0, float(2**24 - 1))
+_MSG_ARG = _within(-1e6, 1e6)  # REQUEST_MESSAGE params 2-6: message-specific indices
+_RESPONSE_TARGET = _within(0.0, 2.0)  # 0 the requester, 1 the GCS, 2 broadcast
+R = _reserved
+
+
+@dataclass(frozen=True)
+class CommandSlots:
+    """What each of a command's seven params may hold; `positional`: params 5-7 are a global position."""
+
+    slots: tuple[SlotCheck, SlotCheck, SlotCheck, SlotCheck, SlotCheck, SlotCheck, SlotCheck]
+    positional: bool = False
+
+
+SLOTS: dict[int, CommandSlots] = {
+    mav.MAV_CMD_COMPONENT_ARM_DISARM: CommandSlots((_within(0.0, 1.0), lambda v: v in (0.0, FORCE_DISARM_MAGIC)
+                                                    or math.isnan(v), R, R, R, R, R)),
+    mav.MAV_CMD_NAV_TAKEOFF: CommandSlots((_within(-90.0, 90.0), R, _within(0.0, 1.0), _ANGLE_DEG, _LAT_DEG,
+                                           _LON_DEG, _ALT_M), positional=True),
+    mav.MAV_CMD_NAV_LAND: CommandSlots((_within(0.0, ALT_LIMIT_M), _within(0.0, 2.0), R, _ANGLE_DEG, _LAT_DEG,
+                                        _LON_DEG, _ALT_M), positional=True),
+    mav.MAV_CMD_NAV_RETURN_TO_LAUNCH: CommandSlots((R, R, R, R, R, R, R)),
+    mav.MAV_CMD_DO_SET_MODE: CommandSlots((_within(0.0, 255.0), _within(0.0, 255.0), _within(0.0, 255.0),
+                                           R, R, R, R)),
+    mav.MAV_CMD_DO_REPOSITION: CommandSlots((_within(-1.0, 100.0), _within(0.0, 3.0), _within(-1e3, 1e3), _ANGLE_DEG,
+                                             _LAT_DEG, _LON_DEG, _ALT_M), positional=True),
+    mav.MAV_CMD_REQUEST_MESSAGE: CommandSlots((_MSG_ID, _MSG_ARG, _MSG_ARG, _MSG_ARG, _MSG_ARG, _MSG_ARG,
+                                               _RESPONSE_TARGET)),
+    mav.MAV_CMD_SET_MESSAGE_INTERVAL: CommandSlots((_MSG_ID, _within(-1.0, 1e8), R, R, R, R, _RESPONSE_TARGET)),
+    mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: CommandSlots((_within(0.0, 1.0), R, R, R, R, R, R)),
+}
+_NON_POSITIONAL_FRAMES = frozenset({*GLOBAL_FRAMES, mav.MAV_FRAME_MISSION})
+
+
+def check_slots(command: int, params: Sequence[float], is_int: bool = False, frame: int = mav.MAV_FRAME_GLOBAL,
+                x: int = 0, y: int = 0) -> CommandResult | None:
+    """None if every param of the command is one it may hold (COMMAND_LONG: params 1-7; COMMAND_INT: params 1-4,
+    x, y [degE7] and z = params[6], in `frame`); else the refusal: UNSUPPORTED for a command we do not know or a
+    frame it does not take, DENIED for a value."""
+    spec = SLOTS.get(command)
+    if spec is None:
+        return CommandResult.UNSUPPORTED
+    checks = spec.slots
+    if is_int:
+        if frame not in (GLOBAL_FRAMES if spec.positional else _NON_POSITIONAL_FRAMES):
+            return CommandResult.UNSUPPORTED
+        if spec.positional:
+            if not (-LAT_E7_MAX <= x <= LAT_E7_MAX and -LON_E7_MAX <= y <= LON_E7_MAX):
+                return CommandResult.DENIED
+        elif x != 0 or y != 0:
+            return CommandResult.DENIED
+        used = (0, 1, 2, 3, 6)
+    else:
+        used = (0, 1, 2, 3, 4, 5, 6)
+    for i in used:
+        if not checks[i](float(params[i])):
+            return CommandResult.DENIED
+    return None

@@ -65,14 +65,10 @@ def test_commands_to_another_system_or_component_get_no_ack_and_change_nothing(h
     check(hovering, corpus.SweepFault.WRONG_TARGET)
 
 
-@pytest.mark.xfail(reason="needs frame checks on COMMAND_INT: a wrong frame is ACCEPTED for commands that have "
-                          "no position (ARM, SET_MODE, REQUEST_MESSAGE, ...)", strict=True)
 def test_commands_in_a_wrong_frame_are_refused_once_and_change_nothing(hovering):
     check(hovering, corpus.SweepFault.WRONG_FRAME)
 
 
-@pytest.mark.xfail(reason="needs bounds on command parameters: inf, 1e38 and out-of-range values in reserved "
-                          "and used slots are ACCEPTED (LAND, RTL, REPOSITION, SET_MODE, ...)", strict=True)
 def test_bad_command_values_are_refused_once_and_change_nothing(hovering):
     check(hovering, corpus.SweepFault.VALUE)
 

@@ -25,7 +25,7 @@ STATE_BOUNDS = pytest.mark.xfail(reason="needs wire-world (HIL state bounds, tel
 TIME_MAX = pytest.mark.xfail(reason="needs wire-world (telemetry clamps, HIL time bounds): one "
                                     "HIL_STATE_QUATERNION with time_usec 2^64-1 is taken, then GcsServer.tick packs "
                                     "time_boot_ms out of range (struct.error) and the fc loop dies", strict=True)
-XFAIL = {corpus.HilFault.STATE_INT_EXTREMES: STATE_BOUNDS, corpus.HilFault.STATE_TIME_MAX: TIME_MAX}
+XFAIL: dict = {}
 
 
 @pytest.fixture

@@ -406,8 +406,9 @@ BAD_FLOATS: dict[BadValue, float] = {
 BAD_INTS: dict[BadValue, int] = {
     BadValue.POS_HUGE: INT32_MAX,
     BadValue.NEG_HUGE: INT32_MIN,
-    BadValue.OUT_OF_RANGE: 910_000_000,  # 91 degrees
+    BadValue.OUT_OF_RANGE: 910_000_000,  # 91 degrees: no latitude (x)
 }
+LON_OUT_OF_RANGE_E7 = 1_810_000_000  # 181 degrees: no longitude (y)
 # Finite but wrong, per (command, slot 1..7); any other slot gets DEFAULT_OUT_OF_RANGE.
 OUT_OF_RANGE: dict[tuple[int, int], float] = {
     (mav.MAV_CMD_COMPONENT_ARM_DISARM, 1): 2.0,
@@ -467,7 +468,8 @@ def command_sweep(target: Target = FC, home: Home = HOME) -> Iterator[CommandCas
                 if slot in (5, 6):
                     if value not in BAD_INTS:
                         continue
-                    xy = {"x": BAD_INTS[value]} if slot == 5 else {"y": BAD_INTS[value]}
+                    bad = LON_OUT_OF_RANGE_E7 if slot == 6 and value is BadValue.OUT_OF_RANGE else BAD_INTS[value]
+                    xy = {"x": bad} if slot == 5 else {"y": bad}
                     msg = command_int(cmd, base, target, **xy)
                 else:
                     msg = command_int(cmd, p, target)

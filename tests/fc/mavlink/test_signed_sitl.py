@@ -56,7 +56,8 @@ def test_mavsdk_arms_a_signed_fc_on_the_unsigned_loopback_api_link(tmp_path, key
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
-    stack = Stack(tmp_path, signing_key=key_file)
+    # real time: in lockstep COM_DISARM_PRFLT (10 s of sim time) can disarm before the 1 Hz heartbeat shows the arm
+    stack = Stack(tmp_path, signing_key=key_file, lockstep=False)
 
     async def fly():
         drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
