@@ -2,7 +2,8 @@
 
 The FlightController runs one every control period (in the fc process and in the in-process simulator);
 the paper-comparison scenarios drive it directly with their references. One step (control.md 2.4):
-position loop -> command filter on (phi_d, theta_d) -> attitude loop -> inverse mixer -> u_i = O_i / O_max.
+position loop -> command filter on (phi_d, theta_d), yaw filter on psi_d -> attitude loop -> inverse mixer
+-> u_i = O_i / O_max.
 The mixer's saturation flag is fed back as `limit` to every axis on the next
 step, and the rotor momentum h of the gyro term comes from the last commanded speeds.
 """
@@ -13,7 +14,15 @@ import math
 
 from fc.contracts.geometry import euler_from_quat, euler_rates
 from fc.contracts.types import ActuatorCommand, ControlStatus, Reference, StepOutput, VehicleState, fast_tuple
-from fc.control.attitude import AttitudeController, CommandFilter
+from fc.control.attitude import (
+    YAW_ACCEL_MAX_RAD_S2,
+    YAW_LEASH_RAD,
+    YAW_RATE_MAX_RAD_S,
+    YAW_WN_RAD_S,
+    AttitudeController,
+    CommandFilter,
+    YawFilter,
+)
 from fc.control.config import ControlConfig
 from fc.control.mixer import Mixer
 from fc.control.position import PositionController
@@ -25,7 +34,7 @@ class Cascade:
     """Position and attitude ST-SMC / NT-ST-SMC laws, command filter and mixer of one quadrotor."""
 
     __slots__ = ("_fresh", "_h", "_jtp", "_limit", "att", "cfg", "last_status", "mixer", "pitch_ref", "pos",
-                 "roll_ref")
+                 "roll_ref", "yaw_ref")
 
     def __init__(self, cfg: ControlConfig):
         self.cfg = cfg
@@ -37,6 +46,7 @@ class Cascade:
         a_max = cfg.loop.filter_a_max_rad_s2
         self.roll_ref = CommandFilter(fc.wn_rad_s, fc.zeta, a_max, dt)
         self.pitch_ref = CommandFilter(fc.wn_rad_s, fc.zeta, a_max, dt)
+        self.yaw_ref = YawFilter(YAW_WN_RAD_S, YAW_ACCEL_MAX_RAD_S2, YAW_RATE_MAX_RAD_S, YAW_LEASH_RAD, dt)
         self._jtp = cfg.model.rotor_inertia_kg_m2
         self._h = 0.0
         self._limit = False
@@ -54,6 +64,8 @@ class Cascade:
     def carry_over(self, old: Cascade) -> None:
         """Take the non-gain state of another cascade (used when the gains change in flight)."""
         self._h, self._limit, self._fresh = old._h, old._limit, old._fresh
+        y, yo = self.yaw_ref, old.yaw_ref
+        y.x, y.x_dot, y.x_ddot = yo.x, yo.x_dot, yo.x_ddot
         self.last_status = old.last_status
 
     def step(self, state: VehicleState, ref: Reference, armed: bool = True) -> StepOutput:
@@ -66,6 +78,7 @@ class Cascade:
         if self._fresh:
             self.roll_ref.reset(phi)
             self.pitch_ref.reset(theta)
+            self.yaw_ref.reset(ref.yaw_rad)
             self._fresh = False
         limit = self._limit
         phi_d, theta_d, u1, thrust = self.pos.update(
@@ -73,9 +86,9 @@ class Cascade:
         )
         self.roll_ref.update(phi_d)
         self.pitch_ref.update(theta_d)
-        u2, u3, u4 = self.att.update(
-            (phi, theta, psi), eta_dot, self.roll_ref, self.pitch_ref, ref.yaw_rad, self._h, limit
-        )
+        yaw_ref = self.yaw_ref
+        yaw_ref.update(ref.yaw_rad, psi)
+        u2, u3, u4 = self.att.update((phi, theta, psi), eta_dot, self.roll_ref, self.pitch_ref, yaw_ref, self._h, limit)
         mix = self.mixer.mix(u1, u2, u3, u4)
         o = mix.omega_rad_s
         self._h = self._jtp * (-o[0] + o[1] - o[2] + o[3])
@@ -84,7 +97,7 @@ class Cascade:
         status = fast_tuple(ControlStatus, (
             (pos.x.s, pos.y.s, pos.z.s, att.roll.s, att.pitch.s, att.yaw.s),
             mix.wrench,
-            (self.roll_ref.x, self.pitch_ref.x, ref.yaw_rad),
+            (self.roll_ref.x, self.pitch_ref.x, yaw_ref.x),
             (phi_d, theta_d, ref.yaw_rad),
             thrust,
             mix.saturated,

@@ -12,8 +12,10 @@ import enum
 import math
 from collections import deque
 
+from fc.contracts.geometry import wrap_pi
 from fc.contracts.modes import Mode
 from fc.contracts.types import ZERO3, Obstacle, OffboardSetpoint, Vec3, VehicleState, WorldSnapshot, fast_tuple
+from fc.control.attitude import YAW_RATE_MAX_RAD_S
 from fc.flight.context import FlightContext, Goal
 from fc.flight.events import SEV_INFO
 from fc.flight.failsafe import FailsafeReason
@@ -267,8 +269,10 @@ class OffboardTask(FlightTask):
         assert sp is not None
         if sp.yaw_rad is not None:
             ctx.yaw_sp_rad = sp.yaw_rad
-        elif sp.yaw_rate_rad_s is not None:
-            ctx.yaw_sp_rad += sp.yaw_rate_rad_s * ctx.dt_s
+        elif sp.yaw_rate_rad_s is not None:  # turned at most at the yaw reference's rate, kept in (-pi, pi]
+            r = sp.yaw_rate_rad_s
+            r = YAW_RATE_MAX_RAD_S if r > YAW_RATE_MAX_RAD_S else -YAW_RATE_MAX_RAD_S if r < -YAW_RATE_MAX_RAD_S else r
+            ctx.yaw_sp_rad = wrap_pi(ctx.yaw_sp_rad + r * ctx.dt_s)
         k = ctx.cfg.nav.k_goto_1_s
         if sp.p_ned_m is not None:
             return Goal(sp.p_ned_m, sp.v_ned_m_s or ZERO3, k)
