@@ -1,8 +1,9 @@
 """Reference generator: the APF velocity command -> a smooth (x_d, v_d, a_d) for the SMC laws. Pure.
 
 control.md 4.4: a second-order filter on the commanded velocity, a_d_dot = w_r^2 (v_cmd - v_d) - 2 w_r a_d,
-integrated by semi-implicit Euler with |a_d| <= a_max, |v_d| limited (horizontal and vertical apart) and
-x_d kept within a leash of the measured position.
+integrated by semi-implicit Euler with |a_d_dot| <= J_MAX_M_S3, |a_d| <= a_max, |v_d| limited (horizontal and
+vertical apart) and x_d kept within a leash of the measured position. The jerk limit bounds how fast the
+feed-forward turns the thrust vector (J / g rad/s); the paper missions never reach it (peak 17.9 m/s^3).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from dataclasses import dataclass
 
 from fc.contracts.schema import num
 from fc.contracts.types import ZERO3, Vec3, mypyc_attr
+
+J_MAX_M_S3 = 20.0  # |a_d_dot| limit [m/s^3]: a command reversal (v_cmd 3 -> -3 m/s) asks 24 + 4 w_r |a_d|
 
 
 @mypyc_attr(native_class=False)
@@ -81,9 +84,17 @@ class ReferenceGenerator:
         w = c.w_r_rad_s
         w2, w2x = w * w, 2.0 * w
         (xx, xy, xz), (vx, vy, vz), (ax, ay, az) = self._x, self._v, self._a
-        ax += (w2 * (cx - vx) - w2x * ax) * dt_s
-        ay += (w2 * (cy - vy) - w2x * ay) * dt_s
-        az += (w2 * (cz - vz) - w2x * az) * dt_s
+        dax = (w2 * (cx - vx) - w2x * ax) * dt_s
+        day = (w2 * (cy - vy) - w2x * ay) * dt_s
+        daz = (w2 * (cz - vz) - w2x * az) * dt_s
+        jdt = J_MAX_M_S3 * dt_s
+        dn2 = dax * dax + day * day + daz * daz
+        if dn2 > jdt * jdt:
+            s = jdt / math.sqrt(dn2)
+            dax, day, daz = dax * s, day * s, daz * s
+        ax += dax
+        ay += day
+        az += daz
         an2 = ax * ax + ay * ay + az * az
         amax = c.a_max_m_s2
         if an2 > amax * amax:
