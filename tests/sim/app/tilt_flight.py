@@ -36,6 +36,7 @@ POS_RANGE_M = 200.0  # offboard positions within +-this of the hover (the leash 
 TARGET_MIN_ALT_M = 3.0  # the target stays above this height (a target underground is another part's clamp)
 # where the vehicle may meet the ground: landing, and the modes whose goal the operator or a mission sets
 GROUND_OK_MODES = (Mode.LAND, Mode.RTL, Mode.OFFBOARD, Mode.MISSION)
+GROUND_GRACE_S = 2.0  # ... and this long after leaving one (a dive at 1.5 m/s needs room to stop)
 CONTROLLERS = ("st_smc", "nt_st_smc")
 
 
@@ -55,7 +56,9 @@ class Flight:
     max_tilt_deg: float = 0.0
     max_tilt_t_s: float = 0.0
     non_finite: bool = False
-    ground_hit_at: tuple[float, str] | None = None  # when and in which mode it first touched while not landing
+    ground_hit_at: tuple[float, str] | None = None  # when and in which mode it first touched down while not landing
+    on_ground: bool = False  # touching the ground at the last step
+    ground_ok_until_s: float = 0.0  # a touchdown before this is allowed (a ground-OK mode was on)
     log: list[tuple[float, str]] = field(default_factory=list)
 
 
@@ -220,9 +223,13 @@ def _check(out: Flight, st: VehicleState, fc: FlightController, motors: tuple[fl
     t = tilt_deg(st.q_wxyz)
     if t > out.max_tilt_deg:
         out.max_tilt_deg, out.max_tilt_t_s = t, st.t_s
-    if (out.ground_hit_at is None and st.p_ned_m[2] > -0.05 and fc.armed and not fc.landed
-            and fc.mode not in GROUND_OK_MODES):
+    touching = st.p_ned_m[2] > -0.05
+    if fc.mode in GROUND_OK_MODES:
+        out.ground_ok_until_s = st.t_s + GROUND_GRACE_S
+    if (touching and not out.on_ground and out.ground_hit_at is None and fc.armed and not fc.landed
+            and st.t_s > out.ground_ok_until_s):  # a touchdown, not a contact that began where one is allowed
         out.ground_hit_at = (st.t_s, fc.mode.name)
+    out.on_ground = touching
     return True
 
 
