@@ -97,3 +97,15 @@ def test_a_non_finite_command_or_yaw_holds_the_reference(bad):
     assert abs(f.x - x) < 0.01
     assert math.isfinite(f.update(1.0, bad))
     assert all(math.isfinite(v) for v in (f.x, f.x_dot, f.x_ddot))
+
+
+def test_carry_over_keeps_the_turn_in_progress():
+    cfg = load_config(overrides={"controller": "st_smc"})
+    old = Cascade(cfg)
+    old.yaw_ref.reset(0.4)
+    old.yaw_ref.update(1.0, 0.4)
+    new = Cascade(cfg)
+    new.carry_over(old)
+    assert (new.yaw_ref.x, new.yaw_ref.x_dot, new.yaw_ref.x_ddot) == (old.yaw_ref.x, old.yaw_ref.x_dot,
+                                                                       old.yaw_ref.x_ddot)
+    assert new.yaw_ref.x_dot > 0.0
