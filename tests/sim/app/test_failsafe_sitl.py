@@ -52,7 +52,7 @@ def test_gcs_loss_holds_then_lands_and_spoofed_heartbeats_do_not_delay_it(tmp_pa
     cfg = tmp_path / "fc.yaml"
     tmp_path.mkdir(exist_ok=True)
     cfg.write_text("failsafe: {gcs_loss_s: 5.0, gcs_loss_action: land, action_delay_s: 2.0}\n"
-                   "nav: {disarm_preflight_s: 600}\n")
+                   "nav: {disarm_preflight_s: 600, disarm_land_s: 60}\n")  # still armed (CRITICAL) when landed
     with running_stack(tmp_path, fc_args=("--config", str(cfg))) as (stack, gcs):
         # spoofs: another system on the API link, and another sysid from our own address on the GCS link (a
         # new address would take the link's replies: the pinned-link work's subject, not this test's)
