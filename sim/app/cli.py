@@ -139,6 +139,36 @@ def cmd_up(args: argparse.Namespace) -> int:
                   run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json)
 
 
+def cmd_fuzz(args: argparse.Namespace) -> int:
+    from sim.app.fuzz.campaign import FULL, QUICK, run_fuzz, sizes_for_frames
+
+    if args.frames is not None and args.frames < 1:
+        raise ConfigError(f"--frames: must be >= 1, got {args.frames}")
+    sizes = sizes_for_frames(args.frames) if args.frames is not None else QUICK if args.quick else FULL
+    if args.json or args.verbose:
+        logging.getLogger("quadsitl").setLevel(logging.DEBUG if args.verbose else logging.INFO)
+    res = run_fuzz(args.seed, sizes, Path(args.run_dir) if args.run_dir else None)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(format_fuzz(res))
+    return 0
+
+
+def format_fuzz(res: dict[str, Any]) -> str:
+    """A readable summary of a fuzz result."""
+    lines = [f"crashes {res['crashes']}, state changes {res['state_changes']}, frames {res['frames_tried']}, "
+             f"bytes {res['bytes_tried']}, {res['wall_time_s']} s"]
+    lines += [f"  {p['phase']:<18} {p['link']:<6} {p['source'] or '-':<9} {p['frames']:>8} frames  "
+              f"crashes {p['crashes']}  changes {','.join(p['state_changes']) or '-'}"
+              + (f"  ({p['skipped']})" if p["skipped"] else "") for p in res["phases"]]
+    lines.append(f"failsafe latency [s]: {res['failsafe_latency_s']}")
+    lines.append(f"control period p99 [ms]: flood {res['control_period_ms_p99']}, calm "
+                 f"{res['control_period_ms_p99_calm']}; fc period error p99 {res['control_period_error_ms_p99']}")
+    lines.append(f"drops: {res['drops']}")
+    return "\n".join(lines)
+
+
 def cmd_process(args: argparse.Namespace) -> int:
     """`quadsitl sim|fc|gcs ...`: the process entry points with their own arguments."""
     if args.command == "gcs":
@@ -217,6 +247,14 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.add_argument("--quick", action="store_true", help="shorter runs (noisier figures)")
     b.set_defaults(func=cmd_bench)
+
+    z = sub.add_parser("fuzz", help="the hostile-input campaign against a live stack (lockstep, loopback)")
+    z.add_argument("--quick", action="store_true", help="the CI size (under 2 min); default the full size")
+    z.add_argument("--frames", type=int, metavar="N", help="a small run of about N frames per flood (tests)")
+    z.add_argument("--seed", type=int, default=0, help="corpus seed (default 0)")
+    z.add_argument("--run-dir", metavar="DIR", help="keep the fc's logs and stats here (default: a temporary folder)")
+    z.add_argument("--json", action="store_true", help="print one JSON object")
+    z.set_defaults(func=cmd_fuzz)
     return p
 
 
