@@ -672,9 +672,10 @@ class Campaign:
             log.warning("offboard failsafe: the fc did not enter OFFBOARD; not measured")
             return
         for _ in range(10):
-            setpoint()
             obs.pump(SETPOINT_PERIOD_S)
-        self._latency(Fault.OFFBOARD_LOSS, self._reaction(time.monotonic(), self.sim.world.t_us, Mode.OFFBOARD,
+            setpoint()
+        t_wall, t_sim_us = time.monotonic(), self.sim.world.t_us  # the last setpoint: the fault starts here
+        self._latency(Fault.OFFBOARD_LOSS, self._reaction(t_wall, t_sim_us, Mode.OFFBOARD,
                                                           (FailsafeReason.OFFBOARD_LOST.value,)))
 
     def failsafe_stale_state(self) -> None:
