@@ -35,6 +35,7 @@ from fc.contracts.modes import Mode
 from fc.contracts.world_codec import Drop, obstacles_key, target_key
 from fc.contracts.zenoh_config import session_config, session_settings
 from fc.flight.failsafe import FailsafeReason
+from fc.mavlink.commands import FORCE_DISARM_MAGIC
 from sim.app.fuzz import corpus
 from sim.app.fuzz.fakesim import FakeSim
 from sim.app.fuzz.observer import Observer
@@ -56,7 +57,6 @@ MAX_RESTARTS = 40  # fc starts (crashes and recoveries) before the campaign give
 FAILSAFE_TIMEOUT_S = 15.0
 COM_DL_LOSS_T = "COM_DL_LOSS_T"
 DL_LOSS_MIN_S = 5.0  # fc/config/tree.py FailsafeConfig.gcs_loss_s lo
-POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
 SETPOINT_PERIOD_S = 0.05
 STALE_TIMEOUT_S = 5.0
 # The clock each failsafe runs on in the fc, and so the one its latency is reported on: the GCS watch runs on
@@ -91,6 +91,12 @@ class Fault(enum.Enum):
     GCS_LOSS = "gcs_heartbeat_loss"
     OFFBOARD_LOSS = "offboard_loss"
     STATE_STALE = "state_stale"
+
+
+class CrashKind(enum.Enum):
+    EXITED = "exited"  # the fc process ended
+    NO_HEARTBEAT = "no_heartbeat"  # alive but silent on the GCS link
+    NO_LOCKSTEP_ANSWER = "no_lockstep_answer"  # alive but not answering HIL_SENSOR
 
 
 class Change(enum.Enum):
@@ -142,7 +148,9 @@ NAN_IS_DEFAULT: dict[int, frozenset[int]] = {
 
 
 class FcGone(Exception):  # noqa: N818 (control flow: the fc died or stopped answering mid-phase)
-    pass
+    def __init__(self, kind: CrashKind, detail: str = "") -> None:
+        super().__init__(f"{kind.value} {detail}".strip())
+        self.kind = kind
 
 
 class CampaignAbort(Exception):  # noqa: N818 (the fc cannot be brought back to a hover)
@@ -231,7 +239,8 @@ class Campaign:
         self.session: Any = None
         self.publishers: dict[corpus.WorldKey, Any] = {}
         self.phases: list[PhaseResult] = []
-        self.current: PhaseResult | None = None
+        self.current: PhaseResult | None = None  # the phase being watched live (None while restoring)
+        self.running: PhaseResult | None = None  # the phase under way (its crashes are counted there)
         self.crashes = 0
         self.crash_reasons: list[str] = []
         self.recoveries = 0
@@ -281,14 +290,14 @@ class Campaign:
                 self.session.close()
 
     # ------------------------------------------------------------------ liveness and state
-    def _fc_dead(self) -> str | None:
+    def _fc_dead(self) -> FcGone | None:
         fc = self.stack.fc
         if fc is None or fc.poll() is not None:
-            return f"fc exited with code {None if fc is None else fc.returncode}"
+            return FcGone(CrashKind.EXITED, f"(code {None if fc is None else fc.returncode})")
         if time.monotonic() - self.obs.state.heartbeat_wall_s > CRASH_SILENCE_S:
-            return f"no heartbeat for {CRASH_SILENCE_S:g} s"
+            return FcGone(CrashKind.NO_HEARTBEAT)
         if self.sim.silent_for_s() > CRASH_SILENCE_S:
-            return f"no lockstep answer for {CRASH_SILENCE_S:g} s"
+            return FcGone(CrashKind.NO_LOCKSTEP_ANSWER)
         return None
 
     def tick(self, timeout_s: float = 0.0) -> None:
@@ -297,19 +306,19 @@ class Campaign:
         _drain(self.api_own)
         for s in self.attackers.values():
             _drain(s)
-        why = self._fc_dead()
-        if why is not None:
-            raise FcGone(why)
+        gone = self._fc_dead()
+        if gone is not None:
+            raise gone
         if self.current is not None:
             self._watch(self.current)
 
-    def _restart(self, why: str, crash: bool = True) -> None:
-        """Kill (if alive) and start the fc on a fresh vehicle; a crash is counted unless it is a recovery."""
-        if crash:
+    def _restart(self, why: str, crash: CrashKind | None) -> None:
+        """Kill (if alive) and start the fc on a fresh vehicle; a crash is counted (None: a recovery)."""
+        if crash is not None:
             self.crashes += 1
-            self.crash_reasons.append(why)
-            if self.current is not None:
-                self.current.crashes += 1
+            self.crash_reasons.append(crash.value)
+            if self.running is not None:
+                self.running.crashes += 1
             log.warning("fc crash #%d (%s): restarting it", self.crashes, why)
         else:
             self.recoveries += 1
@@ -317,7 +326,7 @@ class Campaign:
         if self.stack.fc_starts > MAX_RESTARTS:
             raise CampaignAbort(f"more than {MAX_RESTARTS} fc restarts")
         # a recovery stops the fc cleanly (it writes its stats); a dead or hung one is killed
-        self.stack.kill("fc", signal.SIGKILL if crash else signal.SIGTERM)
+        self.stack.kill("fc", signal.SIGKILL if crash is not None else signal.SIGTERM)
         self.sim.reset()
         self._start_fc()
 
@@ -331,9 +340,9 @@ class Campaign:
         CampaignAbort if that fails three times."""
         for attempt in range(3):
             try:
-                why = self._fc_dead()
-                if why is not None:
-                    self._restart(why)
+                gone = self._fc_dead()
+                if gone is not None:
+                    self._restart(str(gone), gone.kind)
                 if time.monotonic() - self.obs.state.heartbeat_wall_s > HEARTBEAT_FRESH_S:
                     self.obs.fresh_heartbeat()
                 if self._hovering():
@@ -344,13 +353,13 @@ class Campaign:
                     if self.obs.wait_state(lambda s: s.mode is Mode.HOLD, 3.0) and self._hovering():
                         return False
                 if not self._fresh:  # down, or not taking Hold: a fresh fc on a fresh vehicle is the quick way
-                    self._restart("not hovering any more", crash=False)
+                    self._restart("not hovering any more", None)
                 self._fly()
                 return False
             except FcGone as exc:
-                self._restart(str(exc))
+                self._restart(str(exc), exc.kind)
             except NoHover as exc:
-                self._restart(str(exc), crash=False)
+                self._restart(str(exc), None)
         raise CampaignAbort("could not bring the fc back to a hover")
 
     def _fly(self) -> None:
@@ -359,7 +368,7 @@ class Campaign:
         log.info("flying to a hover")
         self._fresh = False
         if obs.state.armed:
-            obs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 21196.0)  # force: from any state
+            obs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, FORCE_DISARM_MAGIC)  # force: from any state
             obs.wait_state(lambda s: s.armed is False, 5.0)
         # on the ground before arming again (arming is refused while falling)
         obs.wait_state(lambda s: self.sim.position_ned_m()[2] > -0.2, 20.0)
@@ -428,6 +437,7 @@ class Campaign:
             return
         log.info("phase %s on %s from %s", kind.value, link.value, res.source)
         t0 = time.monotonic()
+        self.running = res
         try:
             was_hovering = self.ensure_hover()
             if was_hovering and self._last_end is not None:
@@ -442,17 +452,24 @@ class Campaign:
                 body(res)
             except FcGone as exc:
                 self.current = None
-                self._restart(str(exc))
+                self._restart(str(exc), exc.kind)
             self.sim.recording = False
             self.flood_periods += self.sim.periods_wall_s
             self.current = None
-            self._check_end(res)
+            if res.crashes:  # the fc came back as a fresh vehicle: nothing to compare with (the crash is the finding)
+                self._last_end = None
+            else:
+                self._check_end(res)
         except CampaignAbort as exc:
             self.aborted = str(exc)
             res.skipped = f"aborted: {exc}"
             log.error("campaign aborted: %s", exc)
+        except Exception as exc:  # a fault of the campaign itself: this phase is lost, the run goes on
+            log.exception("phase %s failed in the campaign", kind.value)
+            res.skipped = f"campaign error: {type(exc).__name__}"
         finally:
             self.current = None
+            self.running = None
             self.sim.recording = False
             res.wall_s = time.monotonic() - t0
             log.info("  %d frames, %d bytes, %.1f s, %d crashes, changes %s", res.frames, res.bytes, res.wall_s,
@@ -488,6 +505,10 @@ class Campaign:
                 self.api_own.sendto(data, addr)
         except (BlockingIOError, InterruptedError):
             self.tick(0.001)  # the socket buffer is full: let it drain
+            return
+        except OSError as exc:  # e.g. ICMP port unreachable from a dead fc: tick() finds out
+            log.debug("send failed: %s", exc)
+            self.tick()
             return
         res.frames += 1
         res.bytes += len(data)
@@ -655,7 +676,7 @@ class Campaign:
 
         def setpoint() -> None:
             obs.mav.set_position_target_local_ned_send(0, FC_SYSID, mav.MAV_COMP_ID_AUTOPILOT1,
-                                                       mav.MAV_FRAME_LOCAL_NED, POSITION_ONLY, p[0], p[1], p[2],
+                                                       mav.MAV_FRAME_LOCAL_NED, corpus.POSITION_ONLY, p[0], p[1], p[2],
                                                        0, 0, 0, 0, 0, 0, 0, 0)
 
         for _ in range(20):
@@ -692,11 +713,14 @@ class Campaign:
             return
         log.info("failsafe %s", fault.value)
         try:
-            measure()
-        except FcGone as exc:
-            self._restart(str(exc))
+            try:
+                measure()
+            except FcGone as exc:
+                self._restart(str(exc), exc.kind)
         except CampaignAbort as exc:
             self.aborted = str(exc)
+        except Exception:  # a fault of the campaign itself: not measured, the run goes on
+            log.exception("failsafe %s failed in the campaign", fault.value)
         log.info("  latency %s s", self.failsafe_latency_s[fault.value])
 
     # ------------------------------------------------------------------ the run

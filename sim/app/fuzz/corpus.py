@@ -26,6 +26,7 @@ from fc.contracts.types import Obstacle
 from fc.contracts.world_codec import MAX_PAYLOAD_BYTES, encode_obstacles, encode_target
 from fc.mavlink.commands import RULES
 from fc.mavlink.telemetry import Telemetry
+from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED
 
 MAGIC_V2 = mav.PROTOCOL_MARKER_V2
 MAGIC_V1 = mav.PROTOCOL_MARKER_V1
@@ -37,6 +38,10 @@ MAX_EXTEND = 40
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 UINT64_MAX = 2**64 - 1
 FUZZ_LINK_ID = 7  # the link id of frames this corpus signs
+POSITION_ONLY = (mav.POSITION_TARGET_TYPEMASK_VX_IGNORE | mav.POSITION_TARGET_TYPEMASK_VY_IGNORE
+                 | mav.POSITION_TARGET_TYPEMASK_VZ_IGNORE | mav.POSITION_TARGET_TYPEMASK_AX_IGNORE
+                 | mav.POSITION_TARGET_TYPEMASK_AY_IGNORE | mav.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                 | mav.POSITION_TARGET_TYPEMASK_YAW_IGNORE | mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
 
 
 def supported_commands() -> tuple[int, ...]:
@@ -220,7 +225,7 @@ def valid_messages(target: Target = FC, home: Home = HOME) -> list[Any]:
         p = _command_defaults(cmd, home)
         out += [command_long(cmd, p, target), command_int(cmd, p, target)]
     out += [
-        mav.MAVLink_set_position_target_local_ned_message(0, ts, tc, mav.MAV_FRAME_LOCAL_NED, 0b110111111000,
+        mav.MAVLink_set_position_target_local_ned_message(0, ts, tc, mav.MAV_FRAME_LOCAL_NED, POSITION_ONLY,
                                                           0.0, 0.0, -10.0, 0, 0, 0, 0, 0, 0, 0, 0),
         mav.MAVLink_follow_target_message(0, 0, round(home.lat_deg * 1e7), round(home.lon_deg * 1e7),
                                           home.alt_m + 10.0, [0.0] * 3, [0.0] * 3, [1.0, 0, 0, 0], [0.0] * 3,
@@ -645,7 +650,6 @@ HIL_STATE = HilState()
 
 
 HIL_SYSID, HIL_COMPID = 1, 200  # the plant's ids as our sim sends them
-_SENSOR_FIELDS_ALL = 0b1101111111111
 
 
 def _state(seq: int, t: int, s: HilState, **over: Any) -> bytes:
@@ -661,7 +665,7 @@ def _sensor(seq: int, t: int, s: HilState, **over: Any) -> bytes:
     f = dict(time_usec=t, xacc=s.acc_frd_m_s2[0], yacc=s.acc_frd_m_s2[1], zacc=s.acc_frd_m_s2[2],
              xgyro=s.rates_frd_rad_s[0], ygyro=s.rates_frd_rad_s[1], zgyro=s.rates_frd_rad_s[2], xmag=0.2, ymag=0.0,
              zmag=0.4, abs_pressure=s.pressure_hpa, diff_pressure=0.0, pressure_alt=s.pressure_alt_m,
-             temperature=20.0, fields_updated=_SENSOR_FIELDS_ALL, id=0)
+             temperature=20.0, fields_updated=HIL_SENSOR_FIELDS_UPDATED, id=0)
     f.update(over)
     return hil_codec.encode_hil_sensor(seq, HIL_SYSID, HIL_COMPID, **f)
 
