@@ -57,7 +57,7 @@ MAX_RESTARTS = 40  # fc starts (crashes and recoveries) before the campaign give
 FAILSAFE_TIMEOUT_S = 15.0
 COM_DL_LOSS_T = "COM_DL_LOSS_T"
 DL_LOSS_MIN_S = 5.0  # fc/config/tree.py FailsafeConfig.gcs_loss_s lo
-SETPOINT_PERIOD_S = 0.05
+SETPOINT_PERIOD_S = 0.1  # of the fc's clock: 10 Hz offboard setpoints (PX4 wants > 2 Hz)
 STALE_TIMEOUT_S = 5.0
 # The clock each failsafe runs on in the fc, and so the one its latency is reported on: the GCS watch runs on
 # the wall clock (even in lockstep), the offboard and state checks on the fc's (sim) clock.
@@ -97,6 +97,15 @@ class CrashKind(enum.Enum):
     EXITED = "exited"  # the fc process ended
     NO_HEARTBEAT = "no_heartbeat"  # alive but silent on the GCS link
     NO_LOCKSTEP_ANSWER = "no_lockstep_answer"  # alive but not answering HIL_SENSOR
+
+
+class Reaction(enum.Enum):
+    """How a failsafe showed itself on MAVLink."""
+
+    STATUSTEXT = "statustext"
+    MODE = "mode"
+    DISARM = "disarm"
+    CRITICAL = "critical"
 
 
 class Change(enum.Enum):
@@ -246,6 +255,7 @@ class Campaign:
         self.recoveries = 0
         self._fresh = False  # the fc was just started and has not flown yet
         self.failsafe_latency_s: dict[str, float | None] = {f.value: None for f in Fault}
+        self.failsafe_reaction: dict[str, str | None] = {f.value: None for f in Fault}
         self.flood_periods: list[float] = []
         self.calm_periods: list[float] = []
         self.world_seq = 10_000
@@ -623,38 +633,49 @@ class Campaign:
         res.bytes += len(case.payload)
 
     # ------------------------------------------------------------------ failsafes
-    def _reaction(self, t0_wall: float, t0_sim_us: int, mode_before: Mode | None, texts: tuple[str, ...],
-                  timeout_s: float = FAILSAFE_TIMEOUT_S) -> tuple[float, float] | None:
-        """(wall s, sim s) from the fault to the first sign of a failsafe seen on MAVLink after it: a
-        STATUSTEXT naming it (any new one when `texts` is empty), or in a heartbeat a mode change, a disarm or
-        the system status going CRITICAL; None if none comes within the timeout or the fc dies."""
+    def _reaction(self, fault: Fault, t0_wall: float, mode_before: Mode | None, texts: tuple[str, ...],
+                  timeout_s: float = FAILSAFE_TIMEOUT_S, t0_fc_ms: int | None = None) -> None:
+        """Record the latency from the fault (`t0_fc_ms`, default now, on the fc's clock; `t0_wall` on ours) to
+        the first sign of a failsafe seen on MAVLink after it: a STATUSTEXT naming it (any new one when `texts`
+        is empty), or in a heartbeat a mode change, a disarm or the system status going CRITICAL. Nothing is
+        recorded if none comes within the timeout or the fc dies. The fc's clock is the time_boot_ms of its
+        telemetry, read in stream order (a STATUSTEXT is stamped to within one LOCAL_POSITION_NED period; a
+        heartbeat, sent at 1 Hz of wall time, may show a change up to a second late)."""
         st = self.obs.state
+        self.obs.pump(0.0)
+        if t0_fc_ms is None:
+            t0_fc_ms = st.time_boot_ms
         n_texts, n_hb = len(st.texts), st.heartbeats
         deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
+        found: tuple[float, int, Reaction, str] | None = None
+        while found is None and time.monotonic() < deadline:
             self.obs.pump(0.02)
             _drain(self.api_own)
-            now_sim_us = self.sim.world.t_us
-            for t_wall, text in st.texts[n_texts:]:
+            for t_wall, t_fc_ms, text in st.texts[n_texts:]:
                 if not texts or any(x in text for x in texts):
-                    return t_wall - t0_wall, (now_sim_us - t0_sim_us) * 1e-6
-            if st.heartbeats > n_hb and (st.mode is not mode_before or st.armed is False
-                                         or st.system_status == mav.MAV_STATE_CRITICAL):
-                return st.heartbeat_wall_s - t0_wall, (now_sim_us - t0_sim_us) * 1e-6
+                    found = (t_wall, t_fc_ms, Reaction.STATUSTEXT, text)
+                    break
+            if found is None and st.heartbeats > n_hb:
+                mode = st.mode
+                if mode is not mode_before:
+                    found = (st.heartbeat_wall_s, st.heartbeat_fc_ms, Reaction.MODE, mode.name if mode else "?")
+                elif st.armed is False:
+                    found = (st.heartbeat_wall_s, st.heartbeat_fc_ms, Reaction.DISARM, "")
+                elif st.system_status == mav.MAV_STATE_CRITICAL:
+                    found = (st.heartbeat_wall_s, st.heartbeat_fc_ms, Reaction.CRITICAL, "")
             if self.stack.fc is None or self.stack.fc.poll() is not None:
-                return None
-        return None
+                return
+        if found is None:
+            return
+        t_wall, t_fc_ms, how, detail = found
+        wall_s, sim_s = t_wall - t0_wall, (t_fc_ms - t0_fc_ms) * 1e-3
+        self.failsafe_latency_s[fault.value] = round(wall_s if FAILSAFE_CLOCK[fault.value] == "wall" else sim_s, 3)
+        self.failsafe_reaction[fault.value] = f"{how.value} {detail}".strip()
 
     def _hold_start(self) -> Mode | None:
         self.ensure_hover()
         self.obs.fresh_heartbeat()
         return self.obs.state.mode
-
-    def _latency(self, fault: Fault, r: tuple[float, float] | None) -> None:
-        """Record a latency on the failsafe's own clock (FAILSAFE_CLOCK)."""
-        if r is not None:
-            wall_s, sim_s = r
-            self.failsafe_latency_s[fault.value] = round(wall_s if FAILSAFE_CLOCK[fault.value] == "wall" else sim_s, 3)
 
     def failsafe_gcs_loss(self) -> None:
         mode = self._hold_start()
@@ -662,9 +683,8 @@ class Campaign:
         self.obs.heartbeats = False
         last_hb = self.obs.last_heartbeat_sent_s
         try:
-            self._latency(Fault.GCS_LOSS, self._reaction(last_hb, self.sim.world.t_us, mode,
-                                                         (FailsafeReason.GCS_LINK_LOST.value,),
-                                                         DL_LOSS_MIN_S + FAILSAFE_TIMEOUT_S))
+            self._reaction(Fault.GCS_LOSS, last_hb, mode, (FailsafeReason.GCS_LINK_LOST.value,),
+                           DL_LOSS_MIN_S + FAILSAFE_TIMEOUT_S)
         finally:
             self.obs.heartbeats = True
             self.obs.pump(0.5)
@@ -672,39 +692,40 @@ class Campaign:
     def failsafe_offboard_loss(self) -> None:
         self._hold_start()
         obs = self.obs
+        st = obs.state
         p = self.sim.position_ned_m()
 
-        def setpoint() -> None:
-            obs.mav.set_position_target_local_ned_send(0, FC_SYSID, mav.MAV_COMP_ID_AUTOPILOT1,
-                                                       mav.MAV_FRAME_LOCAL_NED, corpus.POSITION_ONLY, p[0], p[1], p[2],
-                                                       0, 0, 0, 0, 0, 0, 0, 0)
+        def stream(fc_ms: int, until: Callable[[], bool] = lambda: False) -> int:
+            """Hold-here setpoints every SETPOINT_PERIOD_S of the fc's clock (lockstep runs at any speed) for
+            `fc_ms` of it, or until until() (and for at most 5 s of wall time); the fc time of the last one."""
+            start_ms, sent_ms = st.time_boot_ms, -(10**9)
+            deadline = time.monotonic() + 5.0
+            while st.time_boot_ms - start_ms < fc_ms and not until() and time.monotonic() < deadline:
+                if st.time_boot_ms - sent_ms >= SETPOINT_PERIOD_S * 1e3:
+                    sent_ms = st.time_boot_ms
+                    obs.mav.set_position_target_local_ned_send(
+                        0, FC_SYSID, mav.MAV_COMP_ID_AUTOPILOT1, mav.MAV_FRAME_LOCAL_NED, corpus.POSITION_ONLY,
+                        p[0], p[1], p[2], 0, 0, 0, 0, 0, 0, 0, 0)
+                obs.pump(0.002)
+            return sent_ms
 
-        for _ in range(20):
-            setpoint()
-            obs.pump(SETPOINT_PERIOD_S)
+        stream(1000)
         obs.mav.command_long_send(FC_SYSID, mav.MAV_COMP_ID_AUTOPILOT1, mav.MAV_CMD_DO_SET_MODE, 0,
                                   mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, *Mode.OFFBOARD.value, 0, 0, 0, 0)
-        deadline = time.monotonic() + 5.0
-        n_hb = obs.state.heartbeats
-        while time.monotonic() < deadline and not (obs.state.heartbeats > n_hb and obs.state.mode is Mode.OFFBOARD):
-            setpoint()
-            obs.pump(SETPOINT_PERIOD_S)
-        if obs.state.mode is not Mode.OFFBOARD:
+        n_hb = st.heartbeats
+        stream(10**9, lambda: st.heartbeats > n_hb and st.mode is Mode.OFFBOARD)
+        if st.mode is not Mode.OFFBOARD:
             log.warning("offboard failsafe: the fc did not enter OFFBOARD; not measured")
             return
-        for _ in range(10):
-            obs.pump(SETPOINT_PERIOD_S)
-            setpoint()
-        t_wall, t_sim_us = time.monotonic(), self.sim.world.t_us  # the last setpoint: the fault starts here
-        self._latency(Fault.OFFBOARD_LOSS, self._reaction(t_wall, t_sim_us, Mode.OFFBOARD,
-                                                          (FailsafeReason.OFFBOARD_LOST.value,)))
+        last_ms = stream(1000)  # the fault starts with the last setpoint
+        self._reaction(Fault.OFFBOARD_LOSS, time.monotonic(), Mode.OFFBOARD, (FailsafeReason.OFFBOARD_LOST.value,),
+                       t0_fc_ms=last_ms)
 
     def failsafe_stale_state(self) -> None:
         mode = self._hold_start()
         self.sim.stale = True
         try:
-            self._latency(Fault.STATE_STALE, self._reaction(time.monotonic(), self.sim.world.t_us, mode, (),
-                                                            STALE_TIMEOUT_S))
+            self._reaction(Fault.STATE_STALE, time.monotonic(), mode, (), STALE_TIMEOUT_S)
         finally:
             self.sim.stale = False
 
@@ -721,7 +742,7 @@ class Campaign:
             self.aborted = str(exc)
         except Exception:  # a fault of the campaign itself: not measured, the run goes on
             log.exception("failsafe %s failed in the campaign", fault.value)
-        log.info("  latency %s s", self.failsafe_latency_s[fault.value])
+        log.info("  latency %s s (%s)", self.failsafe_latency_s[fault.value], self.failsafe_reaction[fault.value])
 
     # ------------------------------------------------------------------ the run
     def run(self) -> dict[str, Any]:
@@ -794,6 +815,7 @@ class Campaign:
             "drops": drops,
             "failsafe_latency_s": self.failsafe_latency_s,
             "failsafe_clock": FAILSAFE_CLOCK,
+            "failsafe_reaction": self.failsafe_reaction,
             "control_period_ms_p99": _p99_ms(self.flood_periods),
             "control_period_ms_p99_calm": _p99_ms(self.calm_periods),
             "control_period_error_ms_p99": max(errs) if errs else None,

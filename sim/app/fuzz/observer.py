@@ -36,10 +36,11 @@ class FcState:
     custom_mode: int | None = None
     system_status: int | None = None
     heartbeat_wall_s: float = 0.0
+    heartbeat_fc_ms: int = 0  # the fc's clock (time_boot_ms of its telemetry) when the last heartbeat came
     heartbeats: int = 0
     position_ned_m: tuple[float, float, float] | None = None
     time_boot_ms: int = 0
-    texts: list[tuple[float, str]] = field(default_factory=list)  # (wall time, text)
+    texts: list[tuple[float, int, str]] = field(default_factory=list)  # (wall time, fc time_boot_ms, text)
     counters: dict[str, int] = field(default_factory=dict)  # NAMED_VALUE_INT by name
 
     @property
@@ -89,12 +90,13 @@ class Observer:
             st.custom_mode = int(msg.custom_mode)
             st.system_status = int(msg.system_status)
             st.heartbeat_wall_s = time.monotonic()
+            st.heartbeat_fc_ms = st.time_boot_ms
             st.heartbeats += 1
         elif t == "LOCAL_POSITION_NED":
             st.position_ned_m = (msg.x, msg.y, msg.z)
             st.time_boot_ms = msg.time_boot_ms
         elif t == "STATUSTEXT":
-            st.texts.append((time.monotonic(), str(msg.text)))
+            st.texts.append((time.monotonic(), st.time_boot_ms, str(msg.text)))
         elif t == "NAMED_VALUE_INT":
             st.counters[param_id_str(msg.name)] = int(msg.value)
         elif t == "COMMAND_ACK":
