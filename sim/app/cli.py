@@ -144,10 +144,19 @@ def cmd_fuzz(args: argparse.Namespace) -> int:
 
     if args.frames is not None and args.frames < 1:
         raise ConfigError(f"--frames: must be >= 1, got {args.frames}")
+    key = None
+    if args.signing_key is not None:
+        try:
+            key = bytes.fromhex(args.signing_key)
+        except ValueError:
+            key = b""
+        if len(key) != 32:
+            raise ConfigError("--signing-key: must be 64 hex digits (a 32-byte key)")
     sizes = sizes_for_frames(args.frames) if args.frames is not None else QUICK if args.quick else FULL
     if args.json or args.verbose:
         logging.getLogger("quadsitl").setLevel(logging.DEBUG if args.verbose else logging.INFO)
-    res = run_fuzz(args.seed, sizes, Path(args.run_dir) if args.run_dir else None)
+    res = run_fuzz(args.seed, sizes, Path(args.run_dir) if args.run_dir else None, key=key,
+                   fc_extra=tuple(args.fc_arg or ()))
     if args.json:
         print(json.dumps(res))
     else:
@@ -253,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--frames", type=int, metavar="N", help="a small run of about N frames per flood (tests)")
     z.add_argument("--seed", type=int, default=0, help="corpus seed (default 0)")
     z.add_argument("--run-dir", metavar="DIR", help="keep the fc's logs and stats here (default: a temporary folder)")
+    z.add_argument("--signing-key", metavar="HEX", help="sign what the GCS and API clients send with this 32-byte key")
+    z.add_argument("--fc-arg", action="append", metavar="ARG",
+                   help="an extra argument for the fc's command line (repeatable; e.g. its signing key option)")
     z.add_argument("--json", action="store_true", help="print one JSON object")
     z.set_defaults(func=cmd_fuzz)
     return p

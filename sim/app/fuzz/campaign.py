@@ -62,6 +62,7 @@ STALE_TIMEOUT_S = 5.0
 # The clock each failsafe runs on in the fc, and so the one its latency is reported on: the GCS watch runs on
 # the wall clock (even in lockstep), the offboard and state checks on the fc's (sim) clock.
 FAILSAFE_CLOCK = {"gcs_heartbeat_loss": "wall", "offboard_loss": "sim", "state_stale": "sim"}
+SIGNING_EPOCH_UNIX_S = 1_420_070_400  # 2015-01-01 00:00 UTC, the MAVLink signing epoch
 HEARTBEAT_FRESH_S = 1.2  # a heartbeat younger than this tells the arm state and mode as they are
 
 
@@ -226,8 +227,12 @@ def _p99_ms(xs: list[float]) -> float | None:
 class Campaign:
     """One run: the stack, the attack sockets, the phases and the result."""
 
-    def __init__(self, run_dir: Path, seed: int, sizes: Sizes) -> None:
+    def __init__(self, run_dir: Path, seed: int, sizes: Sizes, *, key: bytes | None = None,
+                 fc_extra: tuple[str, ...] = ()) -> None:
+        """`key`: sign what the GCS and the API client send (an fc that requires signing is configured with
+        the same key through `fc_extra`, arguments appended to its command line); attackers never sign."""
         self.run_dir = run_dir
+        self.fc_extra = fc_extra
         self.seed = seed
         self.sizes = sizes
         self.rng = random.Random(seed)
@@ -236,12 +241,13 @@ class Campaign:
         self.fc_addr = {Link.GCS: ("127.0.0.1", p.gcs_bind), Link.API: ("127.0.0.1", p.api_bind)}
         self.zenoh_port = free_port()
         self.sim = FakeSim(p.sim, FC_SYSID)
-        self.obs = Observer(p.gcs_remote, GCS_SYSID)
+        self.obs = Observer(p.gcs_remote, GCS_SYSID, key=key)
+        ts = signing_timestamp(time.time())
         self.attackers = {Link.GCS: _udp(), Link.API: _udp()}
         self.api_own = _udp(p.api_remote)
         self.packers = {
-            (Link.GCS, Source.OWN): corpus.Packer(GCS_SYSID, GCS_COMPID),
-            (Link.API, Source.OWN): corpus.Packer(API_SYSID, API_COMPID),
+            (Link.GCS, Source.OWN): corpus.Packer(GCS_SYSID, GCS_COMPID, key=key, timestamp=ts),
+            (Link.API, Source.OWN): corpus.Packer(API_SYSID, API_COMPID, key=key, timestamp=ts),
             (Link.GCS, Source.ATTACKER): corpus.Packer(ATTACKER_SYSID, ATTACKER_COMPID),
             (Link.API, Source.ATTACKER): corpus.Packer(ATTACKER_SYSID, ATTACKER_COMPID),
         }
@@ -267,7 +273,7 @@ class Campaign:
     def _fc_args(self) -> tuple[str, ...]:
         stats = self.run_dir / f"fc{self.stack.fc_starts + 1}.stats.json"
         return ("--world", "--zenoh-connect", f"tcp/127.0.0.1:{self.zenoh_port}", "--stats-out", str(stats),
-                "--log-level", "warning")
+                "--log-level", "warning", *self.fc_extra)
 
     def _start_fc(self) -> None:
         self.stack.fc_args = self._fc_args()
@@ -829,12 +835,18 @@ class Campaign:
         }
 
 
-def run_fuzz(seed: int, sizes: Sizes, run_dir: Path | None = None) -> dict[str, Any]:
+def signing_timestamp(unix_s: float) -> int:
+    """A MAVLink 2 signing timestamp: 10 us units since 2015-01-01 00:00 UTC."""
+    return int((unix_s - SIGNING_EPOCH_UNIX_S) * 1e5)
+
+
+def run_fuzz(seed: int, sizes: Sizes, run_dir: Path | None = None, *, key: bytes | None = None,
+             fc_extra: tuple[str, ...] = ()) -> dict[str, Any]:
     """One campaign in `run_dir` (kept) or a temporary folder (removed); returns the result object."""
     keep = run_dir is not None
     folder = run_dir if run_dir is not None else Path(tempfile.mkdtemp(prefix="quadsitl-fuzz-"))
     folder.mkdir(parents=True, exist_ok=True)
-    campaign = Campaign(folder, seed, sizes)
+    campaign = Campaign(folder, seed, sizes, key=key, fc_extra=fc_extra)
     try:
         return campaign.run()
     finally:

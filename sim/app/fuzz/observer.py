@@ -51,8 +51,11 @@ class FcState:
 class Observer:
     """The real GCS link of the campaign: heartbeats, state, commands with their ACK, the param hash."""
 
-    def __init__(self, port: int, sysid: int = 255) -> None:
+    def __init__(self, port: int, sysid: int = 255, *, key: bytes | None = None) -> None:
+        """`key`: sign everything we send (MAVLink 2 signing); unsigned telemetry is still read."""
         self.gcs = Gcs(port, sysid=sysid)
+        if key is not None:
+            self.gcs.m.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=lambda _mav, _msgid: True)
         self.gcs.keep_seen = False
         self.state = FcState()
         self.heartbeats = True
