@@ -153,8 +153,7 @@ def cmd_fuzz(args: argparse.Namespace) -> int:
         if len(key) != 32:
             raise ConfigError("--signing-key: must be 64 hex digits (a 32-byte key)")
     sizes = sizes_for_frames(args.frames) if args.frames is not None else QUICK if args.quick else FULL
-    if args.json or args.verbose:
-        logging.getLogger("quadsitl").setLevel(logging.DEBUG if args.verbose else logging.INFO)
+    logging.getLogger("quadsitl").setLevel(logging.DEBUG if args.verbose else logging.INFO)  # progress on stderr
     res = run_fuzz(args.seed, sizes, Path(args.run_dir) if args.run_dir else None, key=key,
                    fc_extra=tuple(args.fc_arg or ()))
     if args.json:
