@@ -64,6 +64,8 @@ STALE_TIMEOUT_S = 5.0
 FAILSAFE_CLOCK = {"gcs_heartbeat_loss": "wall", "offboard_loss": "sim", "state_stale": "sim"}
 SIGNING_EPOCH_UNIX_S = 1_420_070_400  # 2015-01-01 00:00 UTC, the MAVLink signing epoch
 HEARTBEAT_FRESH_S = 1.2  # a heartbeat younger than this tells the arm state and mode as they are
+CALM_S = 2.0  # wall time the lockstep period is measured in the hover before the floods
+FC_LOOP_COUNTERS = ("steps", "overruns", "late", "no_state", "sim_connects", "sim_losses", "world_errors")
 
 
 class Link(enum.Enum):
@@ -760,7 +762,7 @@ class Campaign:
             self.ensure_hover()
             self.sim.recording = True
             self.sim.periods_wall_s = []
-            self.obs.pump(1.0)
+            self.obs.pump(CALM_S)
             self.calm_periods = list(self.sim.periods_wall_s)
             self.sim.recording = False
         except (CampaignAbort, FcGone) as exc:
@@ -825,6 +827,7 @@ class Campaign:
             "control_period_ms_p99": _p99_ms(self.flood_periods),
             "control_period_ms_p99_calm": _p99_ms(self.calm_periods),
             "control_period_error_ms_p99": max(errs) if errs else None,
+            "fc_loop": {k: sum(int(st.get(k) or 0) for st in stats) for k in FC_LOOP_COUNTERS},
             "seed": self.seed,
             "fc_starts": self.stack.fc_starts,
             "crash_reasons": self.crash_reasons,

@@ -32,6 +32,7 @@ def test_fuzz_json_has_every_key_with_its_type(tmp_path):
     assert set(res["failsafe_clock"]) == set(res["failsafe_reaction"]) == set(res["failsafe_latency_s"])
     for key in ("control_period_ms_p99", "control_period_ms_p99_calm", "control_period_error_ms_p99"):
         assert number_or_none(res[key]), key
+    assert res["fc_loop"]["steps"] > 0 and all(isinstance(v, int) for v in res["fc_loop"].values())
     assert res["seed"] == 3 and res["aborted"] is None
     phases = res["phases"]
     assert {(p["phase"], p["link"]) for p in phases} >= {("random_datagrams", "gcs"), ("mutated_frames", "api"),
