@@ -23,6 +23,7 @@ import random
 import shutil
 import signal
 import socket
+import subprocess
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -344,7 +345,10 @@ class Campaign:
         if self.stack.fc_starts > MAX_RESTARTS:
             raise CampaignAbort(f"more than {MAX_RESTARTS} fc restarts")
         # a recovery stops the fc cleanly (it writes its stats); a dead or hung one is killed
-        self.stack.kill("fc", signal.SIGKILL if crash is not None else signal.SIGTERM)
+        try:
+            self.stack.kill("fc", signal.SIGKILL if crash is not None else signal.SIGTERM)
+        except subprocess.TimeoutExpired:  # it would not stop: that is a hang, and it is killed
+            self.stack.kill("fc", signal.SIGKILL)
         self.sim.reset()
         self._start_fc()
 
