@@ -101,6 +101,7 @@ class CrashKind(enum.Enum):
     EXITED = "exited"  # the fc process ended
     NO_HEARTBEAT = "no_heartbeat"  # alive but silent on the GCS link
     NO_LOCKSTEP_ANSWER = "no_lockstep_answer"  # alive but not answering HIL_SENSOR
+    LINK_STOLEN = "link_stolen"  # silent on the GCS link, talking to the attacker's port instead
 
 
 class Reaction(enum.Enum):
@@ -210,14 +211,16 @@ def _udp(port: int = 0) -> socket.socket:
     return s
 
 
-def _drain(s: socket.socket) -> None:
+def _drain(s: socket.socket) -> int:
+    """Read and discard every datagram waiting; the bytes read."""
+    n = 0
     while True:
         try:
-            s.recv(65536)
+            n += len(s.recv(65536))
         except (BlockingIOError, InterruptedError):
-            return
+            return n
         except OSError:
-            return
+            return n
 
 
 def _p99_ms(xs: list[float]) -> float | None:
@@ -266,6 +269,8 @@ class Campaign:
         self.failsafe_latency_s: dict[str, float | None] = {f.value: None for f in Fault}
         self.failsafe_reaction: dict[str, str | None] = {f.value: None for f in Fault}
         self.flood_periods: list[float] = []
+        self.to_attacker_bytes = {Link.GCS.value: 0, Link.API.value: 0}  # what the fc sent to the attacker ports
+        self.to_attacker_wall_s = -math.inf
         self.calm_periods: list[float] = []
         self.world_seq = 10_000
         self.aborted: str | None = None
@@ -314,6 +319,8 @@ class Campaign:
         if fc is None or fc.poll() is not None:
             return FcGone(CrashKind.EXITED, f"(code {None if fc is None else fc.returncode})")
         if time.monotonic() - self.obs.state.heartbeat_wall_s > CRASH_SILENCE_S:
+            if time.monotonic() - self.to_attacker_wall_s < CRASH_SILENCE_S:
+                return FcGone(CrashKind.LINK_STOLEN)
             return FcGone(CrashKind.NO_HEARTBEAT)
         if self.sim.silent_for_s() > CRASH_SILENCE_S:
             return FcGone(CrashKind.NO_LOCKSTEP_ANSWER)
@@ -323,8 +330,11 @@ class Campaign:
         """Look at the fc between bursts: read its messages, heartbeat, drain the API port; FcGone if dead."""
         self.obs.pump(timeout_s)
         _drain(self.api_own)
-        for s in self.attackers.values():
-            _drain(s)
+        for link, s in self.attackers.items():
+            got = _drain(s)
+            if got:  # the fc answers the attacker: it took the attacker's port for its peer
+                self.to_attacker_bytes[link.value] += got
+                self.to_attacker_wall_s = time.monotonic()
         gone = self._fc_dead()
         if gone is not None:
             raise gone
@@ -831,6 +841,7 @@ class Campaign:
             "control_period_ms_p99": _p99_ms(self.flood_periods),
             "control_period_ms_p99_calm": _p99_ms(self.calm_periods),
             "control_period_error_ms_p99": max(errs) if errs else None,
+            "telemetry_to_attacker_bytes": self.to_attacker_bytes,
             "fc_loop": {k: sum(int(st.get(k) or 0) for st in stats) for k in FC_LOOP_COUNTERS},
             "seed": self.seed,
             "fc_starts": self.stack.fc_starts,

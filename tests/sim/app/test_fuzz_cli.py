@@ -32,6 +32,9 @@ def test_fuzz_json_has_every_key_with_its_type(tmp_path):
     assert set(res["failsafe_clock"]) == set(res["failsafe_reaction"]) == set(res["failsafe_latency_s"])
     for key in ("control_period_ms_p99", "control_period_ms_p99_calm", "control_period_error_ms_p99"):
         assert number_or_none(res[key]), key
+    assert set(res["telemetry_to_attacker_bytes"]) == {"gcs", "api"}
+    assert all(isinstance(v, int) for v in res["telemetry_to_attacker_bytes"].values())
+    assert all(isinstance(r, str) for r in res["crash_reasons"]) and len(res["crash_reasons"]) == res["crashes"]
     assert res["fc_loop"]["steps"] > 0 and all(isinstance(v, int) for v in res["fc_loop"].values())
     assert res["seed"] == 3 and res["aborted"] is None
     phases = res["phases"]
