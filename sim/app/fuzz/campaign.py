@@ -65,6 +65,7 @@ STALE_TIMEOUT_S = 5.0
 FAILSAFE_CLOCK = {"gcs_heartbeat_loss": "wall", "offboard_loss": "sim", "state_stale": "sim"}
 SIGNING_EPOCH_UNIX_S = 1_420_070_400  # 2015-01-01 00:00 UTC, the MAVLink signing epoch
 HEARTBEAT_FRESH_S = 1.2  # a heartbeat younger than this tells the arm state and mode as they are
+SETTLE_S = 0.5  # wall time a phase keeps watching after its last frame (the fc drains its socket backlog)
 CALM_S = 2.0  # wall time the lockstep period is measured in the hover before the floods
 FC_LOOP_COUNTERS = ("steps", "overruns", "late", "no_state", "sim_connects", "sim_losses", "world_errors")
 
@@ -482,6 +483,7 @@ class Campaign:
             self.sim.periods_wall_s = []
             try:
                 body(res)
+                self.tick(SETTLE_S)  # what the fc still had queued counts for this phase
             except FcGone as exc:
                 self.current = None
                 self._restart(str(exc), exc.kind)
