@@ -57,6 +57,11 @@ class FailsafeConfig:
                                 doc="hold this long before the failsafe action [COM_FAIL_ACT_T]")
 
 
+LinkAccept = Literal["drop", "accept"]
+SigningPolicy = Literal["auto", "required", "off"]
+SigningSetupLink = Literal["off", "gcs", "api"]
+
+
 @dataclass(frozen=True, slots=True)
 class LinkConfig:
     """Who may talk to the fc on its MAVLink links (PX4 / ArduPilot parameter names in brackets)."""
@@ -67,6 +72,35 @@ class LinkConfig:
     api_sysid: float = num(245.0, lo=1.0, hi=255.0,
                            doc="system id of the configured API client on the API link (MAVSDK's default "
                                "ground station is 245); counts as a ground station there")
+    # frame policy and signing: read when the links are built (fixed at start)
+    mavlink1: LinkAccept = "drop"  # MAVLink 1 frames; never accepted on a signed-only link [MAV_PROTO_V1]
+    unknown_msgs: LinkAccept = "drop"  # message ids outside our dialect (their CRC cannot be checked) [MAV_UNKNOWN_MSG]
+    gcs_signing: SigningPolicy = "auto"  # GCS link: auto = signed-only once a key exists [MAV_GCS_SIGN]
+    api_signing: SigningPolicy = "off"  # API link: off = unsigned (MAVSDK cannot sign), loopback only [MAV_API_SIGN]
+    signing_setup: SigningSetupLink = "gcs"  # the link SETUP_SIGNING may come on, from 127.0.0.1 [MAV_SIGN_SETUP]
+
+
+FenceAction = Literal["none", "warn", "hold", "rtl", "land"]
+
+
+@dataclass(frozen=True, slots=True)
+class FenceConfig:
+    """The geofence about home (PX4 parameter names in brackets; every limit 0 = off, as PX4's defaults)."""
+
+    action: FenceAction = "hold"  # [GF_ACTION] (PX4 numbering; Terminate is refused, as PX4 without CBRK_FLIGHTTERM)
+    max_hor_dist_m: float = num(0.0, lo=0.0, hi=10_000.0, unit="m",
+                                doc="maximum horizontal distance from home, 0 = off [GF_MAX_HOR_DIST]")
+    max_ver_dist_m: float = num(0.0, lo=0.0, hi=1_000.0, unit="m",
+                                doc="maximum height above home, 0 = off [GF_MAX_VER_DIST]")
+    box_n_min_m: float = num(0.0, lo=-10_000.0, hi=0.0, unit="m", doc="fence box about home: North minimum")
+    box_n_max_m: float = num(0.0, lo=0.0, hi=10_000.0, unit="m", doc="fence box about home: North maximum")
+    box_e_min_m: float = num(0.0, lo=-10_000.0, hi=0.0, unit="m", doc="fence box about home: East minimum")
+    box_e_max_m: float = num(0.0, lo=0.0, hi=10_000.0, unit="m", doc="fence box about home: East maximum")
+    box_d_min_m: float = num(0.0, lo=-1_000.0, hi=0.0, unit="m",
+                             doc="fence box about home: Down minimum (minus the box's height above home)")
+    box_d_max_m: float = num(0.0, lo=0.0, hi=1_000.0, unit="m", doc="fence box about home: Down maximum")
+    margin_m: float = num(1.0, lo=0.0, hi=100.0, unit="m",
+                          doc="a breach holds, and a follow goal stops, this far inside the fence")
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,6 +112,7 @@ class FcConfig(ControlConfig):
     refgen: RefGenConfig = RefGenConfig()
     failsafe: FailsafeConfig = FailsafeConfig()
     link: LinkConfig = LinkConfig()
+    fence: FenceConfig = FenceConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> FcConfig:

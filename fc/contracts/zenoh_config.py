@@ -3,8 +3,8 @@
 `session_settings()` gives the hardened session: multicast and gossip scouting off, only the endpoints
 given, 128 KiB rx message cap, 2 s lease (a frozen gcs loses its liveliness token within about 2 s). A shell
 applies it in order: `zenoh.Config.from_file(s.config_file)` if a file is given, else `zenoh.Config()`, then
-`insert_json5(key, value)` for each of `s.inserts`: `session_config(zenoh, s)` does that, given the zenoh module.
-The topologies this supports are in sim/README.md.
+`insert_json5(key, value)` for each of `s.inserts`: `session_config(zenoh, s)` does that, given the zenoh module
+(and checks that the files a config file names exist). The topologies this supports are in sim/README.md.
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-from collections.abc import Sequence
+import re
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,12 @@ KEEP_ALIVE = 4  # keep-alives per lease
 RETRY_INIT_MS, RETRY_MAX_MS = 100, 1000  # connect retries (zenoh's 1 s .. 4 s would delay a late listener)
 CLIENT_CONNECT_TIMEOUT_MS = 30000  # client mode: zenoh.open waits this long for its router, then fails
 MULTICAST_KEY = "scouting/multicast/enabled"
+GOSSIP_KEY = "scouting/gossip/enabled"
+RX_MAX_KEY = "transport/link/rx/max_message_size"
+LEASE_KEY = "transport/link/tx/lease"
+LISTEN_KEY = "listen/endpoints"
+FILE_KEYS = ("transport/auth/usrpwd/dictionary_file", *(f"transport/link/tls/{k}" for k in (
+    "root_ca_certificate", "listen_certificate", "listen_private_key", "connect_certificate", "connect_private_key")))
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,23 +86,90 @@ def session_settings(mode: str | None = "peer", connect: Sequence[str] = (), lis
     return ZenohSettings(None if config_file is None else str(config_file), tuple(inserts))
 
 
+HARDENED_FALSE = (MULTICAST_KEY, GOSSIP_KEY)
+WILDCARD_HOSTS = ("0.0.0.0", "[::]")
+
+
+def hardening_gaps(get_json: Callable[[str], str]) -> list[tuple[str, str]]:
+    """Where a config departs from the hardened session: (key, why) pairs, [] when it keeps every default.
+
+    `get_json(key)` gives the config's JSON value of a key (`zenoh.Config.get_json`). Checked: multicast and
+    gossip scouting off, the rx message cap at most 128 KiB, the lease at most 2 s, no listener on every
+    interface (0.0.0.0 or [::]). Authentication and ACLs are the file's choice and are not judged here.
+    """
+    gaps: list[tuple[str, str]] = []
+    for key in HARDENED_FALSE:
+        if json.loads(get_json(key)) is not False:
+            gaps.append((key, f"{key.split('/')[1]} scouting is on (it is by default)"))
+    for key, limit, unit in ((RX_MAX_KEY, RX_MAX_MESSAGE_BYTES, "bytes"), (LEASE_KEY, LEASE_MS, "ms")):
+        value = json.loads(get_json(key))
+        if not isinstance(value, int) or value > limit:
+            gaps.append((key, f"{key} is {value} {unit}, above the hardened {limit} {unit}"))
+    listen = json.loads(get_json(LISTEN_KEY))
+    endpoints = [e for v in listen.values() for e in v] if isinstance(listen, dict) else list(listen or [])
+    for e in endpoints:
+        if any(f"/{host}:" in str(e) for host in WILDCARD_HOSTS):
+            gaps.append((LISTEN_KEY, f"listens on every interface ({e})"))
+    return gaps
+
+
 def check_file_scouting(settings: ZenohSettings, multicast_json: str) -> None:
     """Warn when the config file leaves multicast scouting on (`multicast_json`: the file's MULTICAST_KEY value)."""
     if settings.config_file is not None and json.loads(multicast_json) is not False:
         log.warning("zenoh config %s does not turn multicast scouting off (it is on by default)", settings.config_file)
 
 
+def check_file_hardening(settings: ZenohSettings, get_json: Callable[[str], str]) -> None:
+    """Warn once per hardening gap (hardening_gaps) of a config built from a file; silent without a file."""
+    if settings.config_file is None:
+        return
+    for key, why in hardening_gaps(get_json):
+        if key == MULTICAST_KEY:
+            check_file_scouting(settings, get_json(key))
+        else:
+            log.warning("zenoh config %s: %s", settings.config_file, why)
+
+
+def referenced_files(get_json: Callable[[str], str]) -> list[tuple[str, str]]:
+    """The (key, path) of every file a config names (the usrpwd dictionary, the TLS certificates and keys)."""
+    found = []
+    for key in FILE_KEYS:
+        value = json.loads(get_json(key))
+        if isinstance(value, str):
+            found.append((key, value))
+    return found
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line, without zenoh's source location (`at /.../lib.rs:1484.`)."""
+    return re.sub(r"\s+at \S+\.rs:\d+\.?", "", " ".join(str(exc).split())).strip() or type(exc).__name__
+
+
 def session_config(zenoh_module: Any, settings: ZenohSettings) -> Any:
     """The `zenoh_module.Config` of `settings` (the caller's imported zenoh, so this module stays pure).
 
-    Starts from the config file if one is given, applies the inserts in order, then warns if the file leaves
-    multicast scouting on. Raises zenoh.ZError for a bad endpoint or file.
+    Starts from the config file if one is given, applies the inserts in order, then warns of each way the
+    result departs from the hardened session (hardening_gaps: multicast scouting left on, ...). A file that
+    does not load, or names a dictionary / certificate / key that is not there (a connecting session would
+    only find out when its link opens, and retry for ever), raises ValueError("zenoh config FILE: why")
+    on one line.
+    Raises zenoh.ZError for a bad endpoint.
     """
-    conf = zenoh_module.Config() if settings.config_file is None else zenoh_module.Config.from_file(
-        settings.config_file)
+    file = settings.config_file
+    if file is None:
+        conf = zenoh_module.Config()
+    else:
+        try:
+            conf = zenoh_module.Config.from_file(file)
+        except Exception as exc:  # zenoh.ZError: missing file, JSON5 syntax, unknown key, bad value
+            raise ValueError(f"zenoh config {file}: {one_line(exc)}") from None
     for key, value in settings.inserts:
         conf.insert_json5(key, value)
-    check_file_scouting(settings, conf.get_json(MULTICAST_KEY))
+    if file is not None:
+        missing = [f"{key} {path}" for key, path in referenced_files(conf.get_json) if not Path(path).is_file()]
+        if missing:
+            raise ValueError(f"zenoh config {file}: no such file: {'; '.join(missing)}")
+    check_file_hardening(settings, conf.get_json)
     return conf
 
 

@@ -7,11 +7,16 @@ whenever they are readable and on a wall-clock tick (heartbeat at 1 Hz even when
 sim link is retried every 0.5 s of wall time until the sim is up, and again after it drops. The optional
 world source (fc --world: drain the Zenoh rings, then the fresh snapshot) is called once per control step
 on the fc's clock; if it raises, that step runs without a world (counted in `world_errors`).
+
+A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT) goes with its IMU sample to
+the controller's `step_blind` (in the air a blind descent, never a motor cut). A new sim connection while
+armed disarms: whatever vehicle is there now is not flown (a stall of the same connection flies on).
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import select
 import time
 from collections import deque
@@ -19,9 +24,11 @@ from collections.abc import Callable
 from typing import Protocol
 
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
+from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT
 from fc.contracts.spin_link import SpinPolicy
 from fc.contracts.types import VehicleState, WorldSnapshot
 from fc.estimation.estimator import TruthEstimator
+from fc.flight.blind_descent import ImuSample
 from fc.flight.controller import FlightController
 from fc.flight.events import SEV_CRITICAL, SEV_INFO
 from fc.links.sim_link import SimClient
@@ -98,9 +105,7 @@ class FcLoop:
             now = time.monotonic()
             if not self.sim.connected and now >= self._next_connect:
                 self._next_connect = now + RECONNECT_S
-                if self.sim.try_connect(timeout_s=0.2):
-                    self.stats.sim_connects += 1
-                    self._set_link(True, "Simulator connected")
+                self.connect_sim()
             if self.sim.connected and not self.lockstep:
                 # real time: one select over every socket, so a ground-station message is answered at once
                 try:
@@ -141,6 +146,19 @@ class FcLoop:
                 self.gcs.poll()
             self.gcs.tick(self.est.state() if self._link_was_up else None)
 
+    def connect_sim(self, timeout_s: float = 0.2) -> bool:
+        """Try to (re)connect the sim link; a reconnection while armed disarms (a new vehicle is not flown)."""
+        if not self.sim.try_connect(timeout_s=timeout_s):
+            return False
+        self.stats.sim_connects += 1
+        if self.stats.sim_connects > 1:
+            self.est.reset()  # a new sim: its clock and vehicle start afresh (not a time jump of the old one)
+        if self.stats.sim_connects > 1 and self.fc.armed:
+            log.warning("simulator reconnected while armed: disarming")
+            self.fc.simulator_reconnected()
+        self._set_link(True, "Simulator connected")
+        return True
+
     def _set_link(self, up: bool, text: str) -> None:
         if up != self._link_was_up:
             self.fc.events.append((SEV_INFO if up else SEV_CRITICAL, text))
@@ -167,7 +185,7 @@ class FcLoop:
                 sensor_id: int = fields[-1]
                 if sensor_id == 0:
                     time_usec: int = fields[0]
-                    self._control_step(time_usec)
+                    self._control_step(time_usec, fields)
         if frames and not self._link_was_up:
             self._set_link(True, "Simulator connected")
 
@@ -182,7 +200,7 @@ class FcLoop:
                 log.exception("world source failed (%d times)", self.stats.world_errors)
             return None
 
-    def _control_step(self, time_usec: int) -> None:
+    def _control_step(self, time_usec: int, sensor: tuple) -> None:
         t0 = time.monotonic()
         st = self.est.state()
         last = self._last_sensor_wall
@@ -195,7 +213,8 @@ class FcLoop:
         self._last_sensor_wall = t0
         if st is None or abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s:
             self.stats.no_state += 1
-            self.sim.send_actuators(time_usec, (0.0, 0.0, 0.0, 0.0), False, self.lockstep)
+            blind = self.fc.step_blind(imu_sample(time_usec, sensor))
+            self.sim.send_actuators(time_usec, blind.motors, blind.armed, self.lockstep)
             return
         world = self._world(st.t_s) if self.world is not None else None
         out = self.fc.step(st, world)
@@ -204,3 +223,16 @@ class FcLoop:
         self.stats.steps += 1
         if not self.lockstep and time.monotonic() - t0 > self._period_s:
             self.stats.overruns += 1
+
+
+# HIL_SENSOR's decoded fields, in fieldnames order (fc.contracts.hil_codec): time_usec, xacc, yacc, zacc, xgyro,
+# ygyro, zgyro, xmag, ymag, zmag, abs_pressure, diff_pressure, pressure_alt, temperature, fields_updated, id
+_SensorFields = tuple[int, float, float, float, float, float, float, float, float, float, float, float, float, float,
+                      int, int]
+
+
+def imu_sample(time_usec: int, f: tuple) -> ImuSample:
+    """The inertial part of HIL_SENSOR's decoded fields; the baro only if it is marked updated."""
+    s: _SensorFields = f  # typed: compiled, the arithmetic below is native
+    baro = s[12] if s[14] & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
+    return ImuSample(time_usec * 1e-6, (s[1], s[2], s[3]), (s[4], s[5], s[6]), baro)
