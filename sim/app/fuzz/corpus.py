@@ -38,6 +38,7 @@ MAX_EXTEND = 40
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 UINT64_MAX = 2**64 - 1
 FUZZ_LINK_ID = 7  # the link id of frames this corpus signs
+ATTACKER_KEY = bytes(range(0xA0, 0xC0))  # the 32-byte key a hostile SETUP_SIGNING tries to install
 POSITION_ONLY = (mav.POSITION_TARGET_TYPEMASK_VX_IGNORE | mav.POSITION_TARGET_TYPEMASK_VY_IGNORE
                  | mav.POSITION_TARGET_TYPEMASK_VZ_IGNORE | mav.POSITION_TARGET_TYPEMASK_AX_IGNORE
                  | mav.POSITION_TARGET_TYPEMASK_AY_IGNORE | mav.POSITION_TARGET_TYPEMASK_AZ_IGNORE
@@ -244,6 +245,7 @@ def valid_messages(target: Target = FC, home: Home = HOME) -> list[Any]:
         mav.MAVLink_mission_clear_all_message(ts, tc, 0),
         mav.MAVLink_mission_set_current_message(ts, tc, 0),
         mav.MAVLink_file_transfer_protocol_message(0, ts, tc, [0] * 251),
+        mav.MAVLink_setup_signing_message(ts, tc, list(ATTACKER_KEY), 1),  # a key of the sender's choosing
     ]
     return out
 

@@ -1,6 +1,7 @@
 """The hostile-input corpus (sim/app/fuzz/corpus.py): deterministic per seed, and each generator and mutator
 makes what it says."""
 
+import json
 import math
 import random
 
@@ -224,13 +225,16 @@ def test_hostile_hil_frames_decode_and_carry_their_fault():
 
 
 DECODERS = {c.WorldKey.TARGET: decode_target, c.WorldKey.OBSTACLES: decode_obstacles}
-VALID_WORLD = {c.WorldFault.REGRESSING_SEQ, c.WorldFault.HUGE_OBSTACLE, c.WorldFault.MANY_OBSTACLES}
+VALID_WORLD = {c.WorldFault.REGRESSING_SEQ, c.WorldFault.MANY_OBSTACLES}
+POLICY_WORLD = {c.WorldFault.HUGE_OBSTACLE}  # well-formed; whether the codec takes it is the fc's policy (its bounds)
 
 
 @pytest.mark.parametrize("fault", list(c.WorldFault), ids=lambda f: f.name)
 def test_hostile_world_payloads_are_dropped_by_the_codec_unless_they_are_valid_traps(fault):
     case = c.world_payload(random.Random(13), fault, c.WorldNow(seq=200, t_s=5.0))
     out = DECODERS[case.key](case.payload)
+    if fault in POLICY_WORLD:
+        return
     if fault in VALID_WORLD:
         assert not isinstance(out, Drop)
     else:
@@ -245,5 +249,5 @@ def test_world_traps_have_their_sizes():
     assert len(payload(c.WorldFault.DEEP_NESTING)) <= MAX_PAYLOAD_BYTES
     assert len(decode_obstacles(payload(c.WorldFault.MANY_OBSTACLES)).obstacles) == 550
     assert decode_target(payload(c.WorldFault.REGRESSING_SEQ)).seq == 100
-    [big] = decode_obstacles(payload(c.WorldFault.HUGE_OBSTACLE)).obstacles
-    assert big.radius_m == 1e4
+    [big] = json.loads(payload(c.WorldFault.HUGE_OBSTACLE))["obstacles"]
+    assert big["radius_m"] == 1e4 and big["p_ned_m"] == [0.0, 0.0, -10.0]  # on the vehicle
