@@ -270,6 +270,7 @@ class Campaign:
         self.failsafe_latency_s: dict[str, float | None] = {f.value: None for f in Fault}
         self.failsafe_reaction: dict[str, str | None] = {f.value: None for f in Fault}
         self.flood_periods: list[float] = []
+        self._api_hb_sent = -math.inf
         self.to_attacker_bytes = {Link.GCS.value: 0, Link.API.value: 0}  # what the fc sent to the attacker ports
         self.to_attacker_wall_s = -math.inf
         self.calm_periods: list[float] = []
@@ -330,6 +331,7 @@ class Campaign:
     def tick(self, timeout_s: float = 0.0) -> None:
         """Look at the fc between bursts: read its messages, heartbeat, drain the API port; FcGone if dead."""
         self.obs.pump(timeout_s)
+        self._api_beat()
         _drain(self.api_own)
         for link, s in self.attackers.items():
             got = _drain(s)
@@ -341,6 +343,15 @@ class Campaign:
             raise gone
         if self.current is not None:
             self._watch(self.current)
+
+    def _api_beat(self) -> None:
+        """The API client's HEARTBEAT at 1 Hz of wall time, as MAVSDK sends it (it is the API link's peer)."""
+        now = time.monotonic()
+        if self.obs.heartbeats and now - self._api_hb_sent >= 1.0:
+            self._api_hb_sent = now
+            hb = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
+            with contextlib.suppress(OSError):
+                self.api_own.sendto(self.packers[(Link.API, Source.OWN)].pack(hb), self.fc_addr[Link.API])
 
     def _restart(self, why: str, crash: CrashKind | None) -> None:
         """Kill (if alive) and start the fc on a fresh vehicle; a crash is counted (None: a recovery)."""
@@ -658,17 +669,23 @@ class Campaign:
 
     # ------------------------------------------------------------------ failsafes
     def _reaction(self, fault: Fault, t0_wall: float, mode_before: Mode | None, texts: tuple[str, ...],
-                  timeout_s: float = FAILSAFE_TIMEOUT_S, t0_fc_ms: int | None = None) -> None:
+                  timeout_s: float = FAILSAFE_TIMEOUT_S, t0_fc_ms: int | None = None,
+                  plant_clock: bool = False, start: Callable[[], None] = lambda: None) -> None:
         """Record the latency from the fault (`t0_fc_ms`, default now, on the fc's clock; `t0_wall` on ours) to
         the first sign of a failsafe seen on MAVLink after it: a STATUSTEXT naming it (any new one when `texts`
         is empty), or in a heartbeat a mode change, a disarm or the system status going CRITICAL. Nothing is
         recorded if none comes within the timeout or the fc dies. The fc's clock is the time_boot_ms of its
         telemetry, read in stream order (a STATUSTEXT is stamped to within one LOCAL_POSITION_NED period; a
-        heartbeat, sent at 1 Hz of wall time, may show a change up to a second late)."""
+        heartbeat, sent at 1 Hz of wall time, may show a change up to a second late). `plant_clock`: read the
+        sim clock from our own plant instead, at the moment the sign is read (for a fault that stops the fc's
+        position telemetry, whose time_boot_ms then stands still). `start()` makes the fault, once the clocks
+        are read."""
         st = self.obs.state
         self.obs.pump(0.0)
         if t0_fc_ms is None:
             t0_fc_ms = st.time_boot_ms
+        t0_plant_us = self.sim.world.t_us
+        start()
         n_texts, n_hb = len(st.texts), st.heartbeats
         deadline = time.monotonic() + timeout_s
         found: tuple[float, int, Reaction, str] | None = None
@@ -693,6 +710,8 @@ class Campaign:
             return
         t_wall, t_fc_ms, how, detail = found
         wall_s, sim_s = t_wall - t0_wall, (t_fc_ms - t0_fc_ms) * 1e-3
+        if plant_clock:
+            sim_s = (self.sim.world.t_us - t0_plant_us) * 1e-6
         self.failsafe_latency_s[fault.value] = round(wall_s if FAILSAFE_CLOCK[fault.value] == "wall" else sim_s, 3)
         self.failsafe_reaction[fault.value] = f"{how.value} {detail}".strip()
 
@@ -747,9 +766,9 @@ class Campaign:
 
     def failsafe_stale_state(self) -> None:
         mode = self._hold_start()
-        self.sim.stale = True
         try:
-            self._reaction(Fault.STATE_STALE, time.monotonic(), mode, (), STALE_TIMEOUT_S)
+            self._reaction(Fault.STATE_STALE, time.monotonic(), mode, (), STALE_TIMEOUT_S, plant_clock=True,
+                           start=lambda: setattr(self.sim, "stale", True))
         finally:
             self.sim.stale = False
 
@@ -778,7 +797,7 @@ class Campaign:
             self.ensure_hover()
             self.sim.recording = True
             self.sim.periods_wall_s = []
-            self.obs.pump(CALM_S)
+            self.tick(CALM_S)  # the API client announces itself meanwhile
             self.calm_periods = list(self.sim.periods_wall_s)
             self.sim.recording = False
         except (CampaignAbort, FcGone) as exc:

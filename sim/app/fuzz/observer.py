@@ -57,6 +57,7 @@ class Observer:
         if key is not None:
             self.gcs.m.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=lambda _mav, _msgid: True)
         self.gcs.keep_seen = False
+        self.gcs.heartbeats = False  # the harness's client heartbeats by itself; ours go by `self.heartbeats`
         self.state = FcState()
         self.heartbeats = True
         self._last_hb_sent = 0.0
