@@ -465,8 +465,11 @@ class Campaign:
             self._base = replace(self._base, position_ned_m=self.sim.position_ned_m())
         if changed:
             self.current = None  # no recursion while restoring
+            starts = self.stack.fc_starts
             try:
                 self.ensure_hover()
+                if self.stack.fc_starts != starts:  # a fresh fc: its mission and parameters are the new baseline
+                    self._base = self.baseline()
             finally:
                 self.current = res
             self._base = replace(self._base, armed=self.obs.state.armed, mode=self.obs.state.mode,
