@@ -55,8 +55,8 @@ class GroundStations(Protocol):
 class LoopStats:
     """Counters of the control loop (real time: overruns and late sensor messages)."""
 
-    __slots__ = ("intervals_s", "late", "no_state", "overruns", "sim_connects", "sim_losses", "steps",
-                 "world_errors")
+    __slots__ = ("intervals_s", "late", "no_state", "overruns", "sensor_rejected", "sim_connects", "sim_losses",
+                 "steps", "world_errors")
 
     def __init__(self) -> None:
         self.steps = 0
@@ -66,7 +66,47 @@ class LoopStats:
         self.sim_connects = 0
         self.sim_losses = 0
         self.world_errors = 0  # the world source raised (the step went on without a world)
+        self.sensor_rejected = 0  # HIL_SENSOR (id 0) off the sim's clock: answered with the last command, no step
         self.intervals_s: deque[float] = deque(maxlen=200_000)  # control-step intervals, wall [s], if recorded
+
+
+SENSOR_JUMP_US = 1_000_000  # a HIL_SENSOR more than this after the last one (or not after it) is off the clock
+SENSOR_RESTART_RUN = 25  # ... unless this many in a row agree with each other: the sim's clock restarted
+
+
+class SensorClock:
+    """The sim's clock as HIL_SENSOR (id 0) tells it: each time must follow the last one by at most
+    SENSOR_JUMP_US. One frame off the clock (a forged or corrupt time) is refused, not a step and not a lost
+    state; SENSOR_RESTART_RUN consistent frames in a row off the old clock are a restarted clock, taken."""
+
+    __slots__ = ("last_us", "run", "run_us")
+
+    def __init__(self) -> None:
+        self.last_us = -1
+        self.run = 0
+        self.run_us = -1
+
+    def reset(self) -> None:
+        self.last_us = -1
+        self.run = 0
+
+    def accept(self, time_usec: int) -> bool:
+        last = self.last_us
+        if last < 0 or last < time_usec <= last + SENSOR_JUMP_US:
+            self.last_us = time_usec
+            self.run = 0
+            return True
+        run_us = self.run_us
+        if self.run > 0 and run_us < time_usec <= run_us + SENSOR_JUMP_US:
+            self.run += 1
+        else:
+            self.run = 1
+        self.run_us = time_usec
+        if self.run >= SENSOR_RESTART_RUN:
+            self.last_us = time_usec
+            self.run = 0
+            return True
+        return False
 
 
 class FcLoop:
@@ -87,6 +127,9 @@ class FcLoop:
         self._next_connect = 0.0
         self._last_sensor_wall: float | None = None
         self._link_was_up = False
+        self.clock = SensorClock()
+        self._motors: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # the last command sent, and
+        self._armed = False  # its armed flag (the answer to a HIL_SENSOR off the clock)
         self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
         self.stopped = False
 
@@ -151,6 +194,7 @@ class FcLoop:
         if not self.sim.try_connect(timeout_s=timeout_s):
             return False
         self.stats.sim_connects += 1
+        self.clock.reset()
         if self.stats.sim_connects > 1:
             self.est.reset()  # a new sim: its clock and vehicle start afresh (not a time jump of the old one)
         if self.stats.sim_connects > 1 and self.fc.armed:
@@ -201,6 +245,10 @@ class FcLoop:
             return None
 
     def _control_step(self, time_usec: int, sensor: tuple) -> None:
+        if not self.clock.accept(time_usec):
+            self.stats.sensor_rejected += 1
+            self.sim.send_actuators(time_usec, self._motors, self._armed, self.lockstep)
+            return
         t0 = time.monotonic()
         st = self.est.state()
         last = self._last_sensor_wall
@@ -214,11 +262,13 @@ class FcLoop:
         if st is None or abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s:
             self.stats.no_state += 1
             blind = self.fc.step_blind(imu_sample(time_usec, sensor))
+            self._motors, self._armed = blind.motors, blind.armed
             self.sim.send_actuators(time_usec, blind.motors, blind.armed, self.lockstep)
             return
         world = self._world(st.t_s) if self.world is not None else None
         out = self.fc.step(st, world)
         a = out.actuators
+        self._motors, self._armed = a.motors, a.armed
         self.sim.send_actuators(time_usec, a.motors, a.armed, self.lockstep)
         self.stats.steps += 1
         if not self.lockstep and time.monotonic() - t0 > self._period_s:

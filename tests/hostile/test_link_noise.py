@@ -22,15 +22,10 @@ def sysid_of(t, link, source):
 
 
 def hostile_mutations(rng, frames, n, source):
-    """n mutated frames; from the client's own socket without those that still hold an intact frame (junk
-    inserted before or after it): such a frame is the client's own valid command, which the fc must obey."""
-    k = 0
-    while k < n:
-        for _kind, f in corpus.mutated_frames(rng, frames, n - k):
-            if source == "peer" and any(base in f for base in frames):
-                continue
-            k += 1
-            yield f
+    """n mutated frames; from the client's own socket without those that still hold an intact frame."""
+    if source == "peer":
+        return corpus.mutated_foreign_frames(rng, frames, n)
+    return (f for _kind, f in corpus.mutated_frames(rng, frames, n))
 
 
 @pytest.mark.parametrize("source", SOURCES)

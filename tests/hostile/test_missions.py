@@ -14,7 +14,7 @@ from sim.app.fuzz.target import ATTACKER_SYSID, BatchResult, changes, survival_f
 
 CASES = list(corpus.hostile_missions())
 LEGIT = 2  # items of the legitimate mission
-EXPECTED_FROM_GCS = {corpus.MissionFault.COUNT_ZERO: 0, corpus.MissionFault.COUNT_MISMATCH: 3}
+EXPECTED_FROM_GCS = corpus.COMPLETE_UPLOADS
 
 
 def upload(t, n=LEGIT):

@@ -584,6 +584,8 @@ class Campaign:
         rng = random.Random(self.rng.random())
         base = corpus.valid_frames(self.packers[(link, source)])
         n = self.sizes.mutated_per_link // 2
+        if source is Source.OWN:  # a datagram still holding the client's own frame intact is its command
+            return lambda res: self._flood(res, link, source, corpus.mutated_foreign_frames(rng, base, n))
         return lambda res: self._flood(res, link, source, (f for _k, f in corpus.mutated_frames(rng, base, n)))
 
     def commands_body(self, link: Link) -> Callable[[PhaseResult], None]:
@@ -618,6 +620,8 @@ class Campaign:
 
         def body(res: PhaseResult) -> None:
             for case in corpus.hostile_missions():
+                if case.fault in corpus.COMPLETE_UPLOADS:  # from the client itself a valid upload: taken
+                    continue  # (tests/hostile/test_missions.py checks what it stores)
                 for m in case.msgs:
                     self.send(res, link, Source.OWN, packer.pack(m))
                     self.tick(0.005)

@@ -460,6 +460,18 @@ WRONG_FRAME = mav.MAV_FRAME_BODY_FRD
 WRONG_TARGETS = (Target(99, mav.MAV_COMP_ID_AUTOPILOT1), Target(1, 99))
 
 
+
+def mutated_foreign_frames(rng: random.Random, frames: Sequence[bytes], n: int) -> Iterator[bytes]:
+    """n mutated frames none of which still holds one of `frames` intact (junk inserted before or after it):
+    from the legitimate client's own address such a datagram is its own valid command, which the fc must obey."""
+    k = 0
+    while k < n:
+        for _kind, f in mutated_frames(rng, frames, n - k):
+            if any(base in f for base in frames):
+                continue
+            k += 1
+            yield f
+
 def command_sweep(target: Target = FC, home: Home = HOME) -> Iterator[CommandCase]:
     """Every supported MAV_CMD x slot 1..7 x BadValue x {COMMAND_LONG, COMMAND_INT}, then each command in a
     wrong frame and to each wrong target. Exhaustive and in a fixed order."""
@@ -579,6 +591,8 @@ class MissionCase:
 UNKNOWN_MAV_CMD = 65_000
 BAD_MISSION_TYPE = 77
 HUGE_COUNT = 65_535
+# Cases that are, from the client itself, a complete valid upload (the fc must take them): the items kept.
+COMPLETE_UPLOADS: dict[MissionFault, int] = {MissionFault.COUNT_ZERO: 0, MissionFault.COUNT_MISMATCH: 3}
 
 
 def _count(n: int, target: Target, mission_type: int = mav.MAV_MISSION_TYPE_MISSION) -> Any:
