@@ -848,7 +848,11 @@ class Campaign:
                     for k, v in value.items():
                         if k in world_drops:
                             add(f"world.{k}", v)
-                elif "drop" in key and isinstance(value, dict):  # link drop counters, per class
+                elif key == "links" and isinstance(value, dict):  # {link: {"rx": n, "drops": {class: n}}}
+                    for link_name, link in value.items():
+                        for k, v in (link.get("drops") or {}).items() if isinstance(link, dict) else ():
+                            add(f"{link_name}.{k}", v)
+                elif "drop" in key and isinstance(value, dict):  # other drop counters, per class
                     for k, v in value.items():
                         add(f"{key}.{k}", v)
         if not stats:  # no fc wrote its stats (each died): what the GCS was told
