@@ -9,9 +9,7 @@ searches seeds A..B-1 with N segments each.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
-import functools
 import math
 import random
 from collections.abc import Callable
@@ -68,9 +66,9 @@ def tilt_deg(q_wxyz: tuple[float, float, float, float]) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, math.cos(phi) * math.cos(theta)))))
 
 
-@functools.cache
 def _hover(controller: str) -> tuple[FlightController, InProcessSim]:
-    """The stack armed and taken off to HOVER_NED_M, settled in Hold (built once per controller, then copied)."""
+    """The stack armed and taken off to HOVER_NED_M, settled in Hold (built afresh: deterministic, and the
+    compiled FlightController cannot be deep-copied)."""
     model = load_profile("paper")
     cfg = dataclasses.replace(load_config(overrides={"controller": controller}), model=model)
     fc = FlightController(cfg)
@@ -89,8 +87,8 @@ def _hover(controller: str) -> tuple[FlightController, InProcessSim]:
 
 
 def hover(controller: str) -> tuple[FlightController, InProcessSim]:
-    """A fresh copy of the hovering stack."""
-    return copy.deepcopy(_hover(controller))
+    """A fresh hovering stack."""
+    return _hover(controller)
 
 
 # ---------------------------------------------------------------------------------------------- drawing
