@@ -5,7 +5,11 @@ the paper-comparison scenarios drive it directly with their references. One step
 position loop -> command filter on (phi_d, theta_d), yaw filter on psi_d -> attitude loop -> inverse mixer
 -> u_i = O_i / O_max.
 The mixer's saturation flag is fed back as `limit` to every axis on the next
-step, and the rotor momentum h of the gyro term comes from the last commanded speeds.
+step, and the rotor momentum h of the gyro term comes from the last commanded speeds. On the ground
+(`ground`: a takeoff not yet detected) the position loop limits the tilt to GROUND_TILT_MAX_DEG, and a
+step that meets that limit counts as saturated for the attitude laws too: the ground holds the vehicle level,
+so no integral term may grow on an attitude error the vehicle cannot follow (PX4 stops its integrators while
+landed or maybe landed).
 """
 
 from __future__ import annotations
@@ -68,8 +72,9 @@ class Cascade:
         y.x, y.x_dot, y.x_ddot = yo.x, yo.x_dot, yo.x_ddot
         self.last_status = old.last_status
 
-    def step(self, state: VehicleState, ref: Reference, armed: bool = True) -> StepOutput:
-        """One control period. Disarmed: all motors 0 and the laws are held at reset."""
+    def step(self, state: VehicleState, ref: Reference, armed: bool = True, ground: bool = False) -> StepOutput:
+        """One control period. Disarmed: all motors 0 and the laws are held at reset. `ground`: still on the
+        ground (the tilt limited to GROUND_TILT_MAX_DEG, meeting it held as a saturation)."""
         if not armed:
             self.reset()
             return StepOutput(ActuatorCommand(state.t_s, _ZERO4, False), self._idle_status())
@@ -81,19 +86,21 @@ class Cascade:
             self.yaw_ref.reset(ref.yaw_rad)
             self._fresh = False
         limit = self._limit
-        phi_d, theta_d, u1, thrust = self.pos.update(
-            state.p_ned_m, state.v_ned_m_s, ref, psi, math.cos(phi) * math.cos(theta), limit
+        pos = self.pos
+        phi_d, theta_d, u1, thrust = pos.update(
+            state.p_ned_m, state.v_ned_m_s, ref, psi, math.cos(phi) * math.cos(theta), limit, ground
         )
         self.roll_ref.update(phi_d)
         self.pitch_ref.update(theta_d)
         yaw_ref = self.yaw_ref
         yaw_ref.update(ref.yaw_rad, psi)
-        u2, u3, u4 = self.att.update((phi, theta, psi), eta_dot, self.roll_ref, self.pitch_ref, yaw_ref, self._h, limit)
+        u2, u3, u4 = self.att.update((phi, theta, psi), eta_dot, self.roll_ref, self.pitch_ref, yaw_ref, self._h,
+                                   limit or pos.ground_limited)
         mix = self.mixer.mix(u1, u2, u3, u4)
         o = mix.omega_rad_s
         self._h = self._jtp * (-o[0] + o[1] - o[2] + o[3])
         self._limit = mix.saturated
-        pos, att = self.pos, self.att
+        att = self.att
         status = fast_tuple(ControlStatus, (
             (pos.x.s, pos.y.s, pos.z.s, att.roll.s, att.pitch.s, att.yaw.s),
             mix.wrench,

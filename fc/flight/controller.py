@@ -401,7 +401,9 @@ class FlightController(FlightContext):
             if plan.min_rho_m < self.min_clearance_m:
                 self.min_clearance_m = plan.min_rho_m
         x_d, v_d, a_d = self.refgen.update(self._v_cmd, state.p_ned_m, self.dt_s)
-        out = self.cascade.step(state, fast_tuple(Reference, (x_d, v_d, a_d, self.yaw_sp_rad, None)))
+        # landed while flying: taking off, still on the ground (the detector has not seen the takeoff yet)
+        out = self.cascade.step(state, fast_tuple(Reference, (x_d, v_d, a_d, self.yaw_sp_rad, None)), True,
+                                self.landed)
         self._last_u1 = out.status.u[0]
         return out
 

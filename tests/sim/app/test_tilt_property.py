@@ -23,7 +23,8 @@ from fc.contracts.types import Obstacle, OffboardSetpoint
 TILT_MARGIN_DEG = 5.0
 TILT_BOUND_DEG = load_config().position.tilt_max_deg + TILT_MARGIN_DEG
 N_SEGMENTS = 60
-CI_SEEDS = (8, 39, 58, 85)  # 8, 58, 85 flipped nt_st_smc (113-148 deg) unfixed; 39 with the yaw filter alone
+CI_SEEDS = (8, 39, 58, 85, 226)  # 8, 58, 85 flipped nt_st_smc (113-148 deg) unfixed; 39 with the yaw filter alone;
+# 226 flipped it (120 deg) at a liftoff after the laws had wound up against the ground (the ground tilt limit)
 
 
 def seeds() -> tuple[int, ...]:
