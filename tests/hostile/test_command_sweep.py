@@ -9,8 +9,6 @@ the dialect has it) and changes nothing; only NaN may be ACCEPTED (NaN is
 an accepted command the vehicle is put back into Hold before the next case.
 """
 
-import pytest
-
 from fc.contracts.mav import mav
 from sim.app.fuzz import corpus
 from sim.app.fuzz.target import REFUSALS, BatchResult, back_to_hold, changes, send_and_ack, survival_failures
