@@ -24,7 +24,9 @@ TILT_MARGIN_DEG = 5.0
 TILT_BOUND_DEG = load_config().position.tilt_max_deg + TILT_MARGIN_DEG
 N_SEGMENTS = 60
 CI_SEEDS = (8, 39, 58, 85, 226)  # 8, 58, 85 flipped nt_st_smc (113-148 deg) unfixed; 39 with the yaw filter alone;
-# 226 flipped it (120 deg) at a liftoff after the laws had wound up against the ground (the ground tilt limit)
+# 226 flipped it (120 deg) at a liftoff after the laws had wound up against the ground (the ground tilt limit).
+# Still open, not in CI: nt_st_smc 125, 127, 276 (41.7-58.2 deg) on tilt reversals that saturate the mixer (U4 dropped,
+# the yaw spun by the (Ixx - Iyy)/Izz roll-pitch coupling, the collective raised by 1/cos of the measured tilt)
 
 
 def seeds() -> tuple[int, ...]:
