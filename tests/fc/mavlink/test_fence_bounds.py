@@ -4,85 +4,24 @@ process): refused with the right answer, counted, and nothing changes."""
 import math
 
 import pytest
+from bench import ORIGIN, Bench
 
-from fc.config.tree import load_config
 from fc.contracts.geometry import ned_to_geodetic
 from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
-from fc.estimation.estimator import HomeOrigin
-from fc.flight.controller import FlightController
-from fc.links.udp import MavUdpLink
-from fc.mavlink.server import GcsServer
-from sim.app.harness import Gcs, free_port
-from sim.plant.inprocess import InProcessSim
-from sim.plant.params import load_profile
-from sim.plant.plant import Plant
 
 NAN = math.nan
 ARM, TAKEOFF, REPOSITION = mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_CMD_NAV_TAKEOFF, mav.MAV_CMD_DO_REPOSITION
 DENIED, ACCEPTED = mav.MAV_RESULT_DENIED, mav.MAV_RESULT_ACCEPTED
-ORIGIN = HomeOrigin()
 FENCE = {"max_hor_dist_m": 20.0, "max_ver_dist_m": 10.0}
 POS_ONLY = 0b0000_1101_1111_1000  # x, y, z used; velocity, acceleration, yaw rate ignored (yaw used)
 
 
-class Bench:
-    """FlightController with a 20 m / 10 m fence + in-process plant + GcsServer on loopback, a pymavlink client."""
-
-    def __init__(self):
-        cfg = load_config(overrides={"fence": FENCE})
-        self.fc = FlightController(cfg)
-        self.sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
-        client_port = free_port(2)
-        self.link = MavUdpLink("gcs", ("127.0.0.1", free_port(2)), ("127.0.0.1", client_port), 1)
-        self.server = GcsServer(self.fc, [self.link], ORIGIN, 1)
-        self.server.sim_link_ok = True
-        self.gcs = Gcs(client_port)
-        self.pump(1)
-        self.gcs.wait("HEARTBEAT", timeout_s=5)
-        self.pump(600)  # the land detector confirms the ground
-
-    def pump(self, steps=1):
-        for _ in range(steps):
-            st = self.sim.state()
-            self.sim.advance(self.fc.step(st))
-            self.server.poll()
-            self.server.tick(st)
-
-    def request(self, send, reply_type, cond=lambda _m: True, steps=50):
-        self.gcs.drain()
-        send()
-        for _ in range(steps):
-            self.pump(1)
-            m = self.gcs.recv(0.02)
-            while m is not None:
-                if m.get_type() == reply_type and cond(m):
-                    return m
-                m = self.gcs.recv(0.0)
-        raise AssertionError(f"no {reply_type}")
-
-    def command(self, cmd, *params):
-        p = list(params) + [0.0] * (7 - len(params))
-        return self.request(lambda: self.gcs.mav.command_long_send(1, 1, cmd, 0, *p), "COMMAND_ACK",
-                            lambda m: m.command == cmd)
-
-    def command_int(self, cmd, frame, x, y, z, p4=NAN):
-        return self.request(lambda: self.gcs.mav.command_int_send(1, 1, frame, cmd, 0, 0, 0, 0, 0, p4, x, y, z),
-                            "COMMAND_ACK", lambda m: m.command == cmd)
-
-    def snapshot(self):
-        fc = self.fc
-        return (fc.mode, fc.armed, fc.hold_ned_m, fc.takeoff_alt_m, fc.mission.version, fc.offboard.setpoint,
-                fc.follow.external, fc.failsafe)
-
-    def close(self):
-        self.gcs.close()
-        self.link.close()
-
 
 @pytest.fixture(scope="module")
 def hovering():
-    b = Bench()
+    b = Bench({"fence": FENCE})
+    b.pump(600)  # the land detector confirms the ground
     assert b.command(ARM, 1).result == ACCEPTED
     assert b.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == ACCEPTED  # MIS_TAKEOFF_ALT 2.5 m
     b.pump(15 * 500)
@@ -117,7 +56,8 @@ def test_reposition_outside_the_fence_horizontally_is_denied_and_inside_is_accep
 
 
 def test_a_takeoff_above_gf_max_ver_dist_is_denied():
-    b = Bench()
+    b = Bench({"fence": FENCE})
+    b.pump(600)  # the land detector confirms the ground
     try:
         before = b.snapshot()
         above = ORIGIN.alt_m - b.fc.home_ned_m[2] + 12.0  # AMSL, 12 m over home: the fence is 10 m

@@ -4,6 +4,7 @@ import itertools
 import math
 
 import pytest
+from bench import Bench
 
 from fc.config.tree import load_config
 from fc.contracts.mav import mav
@@ -23,50 +24,6 @@ NAN = math.nan
 ARM, TAKEOFF, SET_MODE = mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_CMD_NAV_TAKEOFF, mav.MAV_CMD_DO_SET_MODE
 REQUEST_MESSAGE, SET_INTERVAL = mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_SET_MESSAGE_INTERVAL
 
-
-class Bench:
-    """FlightController + in-process plant + GcsServer on loopback, and a pymavlink client."""
-
-    def __init__(self):
-        cfg = load_config()
-        self.fc = FlightController(cfg)
-        self.sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz)
-        client_port = free_port(2)
-        self.link = MavUdpLink("gcs", ("127.0.0.1", free_port(2)), ("127.0.0.1", client_port), 1)
-        self.server = GcsServer(self.fc, [self.link], HomeOrigin(), 1)
-        self.server.sim_link_ok = True
-        self.gcs = Gcs(client_port)
-        self.pump(1)
-        self.gcs.wait("HEARTBEAT", timeout_s=5)
-
-    def pump(self, steps=1):
-        for _ in range(steps):
-            st = self.sim.state()
-            self.sim.advance(self.fc.step(st))
-            self.server.poll()
-            self.server.tick(st)
-
-    def request(self, send, reply_type, cond=lambda _m: True, steps=50, drain=True):
-        if drain:
-            self.gcs.drain()
-        send()
-        for _ in range(steps):
-            self.pump(1)
-            m = self.gcs.recv(0.02)
-            while m is not None:
-                if m.get_type() == reply_type and cond(m):
-                    return m
-                m = self.gcs.recv(0.0)
-        raise AssertionError(f"no {reply_type}")
-
-    def command(self, cmd, *params, target=(1, 1)):
-        p = list(params) + [0.0] * (7 - len(params))
-        return self.request(lambda: self.gcs.mav.command_long_send(target[0], target[1], cmd, 0, *p),
-                            "COMMAND_ACK", lambda m: m.command == cmd)
-
-    def close(self):
-        self.gcs.close()
-        self.link.close()
 
 
 @pytest.fixture
