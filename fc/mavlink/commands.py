@@ -167,8 +167,8 @@ class CommandSlots:
 
 
 SLOTS: dict[int, CommandSlots] = {
-    mav.MAV_CMD_COMPONENT_ARM_DISARM: CommandSlots((_within(0.0, 1.0), lambda v: v in (0.0, FORCE_DISARM_MAGIC)
-                                                    or math.isnan(v), R, R, R, R, R)),
+    # param 2: 21196 forces, any other value does not (PX4; MAVProxy's "arm force" sends ArduPilot's 2989)
+    mav.MAV_CMD_COMPONENT_ARM_DISARM: CommandSlots((_within(0.0, 1.0), _within(0.0, 65535.0), R, R, R, R, R)),
     mav.MAV_CMD_NAV_TAKEOFF: CommandSlots((_within(-90.0, 90.0), R, _within(0.0, 1.0), _ANGLE_DEG, _LAT_DEG,
                                            _LON_DEG, _ALT_M), positional=True),
     mav.MAV_CMD_NAV_LAND: CommandSlots((_within(0.0, ALT_LIMIT_M), _within(0.0, 2.0), R, _ANGLE_DEG, _LAT_DEG,

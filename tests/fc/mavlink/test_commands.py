@@ -7,7 +7,7 @@ import pytest
 from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult, Mode
 from fc.flight.commands import Arm, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
-from fc.mavlink.commands import FORCE_DISARM_MAGIC, RULES, translate
+from fc.mavlink.commands import FORCE_DISARM_MAGIC, RULES, check_slots, translate
 
 NAN = math.nan
 HOME_ALT_M = 488.0
@@ -77,3 +77,30 @@ def test_reposition_only_as_command_int_in_a_global_frame():
 
 def test_commands_we_do_not_fly_are_unsupported():
     assert translate(mav.MAV_CMD_DO_CHANGE_SPEED, (1.0, 5.0)) is CommandResult.UNSUPPORTED
+
+
+def test_check_slots_takes_what_ground_stations_send():
+    nan = math.nan
+    # QGC's takeoff (param 1 = -1, yaw and position NaN, AMSL altitude), MAVProxy's `takeoff 5` (zeros)
+    assert check_slots(mav.MAV_CMD_NAV_TAKEOFF, (-1, 0, 0, nan, nan, nan, 500.0)) is None
+    assert check_slots(mav.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, 0, 0, 0, 5.0)) is None
+    # arm, PX4's forced disarm and MAVProxy's `arm force` (ArduPilot's 2989: not forced here)
+    for p2 in (0.0, 21196.0, 2989.0):
+        assert check_slots(mav.MAV_CMD_COMPONENT_ARM_DISARM, (1, p2, 0, 0, 0, 0, 0)) is None
+    # MAVSDK's goto_location: DO_REPOSITION as COMMAND_INT in GLOBAL_INT, speed -1, change-mode flag, yaw in deg
+    assert check_slots(mav.MAV_CMD_DO_REPOSITION, (-1, 1, 0, 90.0, nan, nan, 510.0), True,
+                       mav.MAV_FRAME_GLOBAL_INT, 473977420, 85455940) is None
+    # a COMMAND_INT without a position, in the frame ground stations use
+    assert check_slots(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, (0,) * 7, True, mav.MAV_FRAME_GLOBAL) is None
+
+
+def test_check_slots_refuses_values_in_unused_slots_and_wrong_frames():
+    inf = math.inf
+    assert check_slots(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, (0, 0, 0, 0, 1e7, 0, 0)) is CommandResult.DENIED
+    assert check_slots(mav.MAV_CMD_NAV_LAND, (0, 0, 0, inf, 0, 0, 0)) is CommandResult.DENIED
+    assert check_slots(mav.MAV_CMD_DO_SET_MODE, (1, 4, inf, 0, 0, 0, 0)) is CommandResult.DENIED
+    assert check_slots(mav.MAV_CMD_COMPONENT_ARM_DISARM, (1, 0, 0, 0, 0, 0, 0), True,
+                       mav.MAV_FRAME_BODY_FRD) is CommandResult.UNSUPPORTED
+    assert check_slots(mav.MAV_CMD_COMPONENT_ARM_DISARM, (1, 0, 0, 0, 0, 0, 0), True,
+                       mav.MAV_FRAME_GLOBAL, 5, 0) is CommandResult.DENIED  # x, y unused: 0
+    assert check_slots(31000, (0,) * 7) is CommandResult.UNSUPPORTED
