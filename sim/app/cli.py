@@ -163,7 +163,16 @@ def cmd_up(args: argparse.Namespace) -> int:
                 raise ConfigError(f"--signing-key {args.signing_key}: no such file (the gcs needs the key)")
         except KeyFileError as exc:
             raise ConfigError(f"--signing-key {exc}") from None
-    return run_up(args.instance, args.speed is None, args.speed, mission=args.mission,
+    extra_fc: list[str] = []
+    if args.gcs_remote is not None:
+        host, _, port = args.gcs_remote.rpartition(":")
+        if not host or not port.isdigit() or not 0 < int(port) < 65536:
+            raise ConfigError(f"--gcs-remote: expected HOST:PORT, got {args.gcs_remote!r}")
+        extra_fc = ["--gcs-remote", args.gcs_remote]
+    # a mission flies in lockstep (repeatable, faster than real time); a bare stack is for flying by hand: real time
+    lockstep = args.lockstep or (args.speed is None and args.mission is not None)
+    speed = None if lockstep else (args.speed if args.speed is not None else 1.0)
+    return run_up(args.instance, lockstep, speed, extra_fc=extra_fc, mission=args.mission,
                   run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json, zenoh_dir=zenoh_dir,
                   signing_key=args.signing_key)
 
@@ -258,9 +267,13 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--run-dir", metavar="DIR", help="run folder (default runs/<mission>-<UTC time>-i<N>)")
     u.add_argument("--json", action="store_true", help="print the mission result as one JSON object")
     clock = u.add_mutually_exclusive_group()
-    clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
-    clock.add_argument("--speed", type=float, metavar="X", help="real time at X times wall clock")
+    clock.add_argument("--lockstep", action="store_true",
+                       help="the sim waits for the fc every step (the default with a MISSION)")
+    clock.add_argument("--speed", type=float, metavar="X",
+                       help="real time at X times wall clock (the default without a MISSION: X = 1)")
     u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
+    u.add_argument("--gcs-remote", metavar="HOST:PORT",
+                   help="where the fc's ground-station link sends (default 127.0.0.1:14550, QGroundControl's port)")
     u.add_argument("--zenoh-config", metavar="DIR", help="Zenoh config files of the gcs, sim and fc: DIR/gcs.json5, "
                    "DIR/sim.json5, DIR/fc.json5 (e.g. examples/zenoh/usrpwd; see examples/zenoh/README.md)")
     u.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file (32 B + 8 B timestamp) for the fc "

@@ -127,7 +127,7 @@ def signing_argv(signing_key: str | None, gcs_flies: bool) -> tuple[list[str], l
 def mission_argv(mission: str, instance: int, lockstep: bool, speed: float | None, run_dir: Path,
                  json_out: bool = False, extra_gcs: Sequence[str] = (),
                  zenoh_configs: Mapping[str, Path] | None = None,
-                 signing_key: str | None = None) -> dict[str, list[str]]:
+                 signing_key: str | None = None, extra_fc: Sequence[str] = ()) -> dict[str, list[str]]:
     """gcs, sim and fc command lines for flying `mission` (the gcs first: it listens for Zenoh).
 
     `zenoh_configs` (zenoh_config_files): each process gets `--zenoh-config FILE` and keeps the file's endpoints.
@@ -138,7 +138,7 @@ def mission_argv(mission: str, instance: int, lockstep: bool, speed: float | Non
     base = child_argv(instance, lockstep, speed,
                       extra_sim=["--mission", mission, "--world", "--log-level", "warning", *zc.get("sim", [])],
                       extra_fc=["--world", "--tlog", str(run_dir / "fc.tlog"), "--log-level", "warning",
-                                *zc.get("fc", []), *fc_sign])
+                                *zc.get("fc", []), *fc_sign, *extra_fc])
     gcs = [sys.executable, "-m", "gcs", mission, "-i", str(instance), "--run-dir", str(run_dir),
            "--referee", "required", *(["--json"] if json_out else []), *zc.get("gcs", []), *gcs_sign, *extra_gcs]
     return {"gcs": gcs, **base}
@@ -162,7 +162,7 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
         run_dir.mkdir(parents=True, exist_ok=True)
         configs = zenoh_config_files(zenoh_dir) if zenoh_dir is not None else None
         stack = Stack(mission_argv(mission, instance, lockstep, speed, run_dir, json_out, zenoh_configs=configs,
-                                   signing_key=signing_key),
+                                   signing_key=signing_key, extra_fc=extra_fc),
                       logs={"sim": run_dir / "sim.log", "fc": run_dir / "fc.log"})
     else:
         stack = Stack(child_argv(instance, lockstep, speed, extra_sim,
@@ -179,9 +179,11 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
     try:
         stack.start()
         i = instance
+        gcs_to = next((extra_fc[k + 1] for k, a in enumerate(extra_fc[:-1]) if a == "--gcs-remote"), None)
+        gcs_where = f"udpin {gcs_to}" if gcs_to else "udpin 0.0.0.0:14550"
         print(f"quadsitl up: instance {i} ({'lockstep' if lockstep else f'real time x{speed}'}), sysid {i + 1}"
               + (f", mission {mission}, run folder {run_dir}" if mission else "") + "\n"
-              f"  QGroundControl / MAVProxy: udpin 0.0.0.0:14550  (fc sends from udp {18570 + i})"
+              f"  QGroundControl / MAVProxy: {gcs_where}  (fc sends from udp {18570 + i})"
               + (f"  [signed: {signing_key}]" if signing_key else "") + "\n"
               f"  MAVSDK / offboard API:     udpin://0.0.0.0:{14540 + i}  (fc sends from udp {14580 + i})"
               + ("  [the gcs uses it]" if mission else "")
@@ -211,9 +213,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="quadsitl up")
     p.add_argument("-i", "--instance", type=int, default=0)
-    p.add_argument("--speed", type=float)
+    p.add_argument("--speed", type=float, default=1.0)
     a = p.parse_args(argv)
-    return run_up(a.instance, a.speed is None, a.speed)
+    return run_up(a.instance, False, a.speed)
 
 
 if __name__ == "__main__":
