@@ -70,5 +70,6 @@ class ParamService:
             cfg = self.store.set(name, value)
             self.fc.reconfigure(cfg)
         except (ParamError, ValueError) as exc:
-            self.fc.events.append((mav.MAV_SEVERITY_WARNING, f"{name}: {exc}"))
+            text = str(exc)  # the store's refusals name the parameter already: say it once
+            self.fc.events.append((mav.MAV_SEVERITY_WARNING, text if text.startswith(name) else f"{name}: {text}"))
         return [Reply(self.value_message(name), to_all=True)]

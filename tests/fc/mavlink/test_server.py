@@ -370,3 +370,12 @@ def test_status_messages_carry_their_fields_fast_or_not(bench):
     v = builders.vfr_hud(srv.view)
     assert v.airspeed == v.groundspeed == pytest.approx(math.sqrt(2.0), rel=1e-6)
     assert (v.heading, v.alt, v.climb) == (0, pytest.approx(h.alt_m + 10.0), pytest.approx(0.5))
+
+
+def test_a_refused_param_set_names_the_parameter_once_and_echoes_the_old_value(bench):
+    old = bench.fc.cfg.apf.k_p_1_s
+    pv = bench.request(lambda: bench.gcs.mav.param_set_send(1, 1, b"APF_KP", 1e38, mav.MAV_PARAM_TYPE_REAL32),
+                       "PARAM_VALUE", lambda m: m.param_id == "APF_KP")
+    assert pv.param_value == pytest.approx(old)
+    text = bench.request(lambda: None, "STATUSTEXT", lambda m: "APF_KP" in m.text, drain=False).text
+    assert text.count("APF_KP") == 1 and text.startswith("APF_KP")
