@@ -1,8 +1,8 @@
 """`python -m fc`: the flight-controller process (PX4's simulator API to the sim, MAVLink to ground stations).
 
 Composition root: parse the command line, load the config strictly, build the FlightController, the
-truth estimator, the sim client, both ground-station links and the .tlog, and run the loop until SIGINT
-or SIGTERM. Ports follow PX4 (interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i -> 14550, API UDP
+truth estimator, the sim client, both ground-station links and a .tlog of each (on the sim clock), and run
+the loop until SIGINT or SIGTERM. Ports follow PX4 (interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i -> 14550, API UDP
 14580+i -> 14540+i; system id i+1. With --world, the Zenoh world stream of vehicle i+1: without endpoint
 flags the fc connects to tcp/127.0.0.1:7447+i (where that instance's gcs listens), so instances never
 share a stream; its counters go to the ground stations (NAMED_VALUE_INT WD_*, WORLD_OK) and --stats-out.
@@ -26,7 +26,7 @@ from fc.config.tree import load_config
 from fc.contracts.cli_args import OneLineParser
 from fc.contracts.names import CONTROLLERS
 from fc.contracts.schema import ConfigError
-from fc.contracts.tlog import TlogWriter
+from fc.contracts.tlog import SimClock, TlogWriter
 from fc.contracts.types import WorldSnapshot
 from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint
 from fc.estimation.estimator import HomeOrigin, TruthEstimator
@@ -80,7 +80,8 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     clock.add_argument("--realtime", action="store_true", help="the sim runs on the wall clock")
     p.add_argument("--home", type=float, nargs=3, metavar=("LAT", "LON", "ALT"),
                    help="NED origin (default PX4 SITL 47.397742 8.545594 488.0); must match the sim's")
-    p.add_argument("--tlog", help="MAVLink .tlog of both links (default runs/fc-<i>.tlog)")
+    p.add_argument("--tlog", metavar="PATH", help="MAVLink .tlog of each link on the sim clock, PATH's stem + -gcs / "
+                                               "-api (default runs/fc-<i>.tlog: runs/fc-<i>-gcs.tlog, ...-api.tlog)")
     p.add_argument("--world", action="store_true",
                    help="subscribe to the Zenoh world stream (target and obstacles) of vehicle i+1")
     p.add_argument("--world-lag-s", type=float, default=DEFAULT_PACE_LAG_S, metavar="S",
@@ -155,12 +156,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"python -m fc: error: --signing-key {exc}", file=sys.stderr)
         return 2
     fc = FlightController(cfg, home)
-    tlog = TlogWriter(args.tlog or Path("runs") / f"fc-{i}.tlog")
+    tlog_base = Path(args.tlog) if args.tlog else Path("runs") / f"fc-{i}.tlog"
+
+    def last_sim_time_s() -> float | None:
+        st = fc.last_state
+        return st.t_s if st is not None else None
+
+    clock = SimClock(last_sim_time_s)  # one clock for both logs: their records interleave in sim time
+    tlogs = {name: TlogWriter(tlog_base.with_name(f"{tlog_base.stem}-{name}{tlog_base.suffix or '.tlog'}"), clock)
+             for name in ("gcs", "api")}
     policy = {"accept_mavlink1": lc.mavlink1 == "accept", "accept_unknown": lc.unknown_msgs == "accept"}
     try:
-        gcs_link = MavUdpLink("gcs", ("0.0.0.0", args.gcs_bind or 18570 + i), args.gcs_remote, sysid, tlog=tlog,
+        gcs_link = MavUdpLink("gcs", ("0.0.0.0", args.gcs_bind or 18570 + i), args.gcs_remote, sysid, tlog=tlogs["gcs"],
                               peer_sysid=lambda: int(fc.cfg.link.gcs_sysid), **policy)  # MAV_GCS_SYSID, live
-        api_link = MavUdpLink("api", (api_host, args.api_bind or 14580 + i), api_remote, sysid, tlog=tlog,
+        api_link = MavUdpLink("api", (api_host, args.api_bind or 14580 + i), api_remote, sysid, tlog=tlogs["api"],
                               onboard=True, peer_sysid=lambda: int(fc.cfg.link.api_sysid), **policy)
     except OSError as exc:
         print(f"python -m fc: error: cannot bind the MAVLink ports ({exc.strerror})", file=sys.stderr)
@@ -206,7 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _stop)
     log.info("fc %d up: sim %s:%d, GCS udp %d -> %s:%d, API udp %s:%d -> %s:%d, tlog %s, signing %s", i, sim_host,
              sim_port, args.gcs_bind or 18570 + i, *args.gcs_remote, api_host, args.api_bind or 14580 + i,
-             *api_remote, tlog.path,
+             *api_remote, ", ".join(str(t.path) for t in tlogs.values()),
              "off" if keys.key is None and not keys.can_store else
              f"{'keyed' if keys.key is not None else 'no key yet'} (gcs {gcs_policy}, api {api_policy})")
     try:
@@ -216,7 +225,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         keys.save()
         gcs_link.close()
         api_link.close()
-        tlog.close()
+        for t in tlogs.values():
+            t.close()
         if world_link is not None:
             world_link.close()
         if session is not None:

@@ -91,7 +91,7 @@ def check_against_simulate(name: str, res: dict) -> None:
 def check_run_folder(run_dir: Path, sysid: int) -> None:
     on_disk = json.loads((run_dir / "result.json").read_text())
     assert on_disk["success"] is True
-    for name in ("gcs.tlog", "fc.tlog"):
+    for name in ("gcs.tlog", "fc-api.tlog"):  # the gcs flies on the fc's API link
         log = mavutil.mavlink_connection(str(run_dir / name))
         types: set[str] = set()
         systems: set[int] = set()
@@ -101,6 +101,14 @@ def check_run_folder(run_dir: Path, sysid: int) -> None:
                 systems.add(m.get_srcSystem())
         assert {"HEARTBEAT", "LOCAL_POSITION_NED", "COMMAND_ACK"} <= types, (name, types)
         assert systems == {sysid}, (name, systems)
+    # the fc's logs run on the sim clock: their span is the flight's sim time, not its (lockstep: shorter) wall time
+    stamps = []
+    log = mavutil.mavlink_connection(str(run_dir / "fc-gcs.tlog"))
+    while (m := log.recv_match(type="LOCAL_POSITION_NED")) is not None:
+        stamps.append((m._timestamp, m.time_boot_ms * 1e-3))
+    assert len(stamps) > 100
+    (w0, b0), (w1, b1) = stamps[0], stamps[-1]
+    assert (w1 - w0) == pytest.approx(b1 - b0, abs=0.5)
     pytest.importorskip("matplotlib")
     for png in ("top_down.png", "flight_3d.png"):
         assert (run_dir / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
