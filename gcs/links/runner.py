@@ -414,6 +414,7 @@ def write_run(run_dir: Path, result: dict[str, Any], track: Track, mission: Miss
         except ImportError:
             log.info("matplotlib is not installed (pip install quadsitl[plot]): no plots")
         else:
+            log.info("result in %s; drawing the plots (a few seconds) ...", out[0])
             try:
                 out += plot_flight(run_dir, track, mission)
             except Exception as exc:  # a plot must never cost the run its result
