@@ -114,6 +114,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise ConfigError("report needs matplotlib: install quadsitl[plot] (pip install 'quadsitl[plot]')") from None
     from sim.app.report import DEFAULT_MISSIONS, DEFAULT_OUT, DEFAULT_SCENARIOS, build_report
 
+    logging.getLogger("quadsitl.report").setLevel(logging.INFO)  # a progress line per flight on stderr
     res = build_report(Path(args.out) if args.out else DEFAULT_OUT, jobs=args.jobs,
                        scenarios=args.scenarios or DEFAULT_SCENARIOS,
                        missions=DEFAULT_MISSIONS if args.missions is None else args.missions)

@@ -11,7 +11,7 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -331,7 +331,7 @@ def scenario_job(key: str, controller: str, out: str | None, profile: str = "pap
     res: dict[str, Any] = {"key": key, "controller": controller, "metrics": metrics(sc, tr), "figures": []}
     if out is not None:
         res["figures"] = scenario_figures(Path(out), tr, controller, f"{name} ({inner} inner loop)")
-    log.info("%s %s: %.1f s", key, controller, time.perf_counter() - t0)
+    log.debug("%s %s: %.1f s", key, controller, time.perf_counter() - t0)
     return res
 
 
@@ -375,17 +375,30 @@ def mission_job(path: str, controller: str, out: str | None) -> dict[str, Any]:
         track = _track(record, [it.id for it in mission.obstacles.items])
         row["figures"] = mission_figures(Path(out), track, flown, res["capture_time_s"])
         row["closest_approach"] = closest_table(track, mission.vehicle.radius_m)
-    log.info("%s %s: %.1f s", mission.name, controller, res["wall_time_s"])
+    log.debug("%s %s: %.1f s", mission.name, controller, res["wall_time_s"])
     return row
 
 
 def run_jobs(tasks: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], jobs: int) -> list[Any]:
-    """Every task, in a process pool of `jobs` workers when jobs > 1; results in task order."""
-    if jobs <= 1 or len(tasks) <= 1:
-        return [fn(*a) for fn, a in tasks]
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
-        futs = [pool.submit(fn, *a) for fn, a in tasks]
-        return [f.result() for f in futs]
+    """Every task, in a process pool of `jobs` workers when jobs > 1; results in task order. A progress line per
+    finished task (in the parent: the workers' logging is not configured)."""
+    n, t0 = len(tasks), time.perf_counter()
+
+    def progress(k: int, task: tuple[Callable[..., Any], tuple[Any, ...]]) -> None:
+        what = " ".join([Path(str(task[1][0])).stem, *(str(x) for x in task[1][1:2])])
+        log.info("report: %d/%d done (%s), %.0f s", k, n, what, time.perf_counter() - t0)
+
+    if jobs <= 1 or n <= 1:
+        out = []
+        for k, (fn, a) in enumerate(tasks, 1):
+            out.append(fn(*a))
+            progress(k, (fn, a))
+        return out
+    with ProcessPoolExecutor(max_workers=min(jobs, n)) as pool:
+        futs = {pool.submit(fn, *a): i for i, (fn, a) in enumerate(tasks)}
+        for k, f in enumerate(as_completed(futs), 1):
+            progress(k, tasks[futs[f]])
+        return [f.result() for f in sorted(futs, key=futs.__getitem__)]
 
 
 # ---- assembling the results --------------------------------------------------------------------------------

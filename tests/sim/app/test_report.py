@@ -3,6 +3,7 @@ the paper's numbers beside ours, the snapshots are at the moments claimed, the J
 parallel equals serial, and bad input exits 2."""
 
 import json
+import logging
 import re
 import struct
 import subprocess
@@ -315,3 +316,17 @@ def test_check_out_dir_creates_missing_parents(tmp_path):
     out = check_out_dir(tmp_path / "a" / "b")
     assert out.is_dir()
     assert check_out_dir(out) == out  # an existing folder is fine
+
+
+def _square(x, _label):
+    return x * x
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_run_jobs_says_each_finished_flight_and_keeps_the_order(caplog, jobs):
+    from sim.app.report import run_jobs
+
+    caplog.set_level(logging.INFO, logger="quadsitl.report")
+    assert run_jobs([(_square, (k, "st_smc")) for k in range(4)], jobs) == [0, 1, 4, 9]
+    lines = [r.getMessage() for r in caplog.records if "done" in r.getMessage()]
+    assert [line.split(" done")[0] for line in lines] == [f"report: {k}/4" for k in range(1, 5)]
