@@ -9,6 +9,7 @@ Figures that need later parts of the stack are added by the issues that build th
 from __future__ import annotations
 
 import json
+import logging
 import math
 import tempfile
 import time
@@ -198,11 +199,21 @@ def command_ack_ms(n: int = 200) -> tuple[float, float]:
 def mavsdk_healthy_s() -> tuple[float, float] | None:
     """Seconds from starting sim + fc to MAVSDK "connected" and to "healthy" (None without mavsdk)."""
     try:
+        import mavsdk
         from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
         from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
     except ImportError:
         return None
     import asyncio
+
+    mavsdk_log = logging.getLogger("mavsdk")
+
+    def to_logging(level: Any, message: str, _file: str | None, _line: int) -> bool:
+        """MAVSDK's own log lines go through logging (debug, warnings as warnings), not onto stderr."""
+        mavsdk_log.log(logging.WARNING if level.name in ("WARN", "ERROR") else logging.DEBUG, "%s", message)
+        return True
+
+    mavsdk.log_subscribe(to_logging)
 
     from sim.app.harness import Stack
 
@@ -236,6 +247,7 @@ def mavsdk_healthy_s() -> tuple[float, float] | None:
             finally:
                 stack.stop()
     finally:
+        mavsdk.log_unsubscribe()
         os.dup2(saved, 1)
         os.close(saved)
 
