@@ -9,9 +9,10 @@ MISSION_ITEM_INT), z is the altitude in metres in the item's frame.
 - frames: GLOBAL 0, GLOBAL_RELATIVE_ALT 3, GLOBAL_INT 5, GLOBAL_RELATIVE_ALT_INT 6 for navigation items,
   MISSION 2 for DO_CHANGE_SPEED (and allowed for RTL, which has no position); LOCAL_NED and the others
   are UNSUPPORTED_FRAME, as in PX4.
-- commands: NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF and
-  DO_CHANGE_SPEED (MAVSDK mission_raw's own integration test interleaves it with waypoints); every
-  other command is UNSUPPORTED.
+- commands: NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF,
+  DO_CHANGE_SPEED (MAVSDK mission_raw's own integration test interleaves it with waypoints) and
+  DO_LAND_START (a marker: where MAV_CMD_DO_LAND_START jumps; flown as nothing); every other command
+  is UNSUPPORTED.
 - a float slot is never +-inf; NaN only where the spec or the clients use it for "default / unused"
   (yaw, MAVSDK's pass radius and DO_CHANGE_SPEED z, QGC's nulls in unused slots); a reserved slot is 0
   or NaN. The first bad slot in the order param1..4, x, y, z gives INVALID_PARAM1..7.
@@ -110,6 +111,7 @@ class MissionCommand(enum.IntEnum):
     NAV_LAND = mav.MAV_CMD_NAV_LAND
     NAV_TAKEOFF = mav.MAV_CMD_NAV_TAKEOFF
     DO_CHANGE_SPEED = mav.MAV_CMD_DO_CHANGE_SPEED
+    DO_LAND_START = mav.MAV_CMD_DO_LAND_START
 
 
 GLOBAL_FRAMES = frozenset({Frame.GLOBAL, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT_INT})
@@ -232,6 +234,9 @@ _SPECS = MappingProxyType({
     MissionCommand.NAV_TAKEOFF: _Spec(GLOBAL_FRAMES, (_any, _reserved, _any, _any), "optional", _alt),
     MissionCommand.DO_CHANGE_SPEED: _Spec(frozenset({Frame.MISSION}), (_speed_type, _speed, _any, _any), "zero",
                                           _reserved),
+    # params 5, 6 name the landing for fixed wings choosing among several; a multicopter takes the first marker
+    MissionCommand.DO_LAND_START: _Spec(GLOBAL_FRAMES | {Frame.MISSION}, (_reserved, _reserved, _reserved, _reserved),
+                                        "optional", _any),
 })
 _KNOWN_FRAMES = frozenset(GLOBAL_FRAMES | {Frame.MISSION})
 _PARAM_RESULTS = (MissionResult.INVALID_PARAM1, MissionResult.INVALID_PARAM2, MissionResult.INVALID_PARAM3,
@@ -348,6 +353,12 @@ class MissionStep:
 
 
 _LAND_LIKE = (MissionCommand.NAV_LAND, MissionCommand.NAV_RETURN_TO_LAUNCH)
+_NO_POINT = (MissionCommand.NAV_RETURN_TO_LAUNCH, MissionCommand.DO_LAND_START)  # nowhere to fly to
+
+
+def land_start_seq(items: Sequence[MissionItem]) -> int | None:
+    """The first DO_LAND_START marker's seq (where MAV_CMD_DO_LAND_START sends the mission), or None."""
+    return next((it.seq for it in items if it.command == MissionCommand.DO_LAND_START), None)
 
 
 class MissionRunner:
@@ -373,7 +384,7 @@ class MissionRunner:
         self._r_default = default_acceptance_m
         self._r_alt = default_acceptance_m if alt_acceptance_m is None else alt_acceptance_m
         ref = next(((it.x * 1e-7, it.y * 1e-7) for it in self._items
-                    if it.frame in GLOBAL_FRAMES and (it.x or it.y)), (0.0, 0.0))
+                    if it.frame in GLOBAL_FRAMES and it.command not in _NO_POINT and (it.x or it.y)), (0.0, 0.0))
         self._ref = ref
         self._home_z = geo_to_ned(ref[0], ref[1], home_alt_amsl_m)[2]
         self._points = tuple(self._point(it) for it in self._items)
@@ -396,7 +407,7 @@ class MissionRunner:
 
     def _point(self, item: MissionItem) -> tuple[Vec3 | None, float | None]:
         """(NED point or None without a horizontal position, NED z of the item's altitude or None)."""
-        if item.frame not in GLOBAL_FRAMES or item.command == MissionCommand.NAV_RETURN_TO_LAUNCH:
+        if item.frame not in GLOBAL_FRAMES or item.command in _NO_POINT:
             return None, None
         alt = self._alt_amsl(item)
         if item.x == 0 and item.y == 0:
@@ -513,6 +524,8 @@ class MissionRunner:
                     self._speed = item.param2
                 elif item.param2 == -2.0:
                     self._speed = None
+            return None, True
+        if cmd == MissionCommand.DO_LAND_START:  # a marker only
             return None, True
         if cmd in (MissionCommand.NAV_WAYPOINT, MissionCommand.NAV_LOITER_TIME):
             assert point is not None

@@ -20,6 +20,7 @@ from fc.flight.mission import (
     MissionStep,
     MissionType,
     NavAction,
+    land_start_seq,
     validate_item,
 )
 
@@ -339,6 +340,32 @@ def test_change_speed_is_reached_at_once_and_sets_the_speed_of_the_next_legs():
     assert step.reached == (0, 1) and step.seq == 2 and step.speed_m_s == 3.0
     step = run.update(2.0, run.point(2), False)
     assert step.reached == (2, 3) and step.seq == 4 and step.speed_m_s is None
+
+
+LAND_START = MissionCommand.DO_LAND_START
+
+
+@pytest.mark.parametrize(("it", "result"), [
+    (MissionItem(1, MIS, LAND_START, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0), None),  # what QGC sends
+    (item(1, LAND_START, 30, 0, 0.0, frame=REL_INT), None),  # with the landing's position
+    (MissionItem(1, MIS, LAND_START, 0, 1, 1.0, 0.0, 0.0, 0.0, 0, 0, 0.0), MissionResult.INVALID_PARAM1),
+    (MissionItem(1, MIS, LAND_START, 0, 1, 0.0, 0.0, 0.0, 0.0, 910_000_000, 0, 0.0), MissionResult.INVALID_PARAM5_X),
+    (MissionItem(1, Frame.LOCAL_NED, LAND_START, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0), MissionResult.UNSUPPORTED_FRAME),
+])
+def test_a_do_land_start_marker_is_accepted_with_reserved_params_only(it, result):
+    assert validate_item(it) == result
+
+
+def test_a_do_land_start_marker_is_reached_at_once_and_flies_nowhere():
+    marker = item(2, LAND_START, 90, 90, 0.0)  # its position is a fixed wing's choice, never a goal
+    items = [item(0, WP, 10, 0, 10.0), item(1, WP, 20, 0, 10.0), marker, item(3, WP, 30, 0, 10.0)]
+    assert land_start_seq(items) == 2 and land_start_seq(items[:2]) is None
+    run = runner(items)
+    assert run.point(2) is None
+    assert run.set_current(2)
+    step = run.update(0.0, (20.0, 0.0, -10.0), False)
+    assert step.reached == (2,) and step.seq == 3 and step.action is NavAction.GOTO
+    assert step.p_ned_m == run.point(3)
 
 
 def test_set_current_jumps_and_out_of_range_changes_nothing():
