@@ -12,15 +12,28 @@ from typing import TYPE_CHECKING, Any
 
 from fc.contracts.modes import CommandResult, Mode
 from fc.contracts.types import Vec3
-from fc.flight.commands import Arm, Command, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
+from fc.flight.commands import (
+    Arm,
+    Command,
+    Disarm,
+    Land,
+    LandStart,
+    Reposition,
+    ReturnToLaunch,
+    SetMissionCurrent,
+    SetMode,
+    Takeoff,
+)
 from fc.flight.context import Goal
 from fc.flight.events import SEV_CRITICAL, SEV_INFO, SEV_WARNING
 from fc.flight.geofence import FenceVerdict
+from fc.flight.mission import land_start_seq
 
 if TYPE_CHECKING:
     from fc.flight.controller import FlightController
 
-TAKEOVER = (SetMode, Land, ReturnToLaunch, Reposition)  # accepted, these end a failsafe (the pilot took over)
+# accepted, these end a failsafe (the pilot took over)
+TAKEOVER = (SetMode, Land, ReturnToLaunch, Reposition, LandStart)
 TAKEOFF_ALT_M = (0.5, 500.0)  # the takeoff altitudes accepted [m]
 
 
@@ -37,6 +50,8 @@ class Commander:
             ReturnToLaunch: self._return_to_launch,
             SetMode: self._set_mode,
             Reposition: self._reposition,
+            SetMissionCurrent: self._set_mission_current,
+            LandStart: self._land_start,
         }
 
     def command(self, cmd: Command) -> CommandResult:
@@ -108,14 +123,8 @@ class Commander:
     def _set_mode(self, cmd: SetMode) -> CommandResult:
         fc = self.fc
         mode = cmd.mode
-        if mode is Mode.MISSION and (fc.mission.count() == 0 or fc.home_ned_m is None):
-            fc.event(SEV_WARNING, "Mission denied: no mission" if fc.home_ned_m else "Mission denied: no home")
+        if mode is Mode.MISSION and not self._mission_flyable():
             return CommandResult.DENIED
-        if mode is Mode.MISSION:  # uploaded before a home, or the fence changed since (PX4's feasibility check)
-            bad = next((it.seq for it in fc.mission.items() if fc.mission.item_check(it) is not None), None)
-            if bad is not None:
-                fc.event(SEV_CRITICAL, f"Mission denied: item {bad} outside the geofence")
-                return CommandResult.DENIED
         if mode is Mode.OFFBOARD and not fc.offboard.fresh(fc.last_state):
             fc.event(SEV_WARNING, "Offboard denied: no setpoint stream")
             return CommandResult.DENIED
@@ -124,6 +133,43 @@ class Commander:
         if mode is Mode.TAKEOFF:
             return self._takeoff(Takeoff(None))
         fc.switch_mode(mode)
+        return CommandResult.ACCEPTED
+
+    def _mission_flyable(self) -> bool:
+        """Mission mode may begin: a mission, a home, every item inside the geofence (else an event says why)."""
+        fc = self.fc
+        if fc.mission.count() == 0 or fc.home_ned_m is None:
+            fc.event(SEV_WARNING, "Mission denied: no mission" if fc.home_ned_m else "Mission denied: no home")
+            return False
+        # uploaded before a home, or the fence changed since (PX4's feasibility check)
+        bad = next((it.seq for it in fc.mission.items() if fc.mission.item_check(it) is not None), None)
+        if bad is not None:
+            fc.event(SEV_CRITICAL, f"Mission denied: item {bad} outside the geofence")
+            return False
+        return True
+
+    def _set_mission_current(self, cmd: SetMissionCurrent) -> CommandResult:
+        """PX4 (navigator_main.cpp): an index outside the mission, or no mission, is FAILED; None keeps it."""
+        store = self.fc.mission
+        if store.count() == 0:
+            return CommandResult.FAILED
+        if cmd.seq is None:
+            return CommandResult.ACCEPTED
+        return CommandResult.ACCEPTED if store.set_current(cmd.seq) else CommandResult.FAILED
+
+    def _land_start(self, _cmd: LandStart) -> CommandResult:
+        """Mission mode from the first DO_LAND_START marker. PX4 answers a mission without one CANCELLED, which
+        pymavlink's dialect here lacks: DENIED."""
+        fc = self.fc
+        seq = land_start_seq(fc.mission.items())
+        if seq is None:
+            fc.event(SEV_WARNING, "Landing denied: the mission has no landing (DO_LAND_START)")
+            return CommandResult.DENIED
+        if not self._mission_flyable():
+            return CommandResult.DENIED
+        fc.mission.set_current(seq)
+        fc.switch_mode(Mode.MISSION)
+        fc.event(SEV_INFO, "Landing: flying the mission's landing")
         return CommandResult.ACCEPTED
 
     def _reposition(self, cmd: Reposition) -> CommandResult:

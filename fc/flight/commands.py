@@ -56,4 +56,17 @@ class Reposition:
     yaw_rad: float | None = None
 
 
-Command = Arm | Disarm | Takeoff | Land | ReturnToLaunch | SetMode | Reposition
+@dataclass(frozen=True, slots=True)
+class SetMissionCurrent:
+    """Make mission item `seq` the current one (DO_SET_MISSION_CURRENT); None keeps it. In Mission mode the
+    vehicle flies to it next."""
+
+    seq: int | None
+
+
+@dataclass(frozen=True, slots=True)
+class LandStart:
+    """Fly the mission's landing: from its DO_LAND_START marker item on, in Mission mode (DO_LAND_START)."""
+
+
+Command = Arm | Disarm | Takeoff | Land | ReturnToLaunch | SetMode | Reposition | SetMissionCurrent | LandStart

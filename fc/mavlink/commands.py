@@ -13,7 +13,18 @@ from dataclasses import dataclass
 
 from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult, Mode
-from fc.flight.commands import Arm, Command, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
+from fc.flight.commands import (
+    Arm,
+    Command,
+    Disarm,
+    Land,
+    LandStart,
+    Reposition,
+    ReturnToLaunch,
+    SetMissionCurrent,
+    SetMode,
+    Takeoff,
+)
 from fc.flight.mission import ALT_LIMIT_M, GLOBAL_FRAMES, LAT_E7_MAX, LON_E7_MAX, RELATIVE_FRAMES, GeoToNed
 
 FORCE_DISARM_MAGIC = 21196.0  # COMPONENT_ARM_DISARM param2: disarm even in flight
@@ -120,6 +131,23 @@ def _reposition(r: Request) -> Command | CommandResult:
     return Reposition(ned, None if math.isnan(yaw) else yaw)
 
 
+def _set_mission_current(r: Request) -> Command | CommandResult:
+    """DO_SET_MISSION_CURRENT: param1 an item index, -1 keeps the current one; param2 (reset jump counters, we
+    have none) a MAV_BOOL, 0 or 1. PX4 (navigator_main.cpp) denies a non-finite or < -1 index and any other
+    param2; an index past the mission is the commander's (FAILED)."""
+    seq, reset = r.p[0], r.p[1]
+    if not (_finite(seq) and seq >= -1.0 and seq == int(seq)):
+        return CommandResult.DENIED
+    if not (math.isnan(reset) or reset in (0.0, 1.0)):
+        return CommandResult.DENIED
+    return SetMissionCurrent(None if seq == -1.0 else int(seq))
+
+
+def _land_start(r: Request) -> Command | CommandResult:
+    """DO_LAND_START: params 5, 6 pick among a fixed wing's landings; a multicopter flies the first."""
+    return LandStart()
+
+
 # The commands we fly, by MAV_CMD; any other one is UNSUPPORTED.
 RULES: dict[int, Callable[[Request], Command | CommandResult]] = {
     mav.MAV_CMD_COMPONENT_ARM_DISARM: _arm_disarm,
@@ -128,6 +156,8 @@ RULES: dict[int, Callable[[Request], Command | CommandResult]] = {
     mav.MAV_CMD_NAV_RETURN_TO_LAUNCH: _return_to_launch,
     mav.MAV_CMD_DO_SET_MODE: _set_mode,
     mav.MAV_CMD_DO_REPOSITION: _reposition,
+    mav.MAV_CMD_DO_SET_MISSION_CURRENT: _set_mission_current,
+    mav.MAV_CMD_DO_LAND_START: _land_start,
 }
 
 
@@ -182,6 +212,11 @@ SLOTS: dict[int, CommandSlots] = {
                                                _RESPONSE_TARGET)),
     mav.MAV_CMD_SET_MESSAGE_INTERVAL: CommandSlots((_MSG_ID, _within(-1.0, 1e8), R, R, R, R, _RESPONSE_TARGET)),
     mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: CommandSlots((_within(0.0, 1.0), R, R, R, R, R, R)),
+    # param 1: an item index (-1 keeps it), param 2: reset the jump counters (a MAV_BOOL)
+    mav.MAV_CMD_DO_SET_MISSION_CURRENT: CommandSlots((_within(-1.0, 65535.0), _within(0.0, 1.0), R, R, R, R, R)),
+    # params 5, 6: the landing's position (a fixed wing's choice among several), not a target
+    mav.MAV_CMD_DO_LAND_START: CommandSlots((R, R, R, R, _LAT_DEG, _LON_DEG, R)),
+    mav.MAV_CMD_GET_HOME_POSITION: CommandSlots((R, R, R, R, R, R, R)),
 }
 _NON_POSITIONAL_FRAMES = frozenset({*GLOBAL_FRAMES, mav.MAV_FRAME_MISSION})
 

@@ -150,11 +150,20 @@ class Telemetry:
             mav.MAV_CMD_REQUEST_MESSAGE: self.request_message,
             mav.MAV_CMD_SET_MESSAGE_INTERVAL: self.set_message_interval,
             mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self.request_autopilot_capabilities,
+            mav.MAV_CMD_GET_HOME_POSITION: self.get_home_position,
         }
 
     def request_message(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
         """REQUEST_MESSAGE: ACK, then one instance of the message."""
-        name = msg_name(msg.param1)
+        return self._one(ls, msg_name(msg.param1))
+
+    def get_home_position(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
+        """GET_HOME_POSITION: as REQUEST_MESSAGE(HOME_POSITION) (PX4's mavlink_receiver.cpp); before a home
+        TEMPORARILY_REJECTED."""
+        return self._one(ls, "HOME_POSITION")
+
+    def _one(self, ls: LinkState, name: str | None) -> tuple[CommandResult, Any | None]:
+        """The ACK result and the one message `name` (None: an unknown id)."""
         if name is None or (name not in ls.streams and name not in ON_REQUEST):
             return CommandResult.UNSUPPORTED, None
         ready = self.view.state is not None or name in STATE_FREE or name in ON_REQUEST

@@ -43,10 +43,11 @@ HOVER_TIMEOUT_STEPS = 15_000  # 30 s of sim time to take off and settle
 CRASH_LOG = 20  # tracebacks kept
 ISSUE_BATCH = 100_000  # datagrams per batch (issue 12: 10^5 random and 10^5 mutated per link)
 BATCH_ENV = "QUADSITL_HOSTILE_N"
-# The COMMAND_ACK results refusing a bad command; UNSUPPORTED_MAV_FRAME only where the dialect has it (newer than
-# pymavlink 2.4.50's common.xml).
+# The COMMAND_ACK results refusing a bad command; FAILED is PX4's answer to DO_SET_MISSION_CURRENT with no such item
+# (the sweep's hover has no mission); UNSUPPORTED_MAV_FRAME only where the dialect has it (newer than pymavlink
+# 2.4.50's common.xml).
 REFUSALS = frozenset({mav.MAV_RESULT_DENIED, mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_COMMAND_INT_ONLY,
-                      mav.MAV_RESULT_COMMAND_LONG_ONLY}
+                      mav.MAV_RESULT_COMMAND_LONG_ONLY, mav.MAV_RESULT_FAILED}
                      | ({mav.MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME}
                         if hasattr(mav, "MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME") else set()))
 
