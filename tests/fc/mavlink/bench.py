@@ -61,6 +61,23 @@ class Bench:
         return self.request(lambda: self.gcs.mav.command_int_send(1, 1, frame, cmd, 0, 0, 0, 0, 0, p4, x, y, z),
                             "COMMAND_ACK", lambda m: m.command == cmd)
 
+    def upload(self, items):
+        """Upload a mission over MAVLink, `items` as MISSION_ITEM_INT field tuples after seq (frame, command,
+        param1-4, x, y, z); the MISSION_ACK type."""
+        self.gcs.drain()
+        self.gcs.mav.mission_count_send(1, 1, len(items), 0)
+        for _ in range(200):
+            self.pump(1)
+            m = self.gcs.recv(0.02)
+            if m is None:
+                continue
+            if m.get_type() == "MISSION_REQUEST_INT":
+                frame, cmd, p1, p2, p3, p4, x, y, z = items[m.seq]
+                self.gcs.mav.mission_item_int_send(1, 1, m.seq, frame, cmd, 0, 1, p1, p2, p3, p4, x, y, z, 0)
+            elif m.get_type() == "MISSION_ACK":
+                return m.type
+        raise AssertionError("no MISSION_ACK")
+
     def snapshot(self):
         fc = self.fc
         return (fc.mode, fc.armed, fc.hold_ned_m, fc.takeoff_alt_m, fc.mission.version, fc.offboard.setpoint,

@@ -39,23 +39,6 @@ def mission(marker=True):
     return items
 
 
-def upload(b, items):
-    """Upload `items` over MAVLink; the MISSION_ACK type."""
-    b.gcs.drain()
-    b.gcs.mav.mission_count_send(1, 1, len(items), 0)
-    for _ in range(200):
-        b.pump(1)
-        m = b.gcs.recv(0.02)
-        if m is None:
-            continue
-        if m.get_type() == "MISSION_REQUEST_INT":
-            frame, cmd, p1, p2, p3, p4, x, y, z = items[m.seq]
-            b.gcs.mav.mission_item_int_send(1, 1, m.seq, frame, cmd, 0, 1, p1, p2, p3, p4, x, y, z, 0)
-        elif m.get_type() == "MISSION_ACK":
-            return m.type
-    raise AssertionError("no MISSION_ACK")
-
-
 def fly_until(b, done, steps=20 * 500):
     """Step until `done(reached)`; the MISSION_ITEM_REACHED seqs seen on the way, in order (the GCS reads all the
     while, so it heartbeats)."""
@@ -109,7 +92,7 @@ def hovering():
     assert b.command(TAKEOFF, 0, 0, 0, NAN, NAN, NAN, NAN).result == ACCEPTED
     b.pump(10 * 500)
     assert b.fc.mode is Mode.HOLD
-    assert upload(b, mission()) == mav.MAV_MISSION_ACCEPTED
+    assert b.upload(mission()) == mav.MAV_MISSION_ACCEPTED
     yield b
     b.close()
 
@@ -182,7 +165,7 @@ def test_land_start_flies_the_landing_after_the_marker_and_lands(hovering):
 
 def test_land_start_without_a_marker_is_denied_and_changes_nothing(hovering):
     b = hovering
-    assert upload(b, mission(marker=False)) == mav.MAV_MISSION_ACCEPTED
+    assert b.upload(mission(marker=False)) == mav.MAV_MISSION_ACCEPTED
     before = b.snapshot()
     assert b.command(LAND_START).result == DENIED  # PX4: CANCELLED, which this dialect lacks
     assert b.snapshot() == before and b.fc.mode is Mode.HOLD
@@ -196,7 +179,7 @@ def test_land_start_without_a_mission_or_with_bad_values_is_denied(ground):
 
 
 def test_land_start_without_a_home_is_denied(fresh):
-    assert upload(fresh, mission()) == mav.MAV_MISSION_ACCEPTED
+    assert fresh.upload(mission()) == mav.MAV_MISSION_ACCEPTED
     assert fresh.fc.home_ned_m is None
     assert fresh.command(LAND_START).result == DENIED
     assert fresh.fc.mode is not Mode.MISSION
