@@ -1,7 +1,7 @@
 """Commander: what each typed command means in the current state, by an explicit table keyed by command type. Pure.
 
 Every command is answered at once with a CommandResult; a refused one changes nothing. An accepted mode
-command (SetMode, Land, ReturnToLaunch, Reposition) is the pilot taking over: it clears the failsafe flag.
+command (SetMode, Land, ReturnToLaunch, Reposition, LandStart) is the pilot taking over: it clears the failsafe flag.
 """
 
 from __future__ import annotations
