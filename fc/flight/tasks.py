@@ -216,7 +216,10 @@ class RtlTask(FlightTask):
 
 
 class MissionTask(AnchoredTask):
-    """AUTO.MISSION: the mission runner's current item as a goal (its RTL item flies the RTL task's way)."""
+    """AUTO.MISSION: the mission runner's current item as a goal (its RTL item flies the RTL task's way).
+
+    A mission that ended on the ground stays there (PX4): the goal is where the vehicle rests, never the
+    point where the mode began."""
 
     def __init__(self, ctx: FlightContext, store: MissionStore, reached: deque[int]) -> None:
         super().__init__(ctx)
@@ -252,6 +255,10 @@ class MissionTask(AnchoredTask):
             return self.rtl.goal(state.p_ned_m)
         if step.p_ned_m is not None and step.action is not NavAction.IDLE:
             return Goal(step.p_ned_m, ZERO3, k)
+        if step.action is NavAction.IDLE and ctx.landed:
+            # ended on the ground (after LAND / RTL): stay there, so the rotors idle and COM_DISARM_LAND disarms
+            # (the point where the mode began may be in the air, and a goal above asks the controller to climb)
+            return Goal(state.p_ned_m, ZERO3, k)
         return Goal(self.p_ned_m or state.p_ned_m, ZERO3, k)
 
 
