@@ -22,6 +22,9 @@ if TYPE_CHECKING:
 
 TAKEOVER = (SetMode, Land, ReturnToLaunch, Reposition)  # accepted, these end a failsafe (the pilot took over)
 TAKEOFF_ALT_M = (0.5, 500.0)  # the takeoff altitudes accepted [m]
+# A takeoff below MIS_TAKEOFF_ALT above home climbs to MIS_TAKEOFF_ALT, with a warning unless it asked for less than
+# this much lower (PX4 navigator/takeoff.cpp: max(the request, home + MIS_TAKEOFF_ALT), "don't complain" within 0.1 m)
+MIN_TAKEOFF_QUIET_M = 0.1
 
 
 class Commander:
@@ -78,16 +81,20 @@ class Commander:
 
     def _takeoff(self, cmd: Takeoff) -> CommandResult:
         fc = self.fc
-        alt = fc.takeoff_alt_m if cmd.alt_m is None else cmd.alt_m
-        if not (math.isfinite(alt) and TAKEOFF_ALT_M[0] <= alt <= TAKEOFF_ALT_M[1]):
+        asked = fc.takeoff_alt_m if cmd.alt_m is None else cmd.alt_m
+        if not (math.isfinite(asked) and asked <= TAKEOFF_ALT_M[1]):
             return CommandResult.DENIED
         if fc.armed and not fc.landed:
             fc.event(SEV_WARNING, "Takeoff denied: already in air")
             return CommandResult.DENIED
+        lowest = fc.cfg.nav.takeoff_alt_m  # MIS_TAKEOFF_ALT (PX4: below it, e.g. an AMSL altitude below home)
+        alt = max(asked, lowest)
         verdict = self._fence(self._takeoff_point(alt))
         if verdict is not FenceVerdict.INSIDE:
             fc.event(SEV_CRITICAL, f"Takeoff denied: {verdict.words}")
             return CommandResult.DENIED
+        if asked < lowest - MIN_TAKEOFF_QUIET_M:
+            fc.event(SEV_CRITICAL, f"Using minimum takeoff altitude: {lowest:.2f} m")  # PX4's words and severity
         fc.switch_mode(Mode.TAKEOFF)
         if fc.armed:
             fc.takeoff.start(alt)

@@ -9,6 +9,7 @@ from fc.contracts.modes import CommandResult, LandedState, Mode
 from fc.contracts.types import Obstacle, WorldSnapshot
 from fc.flight.commands import Arm, Disarm, Land, Reposition, ReturnToLaunch, SetMode, Takeoff
 from fc.flight.controller import FlightController
+from fc.flight.events import SEV_CRITICAL
 from fc.flight.failsafe import FailsafeReason
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
@@ -113,12 +114,35 @@ def test_takeoff_in_the_air_is_refused_and_changes_nothing():
     assert rig.fc.mode is Mode.HOLD
 
 
-@pytest.mark.parametrize("alt", [math.nan, math.inf, -3.0, 0.0, 1e6])
+@pytest.mark.parametrize("alt", [math.nan, math.inf, -math.inf, 1e6, 1e38])
 def test_bad_takeoff_altitude_is_refused(alt):
     rig = Rig()
     rig.fc.command(Arm())
     assert rig.fc.command(Takeoff(alt)) is CommandResult.DENIED
     assert rig.fc.mode is Mode.HOLD
+    assert not any("takeoff altitude" in t for _, t in rig.fc.events)
+
+
+@pytest.mark.parametrize("alt", [-3.0, 0.0, 1.0])
+def test_a_takeoff_below_the_minimum_climbs_to_mis_takeoff_alt_and_warns(alt):
+    # Given an armed vehicle on the ground (MIS_TAKEOFF_ALT 2.5 m)
+    rig = Rig()
+    assert rig.fc.command(Arm()) is CommandResult.ACCEPTED
+    # When it is asked to take off below the minimum (PX4: max(the request, MIS_TAKEOFF_ALT))
+    assert rig.fc.command(Takeoff(alt)) is CommandResult.ACCEPTED
+    # Then PX4's warning is sent, and it climbs to MIS_TAKEOFF_ALT and holds there
+    assert (SEV_CRITICAL, "Using minimum takeoff altitude: 2.50 m") in rig.fc.events
+    assert rig.fly(30, until=lambda: rig.fc.mode is Mode.HOLD)
+    rig.fly(3)
+    assert math.dist(rig.p, (0.0, 0.0, -2.5)) < 0.1
+
+
+def test_a_takeoff_just_below_the_minimum_climbs_to_it_without_a_warning():
+    rig = Rig()
+    assert rig.fc.command(Arm()) is CommandResult.ACCEPTED
+    assert rig.fc.command(Takeoff(2.45)) is CommandResult.ACCEPTED  # within PX4's 0.1 m: no complaint
+    assert not any("takeoff altitude" in t for _, t in rig.fc.events)
+    assert rig.fc.takeoff.target_ned_m[2] == pytest.approx(-2.5)
 
 
 def test_land_touches_down_and_disarms():

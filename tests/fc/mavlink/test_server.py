@@ -167,6 +167,19 @@ def test_takeoff_altitude_parameter_is_used_by_takeoff(bench):
     assert bench.sim.state().p_ned_m[2] == pytest.approx(-4.0, abs=0.2)
 
 
+def test_mavproxy_takeoff_5_below_home_climbs_to_the_minimum_takeoff_altitude_and_warns(bench):
+    # Given an armed vehicle on the ground, home at 488 m AMSL
+    assert bench.command(ARM, 1).result == 0
+    # When MAVProxy's `takeoff 5` comes (param 7 = 5, which PX4 reads as AMSL: far below home)
+    assert bench.command(TAKEOFF, 0, 0, 0, 0, 0, 0, 5.0).result == mav.MAV_RESULT_ACCEPTED
+    # Then PX4's warning is sent, and it climbs to MIS_TAKEOFF_ALT (2.5 m) and holds there
+    warn = bench.request(lambda: None, "STATUSTEXT", lambda m: "minimum takeoff" in m.text, drain=False)
+    assert warn.text == "Using minimum takeoff altitude: 2.50 m" and warn.severity == mav.MAV_SEVERITY_CRITICAL
+    bench.pump(15 * 500)
+    assert bench.fc.mode is Mode.HOLD
+    assert math.dist(bench.sim.state().p_ned_m, (0.0, 0.0, -2.5)) < 0.1
+
+
 @pytest.mark.parametrize(("name", "value", "ptype"), [("MIS_TAKEOFF_ALT", 1e6, 9), ("MIS_TAKEOFF_ALT", NAN, 9),
                                                       ("SMC_RATE_HZ", 250.0, 9), ("SMC_MODE", 5.0, 6)])
 def test_bad_parameter_sets_echo_the_unchanged_value(bench, name, value, ptype):
