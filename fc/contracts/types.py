@@ -173,3 +173,20 @@ class OffboardSetpoint(NamedTuple):
     a_ned_m_s2: Vec3 | None = None
     yaw_rad: float | None = None
     yaw_rate_rad_s: float | None = None
+
+
+# HIL_SENSOR's decoded fields, in pymavlink's fieldnames order (fc.contracts.hil_codec): time_usec, xacc, yacc,
+# zacc [m/s^2], xgyro, ygyro, zgyro [rad/s], xmag, ymag, zmag [G], abs_pressure, diff_pressure [hPa],
+# pressure_alt [m], temperature [degC], fields_updated, id
+SensorFields = tuple[int, float, float, float, float, float, float, float, float, float, float, float, float, float,
+                     int, int]
+
+
+class LatestSensor:
+    """The latest HIL_SENSOR (id 0) the fc took, as decoded: the loop writes it each control period (one
+    assignment), telemetry reads it (HIGHRES_IMU, SCALED_PRESSURE). None until the first one."""
+
+    __slots__ = ("fields",)
+
+    def __init__(self) -> None:
+        self.fields: SensorFields | None = None

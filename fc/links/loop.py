@@ -26,7 +26,7 @@ from typing import Protocol
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
 from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT
 from fc.contracts.spin_link import SpinPolicy
-from fc.contracts.types import VehicleState, WorldSnapshot
+from fc.contracts.types import LatestSensor, SensorFields, VehicleState, WorldSnapshot
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.blind_descent import ImuSample
 from fc.flight.controller import FlightController
@@ -114,7 +114,7 @@ class FcLoop:
 
     def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator, gcs: GroundStations, *,
                  lockstep: bool = True, world: Callable[[float], WorldSnapshot | None] | None = None,
-                 record_intervals: bool = False):
+                 record_intervals: bool = False, sensor: LatestSensor | None = None):
         self.fc = fc
         self.sim = sim
         self.est = estimator
@@ -131,6 +131,7 @@ class FcLoop:
         self._motors: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # the last command sent, and
         self._armed = False  # its armed flag (the answer to a HIL_SENSOR off the clock)
         self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
+        self.sensor = sensor if sensor is not None else LatestSensor()  # the last HIL_SENSOR taken (telemetry)
         self.stopped = False
 
     def stop(self) -> None:
@@ -249,6 +250,7 @@ class FcLoop:
             self.stats.sensor_rejected += 1
             self.sim.send_actuators(time_usec, self._motors, self._armed, self.lockstep)
             return
+        self.sensor.fields = sensor
         t0 = time.monotonic()
         st = self.est.state()
         last = self._last_sensor_wall
@@ -275,14 +277,8 @@ class FcLoop:
             self.stats.overruns += 1
 
 
-# HIL_SENSOR's decoded fields, in fieldnames order (fc.contracts.hil_codec): time_usec, xacc, yacc, zacc, xgyro,
-# ygyro, zgyro, xmag, ymag, zmag, abs_pressure, diff_pressure, pressure_alt, temperature, fields_updated, id
-_SensorFields = tuple[int, float, float, float, float, float, float, float, float, float, float, float, float, float,
-                      int, int]
-
-
 def imu_sample(time_usec: int, f: tuple) -> ImuSample:
     """The inertial part of HIL_SENSOR's decoded fields; the baro only if it is marked updated."""
-    s: _SensorFields = f  # typed: compiled, the arithmetic below is native
+    s: SensorFields = f  # typed: compiled, the arithmetic below is native
     baro = s[12] if s[14] & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
     return ImuSample(time_usec * 1e-6, (s[1], s[2], s[3]), (s[4], s[5], s[6]), baro)

@@ -182,3 +182,14 @@ def test_the_same_connection_resuming_after_a_stall_flies_on(rig):
     rig.period()
     rig.loop._set_link(False, "Simulator link lost (timeout)")  # real time: no HIL_SENSOR for 0.5 s
     assert rig.period().armed and fc.armed  # the same vehicle: no motor cut in the air
+
+
+@pytest.mark.parametrize("state", ["good", "none"])
+def test_each_period_leaves_its_hil_sensor_for_telemetry(rig, state):
+    """The loop keeps the HIL_SENSOR it took (stepped or blind) in its `sensor` holder, for HIGHRES_IMU."""
+    assert rig.loop.sensor.fields is None
+    for _ in range(3):
+        rig.period(state)
+    f = rig.loop.sensor.fields
+    assert f is not None and f[0] == rig.last.time_usec  # this period's sample
+    assert f[3] == pytest.approx(-9.81, abs=0.5) and f[-1] == 0  # hovering: the specific force holds up the weight
