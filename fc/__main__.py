@@ -192,12 +192,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         world_link.pace(t_s, lag_s)
         return world_link.snapshot(t_s)
 
-    loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home),
-                  GcsServer(fc, [gcs_link, api_link], home, sysid,
-                            world_counters=world_link.counters if world_link is not None else None,
-                            signing=keys),
-                  lockstep=not args.realtime,
-                  world=world if world_link is not None else None, record_intervals=args.stats_out is not None)
+    server = GcsServer(fc, [gcs_link, api_link], home, sysid,
+                       world_counters=world_link.counters if world_link is not None else None, signing=keys)
+    loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home), server,
+                  lockstep=not args.realtime, world=world if world_link is not None else None,
+                  record_intervals=args.stats_out is not None, sensor=server.view.sensor)
 
     def _stop(_sig: int, _frame: FrameType | None) -> None:
         loop.stop()

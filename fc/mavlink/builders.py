@@ -13,12 +13,12 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from fc.contracts.geometry import euler_from_quat, ned_to_geodetic
+from fc.contracts.geometry import euler_from_quat, ned_to_geodetic, rotate_inv
 from fc.contracts.hil_codec import FLOAT32_MAX, FastFrame, type_range
 from fc.contracts.hil_numbers import HEARTBEAT_MAVLINK_VERSION
 from fc.contracts.mav import mav
 from fc.contracts.modes import Mode
-from fc.contracts.types import VehicleState
+from fc.contracts.types import LatestSensor, VehicleState
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.battery import Battery
 from fc.flight.controller import FlightController
@@ -55,12 +55,15 @@ COG_MIN_SPEED_M_S = 0.2  # below this ground speed the course over ground is unk
 BATTERY_CELLS_MAX = 10  # BATTERY_STATUS.voltages slots
 CELL_UNUSED_MV = 65535
 BATTERY_TEMPERATURE_CDEGC = 2500
+HIGHRES_IMU_FIELDS = 0x1FFF  # HIGHRES_IMU.fields_updated: HIL_SENSOR's bits 0..12 are the same (uint16 on the wire)
+ODOMETRY_COVARIANCE_UNKNOWN = (math.nan,) * 21  # first element NaN: unknown (MAVLink ODOMETRY)
 
 
 class VehicleView:
-    """What the builders read: the controller, the home origin, the latest state and the link facts."""
+    """What the builders read: the controller, the home origin, the latest state and sensor sample (the loop
+    fills `sensor`), and the link facts."""
 
-    __slots__ = ("battery", "fc", "hil", "home", "missions", "sim_link_ok", "state", "sysid")
+    __slots__ = ("battery", "fc", "hil", "home", "missions", "sensor", "sim_link_ok", "state", "sysid")
 
     def __init__(self, fc: FlightController, home: HomeOrigin, sysid: int, hil: bool, battery: Battery,
                  missions: MissionProtocol):
@@ -71,6 +74,7 @@ class VehicleView:
         self.battery = battery
         self.missions = missions
         self.state: VehicleState | None = None
+        self.sensor = LatestSensor()
         self.sim_link_ok = False
 
 
@@ -341,6 +345,51 @@ def battery_status(v: VehicleView) -> Any:
                                                   trunc_sat(b.consumed_mah), -1, round_sat(100 * b.remaining)))
 
 
+def highres_imu_values(v: VehicleView) -> tuple[Any, ...] | None:
+    """HIL_SENSOR's sample as it came (same units: m/s^2, rad/s, G, hPa, m, degC), None before the first one."""
+    f = v.sensor.fields
+    if f is None:
+        return None
+    return (*f[:14], f[14] & HIGHRES_IMU_FIELDS, 0)  # wire order: time_usec, 13 floats, fields_updated, id
+
+
+def highres_imu(v: VehicleView) -> Any | None:
+    vals = highres_imu_values(v)
+    return mav.MAVLink_highres_imu_message(*FAST_STREAMS["HIGHRES_IMU"].checked(vals)) if vals is not None else None
+
+
+def scaled_pressure(v: VehicleView) -> Any | None:
+    """The barometer of the latest HIL_SENSOR: press_abs hPa, temperature cdegC; None before the first one."""
+    f = v.sensor.fields
+    if f is None:
+        return None
+    return fit(mav.MAVLink_scaled_pressure_message(trunc_sat(f[0] * 1e-3) & 0xFFFFFFFF, f[10], f[11],
+                                                   round_sat(f[13] * 100), 0))
+
+
+def odometry_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...]:
+    """The state as PX4 sends it: position LOCAL_NED, attitude, velocity and rates in BODY_FRD, covariances
+    unknown (NaN)."""
+    st = v.state
+    assert st is not None
+    q = st.q_wxyz
+    vb = rotate_inv(q, st.v_ned_m_s)
+    try:
+        t = trunc(st.t_s * 1e6)
+    except _UNCONVERTIBLE:
+        return odometry_values(v, trunc_sat)
+    # wire order: time, x y z, q[4], vx vy vz, rates, pose and velocity covariance [21] each, frame_id,
+    # child_frame_id, reset_counter, estimator_type, quality (0: unknown)
+    return (t, *st.p_ned_m, *q, *vb, *st.w_frd_rad_s, *ODOMETRY_COVARIANCE_UNKNOWN, *ODOMETRY_COVARIANCE_UNKNOWN,
+            mav.MAV_FRAME_LOCAL_NED, mav.MAV_FRAME_BODY_FRD, 0, mav.MAV_ESTIMATOR_TYPE_NAIVE, 0)
+
+
+def odometry(v: VehicleView) -> Any:
+    vals = FAST_STREAMS["ODOMETRY"].checked(odometry_values(v))
+    return mav.MAVLink_odometry_message(vals[0], vals[56], vals[57], *vals[1:4], list(vals[4:8]), *vals[8:14],
+                                        list(vals[14:35]), list(vals[35:56]), vals[58], vals[59], vals[60])
+
+
 def mission_message(o: Any) -> Any | None:
     """The pymavlink message of a mission-protocol output (None for its STATUSTEXT, which goes to the events)."""
     if isinstance(o, OutRequestInt):
@@ -378,9 +427,12 @@ BUILDERS: dict[str, Builder] = {
     "BATTERY_STATUS": battery_status,
     "MISSION_CURRENT": mission_current,
     "AUTOPILOT_VERSION": autopilot_version,
+    "HIGHRES_IMU": highres_imu,
+    "SCALED_PRESSURE": scaled_pressure,
+    "ODOMETRY": odometry,
 }
 # The hot streams: payload in wire order, packed by FAST_STREAMS (byte-identical to pymavlink).
-VALUES: dict[str, Callable[[VehicleView], tuple[Any, ...]]] = {
+VALUES: dict[str, Callable[[VehicleView], tuple[Any, ...] | None]] = {  # None: nothing to say yet
     "ATTITUDE": attitude_values,
     "ATTITUDE_QUATERNION": attitude_quaternion_values,
     "LOCAL_POSITION_NED": local_position_ned_values,
@@ -390,6 +442,8 @@ VALUES: dict[str, Callable[[VehicleView], tuple[Any, ...]]] = {
     "EXTENDED_SYS_STATE": extended_sys_state_values,
     "GPS_RAW_INT": gps_raw_int_values,
     "VFR_HUD": vfr_hud_values,
+    "HIGHRES_IMU": highres_imu_values,
+    "ODOMETRY": odometry_values,
 }
 FAST_STREAMS: dict[str, FastFrame] = {
     "ATTITUDE": FastFrame(mav.MAVLink_attitude_message),
@@ -401,4 +455,6 @@ FAST_STREAMS: dict[str, FastFrame] = {
     "EXTENDED_SYS_STATE": FastFrame(mav.MAVLink_extended_sys_state_message),
     "GPS_RAW_INT": FastFrame(mav.MAVLink_gps_raw_int_message),
     "VFR_HUD": FastFrame(mav.MAVLink_vfr_hud_message),
+    "HIGHRES_IMU": FastFrame(mav.MAVLink_highres_imu_message),
+    "ODOMETRY": FastFrame(mav.MAVLink_odometry_message),
 }

@@ -51,7 +51,8 @@ class Stream:
     build: Callable[[], Any | None]
     due_s: float = 0.0
     fast: FastFrame | None = None  # with `values`: packed without a pymavlink message object (same bytes)
-    values: Callable[[], tuple[Any, ...]] | None = None  # the payload in wire order
+    values: Callable[[], tuple[Any, ...] | None] | None = None  # the payload in wire order (None: nothing yet)
+    needs_state: bool = True  # not sent without a vehicle state (the sim gone)
 
 
 @dataclass
@@ -62,7 +63,8 @@ class LinkState:
     streams: dict[str, Stream] = field(default_factory=dict)
 
 
-# Default stream rates [Hz] per link kind, from PX4's mavlink_main.cpp (normal, onboard).
+# Default stream rates [Hz] per link kind, from PX4's mavlink_main.cpp (normal, onboard); 0: not streamed by
+# default, but SET_MESSAGE_INTERVAL and REQUEST_MESSAGE serve it.
 DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "SYS_STATUS": (1.0, 5.0),
     "ATTITUDE": (15.0, 100.0),
@@ -76,6 +78,10 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "VFR_HUD": (4.0, 10.0),
     "BATTERY_STATUS": (0.5, 0.5),
     "MISSION_CURRENT": (1.0, 1.0),
+    # PX4 mavlink_main.cpp streams_mode_normal / streams_mode_onboard: HIGHRES_IMU and ODOMETRY onboard only
+    "HIGHRES_IMU": (0.0, 50.0),
+    "ODOMETRY": (0.0, 30.0),
+    "SCALED_PRESSURE": (1.0, 1.0),
 }
 # Messages REQUEST_MESSAGE can produce besides the streams.
 ON_REQUEST = ("AUTOPILOT_VERSION",)  # PROTOCOL_VERSION (300) is not in pymavlink's dialects: UNSUPPORTED
@@ -86,8 +92,11 @@ LinkCommand = Callable[[LinkState, Any], tuple[CommandResult, Any | None]]
 
 
 def default_interval_s(name: str, onboard: bool) -> float:
-    normal, on = DEFAULT_RATES[name]
-    return 1.0 / (on if onboard else normal)
+    """A stream's default interval [s] on a normal or onboard link; 0.0: off (also for a message without a
+    default rate, e.g. AUTOPILOT_VERSION)."""
+    normal, on = DEFAULT_RATES.get(name, (0.0, 0.0))
+    rate = on if onboard else normal
+    return 1.0 / rate if rate > 0.0 else 0.0
 
 
 def msg_name(msgid: float) -> str | None:
@@ -106,13 +115,15 @@ class Telemetry:
 
     def streams(self, onboard: bool) -> dict[str, Stream]:
         """A new stream table at the default rates of a normal (GCS) or onboard (API) link."""
+        return {name: self.stream(name, default_interval_s(name, onboard)) for name in DEFAULT_RATES}
+
+    def stream(self, name: str, interval_s: float) -> Stream:
+        """One stream of the message `name` (a key of BUILDERS) every `interval_s` [s] (0: off)."""
         v = self.view
-        out: dict[str, Stream] = {}
-        for name in DEFAULT_RATES:
-            values = VALUES.get(name)
-            out[name] = Stream(name, default_interval_s(name, onboard), partial(BUILDERS[name], v),
-                               fast=FAST_STREAMS.get(name), values=partial(values, v) if values is not None else None)
-        return out
+        values = VALUES.get(name)
+        return Stream(name, interval_s, partial(BUILDERS[name], v), fast=FAST_STREAMS.get(name),
+                      values=partial(values, v) if values is not None else None,
+                      needs_state=name not in STATE_FREE and name not in ON_REQUEST)
 
     def send_streams(self, links: list[LinkState], state: VehicleState | None, t: float) -> None:
         """Every stream due at `t` [s] on every link (with no state only the state-free ones), a link's frames
@@ -131,10 +142,13 @@ class Telemetry:
                     due = s.due_s = t
                 if t >= due:
                     s.due_s = t + interval if t - due > interval else due + interval
-                    if state is None and s.name not in STATE_FREE:
+                    if state is None and s.needs_state:
                         continue
                     if s.fast is not None and s.values is not None and plain:
-                        out.append(s.fast.frame(mav_.seq, mav_.srcSystem, mav_.srcComponent, *s.values()))
+                        vals = s.values()
+                        if vals is None:  # nothing to say yet (no sensor sample)
+                            continue
+                        out.append(s.fast.frame(mav_.seq, mav_.srcSystem, mav_.srcComponent, *vals))
                     else:
                         m = s.build()
                         if m is None:
@@ -153,9 +167,10 @@ class Telemetry:
         }
 
     def request_message(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
-        """REQUEST_MESSAGE: ACK, then one instance of the message."""
+        """REQUEST_MESSAGE: ACK, then one instance of the message (any message we build); nothing to say yet
+        (no state, no sensor sample): TEMPORARILY_REJECTED."""
         name = msg_name(msg.param1)
-        if name is None or (name not in ls.streams and name not in ON_REQUEST):
+        if name is None or name not in BUILDERS:
             return CommandResult.UNSUPPORTED, None
         ready = self.view.state is not None or name in STATE_FREE or name in ON_REQUEST
         built = BUILDERS[name](self.view) if ready else None
@@ -167,22 +182,25 @@ class Telemetry:
         return CommandResult.ACCEPTED, autopilot_version(self.view)
 
     def set_message_interval(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
-        """SET_MESSAGE_INTERVAL: param2 us, -1 stop, 0 default; HEARTBEAT fixed; unknown -> UNSUPPORTED."""
+        """SET_MESSAGE_INTERVAL: param2 us, -1 stop, 0 default; any message we build (not yet a stream on the
+        link: added); HEARTBEAT fixed; a message we cannot build -> UNSUPPORTED."""
         name = msg_name(msg.param1)
         interval = msg.param2
         if name == "HEARTBEAT":
             return CommandResult.DENIED, None
-        if name is None or name not in ls.streams or not math.isfinite(interval):
+        if name is None or name not in BUILDERS or not math.isfinite(interval):
             return CommandResult.UNSUPPORTED, None
         if any(x not in (0.0,) and not math.isnan(x) for x in (msg.param3, msg.param4)):
             return CommandResult.DENIED, None
-        s = ls.streams[name]
+        if interval < 0.0 and interval != -1.0:
+            return CommandResult.DENIED, None
+        s = ls.streams.get(name)
+        if s is None:
+            s = ls.streams[name] = self.stream(name, 0.0)
         if interval == -1.0:
             s.interval_s = 0.0
         elif interval == 0.0:
             s.interval_s = default_interval_s(name, ls.link.onboard)
-        elif interval > 0.0:
-            s.interval_s = max(interval * 1e-6, MIN_INTERVAL_S)
         else:
-            return CommandResult.DENIED, None
+            s.interval_s = max(interval * 1e-6, MIN_INTERVAL_S)
         return CommandResult.ACCEPTED, None

@@ -715,6 +715,8 @@ def test_fast_telemetry_streams_equal_the_pymavlink_messages() -> None:
             gcs.view.state = VehicleState(rng.uniform(0.0, 5e3), tuple(rng.uniform(-1e3, 1e3) for _ in range(3)),
                                           tuple(rng.uniform(-50.0, 50.0) for _ in range(3)), (0.6, 0.0, 0.8, 0.0),
                                           tuple(rng.uniform(-3.0, 3.0) for _ in range(3)))
+            gcs.view.sensor.fields = (rng.randrange(2**63), *(rng.uniform(-2e3, 2e3) for _ in range(13)),
+                                      rng.randrange(2**13), 0)
             link.mav.seq = rng.randrange(256)
             for name, fast in FAST_STREAMS.items():
                 s = gcs.links[0].streams[name]

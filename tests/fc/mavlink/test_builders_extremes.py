@@ -40,10 +40,25 @@ EXTREMES = {
 }
 
 
+# HIL_SENSOR's decoded fields (fc.contracts.types.SensorFields): at rest, and the extremes its wire types allow
+SENSOR_AT_REST = (1_000_000, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.21, 0.0, 0.42, 1013.25, 0.0, 0.0, 15.0, 0x1FFF, 0)
+SENSOR_EXTREMES = {
+    "at_rest": SENSOR_AT_REST,
+    "time_2^64-1_us": (2**64 - 1, *SENSOR_AT_REST[1:]),
+    "flt_max": (1, *(FLOAT32_MAX,) * 13, 2**32 - 1, 255),
+    "-flt_max": (0, *(-FLOAT32_MAX,) * 13, 0, 0),
+    "nan": (5, *(NAN,) * 13, 0x1FFF, 0),
+    "inf": (5, *(INF, -INF) * 6, INF, 2**32 - 1, 0),
+    "beyond_float32": (2**70, *(1e300,) * 13, 2**40, 2**9),  # not a decoded frame, but still no raise
+}
+
+
 @pytest.fixture(scope="module")
 def view():
     fc = FlightController(load_config())
-    return VehicleView(fc, HOME, 1, True, Battery(), MissionProtocol(fc.mission))
+    v = VehicleView(fc, HOME, 1, True, Battery(), MissionProtocol(fc.mission))
+    v.sensor.fields = SENSOR_AT_REST
+    return v
 
 
 def _parse(frames):
@@ -86,6 +101,35 @@ def test_every_stream_packs_and_decodes_on_an_extreme_state(view, case, home):
         assert back.get_type() == name
         _in_range(back)
     view.fc.home_ned_m = None
+
+
+@pytest.mark.parametrize("case", sorted(SENSOR_EXTREMES))
+def test_the_sensor_streams_pack_and_decode_on_an_extreme_sample(view, case):
+    view.state = EXTREMES["nan"]
+    view.sensor.fields = SENSOR_EXTREMES[case]
+    try:
+        got = _parse([FAST_STREAMS["HIGHRES_IMU"].frame(7, 1, 1, *VALUES["HIGHRES_IMU"](view))])
+        link = mav.MAVLink(None, 1, 1)
+        got += _parse([BUILDERS[name](view).pack(link) for name in ("HIGHRES_IMU", "SCALED_PRESSURE")])
+        assert [m.get_type() for m in got] == ["HIGHRES_IMU", "HIGHRES_IMU", "SCALED_PRESSURE"]
+        for m in got:
+            _in_range(m)
+    finally:
+        view.sensor.fields = SENSOR_AT_REST
+
+
+def test_an_extreme_sample_decodes_back_clamped(view):
+    view.sensor.fields = SENSOR_EXTREMES["inf"]
+    try:
+        (imu,) = _parse([FAST_STREAMS["HIGHRES_IMU"].frame(0, 1, 1, *VALUES["HIGHRES_IMU"](view))])
+        assert (imu.xacc, imu.yacc, imu.fields_updated) == (INF, -INF, 0x1FFF)  # floats as they are, bits masked
+        (sp,) = _parse([builders.scaled_pressure(view).pack(mav.MAVLink(None, 1, 1))])
+        assert sp.temperature == 32767  # +Inf degC: int16's top
+        view.sensor.fields = SENSOR_EXTREMES["nan"]
+        (sp,) = _parse([builders.scaled_pressure(view).pack(mav.MAVLink(None, 1, 1))])
+        assert sp.temperature == 0 and math.isnan(sp.press_abs)
+    finally:
+        view.sensor.fields = SENSOR_AT_REST
 
 
 def test_values_decode_back_clamped_to_the_wire_range(view):

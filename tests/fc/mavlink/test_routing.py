@@ -46,9 +46,9 @@ def test_every_link_gets_every_stream_at_its_kind_rate(server):
         assert set(ls.streams) == set(telemetry.DEFAULT_RATES)
         for name, s in ls.streams.items():
             assert (s.fast is not None) == (s.values is not None) == (name in builders.VALUES)
-    for name, (normal, onboard) in telemetry.DEFAULT_RATES.items():
-        assert gcs.streams[name].interval_s == pytest.approx(1.0 / normal)
-        assert api.streams[name].interval_s == pytest.approx(1.0 / onboard)
+    for name, (normal, onboard) in telemetry.DEFAULT_RATES.items():  # rate 0: off until asked for
+        assert gcs.streams[name].interval_s == pytest.approx(1.0 / normal if normal else 0.0)
+        assert api.streams[name].interval_s == pytest.approx(1.0 / onboard if onboard else 0.0)
 
 
 def test_link_commands_are_the_stream_commands(server):

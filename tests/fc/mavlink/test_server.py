@@ -321,6 +321,7 @@ def test_streams_due_together_share_a_datagram_and_each_is_a_tlog_record(tmp_pat
     tlog = TlogWriter(tmp_path / "fc.tlog")
     link = MavUdpLink("api", ("127.0.0.1", free_port(2)), rx.getsockname(), 1, tlog=tlog, onboard=True)
     server = GcsServer(fc, [link], HomeOrigin(), 1)
+    server.view.sensor.fields = (0, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.2, 0.0, 0.4, 1013.25, 0.0, 0.0, 15.0, 0x1FFF, 0)
     server.tick(sim.state())  # t = 0: every stream is due (and the heartbeat, on its own)
     tlog.close()
     mav = mavutil.mavlink.MAVLink(None)
