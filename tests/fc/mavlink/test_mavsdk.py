@@ -123,6 +123,26 @@ def test_param_get_set_round_trip(drone):
     drone.run(check())
 
 
+def test_imu_rate_request_and_the_sensor_streams_arrive_within_8_s(drone):
+    """telemetry.set_rate_imu (SET_MESSAGE_INTERVAL HIGHRES_IMU) is accepted; imu, scaled pressure and odometry
+    arrive; on the ground the accelerometer holds up the weight (FRD: -g on z)."""
+    async def first_within(gen, wall_s=8.0):
+        return await asyncio.wait_for(drone.first(gen), wall_s)
+
+    async def check():
+        await drone.telemetry.set_rate_imu(50.0)
+        imu = await first_within(drone.telemetry.subscribe_imu())
+        assert imu.acceleration_frd.down_m_s2 == pytest.approx(-9.81, abs=0.5)
+        assert abs(imu.acceleration_frd.forward_m_s2) < 0.5 and abs(imu.angular_velocity_frd.down_rad_s) < 0.1
+        assert imu.temperature_degc == pytest.approx(15.0, abs=20.0)
+        pressure = await first_within(drone.telemetry.subscribe_scaled_pressure())
+        assert 900.0 < pressure.absolute_pressure_hpa < 1020.0  # 488 m AMSL
+        odo = await first_within(drone.telemetry.subscribe_odometry())
+        assert abs(odo.position_body.z_m) < 0.5 and abs(odo.velocity_body.x_m_s) < 0.1
+
+    drone.run(check(), 30.0)
+
+
 def test_takeoff_goto_offboard_return_and_land(drone):
     async def fly():
         await drone.action.set_takeoff_altitude(5.0)
