@@ -159,7 +159,8 @@ class SimTarget:
         self.gcs = Peer("gcs", GCS_SYSID, CLIENT_COMPID)
         self.gcs_link = MavUdpLink("gcs", ("127.0.0.1", udp_port()), self.gcs.address, SYSID)
         self.server = GcsServer(self.fc, [self.gcs_link], self.fc.origin, SYSID)
-        self.loop = FcLoop(self.fc, SimClient("127.0.0.1", self.sim.port, SYSID), self.est, self.server)
+        self.loop = FcLoop(self.fc, SimClient("127.0.0.1", self.sim.port, SYSID), self.est, self.server,
+                           sensor=self.server.view.sensor)  # fuzzed HIL_SENSOR reaches HIGHRES_IMU / SCALED_PRESSURE
         self.crashes = 0
         self.crash_log: list[str] = []
         self._thread = threading.Thread(target=self._run, name="fc-loop", daemon=True)
