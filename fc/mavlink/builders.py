@@ -358,13 +358,22 @@ def highres_imu(v: VehicleView) -> Any | None:
     return mav.MAVLink_highres_imu_message(*FAST_STREAMS["HIGHRES_IMU"].checked(vals)) if vals is not None else None
 
 
-def scaled_pressure(v: VehicleView) -> Any | None:
-    """The barometer of the latest HIL_SENSOR: press_abs hPa, temperature cdegC; None before the first one."""
+def scaled_pressure_values(v: VehicleView, rnd: ToInt = round) -> tuple[Any, ...] | None:
+    """The barometer of the latest HIL_SENSOR: press_abs, press_diff hPa, temperature cdegC; None before the first
+    one."""
     f = v.sensor.fields
     if f is None:
         return None
-    return fit(mav.MAVLink_scaled_pressure_message(trunc_sat(f[0] * 1e-3) & 0xFFFFFFFF, f[10], f[11],
-                                                   round_sat(f[13] * 100), 0))
+    try:
+        return (f[0] // 1000) & 0xFFFFFFFF, f[10], f[11], rnd(f[13] * 100), 0  # wire order; time_usec is an int
+    except _UNCONVERTIBLE:
+        return scaled_pressure_values(v, round_sat)
+
+
+def scaled_pressure(v: VehicleView) -> Any | None:
+    vals = scaled_pressure_values(v)
+    return mav.MAVLink_scaled_pressure_message(*FAST_STREAMS["SCALED_PRESSURE"].checked(vals)) \
+        if vals is not None else None
 
 
 def odometry_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...]:
@@ -444,6 +453,7 @@ VALUES: dict[str, Callable[[VehicleView], tuple[Any, ...] | None]] = {  # None: 
     "VFR_HUD": vfr_hud_values,
     "HIGHRES_IMU": highres_imu_values,
     "ODOMETRY": odometry_values,
+    "SCALED_PRESSURE": scaled_pressure_values,
 }
 FAST_STREAMS: dict[str, FastFrame] = {
     "ATTITUDE": FastFrame(mav.MAVLink_attitude_message),
@@ -457,4 +467,5 @@ FAST_STREAMS: dict[str, FastFrame] = {
     "VFR_HUD": FastFrame(mav.MAVLink_vfr_hud_message),
     "HIGHRES_IMU": FastFrame(mav.MAVLink_highres_imu_message),
     "ODOMETRY": FastFrame(mav.MAVLink_odometry_message),
+    "SCALED_PRESSURE": FastFrame(mav.MAVLink_scaled_pressure_message),
 }

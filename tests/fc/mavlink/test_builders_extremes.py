@@ -108,10 +108,11 @@ def test_the_sensor_streams_pack_and_decode_on_an_extreme_sample(view, case):
     view.state = EXTREMES["nan"]
     view.sensor.fields = SENSOR_EXTREMES[case]
     try:
-        got = _parse([FAST_STREAMS["HIGHRES_IMU"].frame(7, 1, 1, *VALUES["HIGHRES_IMU"](view))])
+        names = ("HIGHRES_IMU", "SCALED_PRESSURE")
+        got = _parse([FAST_STREAMS[name].frame(7, 1, 1, *VALUES[name](view)) for name in names])
         link = mav.MAVLink(None, 1, 1)
-        got += _parse([BUILDERS[name](view).pack(link) for name in ("HIGHRES_IMU", "SCALED_PRESSURE")])
-        assert [m.get_type() for m in got] == ["HIGHRES_IMU", "HIGHRES_IMU", "SCALED_PRESSURE"]
+        got += _parse([BUILDERS[name](view).pack(link) for name in names])
+        assert [m.get_type() for m in got] == [*names, *names]
         for m in got:
             _in_range(m)
     finally:
@@ -123,7 +124,7 @@ def test_an_extreme_sample_decodes_back_clamped(view):
     try:
         (imu,) = _parse([FAST_STREAMS["HIGHRES_IMU"].frame(0, 1, 1, *VALUES["HIGHRES_IMU"](view))])
         assert (imu.xacc, imu.yacc, imu.fields_updated) == (INF, -INF, 0x1FFF)  # floats as they are, bits masked
-        (sp,) = _parse([builders.scaled_pressure(view).pack(mav.MAVLink(None, 1, 1))])
+        (sp,) = _parse([FAST_STREAMS["SCALED_PRESSURE"].frame(0, 1, 1, *VALUES["SCALED_PRESSURE"](view))])
         assert sp.temperature == 32767  # +Inf degC: int16's top
         view.sensor.fields = SENSOR_EXTREMES["nan"]
         (sp,) = _parse([builders.scaled_pressure(view).pack(mav.MAVLink(None, 1, 1))])
