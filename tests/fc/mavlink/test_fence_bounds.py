@@ -70,23 +70,6 @@ def test_a_takeoff_above_gf_max_ver_dist_is_denied():
         b.close()
 
 
-def upload(b, items):
-    """Upload `items` (MISSION_ITEM_INT field tuples after seq); the MISSION_ACK type."""
-    b.gcs.drain()
-    b.gcs.mav.mission_count_send(1, 1, len(items), 0)
-    for _ in range(200):
-        b.pump(1)
-        m = b.gcs.recv(0.02)
-        if m is None:
-            continue
-        if m.get_type() == "MISSION_REQUEST_INT":
-            frame, cmd, p1, p2, p3, p4, x, y, z = items[m.seq]
-            b.gcs.mav.mission_item_int_send(1, 1, m.seq, frame, cmd, 0, 1, p1, p2, p3, p4, x, y, z, 0)
-        elif m.get_type() == "MISSION_ACK":
-            return m.type
-    raise AssertionError("no MISSION_ACK")
-
-
 REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 WP = mav.MAV_CMD_NAV_WAYPOINT
 
@@ -101,9 +84,9 @@ def test_a_mission_item_beyond_the_limits_or_the_fence_is_refused_and_the_missio
     b = hovering
     x, y, _ = geo((*where, 0.0))
     ok = (REL, WP, 0.0, 0.0, 0.0, NAN, *geo((2.0, 0.0, 0.0))[:2], 4.0)
-    assert upload(b, [ok]) == mav.MAV_MISSION_ACCEPTED
+    assert b.upload([ok]) == mav.MAV_MISSION_ACCEPTED
     version = b.fc.mission.version
-    assert upload(b, [ok, (REL, WP, 0.0, 0.0, 0.0, NAN, x, y, z)]) == result
+    assert b.upload([ok, (REL, WP, 0.0, 0.0, 0.0, NAN, x, y, z)]) == result
     assert b.fc.mission.version == version and b.fc.mission.count() == 1
 
 
