@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 
 # accepted, these end a failsafe (the pilot took over)
 TAKEOVER = (SetMode, Land, ReturnToLaunch, Reposition, LandStart)
-TAKEOFF_ALT_M = (0.5, 500.0)  # the takeoff altitudes accepted [m]
+TAKEOFF_ALT_MAX_M = 500.0  # a takeoff above this is refused [m] (below the minimum it is raised to it)
 # A takeoff below MIS_TAKEOFF_ALT above home climbs to MIS_TAKEOFF_ALT, with a warning unless it asked for less than
 # this much lower (PX4 navigator/takeoff.cpp: max(the request, home + MIS_TAKEOFF_ALT), "don't complain" within 0.1 m)
 MIN_TAKEOFF_QUIET_M = 0.1
@@ -97,7 +97,7 @@ class Commander:
     def _takeoff(self, cmd: Takeoff) -> CommandResult:
         fc = self.fc
         asked = fc.takeoff_alt_m if cmd.alt_m is None else cmd.alt_m
-        if not (math.isfinite(asked) and asked <= TAKEOFF_ALT_M[1]):
+        if not (math.isfinite(asked) and asked <= TAKEOFF_ALT_MAX_M):
             return CommandResult.DENIED
         if fc.armed and not fc.landed:
             fc.event(SEV_WARNING, "Takeoff denied: already in air")
