@@ -31,6 +31,7 @@ from fc.mavlink.mission_protocol import (
     OutItemReached,
     OutRequestInt,
 )
+from fc.mavlink.standard_modes import current_mode as _current_mode
 
 # reported as PX4 v1.16.0 release (QGC decodes major << 24 | minor << 16 | patch << 8 | type)
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | mav.FIRMWARE_VERSION_TYPE_OFFICIAL
@@ -420,6 +421,10 @@ def mission_current(v: VehicleView) -> Any:
     return mission_message(v.missions.current_message())
 
 
+def current_mode(v: VehicleView) -> Any:
+    return _current_mode(v.fc)
+
+
 Builder = Callable[[VehicleView], Any]
 # Every message a stream or REQUEST_MESSAGE can produce.
 BUILDERS: dict[str, Builder] = {
@@ -439,6 +444,7 @@ BUILDERS: dict[str, Builder] = {
     "HIGHRES_IMU": highres_imu,
     "SCALED_PRESSURE": scaled_pressure,
     "ODOMETRY": odometry,
+    "CURRENT_MODE": current_mode,
 }
 # The hot streams: payload in wire order, packed by FAST_STREAMS (byte-identical to pymavlink).
 VALUES: dict[str, Callable[[VehicleView], tuple[Any, ...] | None]] = {  # None: nothing to say yet

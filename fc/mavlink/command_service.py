@@ -56,7 +56,8 @@ class CommandService:
         link_cmd = self.link_commands.get(msg.command)
         if link_cmd is not None:
             result, after = link_cmd(ls, msg)
-            return [Reply(ack(msg, result))] + ([Reply(after)] if after is not None else [])
+            follow = after if isinstance(after, list) else [] if after is None else [after]
+            return [Reply(ack(msg, result))] + [Reply(m) for m in follow]
         fc = self.fc
         geo_to_ned, home_alt = fc.geo_to_ned, fc.home_alt_amsl_m()
         if is_int:

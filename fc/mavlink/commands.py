@@ -110,6 +110,16 @@ def _set_mode(r: Request) -> Command | CommandResult:
     return SetMode(mode)
 
 
+def _set_standard_mode(r: Request) -> Command | CommandResult:
+    """DO_SET_STANDARD_MODE: param1 a MAV_STANDARD_MODE. PX4 (Commander.cpp): one it has no mode for (NON_STANDARD,
+    or a standard mode this vehicle does not fly) is FAILED; else the mode is set as DO_SET_MODE sets it."""
+    std = r.p[0]
+    if not (_finite(std) and std == int(std)):
+        return CommandResult.DENIED
+    mode = Mode.from_standard(int(std))
+    return CommandResult.FAILED if mode is None else SetMode(mode)
+
+
 def _reposition(r: Request) -> Command | CommandResult:
     """DO_REPOSITION: only as COMMAND_INT in a global frame (PX4; MAVSDK sends it so)."""
     if not r.is_int:
@@ -155,6 +165,7 @@ RULES: dict[int, Callable[[Request], Command | CommandResult]] = {
     mav.MAV_CMD_NAV_LAND: _land,
     mav.MAV_CMD_NAV_RETURN_TO_LAUNCH: _return_to_launch,
     mav.MAV_CMD_DO_SET_MODE: _set_mode,
+    mav.MAV_CMD_DO_SET_STANDARD_MODE: _set_standard_mode,
     mav.MAV_CMD_DO_REPOSITION: _reposition,
     mav.MAV_CMD_DO_SET_MISSION_CURRENT: _set_mission_current,
     mav.MAV_CMD_DO_LAND_START: _land_start,
@@ -206,6 +217,7 @@ SLOTS: dict[int, CommandSlots] = {
     mav.MAV_CMD_NAV_RETURN_TO_LAUNCH: CommandSlots((R, R, R, R, R, R, R)),
     mav.MAV_CMD_DO_SET_MODE: CommandSlots((_within(0.0, 255.0), _within(0.0, 255.0), _within(0.0, 255.0),
                                            R, R, R, R)),
+    mav.MAV_CMD_DO_SET_STANDARD_MODE: CommandSlots((_within(0.0, 255.0), R, R, R, R, R, R)),
     mav.MAV_CMD_DO_REPOSITION: CommandSlots((_within(-1.0, 100.0), _within(0.0, 3.0), _within(-1e3, 1e3), _ANGLE_DEG,
                                              _LAT_DEG, _LON_DEG, _ALT_M), positional=True),
     mav.MAV_CMD_REQUEST_MESSAGE: CommandSlots((_MSG_ID, _MSG_ARG, _MSG_ARG, _MSG_ARG, _MSG_ARG, _MSG_ARG,

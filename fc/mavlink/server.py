@@ -3,8 +3,8 @@
 No sockets; it reads the wall clock only for the 1 Hz HEARTBEAT and the GCS-loss watch (PX4 keeps both on wall
 time, also in lockstep). `GcsServer` wires the services together: `poll()` routes every message waiting on the
 links to its handler and sends the replies; `tick(state)` sends the HEARTBEAT at 1 Hz of wall time (even in lockstep),
-the mission and event messages, and the telemetry streams on the fc's clock. fc/mavlink/README.md has the
-behaviour of each service.
+the mission and event messages, CURRENT_MODE on a mode change, and the telemetry streams on the fc's clock.
+fc/mavlink/README.md has the behaviour of each service.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from fc.mavlink.offboard import OffboardService
 from fc.mavlink.param_service import ParamService
 from fc.mavlink.routing import Address, Rejections, Reply, Router
 from fc.mavlink.signing_service import SigningKeys, SigningService
+from fc.mavlink.standard_modes import ModeWatch, current_mode
 from fc.mavlink.telemetry import Link, LinkState, Telemetry
 from fc.mavlink.world_report import WorldReport
 
@@ -78,6 +79,7 @@ class GcsServer:
         self.world = WorldReport(world_counters) if world_counters is not None else None
         self._hb_due = 0.0
         self._text_id = 0
+        self.mode_watch = ModeWatch()
 
     @property
     def sim_link_ok(self) -> bool:
@@ -129,6 +131,8 @@ class GcsServer:
         events = self.fc.events
         while events:
             self.statustext(*events.popleft())
+        if self.mode_watch.changed(self.fc):  # CURRENT_MODE at once on a change, besides its 0.5 Hz stream
+            self.broadcast(current_mode(self.fc))
         # Streams run on the fc's (sim) clock; with the sim gone the state-free ones go on by the wall clock.
         if state is not None:
             self.view.state = state

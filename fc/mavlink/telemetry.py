@@ -18,6 +18,7 @@ from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult
 from fc.contracts.types import VehicleState
 from fc.mavlink.builders import BUILDERS, FAST_STREAMS, VALUES, VehicleView, autopilot_version
+from fc.mavlink.standard_modes import available_modes
 
 
 class Link(Protocol):
@@ -81,13 +82,19 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "HIGHRES_IMU": (0.0, 50.0),
     "ODOMETRY": (0.0, 30.0),
     "SCALED_PRESSURE": (1.0, 1.0),
+    "CURRENT_MODE": (0.5, 0.5),  # and at once on a change (GcsServer.tick)
 }
-# Messages REQUEST_MESSAGE can produce besides the streams.
-ON_REQUEST = ("AUTOPILOT_VERSION",)  # PROTOCOL_VERSION (300) is not in pymavlink's dialects: UNSUPPORTED
+# Messages REQUEST_MESSAGE can produce besides the streams. PROTOCOL_VERSION (300) is in none of pymavlink 2.4.50's
+# dialects (not even their XML), so REQUEST_MESSAGE(300) and MAV_CMD_REQUEST_PROTOCOL_VERSION are UNSUPPORTED (README).
+ON_REQUEST = ("AUTOPILOT_VERSION",)
+# Messages REQUEST_MESSAGE answers with several instances, by param2 (None: that param2 is DENIED).
+INDEXED: dict[str, Callable[[float], list[Any] | None]] = {"AVAILABLE_MODES": available_modes}
 # Streams that need no vehicle state (they go on by the wall clock while the sim is gone).
-STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS", "MISSION_CURRENT"})
+STATE_FREE = frozenset({"SYS_STATUS", "EXTENDED_SYS_STATE", "HOME_POSITION", "BATTERY_STATUS", "MISSION_CURRENT",
+                        "CURRENT_MODE"})
 MIN_INTERVAL_S = 0.001
-LinkCommand = Callable[[LinkState, Any], tuple[CommandResult, Any | None]]
+# A link command's ACK result and what follows it: nothing, one message or several
+LinkCommand = Callable[[LinkState, Any], tuple[CommandResult, Any | list[Any] | None]]
 
 
 def default_interval_s(name: str, onboard: bool) -> float:
@@ -99,7 +106,7 @@ def default_interval_s(name: str, onboard: bool) -> float:
 
 
 def msg_name(msgid: float) -> str | None:
-    """The common-dialect name of a message id given as a float param, or None."""
+    """The dialect's name of a message id given as a float param, or None."""
     if not math.isfinite(msgid) or msgid != int(msgid):
         return None
     cls = mav.mavlink_map.get(int(msgid))
@@ -166,10 +173,16 @@ class Telemetry:
             mav.MAV_CMD_GET_HOME_POSITION: self.get_home_position,
         }
 
-    def request_message(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
+    def request_message(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | list[Any] | None]:
         """REQUEST_MESSAGE: ACK, then one instance of the message (any message we build); nothing to say yet
-        (no state, no sensor sample): TEMPORARILY_REJECTED."""
-        return self._one(ls, msg_name(msg.param1))
+        (no state, no sensor sample): TEMPORARILY_REJECTED. An INDEXED message: the instances param2 selects, or
+        DENIED (PX4: an index it has no message for)."""
+        name = msg_name(msg.param1)
+        indexed = INDEXED.get(name) if name is not None else None
+        if indexed is not None:
+            msgs = indexed(msg.param2)
+            return (CommandResult.DENIED, None) if msgs is None else (CommandResult.ACCEPTED, msgs)
+        return self._one(ls, name)
 
     def get_home_position(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
         """GET_HOME_POSITION: as REQUEST_MESSAGE(HOME_POSITION) (PX4's mavlink_receiver.cpp); before a home

@@ -30,6 +30,7 @@ def test_every_stream_and_requestable_message_has_its_builder():
     assert set(telemetry.DEFAULT_RATES) | set(telemetry.ON_REQUEST) == set(builders.BUILDERS)
     assert telemetry.STATE_FREE <= set(telemetry.DEFAULT_RATES)
     assert set(builders.BUILDERS) <= dialect_names()
+    assert set(telemetry.INDEXED) <= dialect_names() and not set(telemetry.INDEXED) & set(builders.BUILDERS)
 
 
 def test_every_fast_stream_has_its_values_and_packs_its_own_message():
