@@ -1,11 +1,14 @@
 """PARAM_REQUEST_LIST / PARAM_REQUEST_READ / PARAM_SET over fc.config.params.ParamStore. Pure.
 
 A PARAM_SET is checked (type, range, cross rules) and applied live; the value in force (the old one after
-a refusal) is echoed on every link, as PX4 does.
+a refusal) is echoed on every link, as PX4 does. A refusal is also answered to its sender with PARAM_ERROR
+(MAVLink's parameter error, which MAVSDK reads): VALUE_OUT_OF_RANGE, READ_ONLY, or DOES_NOT_EXIST for a name we
+do not have (then no PARAM_VALUE); a PARAM_REQUEST_READ of an unknown name or index gets DOES_NOT_EXIST.
 """
 
 from __future__ import annotations
 
+import enum
 from typing import Any
 
 from fc.config.params import ParamStore
@@ -14,6 +17,23 @@ from fc.contracts.param_wire import ParamError, decode_value, encode_value, para
 from fc.flight.controller import FlightController
 from fc.mavlink.routing import Address, Handler, Rejections, Reply
 from fc.mavlink.telemetry import LinkState
+
+
+class Refusal(enum.IntEnum):
+    """Why a parameter request was refused, as its MAV_PARAM_ERROR. A param_type that does not match the
+    parameter has no error of its own in pymavlink's dialect: it is answered with the PARAM_VALUE alone."""
+
+    DOES_NOT_EXIST = mav.MAV_PARAM_ERROR_DOES_NOT_EXIST
+    VALUE_OUT_OF_RANGE = mav.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
+    READ_ONLY = mav.MAV_PARAM_ERROR_READ_ONLY
+
+
+NO_INDEX = -1  # PARAM_ERROR.param_index when the param_id names the parameter
+
+
+def param_error(msg: Any, param_id: bytes, index: int, why: Refusal) -> Any:
+    """PARAM_ERROR to the sender of `msg`."""
+    return mav.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(), param_id, index, int(why))
 
 
 class ParamService:
@@ -53,7 +73,9 @@ class ParamService:
             store.spec(name)
         except (ParamError, KeyError, IndexError):
             self.reject("param read", "unknown parameter")
-            return []
+            by_index = msg.param_index >= 0
+            return [Reply(param_error(msg, b"" if by_index else _raw_id(msg.param_id),
+                                      msg.param_index if by_index else NO_INDEX, Refusal.DOES_NOT_EXIST))]
         return [Reply(self.value_message(name))]
 
     def on_param_set(self, ls: LinkState, msg: Any, now_wall_s: float) -> list[Reply]:
@@ -62,14 +84,32 @@ class ParamService:
         name = param_id_str(msg.param_id)
         try:
             spec = self.store.spec(name)
+            pid = param_id_bytes(name)
         except (ParamError, KeyError):
             self.reject("param set", f"unknown {name}"[:30])
-            return []
+            return [Reply(param_error(msg, _raw_id(msg.param_id), NO_INDEX, Refusal.DOES_NOT_EXIST))]
+        replies: list[Reply] = []
         try:
             value = decode_value(spec.kind, msg.param_value, msg.param_type)
-            cfg = self.store.set(name, value)
-            self.fc.reconfigure(cfg)
         except (ParamError, ValueError) as exc:
-            text = str(exc)  # the store's refusals name the parameter already: say it once
-            self.fc.events.append((mav.MAV_SEVERITY_WARNING, text if text.startswith(name) else f"{name}: {text}"))
-        return [Reply(self.value_message(name), to_all=True)]
+            self._tell(name, exc)  # a param_type that is not the parameter's: the PARAM_VALUE says which it is
+        else:
+            try:
+                cfg = self.store.set(name, value)
+                self.fc.reconfigure(cfg)
+            except (ParamError, ValueError) as exc:
+                self._tell(name, exc)
+                why = Refusal.READ_ONLY if spec.readonly else Refusal.VALUE_OUT_OF_RANGE
+                replies.append(Reply(param_error(msg, pid, NO_INDEX, why)))  # first: MAVSDK ends the set on it
+        return [*replies, Reply(self.value_message(name), to_all=True)]
+
+    def _tell(self, name: str, exc: Exception) -> None:
+        """One WARNING event naming the parameter once (the store's refusals name it already)."""
+        text = str(exc)
+        self.fc.events.append((mav.MAV_SEVERITY_WARNING, text if text.startswith(name) else f"{name}: {text}"))
+
+
+def _raw_id(param_id: Any) -> bytes:
+    """A received param_id as the 16 bytes to echo (pymavlink gives str or bytes)."""
+    raw = param_id.encode("latin-1", "replace") if isinstance(param_id, str) else bytes(param_id)
+    return raw[:16]

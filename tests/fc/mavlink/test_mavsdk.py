@@ -16,6 +16,7 @@ from mavsdk.asyncio.plugins.param import ParamAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync  # noqa: E402
 from mavsdk.plugins.mission_raw import MissionItem  # noqa: E402
 from mavsdk.plugins.offboard import PositionNedYaw  # noqa: E402
+from mavsdk.plugins.param import ParamError, ParamResult  # noqa: E402
 from mavsdk.plugins.telemetry import FlightMode, LandedState  # noqa: E402
 
 from fc.contracts.geometry import ned_to_geodetic  # noqa: E402
@@ -119,6 +120,24 @@ def test_param_get_set_round_trip(drone):
         assert await drone.param.get_param_float("MPC_LAND_SPEED") == pytest.approx(0.9)
         await drone.param.set_param_float("MPC_LAND_SPEED", 0.7)
         assert await drone.param.get_param_int("SMC_MODE") == 1
+
+    drone.run(check())
+
+
+def test_a_refused_param_set_reports_value_out_of_range_and_keeps_the_value(drone):
+    # The fc answers PARAM_ERROR (VALUE_OUT_OF_RANGE) then the PARAM_VALUE in force; MAVSDK ends the set on the
+    # first (it used to retry on the unchanged PARAM_VALUE and report TIMEOUT). Unknown names: DOES_NOT_EXIST.
+    async def check():
+        before = await drone.param.get_param_float("MPC_LAND_SPEED")  # range 0.1..5 m/s
+        with pytest.raises(ParamError) as refused:
+            await drone.param.set_param_float("MPC_LAND_SPEED", 50.0)
+        assert refused.value.result == ParamResult.VALUE_OUT_OF_RANGE
+        assert await drone.param.get_param_float("MPC_LAND_SPEED") == before
+        with pytest.raises(ParamError) as unknown_set:
+            await drone.param.set_param_float("NO_SUCH_PARAM", 1.0)
+        with pytest.raises(ParamError) as unknown_get:
+            await drone.param.get_param_float("NO_SUCH_PARAM")
+        assert unknown_set.value.result == unknown_get.value.result == ParamResult.DOES_NOT_EXIST
 
     drone.run(check())
 
