@@ -8,6 +8,8 @@ values bytewise (PARAM_ENCODE_BYTEWISE: the float whose four bytes are the int's
 from __future__ import annotations
 
 import struct
+import zlib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -15,6 +17,9 @@ from fc.contracts.mav import mav
 from fc.contracts.names import APF_VARIANTS, CONTROLLERS
 
 PARAM_ID_LEN = 16  # PARAM_VALUE.param_id: char[16], NUL-padded, no NUL when all 16 are used
+HASH_CHECK = "_HASH_CHECK"  # PX4's hash of the parameter set (mavlink_parameters.cpp HASH_PARAM), read by QGC
+HASH_CHECK_INDEX = (1 << 16) - 1  # its PARAM_VALUE.param_index: PX4's -1 in the uint16 field (MAVSDK skips it)
+_U32 = 0xFFFFFFFF
 _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
 
 ParamKind = Literal["float", "int32"]
@@ -129,3 +134,24 @@ def param_id_str(raw: bytes | bytearray | str) -> str:
     if isinstance(raw, (bytes, bytearray)):
         raw = bytes(raw).split(b"\0", 1)[0].decode("ascii", errors="replace")
     return raw.split("\0", 1)[0]
+
+
+def crc32_part(data: bytes, crc: int) -> int:
+    """PX4's crc32part / QGC's QGC::crc32: CRC-32 continued from `crc`, without zlib's pre- and post-inversion."""
+    return zlib.crc32(data, crc ^ _U32) ^ _U32
+
+
+def hash_check(params: Iterable[tuple[str, ParamKind, float]]) -> int:
+    """PX4's param_hash_check, which QGC's cache check recomputes: CRC-32 over (name bytes, the value's 4 bytes:
+    int32 or float32, little-endian) of every parameter in name order, from 0."""
+    crc = 0
+    for name, kind, value in sorted(params):
+        crc = crc32_part(name.encode("ascii"), crc)
+        crc = crc32_part(struct.pack("<i", int(value)) if kind == "int32" else struct.pack("<f", value), crc)
+    return crc
+
+
+def uint32_as_float(u: int) -> float:
+    """A UINT32 PARAM_VALUE bytewise (the float with the uint32's bytes); a signalling-NaN pattern loses its
+    quiet bit on the way (see encode_value), so 1 hash in ~500 reaches QGC changed (QGC then loads every value)."""
+    return float(struct.unpack("<f", struct.pack("<I", u & _U32))[0])

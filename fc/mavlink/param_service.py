@@ -4,6 +4,8 @@ A PARAM_SET is checked (type, range, cross rules) and applied live; the value in
 a refusal) is echoed on every link, as PX4 does. A refusal is also answered to its sender with PARAM_ERROR
 (MAVLink's parameter error, which MAVSDK reads): VALUE_OUT_OF_RANGE, READ_ONLY, or DOES_NOT_EXIST for a name we
 do not have (then no PARAM_VALUE); a PARAM_REQUEST_READ of an unknown name or index gets DOES_NOT_EXIST.
+`_HASH_CHECK` as PX4: the hash of the set first in a PARAM_REQUEST_LIST answer and on a read by name (QGC loads from
+its cache when it matches), and a PARAM_SET of it (QGC's "stop sending") is taken silently.
 """
 
 from __future__ import annotations
@@ -13,7 +15,17 @@ from typing import Any
 
 from fc.config.params import ParamStore
 from fc.contracts.mav import mav
-from fc.contracts.param_wire import ParamError, decode_value, encode_value, param_id_bytes, param_id_str
+from fc.contracts.param_wire import (
+    HASH_CHECK,
+    HASH_CHECK_INDEX,
+    ParamError,
+    decode_value,
+    encode_value,
+    hash_check,
+    param_id_bytes,
+    param_id_str,
+    uint32_as_float,
+)
 from fc.flight.controller import FlightController
 from fc.mavlink.routing import Address, Handler, Rejections, Reply
 from fc.mavlink.telemetry import LinkState
@@ -59,15 +71,24 @@ class ParamService:
         return mav.MAVLink_param_value_message(param_id_bytes(name), value, spec.mav_type, store.count,
                                                store.index_of(name))
 
+    def hash_message(self) -> Any:
+        """PX4's `_HASH_CHECK` PARAM_VALUE: the set's hash (UINT32), index -1 (65535 on the wire)."""
+        store = self.store
+        h = hash_check((name, store.spec(name).kind, store.get(name)) for name in store.names())
+        return mav.MAVLink_param_value_message(param_id_bytes(HASH_CHECK), uint32_as_float(h),
+                                               mav.MAV_PARAM_TYPE_UINT32, store.count, HASH_CHECK_INDEX)
+
     def on_param_request_list(self, ls: LinkState, msg: Any, now_wall_s: float) -> list[Reply]:
         if not self.address.system(msg):
             return []
-        return [Reply(self.value_message(name)) for name in self.store.names()]
+        return [Reply(self.hash_message())] + [Reply(self.value_message(name)) for name in self.store.names()]
 
     def on_param_request_read(self, ls: LinkState, msg: Any, now_wall_s: float) -> list[Reply]:
         if not self.address.component(msg):
             return []
         store = self.store
+        if msg.param_index < 0 and param_id_str(msg.param_id) == HASH_CHECK:
+            return [Reply(self.hash_message())]
         try:
             name = store.name_at(msg.param_index) if msg.param_index >= 0 else param_id_str(msg.param_id)
             store.spec(name)
@@ -82,6 +103,8 @@ class ParamService:
         if not self.address.component(msg):
             return []
         name = param_id_str(msg.param_id)
+        if name == HASH_CHECK:  # QGC loaded from its cache: PX4 stops the list, and answers nothing
+            return []
         try:
             spec = self.store.spec(name)
             pid = param_id_bytes(name)

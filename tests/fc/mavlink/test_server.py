@@ -149,6 +149,8 @@ def test_full_parameter_list_and_reads(bench):
         if m.get_type() == "PARAM_VALUE":
             values[m.param_id] = m
     count = bench.server.params.count
+    hash_check = values.pop("_HASH_CHECK")  # PX4's hash of the set, first, index -1 (65535)
+    assert hash_check.param_index == 65535 and hash_check.param_type == mav.MAV_PARAM_TYPE_UINT32
     assert len(values) == count > 60
     assert sorted(m.param_index for m in values.values()) == list(range(count))
     by_name = bench.request(lambda: bench.gcs.mav.param_request_read_send(1, 1, b"MIS_TAKEOFF_ALT", -1), "PARAM_VALUE")
