@@ -6,8 +6,12 @@ import math
 import pytest
 from bench import Bench
 
+from fc.config.tree import load_config
 from fc.contracts.mav import mav
 from fc.contracts.modes import MODE_TABLE, Mode
+from fc.flight.controller import FlightController
+from fc.flight.failsafe import FailsafeReason
+from fc.mavlink.standard_modes import ModeWatch, current_mode
 
 NAN = math.nan
 REQUEST_MESSAGE, SET_STANDARD_MODE = mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_DO_SET_STANDARD_MODE
@@ -111,3 +115,14 @@ def test_a_standard_mode_that_cannot_be_set_is_refused_and_changes_nothing(bench
     before = bench.snapshot()
     assert bench.command(SET_STANDARD_MODE, param1).result == result
     assert bench.snapshot() == before
+
+
+def test_a_failsafe_makes_the_intended_mode_unknown_and_counts_as_a_change():
+    # GIVEN Hold, watched  WHEN a failsafe takes over in the same mode  THEN CURRENT_MODE is due, intention 0
+    fc = FlightController(load_config())
+    watch = ModeWatch()
+    assert not watch.changed(fc)  # the first look is not a change
+    fc.failsafe = FailsafeReason.GCS_LINK_LOST
+    assert watch.changed(fc) and not watch.changed(fc)
+    cm = current_mode(fc)
+    assert (cm.custom_mode, cm.intended_custom_mode) == (fc.mode.custom_mode, 0)
