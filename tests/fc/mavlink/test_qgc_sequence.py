@@ -28,7 +28,9 @@ COMPONENT_INFORMATION), and the fc copies no message definition by hand, so it c
 REQUEST_MESSAGE(300) and the deprecated MAV_CMD_REQUEST_PROTOCOL_VERSION are NACKed UNSUPPORTED at once (no 1 s
 wait in QGC, and no answer that would be a lie). QGC 4.x then sets its links to MAVLink 1
 (`_setMaxProtoVersion(100)`), which the fc drops unless `link.mavlink1: accept` (README); QGC master is MAVLink 2
-only (mavlink/qgroundcontrol#13670, PROTOCOL_VERSION deprecated) and goes on in MAVLink 2, as this replay does.
+only (mavlink/qgroundcontrol#13670, PROTOCOL_VERSION deprecated) and goes on in MAVLink 2, as this replay does;
+the two QGC 4.x tests at the end check the fallback: dropped with the fc's warning by default, answered with the
+README's setting.
 
 Fence and rally download with count 0: the fc flies no uploaded fence or rally points (its fence is the GF_*
 parameters) and refuses to store them; the mission is uploaded first so its download has items.
@@ -330,3 +332,41 @@ def test_qgc_connect_sequence_gets_every_answer(tmp_path):
         # AND the vehicle is still fine: the GCS link up, nothing armed
         hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcComponent() == AUTOPILOT, 5.0)
         assert not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def send_v1(gcs, msg) -> None:
+    """One frame in MAVLink 1, as QGC 4.x sends after `_setMaxProtoVersion(100)`."""
+    gcs.m.write(msg.pack(gcs.mav, force_mavlink1=True))
+    gcs.mav.seq = (gcs.mav.seq + 1) & 0xFF
+
+
+def qgc4_after_the_refusal(gcs) -> None:
+    """QGC 4.x's next steps once PROTOCOL_VERSION was refused: MAVLink 1 from now on."""
+    r = Replay(gcs)
+    assert r.request_message(QGC_ONLY_IDS["PROTOCOL_VERSION"])[0] == mav.MAV_RESULT_UNSUPPORTED
+    gcs.drain()
+    send_v1(gcs, mav.MAVLink_param_request_list_message(1, 0))
+
+
+def test_qgc4_falls_back_to_mavlink1_which_is_dropped_with_a_warning_by_default(tmp_path):
+    with running_stack(tmp_path) as (_stack, gcs):
+        qgc4_after_the_refusal(gcs)
+        text = gcs.wait("STATUSTEXT", lambda m: "mavlink1" in m.text, 10.0)
+        assert text.text == "Link gcs: dropped 1 mavlink1 frame(s)"
+        assert not [m for m in gcs.seen if m.get_type() == "PARAM_VALUE"]
+
+
+def test_qgc4_connects_in_mavlink1_with_the_readme_setting(tmp_path):
+    cfg = tmp_path / "v1.yaml"
+    cfg.write_text("link: {mavlink1: accept}\n")  # README: MAV_PROTO_V1 for QGC 4.x
+    with running_stack(tmp_path, fc_args=("--config", str(cfg))) as (_stack, gcs):
+        qgc4_after_the_refusal(gcs)
+        first = gcs.wait("PARAM_VALUE", timeout_s=10.0)
+        names = {param_id_str(first.param_id)}
+        while len(names) < first.param_count + 1:  # and _HASH_CHECK
+            names.add(param_id_str(gcs.wait("PARAM_VALUE", timeout_s=5.0).param_id))
+        assert HASH_CHECK in names
+        # the mission download in MAVLink 1 (no mission_type extension: the mission; QGC 4.x skips fence and rally)
+        send_v1(gcs, mav.MAVLink_mission_request_list_message(1, AUTOPILOT))
+        count = gcs.wait("MISSION_COUNT", timeout_s=5.0)
+        assert (count.count, count.mission_type) == (0, mav.MAV_MISSION_TYPE_MISSION)
