@@ -6,7 +6,8 @@
   whose docstring calls itself "Pure." is held to that wherever it is, and only a shell may call itself one.
 - Packages: fc imports neither sim nor gcs; sim and gcs import of fc only the bare `fc` package (its import
   sets up the compiled cores) and `fc.contracts.*`, and never each other. Only sim/app imports all three.
-- MAVLink numbers and messages come from fc.contracts.mav: no other module imports pymavlink's dialect.
+- MAVLink numbers and messages come from fc.contracts.mav: no other module imports pymavlink's dialect or the
+  generated extension it merges into it (fc.contracts.quadsitl).
 """
 
 import ast
@@ -19,6 +20,7 @@ PACKAGES = ("fc", "sim", "gcs")
 IO_MODULES = {"socket", "threading", "zenoh", "pymavlink", "asyncio", "subprocess", "selectors"}
 DIALECT = "pymavlink.dialects."  # pymavlink's generated dialect: messages and numbers, no I/O
 DIALECT_HOME = "fc/contracts/mav.py"
+DIALECT_EXTENSION = "fc.contracts.quadsitl"  # mavgen's output for quadsitl.xml, merged into the dialect by mav.py
 COMPOSITION_ROOT = ("sim", "app")
 SHELL_NAMES = ("__main__.py", "loop.py")
 
@@ -42,6 +44,12 @@ def imports(tree):
             for a in node.names:
                 if node.module == "time" and a.name == "sleep":
                     yield "time.sleep"
+
+
+def submodules_imported(tree):
+    """`package.name` of every `from package import name` (the name may be a module: `from fc.contracts import x`)."""
+    return {f"{n.module}.{a.name}" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module
+            for a in n.names}
 
 
 def is_shell(path):
@@ -75,6 +83,8 @@ def test_module_has_a_docstring_and_respects_the_layers(path):
     doc = ast.get_docstring(tree)
     assert doc, f"{rel(path)} needs a one-line module docstring"
     names = list(imports(tree))
+    if DIALECT_EXTENSION in {*names, *submodules_imported(tree)}:
+        assert rel(path) == DIALECT_HOME, f"{rel(path)}: MAVLink messages come from fc.contracts.mav, not its extension"
     for name in names:
         broken = package_rule_broken(path, name)
         assert broken is None, broken
