@@ -40,6 +40,12 @@ CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPAB
                 | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
 UID_QUAD = 0x5155_4144_0000_0000  # AUTOPILOT_VERSION.uid: "QUAD" + the system id
+# PROTOCOL_VERSION as PX4's Mavlink::send_protocol_version: MAVLink 2 spoken, 1.0 the least, 2.0 the most (x 100).
+# The hashes are "the first 8 bytes of the git hash" of the spec and of the library: pymavlink's definitions carry
+# none, so both are zero ("unknown"; PX4 sends a zero spec hash too), never bytes that are not a git hash.
+MAVLINK_VERSION_X100 = round(float(mav.WIRE_PROTOCOL_VERSION) * 100)
+MAVLINK_MIN_VERSION_X100 = 100
+NO_GIT_HASH = (0,) * 8
 STATUSTEXT_CHARS = 50
 SENSORS_PRESENT = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
                    | mav.MAV_SYS_STATUS_SENSOR_3D_MAG | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
@@ -279,6 +285,11 @@ def autopilot_version(v: VehicleView) -> Any:
                                                  [0] * 8, 0, 0, UID_QUAD | v.sysid, [0] * 18)
 
 
+def protocol_version(v: VehicleView) -> Any:
+    return mav.MAVLink_protocol_version_message(MAVLINK_VERSION_X100, MAVLINK_MIN_VERSION_X100, MAVLINK_VERSION_X100,
+                                                NO_GIT_HASH, NO_GIT_HASH)
+
+
 def gps_raw_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -> tuple[Any, ...]:
     st = v.state
     assert st is not None
@@ -441,6 +452,7 @@ BUILDERS: dict[str, Builder] = {
     "BATTERY_STATUS": battery_status,
     "MISSION_CURRENT": mission_current,
     "AUTOPILOT_VERSION": autopilot_version,
+    "PROTOCOL_VERSION": protocol_version,
     "HIGHRES_IMU": highres_imu,
     "SCALED_PRESSURE": scaled_pressure,
     "ODOMETRY": odometry,

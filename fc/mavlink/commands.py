@@ -224,6 +224,7 @@ SLOTS: dict[int, CommandSlots] = {
                                                _RESPONSE_TARGET)),
     mav.MAV_CMD_SET_MESSAGE_INTERVAL: CommandSlots((_MSG_ID, _within(-1.0, 1e8), R, R, R, R, _RESPONSE_TARGET)),
     mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: CommandSlots((_within(0.0, 1.0), R, R, R, R, R, R)),
+    mav.MAV_CMD_REQUEST_PROTOCOL_VERSION: CommandSlots((_within(0.0, 1.0), R, R, R, R, R, R)),
     # param 1: an item index (-1 keeps it), param 2: reset the jump counters (a MAV_BOOL)
     mav.MAV_CMD_DO_SET_MISSION_CURRENT: CommandSlots((_within(-1.0, 65535.0), _within(0.0, 1.0), R, R, R, R, R)),
     # params 5, 6: the landing's position (a fixed wing's choice among several), not a target

@@ -84,9 +84,8 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "SCALED_PRESSURE": (1.0, 1.0),
     "CURRENT_MODE": (0.5, 0.5),  # and at once on a change (GcsServer.tick)
 }
-# Messages REQUEST_MESSAGE can produce besides the streams. PROTOCOL_VERSION (300) is in none of pymavlink 2.4.50's
-# dialects (not even their XML), so REQUEST_MESSAGE(300) and MAV_CMD_REQUEST_PROTOCOL_VERSION are UNSUPPORTED (README).
-ON_REQUEST = ("AUTOPILOT_VERSION",)
+# Messages REQUEST_MESSAGE can produce besides the streams (PROTOCOL_VERSION: from quadsitl.xml, fc.contracts.mav).
+ON_REQUEST = ("AUTOPILOT_VERSION", "PROTOCOL_VERSION")
 # Messages REQUEST_MESSAGE answers with several instances, by param2 (None: that param2 is DENIED).
 INDEXED: dict[str, Callable[[float], list[Any] | None]] = {"AVAILABLE_MODES": available_modes}
 # Streams that need no vehicle state (they go on by the wall clock while the sim is gone).
@@ -171,6 +170,7 @@ class Telemetry:
             mav.MAV_CMD_SET_MESSAGE_INTERVAL: self.set_message_interval,
             mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self.request_autopilot_capabilities,
             mav.MAV_CMD_GET_HOME_POSITION: self.get_home_position,
+            mav.MAV_CMD_REQUEST_PROTOCOL_VERSION: self.request_protocol_version,
         }
 
     def request_message(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | list[Any] | None]:
@@ -188,6 +188,14 @@ class Telemetry:
         """GET_HOME_POSITION: as REQUEST_MESSAGE(HOME_POSITION) (PX4's mavlink_receiver.cpp); before a home
         TEMPORARILY_REJECTED."""
         return self._one(ls, "HOME_POSITION")
+
+    def request_protocol_version(self, ls: LinkState, msg: Any) -> tuple[CommandResult, Any | None]:
+        """REQUEST_PROTOCOL_VERSION (deprecated for REQUEST_MESSAGE(PROTOCOL_VERSION), which QGC 4.x sends): param1
+        MAV_BOOL_TRUE: as REQUEST_MESSAGE(PROTOCOL_VERSION) (PX4's mavlink_receiver.cpp); any other value DENIED
+        (the spec: values other than 0 and 1 are invalid, and 0 asks for nothing)."""
+        if msg.param1 != float(mav.MAV_BOOL_TRUE):
+            return CommandResult.DENIED, None
+        return self._one(ls, "PROTOCOL_VERSION")
 
     def _one(self, ls: LinkState, name: str | None) -> tuple[CommandResult, Any | None]:
         """The ACK result and the one message `name` (None: an unknown id)."""

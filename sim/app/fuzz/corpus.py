@@ -189,6 +189,7 @@ def _command_defaults(cmd: int, home: Home) -> list[float]:
         mav.MAV_CMD_DO_REPOSITION: [-1.0, 0, 0, math.nan, home.lat_deg, home.lon_deg, 10.0],
         mav.MAV_CMD_SET_MESSAGE_INTERVAL: [float(mav.MAVLINK_MSG_ID_ATTITUDE), 100000.0, 0, 0, 0, 0, 0],
         mav.MAV_CMD_REQUEST_MESSAGE: [float(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION), 0, 0, 0, 0, 0, 0],
+        mav.MAV_CMD_REQUEST_PROTOCOL_VERSION: [float(mav.MAV_BOOL_TRUE), 0, 0, 0, 0, 0, 0],
     }
     return list(base.get(cmd, [0.0] * 7))
 

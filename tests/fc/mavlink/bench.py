@@ -4,6 +4,7 @@ the server's tests drive it step by step (no sim process)."""
 import math
 
 from fc.config.tree import load_config
+from fc.contracts.mav import mav
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.controller import FlightController
 from fc.links.udp import MavUdpLink
@@ -15,6 +16,16 @@ from sim.plant.plant import Plant
 
 NAN = math.nan
 ORIGIN = HomeOrigin()
+
+
+def fc_dialect(m):
+    """`m` as a ground station whose MAVLink library knows every message of the fc's dialect reads it (QGC's C
+    library has PROTOCOL_VERSION): the client's pymavlink dialect (`all`) has no message 300 and gives UNKNOWN_300,
+    which is decoded again, CRC checked, with fc.contracts.mav. Other messages (and None) come back as they are."""
+    if m is None or not m.get_type().startswith("UNKNOWN_"):
+        return m
+    (decoded,) = mav.MAVLink(None).parse_buffer(bytes(m.get_msgbuf()))
+    return decoded
 
 
 class Bench:

@@ -4,7 +4,7 @@ with the controller and plant in process: each command's ACK and its effect, and
 import math
 
 import pytest
-from bench import ORIGIN, Bench
+from bench import ORIGIN, Bench, fc_dialect
 
 from fc.contracts.geometry import ned_to_geodetic
 from fc.contracts.mav import mav
@@ -205,7 +205,49 @@ def test_get_home_position_before_a_home_is_temporarily_rejected(fresh):
     assert fresh.command(GET_HOME, 1).result == DENIED  # a reserved slot
 
 
-# ------------------------------------------------------------------ REQUEST_PROTOCOL_VERSION
-def test_request_protocol_version_stays_unsupported_without_the_message_in_the_dialect(ground):
-    assert not hasattr(mav, "MAVLink_protocol_version_message")
-    assert ground.command(mav.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1).result == UNSUPPORTED
+# ------------------------------------------------------------------ PROTOCOL_VERSION (QGroundControl 4.x)
+PROTOCOL_VERSION = mav.MAVLINK_MSG_ID_PROTOCOL_VERSION
+
+
+def protocol_version_after(b, cmd, *params):
+    """The ACK of `cmd` and the PROTOCOL_VERSION frames that came by the next control steps, decoded as QGC's
+    MAVLink library decodes them."""
+    ack = b.command(cmd, *params)
+    got = []
+    for _ in range(5):
+        b.pump(1)
+        m = b.gcs.recv(0.02)
+        while m is not None:
+            m = fc_dialect(m)
+            if m.get_type() == "PROTOCOL_VERSION":
+                got.append(m)
+            m = b.gcs.recv(0.0)
+    return ack, got
+
+
+def assert_px4s_protocol_version(got):
+    """PX4's Mavlink::send_protocol_version: MAVLink 2 active, 1.0 to 2.0 spoken; no git hash known: zeros."""
+    assert len(got) == 1
+    pv = got[0]
+    assert (pv.version, pv.min_version, pv.max_version) == (200, 100, 200)
+    assert pv.spec_version_hash == [0] * 8 and pv.library_version_hash == [0] * 8
+    assert pv.get_msgbuf()[0] == 0xFD and (pv.get_srcSystem(), pv.get_srcComponent()) == (1, 1)  # MAVLink 2
+
+
+def test_request_message_protocol_version_is_accepted_and_answered_as_px4(ground):
+    ack, got = protocol_version_after(ground, mav.MAV_CMD_REQUEST_MESSAGE, PROTOCOL_VERSION)
+    assert ack.result == ACCEPTED
+    assert_px4s_protocol_version(got)
+
+
+def test_request_protocol_version_with_param1_true_is_accepted_and_answered(ground):
+    ack, got = protocol_version_after(ground, mav.MAV_CMD_REQUEST_PROTOCOL_VERSION, mav.MAV_BOOL_TRUE)
+    assert ack.result == ACCEPTED
+    assert_px4s_protocol_version(got)
+
+
+@pytest.mark.parametrize("params", [(0.0,), (2.0,), (NAN,), (0.5,), (1.0, 1.0)],
+                         ids=["false asks nothing", "not a bool", "NaN", "not an integer", "a reserved slot set"])
+def test_request_protocol_version_otherwise_is_denied_with_no_message(ground, params):
+    ack, got = protocol_version_after(ground, mav.MAV_CMD_REQUEST_PROTOCOL_VERSION, *params)
+    assert ack.result == DENIED and got == []

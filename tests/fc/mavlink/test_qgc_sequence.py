@@ -5,8 +5,9 @@ Followed from QGC's source (mavlink/qgroundcontrol; 4.4 and master where they di
   Vehicle and sends its own HEARTBEAT at once ("this allows PX4 to start accepting commands"), then at 1 Hz
   (system 255, component 190 MISSIONPLANNER, MAV_TYPE_GCS: `sim.app.harness.Gcs`).
 - src/Vehicle/InitialConnectStateMachine.cc, in its order: REQUEST_MESSAGE(AUTOPILOT_VERSION) (on failure QGC
-  assumes MAVLINK2 + MISSION_INT + COMMAND_INT + FENCE + RALLY for PX4); REQUEST_MESSAGE(PROTOCOL_VERSION); component
-  information; standard modes; parameters; mission, geofence, rally downloads.
+  assumes MAVLINK2 + MISSION_INT + COMMAND_INT + FENCE + RALLY for PX4); REQUEST_MESSAGE(PROTOCOL_VERSION)
+  (`_protocolVersionRequestMessageHandler`: its max_version, or 100 on any failure, becomes the highest MAVLink the
+  links speak); component information; standard modes; parameters; mission, geofence, rally downloads.
 - src/Vehicle/Vehicle.cc `requestMessage` / `sendMavCommand`: COMMAND_LONG to component 1, ACK timeout 3 s, 3 tries;
   after an ACCEPTED ACK the message is awaited 1 s; a NACK ends the request at once (RequestMessageFailureCommandError).
 - src/Vehicle/ComponentInformation/ComponentInformationManager.cc: REQUEST_MESSAGE(COMPONENT_METADATA), on failure
@@ -23,14 +24,14 @@ Followed from QGC's source (mavlink/qgroundcontrol; 4.4 and master where they di
   ArduPilot plugin asks HOME_POSITION and EXTENDED_SYS_STATE at 1 s; checked here as ACCEPTED all the same); home
   comes from PX4's HOME_POSITION stream (0.5 Hz).
 
-PROTOCOL_VERSION (300) is in no pymavlink 2.4.50 dialect (not even its XML; nor are COMPONENT_METADATA and
-COMPONENT_INFORMATION), and the fc copies no message definition by hand, so it cannot send it:
-REQUEST_MESSAGE(300) and the deprecated MAV_CMD_REQUEST_PROTOCOL_VERSION are NACKed UNSUPPORTED at once (no 1 s
-wait in QGC, and no answer that would be a lie). QGC 4.x then sets its links to MAVLink 1
-(`_setMaxProtoVersion(100)`), which the fc drops unless `link.mavlink1: accept` (README); QGC master is MAVLink 2
-only (mavlink/qgroundcontrol#13670, PROTOCOL_VERSION deprecated) and goes on in MAVLink 2, as this replay does;
-the two QGC 4.x tests at the end check the fallback: dropped with the fc's warning by default, answered with the
-README's setting.
+PROTOCOL_VERSION (300) is answered as PX4 answers it (ACCEPTED, then version 200, min 100, max 200, zero hashes;
+the message comes from quadsitl's dialect file, fc/contracts/mav.py), for REQUEST_MESSAGE(300) and the deprecated
+MAV_CMD_REQUEST_PROTOCOL_VERSION alike. So QGC 4.x keeps its links on MAVLink 2, and the replay speaks what QGC
+would after that step (MAVLink 1 below 200). pymavlink's `all` dialect, the replay's, has no message 300: the
+replay decodes it as QGC's MAVLink library does, with the fc's dialect (bench.fc_dialect). COMPONENT_METADATA and
+COMPONENT_INFORMATION are in no pymavlink 2.4.50 dialect: NACKed UNSUPPORTED at once, and QGC uses its built-in
+metadata. The two tests at the end: MAVLink 1 frames (QGC 4.x if PROTOCOL_VERSION were lost) are still dropped by
+default with the fc's warning, and answered with `link.mavlink1: accept` (MAV_PROTO_V1).
 
 Fence and rally download with count 0: the fc flies no uploaded fence or rally points (its fence is the GF_*
 parameters) and refuses to store them; the mission is uploaded first so its download has items.
@@ -39,10 +40,13 @@ The wall bound is a sanity bound for a loaded CI machine, not a speed test (`qua
 
 from __future__ import annotations
 
+import io
 import math
 import struct
 import time
 from dataclasses import dataclass, field
+
+from bench import fc_dialect
 
 from fc.contracts.geometry import ned_to_geodetic
 from fc.contracts.mav import mav
@@ -62,8 +66,9 @@ HOME = HomeOrigin()
 NAN = math.nan
 REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 # The ids QGC puts in REQUEST_MESSAGE's param1 for messages no pymavlink 2.4.50 dialect has (so the fc cannot build
-# them, and says UNSUPPORTED): QGC's MAVLINK_MSG_ID_PROTOCOL_VERSION, _COMPONENT_METADATA, _COMPONENT_INFORMATION.
-QGC_ONLY_IDS = {"PROTOCOL_VERSION": 300, "COMPONENT_METADATA": 397, "COMPONENT_INFORMATION": 395}
+# them, and says UNSUPPORTED): QGC's MAVLINK_MSG_ID_COMPONENT_METADATA, _COMPONENT_INFORMATION.
+QGC_ONLY_IDS = {"COMPONENT_METADATA": 397, "COMPONENT_INFORMATION": 395}
+MAVLINK1_ONLY = 100  # QGC's _maxProtoVersion when PROTOCOL_VERSION failed: its links send MAVLink 1
 
 
 def at(n: float, e: float) -> tuple[int, int]:
@@ -74,6 +79,22 @@ def at(n: float, e: float) -> tuple[int, int]:
 PLAN = [(REL, mav.MAV_CMD_NAV_TAKEOFF, 0.0, 0.0, 0.0, NAN, *at(0.0, 0.0), 5.0),
         (REL, mav.MAV_CMD_NAV_WAYPOINT, 0.0, 0.0, 0.0, NAN, *at(8.0, 0.0), 5.0),
         (REL, mav.MAV_CMD_NAV_LAND, 0.0, 0.0, 0.0, NAN, *at(8.0, 4.0), 0.0)]
+
+
+def qgc4_max_proto_version(result: int, got: list) -> int:
+    """InitialConnectStateMachine::_protocolVersionRequestMessageHandler (QGC 4.4): the PROTOCOL_VERSION's
+    max_version, or MAVLink 1 only on any failure (a NACK, no ACK, no message)."""
+    if result != mav.MAV_RESULT_ACCEPTED or not got:
+        return MAVLINK1_ONLY
+    return got[0].max_version
+
+
+def speak(link, max_proto_version: int) -> None:
+    """QGC's links after Vehicle::_setMaxProtoVersion: below 200 every frame the MAVLink object `link` sends goes out
+    in MAVLink 1 (its `*_send` methods pass force_mavlink1=False to `send`: overridden)."""
+    if max_proto_version < 200:
+        send = link.send
+        link.send = lambda msg, force_mavlink1=False: send(msg, force_mavlink1=True)
 
 
 def qgc_crc32(data: bytes, state: int) -> int:
@@ -103,32 +124,47 @@ class Replay:
 
     gcs: object
     steps: dict[str, float] = field(default_factory=dict)
+    max_proto_version: int = 0  # QGC's _maxProtoVersion (0: not known yet)
 
     def timed(self, name: str, t0: float) -> None:
         self.steps[name] = time.monotonic() - t0
 
+    def recv(self, timeout_s: float):
+        """The next message, as QGC's MAVLink library decodes it (bench.fc_dialect)."""
+        return fc_dialect(self.gcs.recv(timeout_s))
+
     def request_message(self, msgid: int, param2: float = 0.0, want: str | None = None) -> tuple[int, list]:
         """QGC's Vehicle::requestMessage: the ACK result and the messages of type `want` that came with it."""
+        return self.request(REQUEST_MESSAGE, (msgid, param2), want)
+
+    def request(self, cmd: int, params: tuple[float, ...], want: str | None) -> tuple[int, list]:
+        """A command answered by a message: the ACK result (3 tries) and the `want` messages, awaited 1 s after an
+        ACCEPTED ACK (PX4 sends the message before the ACK, the fc after it)."""
         gcs = self.gcs
+        p = list(params) + [0.0] * (7 - len(params))
         for _ in range(ACK_TRIES):
-            gcs.mav.command_long_send(1, AUTOPILOT, REQUEST_MESSAGE, 0, msgid, param2, 0, 0, 0, 0, 0)
+            gcs.mav.command_long_send(1, AUTOPILOT, cmd, 0, *p)
             got: list = []
             ack = None
             deadline = time.monotonic() + ACK_TIMEOUT_S
             while ack is None and time.monotonic() < deadline:
-                m = gcs.recv(0.2)
+                m = self.recv(0.2)
                 if m is None:
                     continue
-                if m.get_type() == "COMMAND_ACK" and m.command == REQUEST_MESSAGE:
+                if m.get_type() == "COMMAND_ACK" and m.command == cmd:
                     ack = m
-                elif want is not None and m.get_type() == want:  # PX4 sends the message before the ACK
+                elif want is not None and m.get_type() == want:
                     got.append(m)
             if ack is None:
                 continue
-            if ack.result == mav.MAV_RESULT_ACCEPTED and want is not None and not got:
-                got.append(gcs.wait(want, timeout_s=MESSAGE_WAIT_S))
+            deadline = time.monotonic() + MESSAGE_WAIT_S
+            while ack.result == mav.MAV_RESULT_ACCEPTED and want is not None and not got:
+                assert time.monotonic() < deadline, f"{want} not sent within {MESSAGE_WAIT_S} s of the ACK"
+                m = self.recv(0.2)
+                if m is not None and m.get_type() == want:
+                    got.append(m)
             return ack.result, got
-        raise AssertionError(f"REQUEST_MESSAGE({msgid}) never acked in {ACK_TRIES} tries")
+        raise AssertionError(f"command {cmd} ({params}) never acked in {ACK_TRIES} tries")
 
     def command(self, cmd: int, *params: float) -> int:
         """Vehicle::sendMavCommand: the ACK result."""
@@ -245,14 +281,22 @@ def replay(gcs) -> Replay:
         assert av.capabilities & cap, cap
     assert av.uid != 0
 
-    # 2. PROTOCOL_VERSION: a fast NACK (module docstring), and the same for the deprecated command
+    # 2. PROTOCOL_VERSION as PX4 sends it, in MAVLink 2 (also for the deprecated command): QGC stays on MAVLink 2
     for name, msgid in QGC_ONLY_IDS.items():
         assert msgid not in mav.mavlink_map, f"pymavlink has {name} now: the fc can build and send it"
     t0 = time.monotonic()
-    result, _ = r.request_message(QGC_ONLY_IDS["PROTOCOL_VERSION"])
+    result, got = r.request_message(mav.MAVLINK_MSG_ID_PROTOCOL_VERSION, want="PROTOCOL_VERSION")
     r.timed("protocol_version", t0)
-    assert result == mav.MAV_RESULT_UNSUPPORTED
-    assert r.command(mav.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1) == mav.MAV_RESULT_UNSUPPORTED
+    assert result == mav.MAV_RESULT_ACCEPTED and len(got) == 1
+    pv = got[0]
+    assert (pv.version, pv.min_version, pv.max_version) == (200, 100, 200)
+    assert pv.spec_version_hash == [0] * 8 and pv.library_version_hash == [0] * 8  # no git hash known
+    assert pv.get_msgbuf()[0] == 0xFD  # MAVLink 2, which a link QGC had set to MAVLink 1 would still read
+    r.max_proto_version = qgc4_max_proto_version(result, got)
+    assert r.max_proto_version == 200  # no fallback to MAVLink 1
+    speak(gcs.mav, r.max_proto_version)
+    result, got = r.request(mav.MAV_CMD_REQUEST_PROTOCOL_VERSION, (mav.MAV_BOOL_TRUE,), "PROTOCOL_VERSION")
+    assert result == mav.MAV_RESULT_ACCEPTED and [m.max_version for m in got] == [200]
 
     # 3. component information: COMPONENT_METADATA, then COMPONENT_INFORMATION, both NACKed at once
     t0 = time.monotonic()
@@ -329,6 +373,9 @@ def test_qgc_connect_sequence_gets_every_answer(tmp_path):
         # WHEN QGC connects  THEN every step is answered, with the right content
         r = replay(gcs)
         assert r.steps["total"] < CONNECT_SANITY_S, r.steps
+        # AND QGC 4.x spoke MAVLink 2 throughout: nothing was dropped as MAVLink 1
+        assert r.max_proto_version == 200
+        assert not [m for m in gcs.seen if m.get_type() == "STATUSTEXT" and "mavlink1" in m.text]
         # AND the vehicle is still fine: the GCS link up, nothing armed
         hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcComponent() == AUTOPILOT, 5.0)
         assert not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
@@ -340,33 +387,44 @@ def send_v1(gcs, msg) -> None:
     gcs.mav.seq = (gcs.mav.seq + 1) & 0xFF
 
 
-def qgc4_after_the_refusal(gcs) -> None:
-    """QGC 4.x's next steps once PROTOCOL_VERSION was refused: MAVLink 1 from now on."""
-    r = Replay(gcs)
-    assert r.request_message(QGC_ONLY_IDS["PROTOCOL_VERSION"])[0] == mav.MAV_RESULT_UNSUPPORTED
-    gcs.drain()
-    send_v1(gcs, mav.MAVLink_param_request_list_message(1, 0))
+def test_qgc4_would_fall_back_only_without_the_answer():
+    # the handler's rule itself: any failure means MAVLink 1, the answer's max_version otherwise
+    assert qgc4_max_proto_version(mav.MAV_RESULT_UNSUPPORTED, []) == MAVLINK1_ONLY
+    assert qgc4_max_proto_version(mav.MAV_RESULT_ACCEPTED, []) == MAVLINK1_ONLY  # acked, message lost
+    pv = mav.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8)
+    assert qgc4_max_proto_version(mav.MAV_RESULT_ACCEPTED, [pv]) == 200
+    # and what the replay then sends: MAVLink 2 frames at 200, MAVLink 1 frames below
+    for version, marker in ((200, 0xFD), (MAVLINK1_ONLY, 0xFE)):
+        out = io.BytesIO()
+        link = mav.MAVLink(out, 255, 190)
+        speak(link, version)
+        link.param_request_list_send(1, 0)
+        assert out.getvalue()[0] == marker, version
 
 
-def test_qgc4_falls_back_to_mavlink1_which_is_dropped_with_a_warning_by_default(tmp_path):
+def test_mavlink1_frames_are_still_dropped_with_a_warning_by_default(tmp_path):
     with running_stack(tmp_path) as (_stack, gcs):
-        qgc4_after_the_refusal(gcs)
+        # GIVEN a ground station speaking MAVLink 1 (QGC 4.x had PROTOCOL_VERSION been lost)
+        gcs.drain()
+        send_v1(gcs, mav.MAVLink_param_request_list_message(1, 0))
+        # THEN the frame is dropped, and the fc says so once
         text = gcs.wait("STATUSTEXT", lambda m: "mavlink1" in m.text, 10.0)
         assert text.text == "Link gcs: dropped 1 mavlink1 frame(s)"
         assert not [m for m in gcs.seen if m.get_type() == "PARAM_VALUE"]
 
 
-def test_qgc4_connects_in_mavlink1_with_the_readme_setting(tmp_path):
+def test_a_mavlink1_ground_station_connects_with_link_mavlink1_accept(tmp_path):
     cfg = tmp_path / "v1.yaml"
-    cfg.write_text("link: {mavlink1: accept}\n")  # README: MAV_PROTO_V1 for QGC 4.x
+    cfg.write_text("link: {mavlink1: accept}\n")  # MAV_PROTO_V1 (README)
     with running_stack(tmp_path, fc_args=("--config", str(cfg))) as (_stack, gcs):
-        qgc4_after_the_refusal(gcs)
+        gcs.drain()
+        send_v1(gcs, mav.MAVLink_param_request_list_message(1, 0))
         first = gcs.wait("PARAM_VALUE", timeout_s=10.0)
         names = {param_id_str(first.param_id)}
         while len(names) < first.param_count + 1:  # and _HASH_CHECK
             names.add(param_id_str(gcs.wait("PARAM_VALUE", timeout_s=5.0).param_id))
         assert HASH_CHECK in names
-        # the mission download in MAVLink 1 (no mission_type extension: the mission; QGC 4.x skips fence and rally)
+        # the mission download in MAVLink 1 (no mission_type extension: the mission)
         send_v1(gcs, mav.MAVLink_mission_request_list_message(1, AUTOPILOT))
         count = gcs.wait("MISSION_COUNT", timeout_s=5.0)
         assert (count.count, count.mission_type) == (0, mav.MAV_MISSION_TYPE_MISSION)

@@ -55,7 +55,7 @@ def test_every_link_gets_every_stream_at_its_kind_rate(server):
 def test_link_commands_are_the_stream_commands(server):
     assert set(server.command_service.link_commands) == {
         mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
-        mav.MAV_CMD_GET_HOME_POSITION}
+        mav.MAV_CMD_GET_HOME_POSITION, mav.MAV_CMD_REQUEST_PROTOCOL_VERSION}
 
 
 def test_an_unrouted_message_is_counted_and_unanswered(server):
