@@ -73,6 +73,7 @@ failsafe:                      # link-loss failsafes; PX4 parameter names in fc/
   gcs_loss_action: hold        # NAV_DLL_ACT: off | hold | rtl | land (PX4 default: off; we enable it)
   target_loss_s: 1.0           # follow-target stream stale after this long
   action_delay_s: 5.0          # COM_FAIL_ACT_T: hold first, then act
+  pos_fs_eph_m: 5.0            # COM_POS_FS_EPH: position estimate valid below this accuracy, lost at 2.5 times it
 
 link:                          # who may talk to the fc; PX4/ArduPilot parameter names in fc/config/tree.py LinkConfig
   gcs_sysid: 255               # MAV_GCS_SYSID: the configured ground station (QGC, MAVProxy and the gcs script use 255)

@@ -233,6 +233,7 @@ PARAMS: tuple[ParamSpec, ...] = (
        enum=("off", "hold", "rtl", "land")),
     _p("COM_FAIL_ACT_T", "failsafe.action_delay_s"),
     _p("FT_LOSS_T", "failsafe.target_loss_s"),
+    _p("COM_POS_FS_EPH", "failsafe.pos_fs_eph_m"),
     # links
     _p("MAV_GCS_SYSID", "link.gcs_sysid"),
     _p("MAV_API_SYSID", "link.api_sysid"),

@@ -55,6 +55,9 @@ class FailsafeConfig:
     target_loss_s: float = num(1.0, lo=0.1, hi=60.0, unit="s", doc="follow-target stream stale after this long")
     action_delay_s: float = num(5.0, lo=0.0, hi=25.0, unit="s",
                                 doc="hold this long before the failsafe action [COM_FAIL_ACT_T]")
+    pos_fs_eph_m: float = num(5.0, lo=-1.0, hi=400.0, unit="m",
+                              doc="horizontal position accuracy for a valid estimate (lost at 2.5 times it; "
+                                  "< 0: the estimator's flags alone) [COM_POS_FS_EPH]")
 
 
 LinkAccept = Literal["drop", "accept"]

@@ -73,6 +73,10 @@ class Commander:
             return CommandResult.ACCEPTED
         if not fc.landed:
             return CommandResult.DENIED
+        why = fc.health.prearm()
+        if why is not None:  # PX4: the estimator check fails the arming transition, TEMPORARILY_REJECTED
+            fc.event(SEV_CRITICAL, fc.health.prearm_text(why))
+            return CommandResult.TEMPORARILY_REJECTED
         if not fc.prearm_ok():
             fc.event(SEV_CRITICAL, "Arming denied: pre-arm checks failed")
             return CommandResult.DENIED
@@ -101,6 +105,9 @@ class Commander:
             return CommandResult.DENIED
         if fc.armed and not fc.landed:
             fc.event(SEV_WARNING, "Takeoff denied: already in air")
+            return CommandResult.DENIED
+        if fc.armed and not fc.health.local_position_valid:  # armed on the ground, the estimate went bad since
+            fc.event(SEV_CRITICAL, "Takeoff denied: local position estimate invalid")
             return CommandResult.DENIED
         lowest = fc.cfg.nav.takeoff_alt_m  # MIS_TAKEOFF_ALT (PX4: below it, e.g. an AMSL altitude below home)
         alt = max(asked, lowest)

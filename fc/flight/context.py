@@ -14,6 +14,7 @@ from fc.contracts.geometry import geodetic_to_ned
 from fc.contracts.modes import Mode
 from fc.contracts.types import G_M_S2, ZERO3, Vec3, VehicleState
 from fc.estimation.estimator import HomeOrigin
+from fc.flight.estimator_health import EstimatorHealth
 from fc.flight.geofence import Geofence
 from fc.flight.land_detector import LandDetector
 
@@ -43,6 +44,7 @@ class FlightContext:
         self.yaw_sp_rad = 0.0  # the yaw setpoint of every mode [rad]
         self.last_state: VehicleState | None = None  # the latest step's state (None before the first)
         self.geofence = Geofence(cfg.fence)  # every target is checked against it, the position at the APF rate
+        self.health = EstimatorHealth(cfg.failsafe.pos_fs_eph_m)  # the estimator's status, PX4's checks on it
 
     @property
     def landed(self) -> bool:

@@ -15,6 +15,7 @@ from collections import deque
 
 from fc.avoidance.apf import ApfPlanner
 from fc.config.tree import FcConfig
+from fc.contracts.estimator_status import EstimatorStatus
 from fc.contracts.geometry import euler_from_quat
 from fc.contracts.modes import CommandResult, LandedState, Mode
 from fc.contracts.types import (
@@ -56,6 +57,7 @@ from fc.flight.tasks import (
 )
 
 _ACTION_MODES = {FailsafeAction.HOLD: Mode.HOLD, FailsafeAction.LAND: Mode.LAND, FailsafeAction.RTL: Mode.RTL}
+_REGAINED = {FailsafeReason.STATE_LOST: "State regained", FailsafeReason.POSITION_LOST: "Position estimate regained"}
 
 
 class FlightController(FlightContext):
@@ -99,6 +101,11 @@ class FlightController(FlightContext):
         self.apf_escaping = False
         self.min_clearance_m = math.inf
         self.blind = BlindDescent(cfg.model, self.dt_s, cfg.nav.land_speed_m_s, cfg.nav.land_detect_s)
+        # The estimate cannot be flown on in the air (no attitude or no valid position): the caller hands
+        # `step_blind` the IMU instead of calling `step` (a caller without an IMU flies Land on the state)
+        self.fly_blind = False
+        self._blind_reason = FailsafeReason.STATE_LOST  # why the blind descent flies
+        self._imu_failed = False  # the IMU_FAILURE action was taken for this fault
 
     # ------------------------------------------------------------------ live parameters
     def reconfigure(self, cfg: FcConfig) -> None:
@@ -130,6 +137,7 @@ class FlightController(FlightContext):
         self.detector.land_detect_s = cfg.nav.land_detect_s
         self.blind.land_speed_m_s = cfg.nav.land_speed_m_s
         self.blind.land_detect_s = cfg.nav.land_detect_s
+        self.health.eph_m = cfg.failsafe.pos_fs_eph_m
         self.cfg = cfg
         self._apf_div = max(1, round(cfg.control_rate_hz / cfg.apf.rate_hz))
 
@@ -144,9 +152,10 @@ class FlightController(FlightContext):
         return LandedState.IN_AIR
 
     def prearm_ok(self) -> bool:
-        """Pre-arm checks: a fresh state, landed (confirmed by the detector) and a level attitude."""
+        """Pre-arm checks: a fresh state, landed (confirmed by the detector), the estimate ready
+        (fc.flight.estimator_health) and a level attitude."""
         st = self.last_state
-        if st is None or not (self.landed or self.armed):
+        if st is None or not (self.landed or self.armed) or self.health.prearm() is not None:
             return False
         phi, theta, _ = euler_from_quat(st.q_wxyz)
         lim = math.radians(self.cfg.nav.max_tilt_arm_deg)
@@ -194,6 +203,8 @@ class FlightController(FlightContext):
         self._gcs_lost_at = None
         self._gcs_acted = False
         self.blind.stop()
+        self.fly_blind = False
+        self._imu_failed = False
 
     def _mission_item_check(self, item: MissionItem) -> MissionResult | None:
         """An uploaded item: valid, and (with a home) inside the geofence and the physical limits."""
@@ -262,11 +273,43 @@ class FlightController(FlightContext):
                 self._failsafe(FailsafeReason.GCS_LINK_LOST, action)
                 self._gcs_acted = True
 
+    # ------------------------------------------------------------------ the estimator's status
+    def on_estimator_status(self, status: EstimatorStatus) -> None:
+        """The estimator's status after its update (the loop and the in-process simulator call it at the filter
+        rate, not every step). Its events become STATUSTEXTs; in the air an estimate without attitude or a valid
+        position (COM_POS_FS_EPH) is PX4's Descend, flown blind on the IMU (`fly_blind`), and an unhealthy gyro or
+        accelerometer lands (IMU_FAILURE, once per fault). The pre-arm check and SYS_STATUS read `health`."""
+        health = self.health
+        for severity, text in health.update(status, self.armed):
+            self.event(severity, text)
+        in_air = self.armed and not self.landed
+        attitude_ok = health.attitude_valid
+        if attitude_ok and health.local_position_valid:
+            self.fly_blind = False
+        elif in_air and not self.fly_blind:
+            reason = FailsafeReason.POSITION_LOST if attitude_ok else FailsafeReason.STATE_LOST
+            now = conditions(requested_action(reason, self.cfg.failsafe), True, self.home_ned_m is not None, False)
+            if decide(reason, now) is FailsafeAction.DESCEND:
+                self.fly_blind = True
+                self._blind_reason = reason
+                self.switch_mode(Mode.LAND)  # PX4 reports Descend as AUTO.LAND (and a caller without an IMU lands)
+                self.failsafe = reason
+                self.event(SEV_CRITICAL, f"{reason.value}: descending")
+        fault = health.critical_fault()
+        if fault is None:
+            self._imu_failed = False
+        elif in_air and not self._imu_failed and not self.fly_blind:
+            self._imu_failed = True
+            action = self._decide(FailsafeReason.IMU_FAILURE, False)
+            if action is not FailsafeAction.NONE:
+                self._failsafe(FailsafeReason.IMU_FAILURE, action)
+
     # ------------------------------------------------------------------ state lost, simulator replaced
     def step_blind(self, imu: ImuSample) -> ActuatorCommand:
-        """A period without a good state (stale or rejected). In the air: the STATE_LOST failsafe, a blind
-        level descent on the IMU (fc.flight.blind_descent), the rotors cut (disarmed) only after touchdown.
-        Disarmed or on the ground: rotors off, as before any state."""
+        """A period without a good state (stale or rejected) or with an estimate that cannot be flown on
+        (`fly_blind`). In the air: the STATE_LOST (or POSITION_LOST) failsafe, a blind level descent on the IMU
+        (fc.flight.blind_descent), the rotors cut (disarmed) only after touchdown. Disarmed or on the ground:
+        rotors off, as before any state."""
         t_s = imu.t_s
         blind = self.blind
         if not blind.active:
@@ -276,9 +319,10 @@ class FlightController(FlightContext):
             if st is None or decide(FailsafeReason.STATE_LOST, now) is not FailsafeAction.DESCEND:
                 return ActuatorCommand(t_s, (0.0, 0.0, 0.0, 0.0), False)
             blind.start(st, self.yaw_sp_rad)
-            self.failsafe = FailsafeReason.STATE_LOST
-            self.event(SEV_CRITICAL, f"{FailsafeReason.STATE_LOST.value}: descending")
-        self.failsafe = FailsafeReason.STATE_LOST  # a mode command cannot end it: only a good state can
+            if not self.fly_blind:  # the state itself is lost (the estimator's verdicts were told already)
+                self._blind_reason = FailsafeReason.STATE_LOST
+                self.event(SEV_CRITICAL, f"{FailsafeReason.STATE_LOST.value}: descending")
+        self.failsafe = self._blind_reason  # a mode command cannot end it: only a good state can
         u = blind.update(imu)
         if blind.touched_down:
             self.disarm("Touchdown without a state: disarmed", SEV_CRITICAL)
@@ -289,11 +333,12 @@ class FlightController(FlightContext):
     def _state_regained(self, state: VehicleState) -> None:
         """A good state after a blind descent: land from where we are (the laws restart on the state)."""
         self.blind.stop()
-        if self.failsafe is FailsafeReason.STATE_LOST:
+        reason = self._blind_reason
+        if self.failsafe is reason:
             self.failsafe = None
         self.refgen.reset(state.p_ned_m, state.v_ned_m_s)
         self.cascade.reset()
-        self.event(SEV_WARNING, "State regained")
+        self.event(SEV_WARNING, _REGAINED.get(reason, "State regained"))
         self.switch_mode(Mode.LAND)
 
     def simulator_reconnected(self) -> None:

@@ -20,6 +20,8 @@ class FailsafeReason(enum.StrEnum):
     TARGET_LOST = "Target lost"  # Follow-target's fallback: Hold and watch (not flagged in the heartbeat)
     STATE_LOST = "State lost"  # no good vehicle state in the air (stale or rejected): descend blind on the IMU
     GEOFENCE_BREACH = "Geofence breached"  # GF_ACTION, once per breach (inside again re-arms it)
+    POSITION_LOST = "Position estimate lost"  # the estimate fails COM_POS_FS_EPH in the air: PX4's Descend, blind
+    IMU_FAILURE = "IMU failure"  # the estimator judges the gyro or accelerometer unhealthy in the air: Land
 
 
 class FailsafeAction(enum.Enum):
@@ -75,6 +77,15 @@ TRANSITIONS: dict[FailsafeReason, tuple[Transition, ...]] = {
         Transition(FailsafeAction.DESCEND, when=Condition.IN_AIR),
         Transition(FailsafeAction.NONE),
     ),
+    # The estimator's verdicts (fc.flight.estimator_health): in the air act, on the ground the pre-arm check refuses
+    FailsafeReason.POSITION_LOST: (
+        Transition(FailsafeAction.DESCEND, when=Condition.IN_AIR),
+        Transition(FailsafeAction.NONE),
+    ),
+    FailsafeReason.IMU_FAILURE: (
+        Transition(FailsafeAction.LAND, when=Condition.IN_AIR),
+        Transition(FailsafeAction.NONE),
+    ),
     FailsafeReason.GEOFENCE_BREACH: (  # GF_ACTION none / warn: no mode change; nor on the ground
         Transition(FailsafeAction.NONE, when=Condition.WANTS_OFF),
         Transition(FailsafeAction.NONE, unless=Condition.IN_AIR),
@@ -103,8 +114,10 @@ def requested_action(reason: FailsafeReason, cfg: FailsafeConfig) -> FailsafeAct
         return FailsafeAction(cfg.gcs_loss_action)
     if reason is FailsafeReason.OFFBOARD_LOST:
         return FailsafeAction(cfg.offboard_loss_action)
-    if reason is FailsafeReason.STATE_LOST:
+    if reason is FailsafeReason.STATE_LOST or reason is FailsafeReason.POSITION_LOST:
         return FailsafeAction.DESCEND
+    if reason is FailsafeReason.IMU_FAILURE:
+        return FailsafeAction.LAND
     return FailsafeAction.HOLD
 
 

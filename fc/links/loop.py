@@ -8,9 +8,12 @@ sim link is retried every 0.5 s of wall time until the sim is up, and again afte
 world source (fc --world: drain the Zenoh rings, then the fresh snapshot) is called once per control step
 on the fc's clock; if it raises, that step runs without a world (counted in `world_errors`).
 
-A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT) goes with its IMU sample to
-the controller's `step_blind` (in the air a blind descent, never a motor cut). A new sim connection while
-armed disarms: whatever vehicle is there now is not flown (a stall of the same connection flies on).
+A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT), or with an estimate the
+controller will not fly on (`fc.fly_blind`), goes with its IMU sample to the controller's `step_blind` (in the
+air a blind descent, never a motor cut). The estimator's status goes to `fc.on_estimator_status` at
+STATUS_RATE_HZ while the state is fresh (by default the truth's, `truth_status`, which never changes: told once).
+A new sim connection while armed disarms: whatever vehicle is there now is not flown (a stall of the same
+connection flies on).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import Protocol
 
+from fc.contracts.estimator_status import EstimatorStatus, truth_status
 from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
 from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT
 from fc.contracts.spin_link import SpinPolicy
@@ -30,6 +34,7 @@ from fc.contracts.types import LatestSensor, SensorFields, VehicleState, WorldSn
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.blind_descent import ImuSample
 from fc.flight.controller import FlightController
+from fc.flight.estimator_health import STATUS_RATE_HZ
 from fc.flight.events import SEV_CRITICAL, SEV_INFO
 from fc.links.sim_link import SimClient
 
@@ -114,7 +119,10 @@ class FcLoop:
 
     def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator, gcs: GroundStations, *,
                  lockstep: bool = True, world: Callable[[float], WorldSnapshot | None] | None = None,
-                 record_intervals: bool = False, sensor: LatestSensor | None = None):
+                 record_intervals: bool = False, sensor: LatestSensor | None = None,
+                 estimator_status: Callable[[float], EstimatorStatus] | None = None):
+        """`estimator_status(t_s)`: the estimator's status with a state at fc time t_s, told at STATUS_RATE_HZ;
+        None: the truth's (`truth_status`), which never changes, told once."""
         self.fc = fc
         self.sim = sim
         self.est = estimator
@@ -133,6 +141,9 @@ class FcLoop:
         self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
         self.sensor = sensor if sensor is not None else LatestSensor()  # the last HIL_SENSOR taken (telemetry)
         self.stopped = False
+        self.estimator_status = estimator_status
+        self._status_div = max(1, round(fc.cfg.control_rate_hz / STATUS_RATE_HZ))  # steps between statuses
+        self._status_k = 0
 
     def stop(self) -> None:
         self.stopped = True
@@ -261,8 +272,20 @@ class FcLoop:
             if self.record_intervals:
                 self.stats.intervals_s.append(dt)
         self._last_sensor_wall = t0
-        if st is None or abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s:
-            self.stats.no_state += 1
+        fresh = st is not None and abs(st.t_s - time_usec * 1e-6) <= self.fc.cfg.nav.state_timeout_s
+        if fresh and st is not None:
+            source = self.estimator_status
+            if source is None:
+                if self.fc.health.status is None:  # the truth's status never changes: told once
+                    self.fc.on_estimator_status(truth_status(st.t_s))
+            else:
+                k = self._status_k
+                if k == 0:
+                    self.fc.on_estimator_status(source(st.t_s))
+                self._status_k = k + 1 if k + 1 < self._status_div else 0
+        if st is None or not fresh or self.fc.fly_blind:
+            if not fresh:
+                self.stats.no_state += 1
             blind = self.fc.step_blind(imu_sample(time_usec, sensor))
             self._motors, self._armed = blind.motors, blind.armed
             self.sim.send_actuators(time_usec, blind.motors, blind.armed, self.lockstep)

@@ -95,6 +95,7 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
                                 prearm_timeout_s=PREARM_TIMEOUT_S, takeoff_deadline_s=TAKEOFF_TIMEOUT_S))
     commands = {Action.ARM: Arm(), Action.TAKEOFF: Takeoff(mission.vehicle.takeoff_alt_m),
                 Action.START_MISSION: SetMode(Mode.FOLLOW_TARGET)}
+    fc.on_estimator_status(sim.estimator_status())  # the truth's: it never changes (told once, as the fc loop)
     while True:
         st = sim.state()
         actions = proc.next(Observation(st.t_s, fc.armed, fc.mode, fc.landed, fc.prearm_ok()))

@@ -1,14 +1,15 @@
 """In-process simulator: the plant and its clock for a controller in the same process. Pure.
 
 No sockets, no sleeps, deterministic and faster than real time. Each control period the caller reads
-`state()` (the truth, as HIL_STATE_QUATERNION carries it), runs its controller (the FlightController, or
-for the paper comparison its Cascade alone), and hands the StepOutput to `advance`, which holds the
-commands for `physics_hz / control_hz` plant steps (ZOH). With `ideal=True` translation follows the
+`state()` (the truth, as HIL_STATE_QUATERNION carries it; `estimator_status()` is its status), runs its controller
+(the FlightController, or for the paper comparison its Cascade alone), and hands the StepOutput to `advance`, which
+holds the commands for `physics_hz / control_hz` plant steps (ZOH). With `ideal=True` translation follows the
 controller's raw commanded thrust vector (control.md 2.7), the paper-reproduction harness.
 """
 
 from __future__ import annotations
 
+from fc.contracts.estimator_status import EstimatorStatus, truth_status
 from fc.contracts.types import StepOutput, VehicleState
 from sim.plant.plant import Plant
 
@@ -39,6 +40,10 @@ class InProcessSim:
     def state(self) -> VehicleState:
         """The truth the controller sees this period."""
         return self.plant.state()
+
+    def estimator_status(self) -> EstimatorStatus:
+        """The status of the estimate `state()` gives: the truth's (every solution good, exact)."""
+        return truth_status(self.plant.t_s)
 
     def advance(self, out: StepOutput) -> None:
         """Hold the step's rotor commands over one control period of plant steps."""

@@ -9,6 +9,7 @@ import math
 import pytest
 
 from fc.config.tree import load_config
+from fc.contracts.estimator_status import TRUTH_FLAGS, EstimatorKind, EstimatorStatus, Sensor, SensorFault
 from fc.contracts.geometry import euler_from_quat
 from fc.contracts.hil_codec import encode_hil_state_quaternion
 from fc.contracts.modes import CommandResult, Mode
@@ -47,13 +48,14 @@ class NoGroundStations:
 class LoopRig:
     """A hovering FlightController (Hold at 10 m) behind a real FcLoop and sim socket."""
 
-    def __init__(self, fc_sim=None):
+    def __init__(self, fc_sim=None, estimator_status=None):
         self.fc, sim = fc_sim or hovering_fc()
         self.plant = sim.plant
         self.sensors = Sensors(SensorConfig(enabled=False), 500.0)
         self.server = SimServer("127.0.0.1", 0, 1)
         self.client = SimClient(*self.server.address, 1)
-        self.loop = FcLoop(self.fc, self.client, TruthEstimator(HomeOrigin()), NoGroundStations())
+        self.loop = FcLoop(self.fc, self.client, TruthEstimator(HomeOrigin()), NoGroundStations(),
+                           estimator_status=estimator_status)
         assert self.loop.connect_sim(1.0) and self.server.accept(1.0)
         self.t_us = round(self.plant.t_s * 1e6)
         self.last = None
@@ -193,3 +195,35 @@ def test_each_period_leaves_its_hil_sensor_for_telemetry(rig, state):
     f = rig.loop.sensor.fields
     assert f is not None and f[0] == rig.last.time_usec  # this period's sample
     assert f[3] == pytest.approx(-9.81, abs=0.5) and f[-1] == 0  # hovering: the specific force holds up the weight
+
+
+def test_a_position_estimate_lost_in_a_hover_descends_blind_and_disarms_on_the_ground():
+    """The estimator (scripted: GPS lost at t_lost, its accuracy growing 2 m/s) drives the loop into PX4's Descend."""
+    box = {}
+
+    def dead_reckoning(t_s):
+        t_lost = box.setdefault("t_lost", t_s + 0.1)
+        eph = 0.5 + 2.0 * max(0.0, t_s - t_lost)
+        gps = ((Sensor.GPS, SensorFault.TIMEOUT),) if t_s >= t_lost else ()
+        return EstimatorStatus(t_s, EstimatorKind.EKF, TRUTH_FLAGS, pos_horiz_accuracy_m=eph, unhealthy=gps)
+
+    rig = LoopRig(estimator_status=dead_reckoning)
+    try:
+        fc, plant = rig.fc, rig.plant
+        t_blind = None
+        for _ in range(60 * 500):
+            ans = rig.period()
+            if t_blind is None and fc.fly_blind:
+                t_blind = plant.t_s
+                assert fc.blind.active  # the same period flies blind
+            if not ans.armed:
+                break
+            assert max(ans.motors) > 0.0  # never a motor cut in the air
+        # Then the descent began once the accuracy passed 2.5 x COM_POS_FS_EPH (12.5 m: 6 s of dead reckoning)
+        assert t_blind is not None and 6.0 <= t_blind - box["t_lost"] <= 6.1
+        texts = [t for _, t in fc.events]
+        assert texts.index("GNSS data fusion stopped") < texts.index("Position estimate lost: descending")
+        assert "Touchdown without a state: disarmed" in texts
+        assert not fc.armed and plant.on_ground and fc.failsafe is None
+    finally:
+        rig.close()
