@@ -19,6 +19,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, BinaryIO
 
 from fc.contracts.cli_args import OneLineParser
+from fc.contracts.faults import FaultSpec, parse_fault
 from fc.contracts.geometry import quat_from_euler
 from fc.contracts.mission_file import load_mission
 from fc.contracts.schema import ConfigError, from_dict
@@ -84,6 +85,11 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--yaw-deg", type=float, default=0.0, help="initial heading [deg], 0 = North, 90 = East")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
     p.add_argument("--no-noise", action="store_true", help="ideal sensors (no noise, no bias)")
+    p.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                   help="inject a sensor fault (repeatable), one mission-file `faults:` entry as a YAML flow mapping, "
+                        "e.g. '{type: gps_loss, start_s: 20, duration_s: 30}'; types gps_loss, gps_glitch "
+                        "(offset_ned_m), mag_disturbance (field_ned_gauss), stuck and nan (sensor: gyro, accel, mag, "
+                        "baro, gps); added to the mission's")
     p.add_argument("--home", type=float, nargs=3, default=None, metavar=("LAT", "LON", "ALT"),
                    help="NED origin: latitude [deg], longitude [deg], altitude AMSL [m] "
                         "(default PX4 SITL 47.397742 8.545594 488.0)")
@@ -142,6 +148,7 @@ class SimSetup:
         self.disturbance: Disturbance | None = None
         self.radius_m: float = self.model.radius_m
         self.mission: str | None = args.mission
+        self.faults: tuple[FaultSpec, ...] = tuple(parse_fault(text) for text in args.fault)
         spawn_arg = args.spawn
         if args.mission is not None:
             if spawn_arg is not None:
@@ -151,6 +158,7 @@ class SimSetup:
             self.radius_m = mission.vehicle.radius_m
             cfg = from_dict(DisturbanceConfig, dict(mission.disturbance), source=f"{mission.source}: disturbance")
             self.disturbance = Disturbance(cfg)
+            self.faults = mission.faults + self.faults
         if args.radius_m is not None:
             if not (math.isfinite(args.radius_m) and args.radius_m >= 0.0):
                 raise ConfigError(f"--radius-m must be finite and >= 0, got {args.radius_m}")
@@ -221,8 +229,9 @@ class SimWorld:
         f = plant.specific_force_frd()
         t_us = self.k * self.period_us
         gp = self._gps_period_us
-        gps = sensors.gps(p, v) if t_us // gp != (t_us - self.period_us) // gp else None
-        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2]))
+        t_s = t_us * 1e-6
+        gps = sensors.gps(p, v, t_s) if t_us // gp != (t_us - self.period_us) // gp else None
+        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2], t_s))
 
     def record(self, motors: Sequence[float]) -> None:
         """--trajectory: this period's record (time, motors, the state before the period)."""
@@ -284,7 +293,9 @@ def build_world(setup: SimSetup, referee: RefereeLink | None = None) -> SimWorld
     plant = Plant(model, setup.disturbance, p_ned_m=setup.spawn_ned_m,
                   q_wxyz=quat_from_euler(0.0, 0.0, setup.yaw_rad),
                   omega_rad_s=(model.omega_hover_rad_s,) * 4 if airborne else None)
-    sensors = Sensors(setup.sensors, setup.rate_hz)
+    sensors = Sensors(setup.sensors, setup.rate_hz, setup.faults)
+    for fault in setup.faults:
+        log.info("fault: %s from %.3f s to %.3f s of sim time", fault, fault.start_s, fault.end_s)
     if referee is not None:
         return RefereeWorld(plant, sensors, setup.period_us, setup.n_sub, referee)
     return SimWorld(plant, sensors, setup.period_us, setup.n_sub)

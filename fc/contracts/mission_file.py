@@ -14,6 +14,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Literal
 
+from fc.contracts.faults import FaultSpec
 from fc.contracts.names import ControllerName
 from fc.contracts.schema import ConfigError, from_dict, num, read_yaml
 from fc.contracts.types import Vec3
@@ -153,6 +154,7 @@ class Mission:
     success: SuccessSpec = field(default_factory=SuccessSpec)
     apf: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # fc.avoidance.config.ApfConfig field overrides
     disturbance: Mapping[str, Any] = field(default_factory=_frozen_mapping)  # raw, for sim.plant.disturbances
+    faults: tuple[FaultSpec, ...] = ()  # injected sensor faults (sim side; vectors named in their frame, as given)
     source: str = ""  # the file it came from
 
 

@@ -18,6 +18,12 @@ GPS draw from separate seeded streams (`NormalStream`), so the output is a funct
 truth only (changing the GPS rate does not change the IMU noise). Plain floats on the hot path: this runs
 at the control rate (500 Hz); the standard normals come in blocks from numpy's PCG64 generator, because
 `random.Random.gauss` (a Python-level Box-Muller) costs ~0.9 us a draw, 10 draws a period.
+
+Faults (`Sensors(cfg, rate, faults)`, fc.contracts.faults): with the sample's sim time (`t_s`) each active fault
+changes the sample as it leaves the model: GPS loss (no sample), a GPS glitch (the position offset), a
+magnetometer disturbance (an added NED field, rotated to FRD), a stuck sensor (its values from the last sample
+before the fault), a NaN sensor. The noise streams draw as without faults, so outside the windows the samples
+are the seed's; without faults the samples are untouched (one flag test a sample).
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fc.contracts.faults import FaultSpec
 from fc.contracts.geometry import EARTH_RADIUS_M
 from fc.contracts.hil_numbers import (
     GPS_FIX_TYPE_3D_FIX,
@@ -138,6 +145,15 @@ class TruthSample(NamedTuple):
     zacc_mg: int
 
 
+def rotate_ned_to_frd(q_wxyz: Quat, v_ned: Vec3) -> Vec3:
+    """R(q)^T v: a NED vector in body FRD axes (q: FRD -> NED)."""
+    w, x, y, z = q_wxyz
+    n, e, d = v_ned
+    return ((1.0 - 2.0 * (y * y + z * z)) * n + 2.0 * (x * y + w * z) * e + 2.0 * (x * z - w * y) * d,
+            2.0 * (x * y - w * z) * n + (1.0 - 2.0 * (x * x + z * z)) * e + 2.0 * (y * z + w * x) * d,
+            2.0 * (x * z + w * y) * n + 2.0 * (y * z - w * x) * e + (1.0 - 2.0 * (x * x + y * y)) * d)
+
+
 def _i16(v: int) -> int:
     return -32768 if v < -32768 else 32767 if v > 32767 else v
 
@@ -170,6 +186,9 @@ class NormalStream:
 
 IMU_STREAM = 1  # NormalStream ids per model
 GPS_STREAM = 2
+
+# HIL_SENSOR fields (ImuSample indices) of each sensor a fault can hold or blank
+IMU_FIELDS: dict[str, tuple[int, ...]] = {"accel": (0, 1, 2), "gyro": (3, 4, 5), "mag": (6, 7, 8), "baro": (9, 11, 12)}
 
 
 # The Vec3 fields' annotations are quoted: compiled, mypyc keeps a quoted one as text (typing.get_type_hints
@@ -214,6 +233,7 @@ class Sensors:
         "_deg_e7_per_m_lat",
         "_deg_e7_per_m_lon",
         "_eph_cm", "_epv_cm",
+        "_faults", "_faults_on", "_held", "_last_gps", "_last_imu",
         "_normals_gps",
         "_normals_imu",
         "_gm_a", "_gm_bh", "_gm_bv",
@@ -226,11 +246,17 @@ class Sensors:
         "_sa", "_sg", "_sm", "_sb", "_sv",
     )  # fmt: skip
 
-    def __init__(self, cfg: SensorConfig, imu_rate_hz: float) -> None:
-        """cfg: noise, biases and home; imu_rate_hz: HIL_SENSOR rate [Hz], turns noise densities into std devs."""
+    def __init__(self, cfg: SensorConfig, imu_rate_hz: float, faults: tuple[FaultSpec, ...] = ()) -> None:
+        """cfg: noise, biases and home; imu_rate_hz: HIL_SENSOR rate [Hz], turns noise densities into std devs;
+        faults: injected over their windows of sim time (the `t_s` of `imu` and `gps`)."""
         if not imu_rate_hz > 0.0:
             raise ValueError(f"imu_rate_hz must be > 0, got {imu_rate_hz}")
         self._cfg = cfg
+        self._faults = tuple(faults)
+        self._faults_on = len(self._faults) > 0
+        self._held: list[tuple[float, ...] | GpsSample | None] = [None] * len(self._faults)  # stuck values per fault
+        self._last_imu: ImuSample | None = None  # the last samples given (what a stuck sensor repeats)
+        self._last_gps: GpsSample | None = None
         on = bool(cfg.enabled)
         self._imu_on = on
         root = math.sqrt(imu_rate_hz)
@@ -282,11 +308,11 @@ class Sensors:
         return round(1e6 / self._cfg.gps_rate_hz)
 
     # ------------------------------------------------------------------ hot path (every control period)
-    def imu(self, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3, alt_amsl_m: float) -> ImuSample:
+    def imu(self, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3, alt_amsl_m: float, t_s: float = 0.0) -> ImuSample:
         """One HIL_SENSOR sample.
 
         q_wxyz: attitude FRD -> NED; w_frd_rad_s: body rates [rad/s]; f_frd_m_s2: specific force
-        (Plant.specific_force_frd()) [m/s^2]; alt_amsl_m: true altitude AMSL [m].
+        (Plant.specific_force_frd()) [m/s^2]; alt_amsl_m: true altitude AMSL [m]; t_s: sim time [s] (faults).
         """
         w, x, y, z = q_wxyz
         mn, me, md = self._mn, self._me, self._md
@@ -305,8 +331,46 @@ class Sensors:
             h = alt_amsl_m + self._bbaro + self._sb * z9
         else:
             h = alt_amsl_m
-        return fast_tuple(ImuSample, (fx, fy, fz, p, q, r, mx, my, mz, isa_pressure_hpa(h), 0.0, h,
-                                      isa_temperature_degc(alt_amsl_m)))
+        out = fast_tuple(ImuSample, (fx, fy, fz, p, q, r, mx, my, mz, isa_pressure_hpa(h), 0.0, h,
+                                     isa_temperature_degc(alt_amsl_m)))
+        if self._faults_on:
+            out = self._fault_imu(t_s, out, q_wxyz)
+        return out
+
+    def _fault_imu(self, t_s: float, sample: ImuSample, q_wxyz: Quat) -> ImuSample:
+        """`sample` with the faults active at t_s applied (remembered as the last sample given)."""
+        vals = list(sample)
+        changed = False
+        for i, fault in enumerate(self._faults):
+            kind = fault.type
+            if kind == "gps_loss" or kind == "gps_glitch" or fault.sensor == "gps":
+                continue
+            if not fault.active(t_s):
+                self._held[i] = None
+                continue
+            changed = True
+            if kind == "mag_disturbance":
+                fn = fault.field_ned_gauss
+                if fn is not None:
+                    bx, by, bz = rotate_ned_to_frd(q_wxyz, (fn[0], fn[1], fn[2]))
+                    vals[6] += bx
+                    vals[7] += by
+                    vals[8] += bz
+                continue
+            fields = IMU_FIELDS[fault.sensor or "gyro"]
+            if kind == "nan":
+                for k in fields:
+                    vals[k] = math.nan
+                continue
+            held = self._held[i]  # stuck: the values of the last sample before the fault
+            if not isinstance(held, tuple):
+                last = self._last_imu if self._last_imu is not None else sample
+                held = self._held[i] = tuple(last[k] for k in fields)
+            for j, k in enumerate(fields):
+                vals[k] = held[j]
+        out = ImuSample(*vals) if changed else sample
+        self._last_imu = out
+        return out
 
     def truth(self, p_ned_m: Vec3, v_ned_m_s: Vec3, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3) -> TruthSample:
         """The HIL_STATE_QUATERNION ground truth (geodetic from the home origin, integer units rounded)."""
@@ -331,8 +395,9 @@ class Sensors:
         ))  # fmt: skip
 
     # ------------------------------------------------------------------ GPS (gps_rate_hz of sim time)
-    def gps(self, p_ned_m: Vec3, v_ned_m_s: Vec3) -> GpsSample:
-        """One HIL_GPS sample; advances the position error by one GPS period (call at gps_rate_hz)."""
+    def gps(self, p_ned_m: Vec3, v_ned_m_s: Vec3, t_s: float = 0.0) -> GpsSample | None:
+        """One HIL_GPS sample; advances the position error by one GPS period (call at gps_rate_hz). t_s: sim time
+        [s] (faults); None: no sample (a GPS loss)."""
         pn, pe, pd = p_ned_m
         vn, ve, vd = v_ned_m_s
         if self._gps_on:
@@ -344,12 +409,17 @@ class Sensors:
             pn, pe, pd = pn + en, pe + ee, pd + ed
             sv = self._sv
             vn, ve, vd = vn + sv * z3, ve + sv * z4, vd + sv * z5
+        if self._faults_on:
+            for fault in self._faults:
+                off = fault.offset_ned_m
+                if fault.type == "gps_glitch" and off is not None and fault.active(t_s):
+                    pn, pe, pd = pn + off[0], pe + off[1], pd + off[2]
         ground = math.sqrt(vn * vn + ve * ve)
         cog = math.degrees(math.atan2(ve, vn))
         if cog < 0.0:
             cog += 360.0
         cog_cdeg = round(cog * 100.0)
-        return GpsSample(
+        out = GpsSample(
             GPS_FIX_TYPE_3D_FIX,
             round(self._lat0_e7 + pn * self._deg_e7_per_m_lat),
             round(self._lon0_e7 + pe * self._deg_e7_per_m_lon),
@@ -360,3 +430,24 @@ class Sensors:
             0 if cog_cdeg >= 36000 else cog_cdeg,
             self._cfg.gps_satellites,
         )  # fmt: skip
+        return self._fault_gps(t_s, out) if self._faults_on else out
+
+    def _fault_gps(self, t_s: float, sample: GpsSample) -> GpsSample | None:
+        """A GPS loss gives no sample; a stuck GPS repeats the last sample before the fault."""
+        out: GpsSample | None = sample
+        for i, fault in enumerate(self._faults):
+            kind = fault.type
+            if kind != "gps_loss" and not (kind == "stuck" and fault.sensor == "gps"):
+                continue
+            if not fault.active(t_s):
+                self._held[i] = None
+            elif kind == "gps_loss":
+                out = None
+            else:
+                held = self._held[i]
+                if not isinstance(held, GpsSample):
+                    held = self._held[i] = self._last_gps if self._last_gps is not None else sample
+                out = held
+        if out is not None:
+            self._last_gps = out
+        return out
