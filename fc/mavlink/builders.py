@@ -13,6 +13,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from fc.contracts.estimator_status import truth_status
 from fc.contracts.geometry import euler_from_quat, ned_to_geodetic, rotate_inv
 from fc.contracts.hil_codec import FLOAT32_MAX, FastFrame, type_range
 from fc.contracts.hil_numbers import HEARTBEAT_MAVLINK_VERSION
@@ -47,6 +48,7 @@ SENSORS_PRESENT = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR
                    | mav.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mav.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
                    | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_PREARM_CHECK)
 SENSORS_FROM_SIM = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                    | mav.MAV_SYS_STATUS_SENSOR_3D_MAG | mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
                     | mav.MAV_SYS_STATUS_SENSOR_GPS)
 BATTERY_VOLTAGE_MV = 16000  # SYS_STATUS.voltage_battery: a nominal 4S pack
 GPS_EPH_CM, GPS_EPV_CM, GPS_SATELLITES = 70, 100, 10
@@ -204,23 +206,30 @@ def attitude_quaternion(v: VehicleView) -> Any:
     return mav.MAVLink_attitude_quaternion_message(*vals[:8], list(vals[8:]))
 
 
-def local_position_ned_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...]:
+def local_position_ned_values(v: VehicleView, trunc: ToInt = int) -> tuple[Any, ...] | None:
+    """None while the estimator's local position is not valid (PX4 sends it only with xy and v_xy valid)."""
     st = v.state
     assert st is not None
+    if not v.fc.health.local_position_flags_ok:
+        return None
     try:
         return trunc(st.t_s * 1000) & 0xFFFFFFFF, *st.p_ned_m, *st.v_ned_m_s
     except _UNCONVERTIBLE:
         return local_position_ned_values(v, trunc_sat)
 
 
-def local_position_ned(v: VehicleView) -> Any:
-    return mav.MAVLink_local_position_ned_message(*FAST_STREAMS["LOCAL_POSITION_NED"].checked(
-        local_position_ned_values(v)))
+def local_position_ned(v: VehicleView) -> Any | None:
+    vals = local_position_ned_values(v)
+    return mav.MAVLink_local_position_ned_message(*FAST_STREAMS["LOCAL_POSITION_NED"].checked(vals)) \
+        if vals is not None else None
 
 
-def global_position_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -> tuple[Any, ...]:
+def global_position_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -> tuple[Any, ...] | None:
+    """None while the estimator's global position is not valid (PX4 publishes no global position then)."""
     st = v.state
     assert st is not None
+    if not v.fc.health.global_position_flags_ok:
+        return None
     h = v.home
     lat, lon, alt = ned_to_geodetic(st.p_ned_m, h.lat_deg, h.lon_deg, h.alt_m)
     home = v.fc.home_ned_m or (0.0, 0.0, 0.0)
@@ -235,9 +244,10 @@ def global_position_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt 
         return global_position_int_values(v, round_sat, trunc_sat)
 
 
-def global_position_int(v: VehicleView) -> Any:
-    return mav.MAVLink_global_position_int_message(*FAST_STREAMS["GLOBAL_POSITION_INT"].checked(
-        global_position_int_values(v)))
+def global_position_int(v: VehicleView) -> Any | None:
+    vals = global_position_int_values(v)
+    return mav.MAVLink_global_position_int_message(*FAST_STREAMS["GLOBAL_POSITION_INT"].checked(vals)) \
+        if vals is not None else None
 
 
 def extended_sys_state_values(v: VehicleView) -> tuple[Any, ...]:
@@ -249,10 +259,18 @@ def extended_sys_state(v: VehicleView) -> Any:
 
 
 def sys_status_values(v: VehicleView) -> tuple[Any, ...]:
+    """The sensors' health is the estimator's verdict (fc.flight.estimator_health): an unhealthy sensor's bit is
+    cleared, and the GPS bit while the global position is not valid (MAVSDK's is_global_position_ok and
+    is_local_position_ok read it); without the sim link no sensor is healthy; PREARM_CHECK is the pre-arm check."""
     present = SENSORS_PRESENT
-    health = present if (v.sim_link_ok and v.fc.prearm_ok()) else present & ~mav.MAV_SYS_STATUS_PREARM_CHECK
+    fc = v.fc
+    health = present if (v.sim_link_ok and fc.prearm_ok()) else present & ~mav.MAV_SYS_STATUS_PREARM_CHECK
     if not v.sim_link_ok:
         health &= ~SENSORS_FROM_SIM
+    est = fc.health
+    health &= ~est.unhealthy_bits()
+    if not est.global_position_valid:
+        health &= ~mav.MAV_SYS_STATUS_SENSOR_GPS
     # wire order: present, enabled, health, load, voltage [mV], current, drop rate, 5 error counters,
     # battery remaining, the three extended masks
     return present, present, health, 0, BATTERY_VOLTAGE_MV, -1, 0, 0, 0, 0, 0, 0, -1, 0, 0, 0
@@ -261,6 +279,21 @@ def sys_status_values(v: VehicleView) -> tuple[Any, ...]:
 def sys_status(v: VehicleView) -> Any:
     vals = FAST_STREAMS["SYS_STATUS"].checked(sys_status_values(v))
     return mav.MAVLink_sys_status_message(*vals[:6], vals[12], *vals[6:12], *vals[13:])
+
+
+def estimator_status(v: VehicleView) -> Any | None:
+    """ESTIMATOR_STATUS from the estimator's latest status: flags, test ratios, 1-sigma accuracies; time_usec the
+    latest state's (the status's own before a state). No status reported but a state: the truth's; neither: None."""
+    st = v.fc.health.status
+    state = v.state
+    if st is None:
+        if state is None:
+            return None
+        st = truth_status(state.t_s)
+    t_s = state.t_s if state is not None else st.t_s
+    return fit(mav.MAVLink_estimator_status_message(trunc_sat(t_s * 1e6), st.flags, st.vel_ratio, st.pos_horiz_ratio,
+                                                    st.pos_vert_ratio, st.mag_ratio, 0.0, 0.0,
+                                                    st.pos_horiz_accuracy_m, st.pos_vert_accuracy_m))
 
 
 def home_position(v: VehicleView) -> Any | None:
@@ -439,6 +472,7 @@ BUILDERS: dict[str, Builder] = {
     "HIGHRES_IMU": highres_imu,
     "SCALED_PRESSURE": scaled_pressure,
     "ODOMETRY": odometry,
+    "ESTIMATOR_STATUS": estimator_status,
 }
 # The hot streams: payload in wire order, packed by FAST_STREAMS (byte-identical to pymavlink).
 VALUES: dict[str, Callable[[VehicleView], tuple[Any, ...] | None]] = {  # None: nothing to say yet

@@ -81,6 +81,7 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "HIGHRES_IMU": (0.0, 50.0),
     "ODOMETRY": (0.0, 30.0),
     "SCALED_PRESSURE": (1.0, 1.0),
+    "ESTIMATOR_STATUS": (0.5, 1.0),  # PX4 mavlink_main.cpp: normal 0.5 Hz, onboard 1 Hz
 }
 # Messages REQUEST_MESSAGE can produce besides the streams.
 ON_REQUEST = ("AUTOPILOT_VERSION",)  # PROTOCOL_VERSION (300) is not in pymavlink's dialects: UNSUPPORTED
