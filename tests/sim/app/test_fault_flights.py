@@ -1,0 +1,83 @@
+"""Sensor faults flown through the SITL stack (sim and fc processes, lockstep, loopback).
+
+On the truth estimator (today's default) a fault reaches the fc's HIL_SENSOR in its window and nowhere else, and
+the estimate ignores it (the truth comes from HIL_STATE_QUATERNION). The flights whose failsafe needs an estimator
+on the sensors (GPS loss -> dead reckoning -> descent, a NaN gyro -> Land) run once the fc takes
+`--estimator ekf`; until then they are skipped.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from fc.__main__ import build_parser as fc_parser
+from fc.contracts.mav import mav
+from sim.app.harness import running_stack
+
+HAS_EKF = any("--estimator" in a.option_strings for a in fc_parser()._actions)
+NAN_GYRO = "{type: nan, sensor: gyro, start_s: 2.0, duration_s: 0.5}"
+MAG_DISTURBANCE = "{type: mag_disturbance, start_s: 3.0, duration_s: 1.0, field_ned_gauss: [0.3, 0.0, 0.0]}"
+
+
+def set_interval(gcs, name, interval_us):
+    msgid = getattr(mav, f"MAVLINK_MSG_ID_{name}")
+    assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msgid, interval_us).result == 0
+
+
+def test_faults_from_the_sim_option_reach_the_fcs_sensor_sample_in_their_windows_only(tmp_path):
+    with running_stack(tmp_path, sim_args=("--fault", NAN_GYRO, "--fault", MAG_DISTURBANCE)) as (_stack, gcs):
+        set_interval(gcs, "HIGHRES_IMU", 20_000)
+        samples = []
+        while not samples or samples[-1].time_usec < 4_500_000:
+            samples.append(gcs.wait("HIGHRES_IMU", timeout_s=30.0))
+        nan_w = [m for m in samples if 2.0 <= m.time_usec * 1e-6 < 2.5]
+        mag_w = [m for m in samples if 3.0 <= m.time_usec * 1e-6 < 4.0]
+        calm = [m for m in samples if m.time_usec * 1e-6 < 1.9 or 2.6 <= m.time_usec * 1e-6 < 2.9]
+        assert nan_w and mag_w and calm
+        assert all(math.isnan(m.xgyro) and math.isnan(m.zgyro) and math.isfinite(m.xacc) for m in nan_w)
+        assert all(math.isfinite(m.xgyro) for m in calm + mag_w)
+        x_calm = calm[-1].xmag
+        assert all(m.xmag == pytest.approx(x_calm + 0.3, abs=1e-4) for m in mag_w)  # at rest, heading North
+        # the truth's estimate ignores the sensors: still ready to arm
+        status = gcs.wait("SYS_STATUS")
+        assert status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK
+        est = gcs.wait("ESTIMATOR_STATUS", timeout_s=10.0)
+        assert est.flags & mav.ESTIMATOR_POS_HORIZ_ABS and est.pos_horiz_accuracy == 0.0
+
+
+def hover(gcs, alt_amsl_m=498.0):
+    gcs.wait_armable()
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == 0
+    assert gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, alt_amsl_m).result == 0
+    gcs.wait("LOCAL_POSITION_NED", lambda m: m.z < -9.5, 120.0)
+
+
+def texts_until(gcs, needle, timeout_s):
+    seen = []
+    while True:
+        m = gcs.wait("STATUSTEXT", timeout_s=timeout_s)
+        seen.append(m.text)
+        if needle in m.text:
+            return seen
+
+
+@pytest.mark.skipif(not HAS_EKF, reason="needs the fc's onboard estimator (--estimator ekf)")
+def test_a_gps_loss_in_a_hover_dead_reckons_then_descends_and_disarms(tmp_path):
+    loss = "{type: gps_loss, start_s: 25.0, duration_s: 600.0}"
+    with running_stack(tmp_path, sim_args=("--fault", loss), fc_args=("--estimator", "ekf")) as (_stack, gcs):
+        hover(gcs)
+        seen = texts_until(gcs, "Position estimate lost: descending", 120.0)
+        assert any("GNSS data fusion stopped" in t for t in seen)
+        gcs.wait("HEARTBEAT", lambda hb: not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 180.0)
+
+
+@pytest.mark.skipif(not HAS_EKF, reason="needs the fc's onboard estimator (--estimator ekf)")
+def test_a_nan_gyro_in_a_hover_is_reported_and_lands(tmp_path):
+    nan = "{type: nan, sensor: gyro, start_s: 25.0, duration_s: 1.0}"  # long enough to be judged, then back
+    with running_stack(tmp_path, sim_args=("--fault", nan), fc_args=("--estimator", "ekf")) as (_stack, gcs):
+        hover(gcs)
+        seen = texts_until(gcs, "Gyro", 120.0)
+        assert any("Gyro" in t for t in seen)
+        gcs.wait("HEARTBEAT", lambda hb: not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 180.0)
