@@ -23,6 +23,9 @@ LOST_GAIN: Final = 2.5  # a valid position is lost only beyond this times COM_PO
 WARN_FRACTION: Final = 0.9  # dead reckoning: warn at this fraction of the loss level (or 10 m below it)
 WARN_MARGIN_M: Final = 10.0
 CRITICAL_SENSORS: Final = (Sensor.GYRO, Sensor.ACCEL)  # no attitude without them: a failsafe in the air
+# an unhealthy one refuses arming (a disturbed compass only warns, as PX4's COM_ARM_MAG_STR default; the GPS
+# counts through the position check)
+PREARM_SENSORS: Final = (Sensor.GYRO, Sensor.ACCEL, Sensor.BARO)
 
 SENSOR_WORDS: Final = {Sensor.GYRO: "Gyro", Sensor.ACCEL: "Accel", Sensor.MAG: "Compass", Sensor.BARO: "Baro",
                        Sensor.GPS: "GPS"}
@@ -52,6 +55,8 @@ class PositionCheck:
     def update(self, t_s: float, ok: bool, accuracy_m: float, threshold_m: float) -> bool:
         """The validity after a status at `t_s`: `ok` the estimator's own flags, `accuracy_m` its 1-sigma horizontal
         accuracy, `threshold_m` COM_POS_FS_EPH (inf: no accuracy test)."""
+        if t_s < self.last_fail_s:  # the estimator's clock restarted (a new simulator): the probation counts from now
+            self.last_fail_s = t_s
         required = threshold_m * LOST_GAIN if self.valid else threshold_m
         if ok and accuracy_m < required:  # NaN accuracy fails
             if not self.valid and t_s - self.last_fail_s > PROBATION_S:
@@ -130,7 +135,7 @@ class EstimatorHealth:
             return Prearm.NO_ESTIMATE
         if not st.attitude_ok:
             return Prearm.ATTITUDE
-        if st.unhealthy:
+        if self._prearm_sensor() is not None:
             return Prearm.SENSOR
         if not self.local_pos.valid:
             return Prearm.LOCAL_POSITION
@@ -138,11 +143,18 @@ class EstimatorHealth:
 
     def prearm_text(self, why: Prearm) -> str:
         """The STATUSTEXT of a pre-arm failure (a sensor failure names the sensor and the fault)."""
-        st = self.status
-        if why is Prearm.SENSOR and st is not None and st.unhealthy:
-            sensor, fault = st.unhealthy[0]
-            return f"Preflight Fail: {SENSOR_WORDS[sensor]} {FAULT_WORDS[fault]}"
+        bad = self._prearm_sensor() if why is Prearm.SENSOR else None
+        if bad is not None:
+            return f"Preflight Fail: {SENSOR_WORDS[bad[0]]} {FAULT_WORDS[bad[1]]}"
         return why.value
+
+    def _prearm_sensor(self) -> tuple[Sensor, SensorFault] | None:
+        st = self.status
+        if st is not None:
+            for sensor, fault in st.unhealthy:
+                if sensor in PREARM_SENSORS:
+                    return sensor, fault
+        return None
 
     # ------------------------------------------------------------------ update
     def update(self, status: EstimatorStatus, armed: bool) -> list[tuple[int, str]]:

@@ -149,6 +149,19 @@ def test_arming_is_accepted_once_the_estimate_has_been_good_for_the_probation():
     assert fc.command(Arm()) is CommandResult.ACCEPTED and fc.armed
 
 
+def test_a_disturbed_compass_on_the_ground_warns_and_does_not_refuse_arming():
+    fc = landed_fc(lambda t: ekf(t, unhealthy=((Sensor.MAG, SensorFault.REJECTED),)))
+    assert drain(fc) == [(SEV_WARNING, "Compass: rejected by the estimator")]
+    assert fc.command(Arm()) is CommandResult.ACCEPTED
+
+
+def test_an_estimator_clock_restart_starts_the_probation_afresh():
+    check = PositionCheck()
+    assert not check.update(100.0, False, 1.0, 5.0)
+    assert not check.update(0.0, True, 1.0, 5.0)  # a new simulator: its clock starts again
+    assert check.update(1.01, True, 1.0, 5.0)
+
+
 def test_arming_is_accepted_on_the_truths_status():
     fc = landed_fc(truth_status)
     assert drain(fc) == []  # a healthy estimate says nothing
