@@ -8,6 +8,7 @@ the TRUE state at every control step (interfaces.md 1).
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from typing import Any
 
@@ -27,6 +28,8 @@ from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
+
+log = logging.getLogger(__name__)
 
 PREARM_TIMEOUT_S = 10.0  # fc time: arm anyway then (the fc refuses, with its reason)
 TAKEOFF_TIMEOUT_S = 120.0  # fc time by which the takeoff must be complete
@@ -96,6 +99,9 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
     commands = {Action.ARM: Arm(), Action.TAKEOFF: Takeoff(mission.vehicle.takeoff_alt_m),
                 Action.START_MISSION: SetMode(Mode.FOLLOW_TARGET)}
     fc.on_estimator_status(sim.estimator_status())  # the truth's: it never changes (told once, as the fc loop)
+    if mission.faults:
+        log.warning("%s: %d sensor fault(s) ignored: this flight reads the truth, not the sensors",
+                    mission.source or mission.name, len(mission.faults))
     while True:
         st = sim.state()
         actions = proc.next(Observation(st.t_s, fc.armed, fc.mode, fc.landed, fc.prearm_ok()))
