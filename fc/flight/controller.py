@@ -58,6 +58,8 @@ from fc.flight.tasks import (
 
 _ACTION_MODES = {FailsafeAction.HOLD: Mode.HOLD, FailsafeAction.LAND: Mode.LAND, FailsafeAction.RTL: Mode.RTL}
 _REGAINED = {FailsafeReason.STATE_LOST: "State regained", FailsafeReason.POSITION_LOST: "Position estimate regained"}
+_TOUCHDOWN = {FailsafeReason.STATE_LOST: "Touchdown without a state: disarmed",
+              FailsafeReason.POSITION_LOST: "Touchdown without a position: disarmed"}
 
 
 class FlightController(FlightContext):
@@ -325,7 +327,7 @@ class FlightController(FlightContext):
         self.failsafe = self._blind_reason  # a mode command cannot end it: only a good state can
         u = blind.update(imu)
         if blind.touched_down:
-            self.disarm("Touchdown without a state: disarmed", SEV_CRITICAL)
+            self.disarm(_TOUCHDOWN.get(self._blind_reason, "Touchdown without a state: disarmed"), SEV_CRITICAL)
             return ActuatorCommand(t_s, (0.0, 0.0, 0.0, 0.0), False)
         self._last_u1 = blind.u1_n
         return ActuatorCommand(t_s, u, True)

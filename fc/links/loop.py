@@ -272,7 +272,7 @@ class FcLoop:
             if self.record_intervals:
                 self.stats.intervals_s.append(dt)
         self._last_sensor_wall = t0
-        fresh = st is not None and abs(st.t_s - time_usec * 1e-6) <= self.fc.cfg.nav.state_timeout_s
+        fresh = st is not None and not abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s
         if fresh and st is not None:
             source = self.estimator_status
             if source is None:

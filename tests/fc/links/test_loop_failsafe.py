@@ -223,7 +223,7 @@ def test_a_position_estimate_lost_in_a_hover_descends_blind_and_disarms_on_the_g
         assert t_blind is not None and 6.0 <= t_blind - box["t_lost"] <= 6.1
         texts = [t for _, t in fc.events]
         assert texts.index("GNSS data fusion stopped") < texts.index("Position estimate lost: descending")
-        assert "Touchdown without a state: disarmed" in texts
+        assert "Touchdown without a position: disarmed" in texts
         assert not fc.armed and plant.on_ground and fc.failsafe is None
     finally:
         rig.close()
