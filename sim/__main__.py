@@ -198,8 +198,8 @@ class SimSetup:
 class SimWorld:
     """Plant + sensors + the sim clock in whole microseconds; builds each period's frames."""
 
-    __slots__ = ("_alt0", "_dt_phys_s", "_gps_period_us", "_n_sub", "k", "period_s", "period_us", "plant",
-                 "sensors", "trajectory")
+    __slots__ = ("_alt0", "_dt_phys_s", "_faulted", "_gps_period_us", "_n_sub", "k", "period_s", "period_us",
+                 "plant", "sensors", "trajectory")
 
     def __init__(self, plant: Plant, sensors: Sensors, period_us: int, n_sub: int) -> None:
         self.plant = plant
@@ -210,6 +210,7 @@ class SimWorld:
         self._dt_phys_s = self.period_s / n_sub
         self._gps_period_us = sensors.gps_period_us
         self._alt0 = sensors.config.home_alt_m
+        self._faulted = sensors.faulted
         self.k = 0  # periods done
         self.trajectory: BinaryIO | None = None  # --trajectory: one TRAJECTORY_RECORD per period
 
@@ -229,9 +230,13 @@ class SimWorld:
         f = plant.specific_force_frd()
         t_us = self.k * self.period_us
         gp = self._gps_period_us
-        t_s = t_us * 1e-6
-        gps = sensors.gps(p, v, t_s) if t_us // gp != (t_us - self.period_us) // gp else None
-        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2], t_s))
+        tick = t_us // gp != (t_us - self.period_us) // gp
+        if self._faulted:  # fc.contracts.faults: at this period's sim time
+            t_s = t_us * 1e-6
+            return link.encode(t_us, sensors.truth(p, v, q, w, f), sensors.faulted_gps(t_s, p, v) if tick else None,
+                               sensors.faulted_imu(t_s, q, w, f, self._alt0 - x[2]))
+        gps = sensors.gps(p, v) if tick else None
+        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2]))
 
     def record(self, motors: Sequence[float]) -> None:
         """--trajectory: this period's record (time, motors, the state before the period)."""

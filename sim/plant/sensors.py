@@ -19,11 +19,12 @@ truth only (changing the GPS rate does not change the IMU noise). Plain floats o
 at the control rate (500 Hz); the standard normals come in blocks from numpy's PCG64 generator, because
 `random.Random.gauss` (a Python-level Box-Muller) costs ~0.9 us a draw, 10 draws a period.
 
-Faults (`Sensors(cfg, rate, faults)`, fc.contracts.faults): with the sample's sim time (`t_s`) each active fault
-changes the sample as it leaves the model: GPS loss (no sample), a GPS glitch (the position offset), a
-magnetometer disturbance (an added NED field, rotated to FRD), a stuck sensor (its values from the last sample
-before the fault), a NaN sensor. The noise streams draw as without faults, so outside the windows the samples
-are the seed's; without faults the samples are untouched (one flag test a sample).
+Faults (`Sensors(cfg, rate, faults)`, fc.contracts.faults): `faulted_imu(t_s, ...)` / `faulted_gps(t_s, ...)`
+apply each fault active at the sample's sim time as the sample leaves the model: GPS loss (no sample), a GPS
+glitch (the position offset), a magnetometer disturbance (an added NED field, rotated to FRD), a stuck sensor
+(its values from the last sample before the fault), a NaN sensor. The noise streams draw as without faults, so
+outside the windows the samples are the seed's; `imu` / `gps` never look at faults (`faulted` tells the caller
+which to call).
 """
 
 from __future__ import annotations
@@ -308,11 +309,11 @@ class Sensors:
         return round(1e6 / self._cfg.gps_rate_hz)
 
     # ------------------------------------------------------------------ hot path (every control period)
-    def imu(self, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3, alt_amsl_m: float, t_s: float = 0.0) -> ImuSample:
-        """One HIL_SENSOR sample.
+    def imu(self, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3, alt_amsl_m: float) -> ImuSample:
+        """One HIL_SENSOR sample, without faults (`faulted_imu` applies them).
 
         q_wxyz: attitude FRD -> NED; w_frd_rad_s: body rates [rad/s]; f_frd_m_s2: specific force
-        (Plant.specific_force_frd()) [m/s^2]; alt_amsl_m: true altitude AMSL [m]; t_s: sim time [s] (faults).
+        (Plant.specific_force_frd()) [m/s^2]; alt_amsl_m: true altitude AMSL [m].
         """
         w, x, y, z = q_wxyz
         mn, me, md = self._mn, self._me, self._md
@@ -331,11 +332,18 @@ class Sensors:
             h = alt_amsl_m + self._bbaro + self._sb * z9
         else:
             h = alt_amsl_m
-        out = fast_tuple(ImuSample, (fx, fy, fz, p, q, r, mx, my, mz, isa_pressure_hpa(h), 0.0, h,
-                                     isa_temperature_degc(alt_amsl_m)))
-        if self._faults_on:
-            out = self._fault_imu(t_s, out, q_wxyz)
-        return out
+        return fast_tuple(ImuSample, (fx, fy, fz, p, q, r, mx, my, mz, isa_pressure_hpa(h), 0.0, h,
+                                      isa_temperature_degc(alt_amsl_m)))
+
+    @property
+    def faulted(self) -> bool:
+        """Faults were given: sample with `faulted_imu` / `faulted_gps` (the plain methods never look at them)."""
+        return self._faults_on
+
+    def faulted_imu(self, t_s: float, q_wxyz: Quat, w_frd_rad_s: Vec3, f_frd_m_s2: Vec3,
+                    alt_amsl_m: float) -> ImuSample:
+        """`imu(...)` with the faults active at sim time t_s [s] applied."""
+        return self._fault_imu(t_s, self.imu(q_wxyz, w_frd_rad_s, f_frd_m_s2, alt_amsl_m), q_wxyz)
 
     def _fault_imu(self, t_s: float, sample: ImuSample, q_wxyz: Quat) -> ImuSample:
         """`sample` with the faults active at t_s applied (remembered as the last sample given)."""
@@ -395,9 +403,19 @@ class Sensors:
         ))  # fmt: skip
 
     # ------------------------------------------------------------------ GPS (gps_rate_hz of sim time)
-    def gps(self, p_ned_m: Vec3, v_ned_m_s: Vec3, t_s: float = 0.0) -> GpsSample | None:
-        """One HIL_GPS sample; advances the position error by one GPS period (call at gps_rate_hz). t_s: sim time
-        [s] (faults); None: no sample (a GPS loss)."""
+    def faulted_gps(self, t_s: float, p_ned_m: Vec3, v_ned_m_s: Vec3) -> GpsSample | None:
+        """`gps(...)` with the faults active at sim time t_s [s] applied; None: no sample (a GPS loss). The noise
+        advances as without faults (a glitch offsets the true position, to which the same noise is added)."""
+        pn, pe, pd = p_ned_m
+        for fault in self._faults:
+            off = fault.offset_ned_m
+            if fault.type == "gps_glitch" and off is not None and fault.active(t_s):
+                pn, pe, pd = pn + off[0], pe + off[1], pd + off[2]
+        return self._fault_gps(t_s, self.gps((pn, pe, pd), v_ned_m_s))
+
+    def gps(self, p_ned_m: Vec3, v_ned_m_s: Vec3) -> GpsSample:
+        """One HIL_GPS sample, without faults (`faulted_gps` applies them); advances the position error by one GPS
+        period (call at gps_rate_hz)."""
         pn, pe, pd = p_ned_m
         vn, ve, vd = v_ned_m_s
         if self._gps_on:
@@ -409,17 +427,12 @@ class Sensors:
             pn, pe, pd = pn + en, pe + ee, pd + ed
             sv = self._sv
             vn, ve, vd = vn + sv * z3, ve + sv * z4, vd + sv * z5
-        if self._faults_on:
-            for fault in self._faults:
-                off = fault.offset_ned_m
-                if fault.type == "gps_glitch" and off is not None and fault.active(t_s):
-                    pn, pe, pd = pn + off[0], pe + off[1], pd + off[2]
         ground = math.sqrt(vn * vn + ve * ve)
         cog = math.degrees(math.atan2(ve, vn))
         if cog < 0.0:
             cog += 360.0
         cog_cdeg = round(cog * 100.0)
-        out = GpsSample(
+        return GpsSample(
             GPS_FIX_TYPE_3D_FIX,
             round(self._lat0_e7 + pn * self._deg_e7_per_m_lat),
             round(self._lon0_e7 + pe * self._deg_e7_per_m_lon),
@@ -430,7 +443,6 @@ class Sensors:
             0 if cog_cdeg >= 36000 else cog_cdeg,
             self._cfg.gps_satellites,
         )  # fmt: skip
-        return self._fault_gps(t_s, out) if self._faults_on else out
 
     def _fault_gps(self, t_s: float, sample: GpsSample) -> GpsSample | None:
         """A GPS loss gives no sample; a stuck GPS repeats the last sample before the fault."""

@@ -60,7 +60,7 @@ def test_the_sim_takes_the_missions_faults_then_its_own_options(tmp_path):
     setup = SimSetup(args)
     assert [f.type for f in setup.faults] == ["gps_glitch", "gps_loss"]
     world = build_world(setup)
-    assert world.sensors.gps((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 52.0) is None  # the sim's models carry them
+    assert world.sensors.faulted_gps(52.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)) is None  # the sim's models carry them
 
 
 def test_a_bad_fault_option_exits_2_with_one_line(capsys):

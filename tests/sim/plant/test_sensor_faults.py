@@ -24,13 +24,13 @@ def imu_run(faults=(), n=1500, cfg=NOISY):
     out = []
     for k in range(n):
         t = k * PERIOD_S
-        out.append(s.imu(Q, (W[0] + 0.01 * t, W[1], W[2]), (F[0] + 0.01 * t, F[1], F[2]), 500.0 + t, t))
+        out.append(s.faulted_imu(t, Q, (W[0] + 0.01 * t, W[1], W[2]), (F[0] + 0.01 * t, F[1], F[2]), 500.0 + t))
     return out
 
 
 def gps_run(faults=(), n=50, cfg=NOISY):
     s = Sensors(cfg, 500.0, faults)
-    return [s.gps((P[0] + 0.1 * k, P[1], P[2]), V, k * 0.1) for k in range(n)]
+    return [s.faulted_gps(k * 0.1, (P[0] + 0.1 * k, P[1], P[2]), V) for k in range(n)]
 
 
 def fault(**kw):
@@ -41,11 +41,15 @@ def inside(k, f, period=PERIOD_S):
     return f.active(k * period)
 
 
-def test_without_faults_the_samples_are_those_of_the_model_before_faults():
-    s = Sensors(NOISY, 500.0)
-    ref = [s.imu(Q, W, F, 500.0) for _ in range(20)]
-    assert imu_run(n=20, cfg=NOISY)[0] == Sensors(NOISY, 500.0).imu(Q, W, F, 500.0)
-    assert len(set(ref)) == 20  # noisy
+def test_without_faults_the_faulted_samples_are_the_plain_ones():
+    plain = Sensors(NOISY, 500.0)
+    assert not plain.faulted and Sensors(NOISY, 500.0, (fault(type="gps_loss", start_s=1.0, duration_s=1.0),)).faulted
+    for k in range(20):
+        t = k * PERIOD_S
+        w, f = (W[0] + 0.01 * t, W[1], W[2]), (F[0] + 0.01 * t, F[1], F[2])
+        assert imu_run(n=k + 1)[k] == plain.imu(Q, w, f, 500.0 + t)
+    plain = Sensors(NOISY, 500.0)
+    assert gps_run(n=10) == [plain.gps((P[0] + 0.1 * k, P[1], P[2]), V) for k in range(10)]
 
 
 @pytest.mark.parametrize(("sensor", "fields"), [("gyro", (3, 4, 5)), ("accel", (0, 1, 2)), ("mag", (6, 7, 8)),
