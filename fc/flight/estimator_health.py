@@ -108,6 +108,12 @@ class EstimatorHealth:
         st = self.status
         return st is None or st.global_position_ok
 
+    @property
+    def gps_timed_out(self) -> bool:
+        """The estimator has no GPS data (SensorFault.TIMEOUT: a GPS loss)."""
+        st = self.status
+        return st is not None and (Sensor.GPS, SensorFault.TIMEOUT) in st.unhealthy
+
     def unhealthy_bits(self) -> int:
         """SYS_STATUS sensor bits of the sensors the estimator judges unhealthy."""
         st = self.status

@@ -311,9 +311,12 @@ def autopilot_version(v: VehicleView) -> Any:
                                                  [0] * 8, 0, 0, UID_QUAD | v.sysid, [0] * 18)
 
 
-def gps_raw_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -> tuple[Any, ...]:
+def gps_raw_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -> tuple[Any, ...] | None:
+    """None while the estimator has no GPS data (a timeout): PX4 sends GPS_RAW_INT only on a new GPS sample."""
     st = v.state
     assert st is not None
+    if v.fc.health.gps_timed_out:
+        return None
     h = v.home
     lat, lon, alt = ned_to_geodetic(st.p_ned_m, h.lat_deg, h.lon_deg, h.alt_m)
     vel = st.v_ned_m_s
@@ -328,8 +331,11 @@ def gps_raw_int_values(v: VehicleView, rnd: ToInt = round, trunc: ToInt = int) -
         return gps_raw_int_values(v, round_sat, trunc_sat)
 
 
-def gps_raw_int(v: VehicleView) -> Any:
-    vals = FAST_STREAMS["GPS_RAW_INT"].checked(gps_raw_int_values(v))
+def gps_raw_int(v: VehicleView) -> Any | None:
+    raw = gps_raw_int_values(v)
+    if raw is None:
+        return None
+    vals = FAST_STREAMS["GPS_RAW_INT"].checked(raw)
     return mav.MAVLink_gps_raw_int_message(vals[0], vals[8], *vals[1:8], *vals[9:])
 
 

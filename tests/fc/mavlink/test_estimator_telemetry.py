@@ -81,6 +81,15 @@ def test_a_position_estimate_beyond_com_pos_fs_eph_clears_the_gps_bit_and_the_po
     assert server.telemetry.request_message(gcs, ask) == (CommandResult.TEMPORARILY_REJECTED, None)
 
 
+def test_gps_raw_int_is_not_sent_while_the_gps_is_lost(server):
+    tell(server)
+    assert builders.gps_raw_int(server.view).fix_type == mav.GPS_FIX_TYPE_3D_FIX
+    tell(server, unhealthy=((Sensor.GPS, SensorFault.TIMEOUT),))
+    assert builders.gps_raw_int(server.view) is None and builders.VALUES["GPS_RAW_INT"](server.view) is None
+    tell(server, unhealthy=((Sensor.GPS, SensorFault.REJECTED),))  # a glitch: the receiver still sends
+    assert builders.gps_raw_int(server.view) is not None
+
+
 def test_the_prearm_bit_follows_the_estimators_prearm_check(server):
     fc = server.view.fc
     for k in range(600):  # at rest on the ground: the land detector confirms it
