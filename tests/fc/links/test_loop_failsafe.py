@@ -227,3 +227,30 @@ def test_a_position_estimate_lost_in_a_hover_descends_blind_and_disarms_on_the_g
         assert not fc.armed and plant.on_ground and fc.failsafe is None
     finally:
         rig.close()
+
+
+def test_a_given_estimator_status_is_told_at_the_filter_rate_and_the_truths_once():
+    calls = []
+
+    def source(t_s):
+        calls.append(t_s)
+        return EstimatorStatus(t_s, EstimatorKind.EKF, TRUTH_FLAGS)
+
+    rig = LoopRig(estimator_status=source)
+    try:
+        for _ in range(50):
+            rig.period()
+        assert len(calls) == 10 and calls[1] - calls[0] == pytest.approx(0.01)  # 100 Hz of a 500 Hz loop
+        assert rig.fc.health.status.kind is EstimatorKind.EKF
+    finally:
+        rig.close()
+    truth = LoopRig()
+    try:
+        for _ in range(5):
+            truth.period()
+        assert truth.fc.health.status.kind is EstimatorKind.TRUTH
+        first = truth.fc.health.status
+        truth.period()
+        assert truth.fc.health.status is first  # never changes: told once
+    finally:
+        truth.close()
