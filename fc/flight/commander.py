@@ -1,7 +1,8 @@
 """Commander: what each typed command means in the current state, by an explicit table keyed by command type. Pure.
 
 Every command is answered at once with a CommandResult; a refused one changes nothing. An accepted mode
-command (SetMode, Land, ReturnToLaunch, Reposition, LandStart) is the pilot taking over: it clears the failsafe flag.
+command (SetMode, Land, ReturnToLaunch, Reposition, LandStart) is the pilot taking over: it clears the failsafe flag,
+except while the estimate cannot be flown on (`fly_blind`), when only Land is accepted.
 """
 
 from __future__ import annotations
@@ -62,9 +63,13 @@ class Commander:
         handler = self.handlers.get(type(cmd))
         if handler is None:
             return CommandResult.UNSUPPORTED
+        if self.fc.fly_blind and isinstance(cmd, TAKEOVER) and not isinstance(cmd, Land):
+            # PX4 refuses a mode whose requirement (a valid position) fails; Land is the descent already flown
+            self.fc.event(SEV_CRITICAL, "Mode change denied: no valid position estimate")
+            return CommandResult.TEMPORARILY_REJECTED
         result = handler(cmd)
-        if result is CommandResult.ACCEPTED and isinstance(cmd, TAKEOVER):
-            self.fc.failsafe = None
+        if result is CommandResult.ACCEPTED and isinstance(cmd, TAKEOVER) and not self.fc.fly_blind:
+            self.fc.failsafe = None  # (no command ends a descent without a valid estimate: only the estimate can)
         return result
 
     def _arm(self, _cmd: Arm) -> CommandResult:

@@ -18,7 +18,7 @@ from fc.contracts.estimator_status import (
 )
 from fc.contracts.mav import mav
 from fc.contracts.modes import CommandResult, Mode
-from fc.flight.commands import Arm, SetMode, Takeoff
+from fc.flight.commands import Arm, Land, SetMode, Takeoff
 from fc.flight.controller import FlightController
 from fc.flight.estimator_health import EstimatorHealth, PositionCheck, Prearm
 from fc.flight.events import SEV_CRITICAL, SEV_INFO, SEV_WARNING
@@ -213,6 +213,16 @@ def test_the_position_lost_failsafe_acts_once_and_ends_when_the_position_is_vali
     assert drain(fc) == [(SEV_INFO, "GPS: healthy again"), (SEV_INFO, "GNSS data fusion started")]
     fc.on_estimator_status(ekf(1002.1, eph=1.0))
     assert not fc.fly_blind
+
+
+def test_while_descending_blind_a_mode_needing_a_position_is_refused_and_land_accepted():
+    fc, _ = hover_then([(0.0, lambda t: ekf(t, eph=20.0, unhealthy=GPS_LOST))])
+    drain(fc)
+    assert fc.command(SetMode(Mode.HOLD)) is CommandResult.TEMPORARILY_REJECTED
+    assert fc.mode is Mode.LAND and fc.failsafe is FailsafeReason.POSITION_LOST
+    assert drain(fc) == [(SEV_CRITICAL, "Mode change denied: no valid position estimate")]
+    assert fc.command(Land()) is CommandResult.ACCEPTED and fc.mode is Mode.LAND
+    assert fc.failsafe is FailsafeReason.POSITION_LOST  # only a valid estimate ends it
 
 
 def test_a_lost_attitude_in_the_air_is_the_state_lost_descent():
