@@ -1,7 +1,8 @@
 """Commander: what each typed command means in the current state, by an explicit table keyed by command type. Pure.
 
 Every command is answered at once with a CommandResult; a refused one changes nothing. An accepted mode
-command (SetMode, Land, ReturnToLaunch, Reposition, LandStart) is the pilot taking over: it clears the failsafe flag.
+command (SetMode, Land, ReturnToLaunch, Reposition, LandStart) is the pilot taking over: it clears the failsafe flag,
+except while the estimate cannot be flown on (`fly_blind`), when only Land is accepted.
 """
 
 from __future__ import annotations
@@ -62,9 +63,13 @@ class Commander:
         handler = self.handlers.get(type(cmd))
         if handler is None:
             return CommandResult.UNSUPPORTED
+        if self.fc.fly_blind and isinstance(cmd, TAKEOVER) and not isinstance(cmd, Land):
+            # PX4 refuses a mode whose requirement (a valid position) fails; Land is the descent already flown
+            self.fc.event(SEV_CRITICAL, "Mode change denied: no valid position estimate")
+            return CommandResult.TEMPORARILY_REJECTED
         result = handler(cmd)
-        if result is CommandResult.ACCEPTED and isinstance(cmd, TAKEOVER):
-            self.fc.failsafe = None
+        if result is CommandResult.ACCEPTED and isinstance(cmd, TAKEOVER) and not self.fc.fly_blind:
+            self.fc.failsafe = None  # (no command ends a descent without a valid estimate: only the estimate can)
         return result
 
     def _arm(self, _cmd: Arm) -> CommandResult:
@@ -73,6 +78,10 @@ class Commander:
             return CommandResult.ACCEPTED
         if not fc.landed:
             return CommandResult.DENIED
+        why = fc.health.prearm()
+        if why is not None:  # PX4: the estimator check fails the arming transition, TEMPORARILY_REJECTED
+            fc.event(SEV_CRITICAL, fc.health.prearm_text(why))
+            return CommandResult.TEMPORARILY_REJECTED
         if not fc.prearm_ok():
             fc.event(SEV_CRITICAL, "Arming denied: pre-arm checks failed")
             return CommandResult.DENIED
@@ -101,6 +110,9 @@ class Commander:
             return CommandResult.DENIED
         if fc.armed and not fc.landed:
             fc.event(SEV_WARNING, "Takeoff denied: already in air")
+            return CommandResult.DENIED
+        if fc.armed and not fc.health.local_position_valid:  # armed on the ground, the estimate went bad since
+            fc.event(SEV_CRITICAL, "Takeoff denied: local position estimate invalid")
             return CommandResult.DENIED
         lowest = fc.cfg.nav.takeoff_alt_m  # MIS_TAKEOFF_ALT (PX4: below it, e.g. an AMSL altitude below home)
         alt = max(asked, lowest)

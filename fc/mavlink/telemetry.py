@@ -83,6 +83,7 @@ DEFAULT_RATES: dict[str, tuple[float, float]] = {
     "ODOMETRY": (0.0, 30.0),
     "SCALED_PRESSURE": (1.0, 1.0),
     "CURRENT_MODE": (0.5, 0.5),  # and at once on a change (GcsServer.tick)
+    "ESTIMATOR_STATUS": (0.5, 1.0),  # PX4 mavlink_main.cpp: normal 0.5 Hz, onboard 1 Hz
 }
 # Messages REQUEST_MESSAGE can produce besides the streams (PROTOCOL_VERSION: from quadsitl.xml, fc.contracts.mav).
 ON_REQUEST = ("AUTOPILOT_VERSION", "PROTOCOL_VERSION")
