@@ -91,15 +91,26 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
-    from sim.app.campaign import format_campaign, run_campaign
+    from sim.app.campaign import VaryClass, format_campaign
+    from sim.app.campaign_run import run_campaign
 
     if args.seeds < 1:
         raise ConfigError("--seeds: must be >= 1")
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError(f"--jobs: must be >= 1, got {args.jobs}")
     variants = [v for arg in args.apf_variant for v in arg.split(",") if v]
     for v in variants:
         if v not in APF_VARIANTS:
             raise ConfigError(f"--apf-variant: must be dynamic or khatib, got {v!r}")
-    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=not args.json)
+    names = [v for arg in args.vary for v in arg.split(",") if v]
+    known = {c.value: c for c in VaryClass}
+    for v in names:
+        if v not in known:
+            raise ConfigError(f"--vary: must be among {', '.join(known)}, got {v!r}")
+    logging.getLogger("quadsitl.campaign").setLevel(logging.INFO)  # progress lines when stderr is no terminal
+    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=True,
+                       scheduler=args.scheduler, out=args.out, resume=args.resume,
+                       classes=[known[v] for v in names])
     if args.json:
         print(json.dumps({"campaign": res}))
     else:
@@ -260,6 +271,13 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--controller", choices=CONTROLLERS, help="override the missions' controller")
     m.add_argument("--apf-variant", nargs="+", default=["dynamic"], metavar="V",
                    help="one or more of dynamic, khatib (compared on identical seeds)")
+    m.add_argument("--vary", nargs="+", default=["obstacles"], metavar="CLASS",
+                   help="variation classes, one summary row each: obstacles (default: obstacle timing, spawn, "
+                        "target speed), sensors, wind, vehicle (each on top of obstacles), all (all at once)")
+    m.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the flights on this Dask scheduler's workers (pip install 'quadsitl[cluster]')")
+    m.add_argument("--out", metavar="FILE.jsonl", help="stream one flight per line, the summary last (a new file)")
+    m.add_argument("--resume", metavar="FILE.jsonl", help="complete this campaign file: skip the flights in it")
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_campaign)
 

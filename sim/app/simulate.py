@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from typing import Any
 
 from fc.avoidance.apf import ApfConfig
@@ -17,7 +18,7 @@ from fc.contracts.geometry import euler_from_quat
 from fc.contracts.mission_file import Mission, config_overrides, load_mission
 from fc.contracts.modes import CommandResult, Mode
 from fc.contracts.schema import ConfigError, from_dict
-from fc.contracts.types import WorldSnapshot
+from fc.contracts.types import VehicleModel, WorldSnapshot
 from fc.flight.commands import Arm, SetMode, Takeoff
 from fc.flight.controller import FlightController
 from gcs.judge import Judge, tilt_deg
@@ -30,6 +31,7 @@ from sim.plant.plant import Plant
 
 PREARM_TIMEOUT_S = 10.0  # fc time: arm anyway then (the fc refuses, with its reason)
 TAKEOFF_TIMEOUT_S = 120.0  # fc time by which the takeoff must be complete
+MotorMap = Callable[[tuple[float, float, float, float]], tuple[float, float, float, float]]
 
 
 def load_checked(path: str) -> Mission:
@@ -61,8 +63,12 @@ def observe(judge: Judge, t_mission_s: float, p: Any, q: Any, world: WorldSnapsh
 
 def build_flight(mission: Mission, *, controller: str | None = None, apf_variant: str | None = None,
                  profile: str = "paper", fc_overrides: dict[str, Any] | None = None,
-                 physics_hz: float = 1000.0) -> tuple[FlightController, InProcessSim]:
-    """The FlightController (model = the plant's profile, the mission's APF overrides) and the plant at spawn."""
+                 physics_hz: float = 1000.0, plant_model: VehicleModel | None = None,
+                 ) -> tuple[FlightController, InProcessSim]:
+    """The FlightController (model = the plant's profile, the mission's APF overrides) and the plant at spawn.
+
+    `plant_model` (a campaign's vehicle variation) is what the plant flies instead; the fc keeps the profile's.
+    """
     model = dataclasses.replace(load_profile(profile), radius_m=mission.vehicle.radius_m)
     pairs = list(config_overrides(mission, controller))
     if apf_variant is not None:
@@ -70,23 +76,27 @@ def build_flight(mission: Mission, *, controller: str | None = None, apf_variant
     cfg = load_config(overrides={**nested(pairs), **(fc_overrides or {})})
     cfg = dataclasses.replace(cfg, model=model)
     dist = from_dict(DisturbanceConfig, dict(mission.disturbance), source=f"{mission.source}: disturbance")
-    plant = Plant(model, Disturbance(dist), p_ned_m=mission.vehicle.spawn)
+    flown = model if plant_model is None else dataclasses.replace(plant_model, radius_m=mission.vehicle.radius_m)
+    plant = Plant(flown, Disturbance(dist), p_ned_m=mission.vehicle.spawn)
     sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz)
     return FlightController(cfg), sim
 
 
 def simulate(mission: Mission, *, controller: str | None = None, apf_variant: str | None = None,
              profile: str = "paper", fc_overrides: dict[str, Any] | None = None,
-             record: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+             record: list[dict[str, Any]] | None = None, plant_model: VehicleModel | None = None,
+             motor_map: MotorMap | None = None) -> dict[str, Any]:
     """Fly `mission` and return the mission result of interfaces.md 1 (plus a few extra keys).
 
-    With `record` (a list), one row per control step of the mission is appended (for plots).
+    With `record` (a list), one row per control step of the mission is appended (for plots). `plant_model`
+    (build_flight) and `motor_map` (what the rotors make of the fc's commands, e.g. a weak motor:
+    sim.plant.params.derate_motor) are a campaign's vehicle variation.
     """
     import time
 
     wall0 = time.perf_counter()
     fc, sim = build_flight(mission, controller=controller, apf_variant=apf_variant, profile=profile,
-                           fc_overrides=fc_overrides)
+                           fc_overrides=fc_overrides, plant_model=plant_model)
     world = WorldScript(mission)
     judge = Judge.for_mission(mission)
     r_uav = mission.vehicle.radius_m
@@ -114,6 +124,8 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
                 tgt = snap.target.p_ned_m if snap.target is not None else None
                 record.append({"t": t_m, "p": st.p_ned_m, "target": tgt,
                                "obstacles": [(o.p_ned_m, o.radius_m) for o in snap.obstacles]})
+        if motor_map is not None:
+            out = out._replace(actuators=out.actuators._replace(motors=motor_map(out.actuators.motors)))
         sim.advance(out)
     res = judge.result(mission.name, fc.cfg.controller, started=proc.started, sim_time_s=sim.t_s,
                        wall_time_s=time.perf_counter() - wall0)

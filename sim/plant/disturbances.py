@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from fc.contracts.schema import ConfigError, num
 from fc.contracts.types import ZERO3, Vec3
@@ -208,3 +210,25 @@ class Disturbance:
         for i in range(3):
             tb[i] = phi * tb[i] + kick * gauss(0.0, 1.0)
         self._t_last = t_s
+
+
+def add_wind(raw: Mapping[str, Any], mean_ned_m_s: Vec3, gust: Gust | None, turbulence_m_s: float,
+             seed: int) -> dict[str, Any]:
+    """A raw `disturbance:` mapping (as a mission holds it) with wind added: the mean summed, the gust appended,
+    the turbulence's standard deviation combined in quadrature with the mission's, the turbulence seed `seed`.
+
+    A campaign's wind variation; the result validates as a DisturbanceConfig wherever `raw` did.
+    """
+    out = dict(raw)
+    wind = dict(out.get("wind") or {})
+    m0 = wind.get("mean_ned_m_s", ZERO3)
+    wind["mean_ned_m_s"] = [float(a) + b for a, b in zip(m0, mean_ned_m_s)]
+    gusts = [dict(g) for g in wind.get("gusts") or ()]
+    if gust is not None:
+        gusts.append({"start_s": gust.start_s, "duration_s": gust.duration_s,
+                      "amplitude_ned_m_s": list(gust.amplitude_ned_m_s)})
+    wind["gusts"] = gusts
+    wind["turbulence_m_s"] = math.hypot(float(wind.get("turbulence_m_s", 0.0)), turbulence_m_s)
+    wind["seed"] = seed
+    out["wind"] = wind
+    return out

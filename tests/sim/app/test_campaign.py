@@ -45,3 +45,21 @@ def test_percentiles_and_summary():
     assert out["success_rate"] == 0.75 and out["collision_rate"] == 0.25
     assert out["worst_seeds"][0]["seed"] == 2  # the failure first
     assert out["min_clearance_m"]["min"] == -0.5
+
+
+SHORT = str(Path(__file__).resolve().parent / "data" / "campaign-short.yaml")
+
+
+def test_bad_campaign_options_are_one_line_errors(tmp_path, capsys):
+    from sim.app.cli import main
+
+    exists = tmp_path / "c.jsonl"
+    exists.write_text("")
+    for argv, why in ((["--scheduler", "nonsense"], "--scheduler: expected tcp://HOST:PORT"),
+                      (["--vary", "bogus"], "--vary: must be among"),
+                      (["--out", str(exists)], "exists (complete it with --resume"),
+                      (["--resume", str(tmp_path / "none.jsonl")], "cannot read"),
+                      (["--jobs", "0"], "--jobs: must be >= 1")):
+        assert main(["campaign", SHORT, "--seeds", "1", *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and why in err[0], (argv, err)
