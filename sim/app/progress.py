@@ -21,8 +21,9 @@ class Progress:
     """Counts finished units (flights, report runs) against a total."""
 
     def __init__(self, total: int, what: str, logger: logging.Logger, *, initial: int = 0, enabled: bool = True,
-                 stream: IO[str] | None = None) -> None:
-        self.total, self.what, self._log = total, what, logger
+                 stream: IO[str] | None = None, every_s: float = LOG_EVERY_S) -> None:
+        """`every_s`: the plain line's period (0: a line per unit), when the stream is not a terminal."""
+        self.total, self.what, self._log, self.every_s = total, what, logger, every_s
         self.done = self.ok = self.flown = 0
         self.initial = initial
         self.worst: float | None = None
@@ -45,7 +46,7 @@ class Progress:
             if self.flown:
                 self._bar.set_postfix_str(self.stats(), refresh=False)
             self._bar.update(1)
-        elif self._plain and (time.monotonic() - self._last >= LOG_EVERY_S or self.done + self.initial == self.total):
+        elif self._plain and (time.monotonic() - self._last >= self.every_s or self.done + self.initial == self.total):
             self._last = time.monotonic()
             self._log.info("%s", self.line())
 

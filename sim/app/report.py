@@ -380,25 +380,26 @@ def mission_job(path: str, controller: str, out: str | None) -> dict[str, Any]:
 
 
 def run_jobs(tasks: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], jobs: int) -> list[Any]:
-    """Every task, in a process pool of `jobs` workers when jobs > 1; results in task order. A progress line per
-    finished task (in the parent: the workers' logging is not configured)."""
-    n, t0 = len(tasks), time.perf_counter()
+    """Every task, in a process pool of `jobs` workers when jobs > 1; results in task order. The campaign's progress
+    display (sim.app.progress: a bar on a terminal, a periodic line otherwise), in the parent."""
+    from sim.app.progress import Progress
 
-    def progress(k: int, task: tuple[Callable[..., Any], tuple[Any, ...]]) -> None:
-        what = " ".join([Path(str(task[1][0])).stem, *(str(x) for x in task[1][1:2])])
-        log.info("report: %d/%d done (%s), %.0f s", k, n, what, time.perf_counter() - t0)
-
-    if jobs <= 1 or n <= 1:
-        out = []
-        for k, (fn, a) in enumerate(tasks, 1):
-            out.append(fn(*a))
-            progress(k, (fn, a))
-        return out
-    with ProcessPoolExecutor(max_workers=min(jobs, n)) as pool:
-        futs = {pool.submit(fn, *a): i for i, (fn, a) in enumerate(tasks)}
-        for k, f in enumerate(as_completed(futs), 1):
-            progress(k, tasks[futs[f]])
-        return [f.result() for f in sorted(futs, key=futs.__getitem__)]
+    n = len(tasks)
+    bar = Progress(n, "report", log, every_s=0.0)  # a line per run: they are long
+    try:
+        if jobs <= 1 or n <= 1:
+            out = []
+            for fn, a in tasks:
+                out.append(fn(*a))
+                bar.update()
+            return out
+        with ProcessPoolExecutor(max_workers=min(jobs, n)) as pool:
+            futs = {pool.submit(fn, *a): i for i, (fn, a) in enumerate(tasks)}
+            for _ in as_completed(futs):
+                bar.update()
+            return [f.result() for f in sorted(futs, key=futs.__getitem__)]
+    finally:
+        bar.close()
 
 
 # ---- assembling the results --------------------------------------------------------------------------------

@@ -1,8 +1,10 @@
 """Campaign variations are deterministic and bounded; summaries report what the runs say."""
 
+import dataclasses
 import math
 from pathlib import Path
 
+from fc.contracts.schema import from_dict
 from sim.app.campaign import percentiles, summarise, vary
 from sim.app.simulate import load_checked
 
@@ -63,3 +65,38 @@ def test_bad_campaign_options_are_one_line_errors(tmp_path, capsys):
         assert main(["campaign", SHORT, "--seeds", "1", *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and why in err[0], (argv, err)
+
+
+def test_each_class_draws_reproducibly_within_its_bounds_on_the_seeds_obstacle_variation():
+    from sim.app.campaign import VaryClass, vary_flight
+    from sim.plant.disturbances import DisturbanceConfig
+
+    for seed in range(20):
+        base, _ = vary(M3, seed)
+        for cls in VaryClass:
+            m, setup, desc = vary_flight(M3, seed, cls)
+            assert (m, setup, desc) == vary_flight(M3, seed, cls)  # a function of (mission, seed, class)
+            assert m.obstacles == base.obstacles and m.vehicle == base.vehicle  # the seed's obstacle timing
+        _, v, dv = vary_flight(M3, seed, VaryClass.VEHICLE)
+        assert 0.8 <= v.mass_factor <= 1.2 and all(0.7 <= k <= 1.3 for k in v.inertia_factors)
+        assert 0.65 <= v.motor_efficiency <= 1.0 and v.weak_motor in range(4) and dv["weak_motor"] == v.weak_motor
+        w, _, dw = vary_flight(M3, seed, VaryClass.WIND)
+        cfg = from_dict(DisturbanceConfig, dict(w.disturbance))
+        assert math.hypot(*cfg.wind.mean_ned_m_s) <= 3.0 and len(cfg.wind.gusts) == 1
+        assert cfg.wind.turbulence_m_s <= 1.0 and cfg.wind.seed == dw["turbulence_seed"]
+        _, s, ds = vary_flight(M3, seed, VaryClass.SENSORS)
+        assert s.sensor_seed == ds["sensor_seed"] and s.mass_factor == 1.0
+        m_all, s_all, d_all = vary_flight(M3, seed, VaryClass.ALL)  # all = the same draws, together
+        assert m_all.disturbance == w.disturbance and s_all == dataclasses.replace(v, sensor_seed=s.sensor_seed)
+        assert d_all == dv | dw | ds
+
+
+def test_vehicle_variation_keeps_the_motors_top_speed_and_derates_one_motors_thrust():
+    from sim.plant.params import derate_motor, load_profile, vary_model
+
+    m0 = load_profile("paper")
+    m = vary_model(m0, 1.2, (0.7, 1.0, 1.3))
+    assert math.isclose(m.mass_kg, 1.2 * m0.mass_kg) and math.isclose(m.inertia_kg_m2[2], 1.3 * m0.inertia_kg_m2[2])
+    assert math.isclose(m.omega_max_rad_s, m0.omega_max_rad_s)  # the rotors, not the airframe, set it
+    u = derate_motor((0.5, 0.5, 0.5, 0.5), 2, 0.64)
+    assert u[:2] == (0.5, 0.5) and u[3] == 0.5 and math.isclose(u[2], 0.4)  # thrust ~ Omega^2: 0.8^2 = 0.64

@@ -328,5 +328,6 @@ def test_run_jobs_says_each_finished_flight_and_keeps_the_order(caplog, jobs):
 
     caplog.set_level(logging.INFO, logger="quadsitl.report")
     assert run_jobs([(_square, (k, "st_smc")) for k in range(4)], jobs) == [0, 1, 4, 9]
-    lines = [r.getMessage() for r in caplog.records if "done" in r.getMessage()]
-    assert [line.split(" done")[0] for line in lines] == [f"report: {k}/4" for k in range(1, 5)]
+    lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("report: ")]
+    assert [line.split(",")[0] for line in lines] == [f"report: {k}/4" for k in range(1, 5)]  # not a terminal
+    assert all("/s, ETA " in line for line in lines)
