@@ -107,10 +107,12 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     for v in names:
         if v not in known:
             raise ConfigError(f"--vary: must be among {', '.join(known)}, got {v!r}")
+    if args.sitl and {"vehicle", "all"} & set(names):
+        raise ConfigError("--sitl: the vehicle variation is not modelled by the sim process (fly it in process)")
     logging.getLogger("quadsitl.campaign").setLevel(logging.INFO)  # progress lines when stderr is no terminal
     res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=True,
                        scheduler=args.scheduler, out=args.out, resume=args.resume,
-                       classes=[known[v] for v in names])
+                       classes=[known[v] for v in names], sitl=args.sitl)
     if args.json:
         print(json.dumps({"campaign": res}))
     else:
@@ -278,6 +280,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run the flights on this Dask scheduler's workers (pip install 'quadsitl[cluster]')")
     m.add_argument("--out", metavar="FILE.jsonl", help="stream one flight per line, the summary last (a new file)")
     m.add_argument("--resume", metavar="FILE.jsonl", help="complete this campaign file: skip the flights in it")
+    m.add_argument("--sitl", action="store_true",
+                   help="fly each flight through the process stack (gcs + sim + fc, lockstep) on a free instance")
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_campaign)
 
