@@ -100,3 +100,45 @@ def test_vehicle_variation_keeps_the_motors_top_speed_and_derates_one_motors_thr
     assert math.isclose(m.omega_max_rad_s, m0.omega_max_rad_s)  # the rotors, not the airframe, set it
     u = derate_motor((0.5, 0.5, 0.5, 0.5), 2, 0.64)
     assert u[:2] == (0.5, 0.5) and u[3] == 0.5 and math.isclose(u[2], 0.4)  # thrust ~ Omega^2: 0.8^2 = 0.64
+
+
+def _file_with_two_flights(tmp_path):
+    from sim.app.campaign import FlightStatus, VaryClass
+    from sim.app.campaign_run import plan, read_missions
+    from sim.app.campaign_store import CampaignFile, campaign_header
+
+    _, specs = plan(read_missions([SHORT]), 2, None, ["dynamic"], (VaryClass.OBSTACLES,))
+    path = tmp_path / "c.jsonl"
+    store = CampaignFile(path, campaign_header(specs), resume=False)
+    key = {"kind": "flight", "mission": "campaign-short", "apf_variant": "dynamic", "variation_class": "obstacles"}
+    store.add(key | {"seed": 0, "status": FlightStatus.OK.value, "success": True, "collided": False,
+                     "min_clearance_m": 0.5, "variation": {"seed": 0}})
+    store.add(key | {"seed": 1, "status": FlightStatus.ERROR.value, "error": "ValueError: x", "traceback": "T"})
+    store.finish([])
+    return path
+
+
+def test_a_corrupt_line_before_the_last_is_refused_but_a_cut_last_line_is_dropped(tmp_path):
+    import pytest
+
+    from fc.contracts.schema import ConfigError
+    from sim.app.campaign_store import read_campaign_file
+
+    path = _file_with_two_flights(tmp_path)
+    lines = path.read_text().splitlines()
+    assert [len(read_campaign_file(path).records), lines[-1]] == [2, '{"kind": "summary", "campaign": []}']
+    path.write_text("\n".join(lines[:-1]) + "\n" + lines[-1][:9])
+    assert len(read_campaign_file(path).records) == 2
+    path.write_text("\n".join([lines[0], "{oops", *lines[1:]]) + "\n")
+    with pytest.raises(ConfigError, match="line 2 is not JSON"):
+        read_campaign_file(path)
+
+
+def test_the_parquet_file_holds_one_row_per_flight(tmp_path):
+    import pytest
+
+    pq = pytest.importorskip("pyarrow.parquet")
+    t = pq.read_table(_file_with_two_flights(tmp_path).with_suffix(".parquet")).to_pylist()
+    assert [(r["seed"], r["status"], r["success"], r["error"]) for r in t] == [(0, "ok", True, None),
+                                                                             (1, "error", None, "ValueError: x")]
+    assert t[0]["variation"] == '{"seed": 0}' and t[1]["min_clearance_m"] is None
