@@ -211,13 +211,18 @@ def parse_text(text: str, source: str) -> Mission:
     return parse_mission(yaml.safe_load(text), source=source, apf_schema=ApfConfig)
 
 
+def plant_hooks(setup: FlightSetup, profile: str = "paper") -> dict[str, Any]:
+    """simulate()'s keyword arguments that fly `setup`'s vehicle: the plant's model and the weak motor."""
+    motor_map = None if setup.motor_efficiency == 1.0 else (
+        lambda u: derate_motor(u, setup.weak_motor, setup.motor_efficiency))
+    return {"plant_model": vary_model(load_profile(profile), setup.mass_factor, setup.inertia_factors),
+            "motor_map": motor_map}
+
+
 def _fly_inprocess(mission: Mission, setup: FlightSetup, spec: FlightSpec) -> dict[str, Any]:
     from sim.app.simulate import simulate
 
-    return simulate(mission, controller=spec.controller, apf_variant=spec.apf_variant,
-                    plant_model=vary_model(load_profile("paper"), setup.mass_factor, setup.inertia_factors),
-                    motor_map=None if setup.motor_efficiency == 1.0 else
-                    (lambda u: derate_motor(u, setup.weak_motor, setup.motor_efficiency)))
+    return simulate(mission, controller=spec.controller, apf_variant=spec.apf_variant, **plant_hooks(setup))
 
 
 def _fly_sitl(mission: Mission, setup: FlightSetup, spec: FlightSpec) -> dict[str, Any]:
@@ -336,7 +341,7 @@ def format_campaign(summaries: list[dict[str, Any]]) -> str:
                      f"{100 * s['success_rate']:>8.1f}%{100 * s['collision_rate']:>8.1f}%"
                      f"{100 * s['error_rate']:>6.1f}%{f(c['p5']):>10}{f(c['p50']):>7}{f(c['min']):>7}"
                      f"{f(t['p50']):>13}{f(t['p95']):>7}   {worst}")
-    lines.append("(! = failed; re-fly one with: quadsitl simulate MISSION --seed N --apf-variant V)")
+    lines.append("(! = failed; re-fly one with: quadsitl simulate MISSION --seed N --vary CLASS --apf-variant V)")
     for s in summaries:
         for e in s["errors"]:
             lines.append(f"error: {s['mission']} seed {e['seed']} ({s['variation_class']}): {e['error']}")

@@ -77,13 +77,17 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from sim.app.campaign import vary
+    from sim.app.campaign import FlightSetup, VaryClass, plant_hooks, vary_flight
     from sim.app.simulate import load_checked, simulate
 
+    if args.vary is not None and args.seed is None:
+        raise ConfigError("--vary: needs --seed N (the campaign flight to re-fly)")
     mission = load_checked(args.mission)
+    setup = FlightSetup()
     if args.seed is not None:
-        mission, _ = vary(mission, args.seed)
-    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile)
+        mission, setup, _ = vary_flight(mission, args.seed, VaryClass(args.vary or VaryClass.OBSTACLES.value))
+    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile,
+                   **(plant_hooks(setup, args.profile) if setup != FlightSetup() else {}))
     if args.seed is not None:
         res["seed"] = args.seed
     print(json.dumps(res) if args.json else format_result(res))
@@ -261,6 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--controller", choices=CONTROLLERS, help="override the mission's controller")
     s.add_argument("--apf-variant", choices=APF_VARIANTS, help="avoidance field (default dynamic)")
     s.add_argument("--seed", type=int, help="fly campaign variation N of the mission instead of the nominal one")
+    s.add_argument("--vary", choices=("obstacles", "sensors", "wind", "vehicle", "all"),
+                   help="with --seed: the campaign's variation class to re-fly (default obstacles)")
     s.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
     s.add_argument("--strict", action="store_true", help="exit 1 when the mission fails")
     s.add_argument("--json", action="store_true", help="print one JSON object")

@@ -1,4 +1,5 @@
-"""The sim's vehicle profiles: `load_profile` (sim/profiles/<name>.yaml or any path) -> VehicleModel. Pure."""
+"""The sim's vehicle profiles: `load_profile` (sim/profiles/<name>.yaml or any path) -> VehicleModel, and the
+campaign's vehicle variation of one (`vary_model`, `derate_motor`). Pure."""
 
 from __future__ import annotations
 

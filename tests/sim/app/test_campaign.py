@@ -142,3 +142,19 @@ def test_the_parquet_file_holds_one_row_per_flight(tmp_path):
     assert [(r["seed"], r["status"], r["success"], r["error"]) for r in t] == [(0, "ok", True, None),
                                                                              (1, "error", None, "ValueError: x")]
     assert t[0]["variation"] == '{"seed": 0}' and t[1]["min_clearance_m"] is None
+
+
+def test_simulate_seed_vary_re_flies_the_campaigns_flight(capsys):
+    import json
+
+    from sim.app.campaign import VaryClass
+    from sim.app.campaign_run import run_campaign
+    from sim.app.cli import build_parser, main
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices["simulate"]
+    assert next(a for a in sub._actions if a.dest == "vary").choices == tuple(c.value for c in VaryClass)
+    (s,) = run_campaign([SHORT], 2, jobs=1, progress=False, classes=(VaryClass.VEHICLE,))
+    assert main(["simulate", SHORT, "--seed", "1", "--vary", "vehicle", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    run = s["runs"][1]
+    assert run["seed"] == 1 and all(res[k] == run[k] for k in ("min_clearance_m", "max_tilt_deg", "sim_time_s"))
