@@ -102,6 +102,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         raise ConfigError("--seeds: must be >= 1")
     if args.jobs is not None and args.jobs < 1:
         raise ConfigError(f"--jobs: must be >= 1, got {args.jobs}")
+    if args.jobs is not None and args.scheduler is not None:
+        raise ConfigError("--jobs: not with --scheduler (the cluster's workers are its processes)")
     variants = [v for arg in args.apf_variant for v in arg.split(",") if v]
     for v in variants:
         if v not in APF_VARIANTS:

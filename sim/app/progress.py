@@ -12,8 +12,6 @@ import sys
 import time
 from typing import IO, Any
 
-from tqdm import tqdm
-
 LOG_EVERY_S = 10.0  # the plain line's period when stderr is not a terminal
 
 
@@ -28,8 +26,12 @@ class Progress:
         self.initial = initial
         self.worst: float | None = None
         stream = stream or sys.stderr
-        self._bar = tqdm(total=total, initial=initial, desc=what, unit="", file=stream, dynamic_ncols=True,
-                         smoothing=0.1) if enabled and stream.isatty() else None
+        self._bar: Any = None
+        if enabled and stream.isatty():
+            from tqdm import tqdm  # here: the plain line needs nothing
+
+            self._bar = tqdm(total=total, initial=initial, desc=what, unit="", file=stream, dynamic_ncols=True,
+                             smoothing=0.1)
         self._plain = enabled and self._bar is None
         self._t0 = self._last = time.monotonic()
 

@@ -61,7 +61,8 @@ def test_bad_campaign_options_are_one_line_errors(tmp_path, capsys):
                       (["--vary", "bogus"], "--vary: must be among"),
                       (["--out", str(exists)], "exists (complete it with --resume"),
                       (["--resume", str(tmp_path / "none.jsonl")], "cannot read"),
-                      (["--jobs", "0"], "--jobs: must be >= 1")):
+                      (["--jobs", "0"], "--jobs: must be >= 1"),
+                      (["--jobs", "2", "--scheduler", "tcp://127.0.0.1:1"], "--jobs: not with --scheduler")):
         assert main(["campaign", SHORT, "--seeds", "1", *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and why in err[0], (argv, err)

@@ -144,3 +144,33 @@ def test_local_pool_is_the_default_runner(local_reference):
     finally:
         pool.close()
     assert {k: v for k, v in rec.items() if k != "timing"} == local_reference[0]["runs"][0]
+
+
+def test_ctrl_c_cancels_keeps_the_finished_flights_and_resume_completes_them(cluster, local_reference, tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "c.jsonl"
+    argv = [sys.executable, "-m", "sim.app.cli", "campaign", SHORT, "--seeds", str(SEEDS), "--vary",
+            *(c.value for c in CLASSES), "--scheduler", cluster.address, "--out", str(out)]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # a terminal's Ctrl-C
+    try:
+        deadline = time.monotonic() + 120.0
+        while not (out.exists() and '"kind": "flight"' in out.read_text()):  # the first flight is in the file
+            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read().decode()
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err.decode()
+    kinds = [json.loads(x)["kind"] for x in out.read_text().splitlines()]
+    assert kinds[0] == "header" and "summary" not in kinds and 1 <= kinds.count("flight") < 6
+    assert run_campaign([SHORT], SEEDS, progress=False, classes=CLASSES, scheduler=cluster.address,
+                        resume=out) == local_reference
