@@ -144,13 +144,27 @@ class DaskCluster:
         except TimeoutError:
             raise ConfigError(f"--scheduler {address}: no worker joined within {WORKER_WAIT_S:.0f} s") from None
         mine = identity()
-        bad = mismatched(mine, self.client.run(identity, on_error="return"))
+        bad = mismatched(mine, self._identities())
         if bad:
             raise ConfigError(f"--scheduler {address}: refusing workers that differ from this client (quadsitl "
                               f"{mine['quadsitl']}, cores {mine['cores']}): "
                               + "; ".join(f"{a}: {why}" for a, why in bad.items()))
-        log.info("campaign: %d workers at %s, quadsitl %s (%s)", len(self.client.scheduler_info()["workers"]),
+        log.info("campaign: %d workers at %s, quadsitl %s (%s)", len(self.client.nthreads()),
                  address, mine["quadsitl"], mine["cores"])
+
+    def _identities(self) -> dict[str, Any]:
+        """Each worker's identity, asked as a task pinned to it (where its flights would run: its task threads,
+        not its event loop); an exception or no answer in WORKER_WAIT_S stands for the identity."""
+        workers = list(self.client.nthreads())  # every worker (scheduler_info may list only some)
+        futs = {w: self.client.submit(identity, workers=[w], allow_other_workers=False, pure=False) for w in workers}
+        out: dict[str, Any] = {}
+        for w, f in futs.items():
+            try:
+                out[w] = f.result(timeout=WORKER_WAIT_S)
+            except Exception as exc:  # e.g. an older quadsitl without this function, or a worker gone
+                out[w] = exc
+        self.client.cancel(list(futs.values()))
+        return out
 
     def run(self, specs: Sequence[FlightSpec]) -> Iterator[dict[str, Any]]:
         from distributed import as_completed

@@ -11,9 +11,11 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -61,10 +63,32 @@ class LoopbackCluster:
                                              "127.0.0.1", "--worker-port", str(wport), "--nthreads", "1",
                                              "--no-nanny", "--no-dashboard", "--name", f"w{k}"], f"worker{k}", env))
             self.worker_addresses.append(f"tcp://127.0.0.1:{wport}")
+        self._wait_scheduler()
         with Client(self.address, timeout=START_TIMEOUT_S, set_as_default=False) as client:
-            client.wait_for_workers(self.n, timeout=START_TIMEOUT_S)
+            try:
+                client.wait_for_workers(self.n, timeout=START_TIMEOUT_S)
+            except TimeoutError:
+                raise RuntimeError(f"loopback cluster: {self.n} workers did not register in {START_TIMEOUT_S:.0f} "
+                                   f"s\n{self.logs()}") from None
         log.info("loopback cluster: scheduler %s, %d workers", self.address, self.n)
         return self
+
+    def _wait_scheduler(self) -> None:
+        """Until the scheduler accepts a TCP connection (bounded; at once if it exited, with its log)."""
+        assert self.scheduler is not None
+        port = int(self.address.rsplit(":", 1)[1])
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while True:
+            if self.scheduler.poll() is not None:
+                raise RuntimeError(f"loopback cluster: the scheduler exited {self.scheduler.returncode}\n{self.logs()}")
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+                return
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"loopback cluster: no scheduler on port {port} after {START_TIMEOUT_S:.0f} s"
+                                       f"\n{self.logs()}") from None
+            time.sleep(0.1)  # polling a condition (the port open), bounded by the deadline
 
     def kill_worker(self, k: int, sig: int = signal.SIGKILL) -> None:
         """Kill worker k (kill -9 by default) and reap it."""

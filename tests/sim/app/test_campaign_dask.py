@@ -88,7 +88,7 @@ def test_a_worker_killed_mid_campaign_costs_nothing(local_reference):
                 if not records:  # the first flight is in: both workers hold the rest
                     c.kill_worker(1)
                 records.append(rec)
-            alive = runner.client.scheduler_info()["workers"]
+            alive = runner.client.nthreads()
         finally:
             runner.close()
     assert len(alive) == 1 and c.worker_addresses[1] not in alive
