@@ -77,13 +77,17 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from sim.app.campaign import vary
+    from sim.app.campaign import FlightSetup, VaryClass, plant_hooks, vary_flight
     from sim.app.simulate import load_checked, simulate
 
+    if args.vary is not None and args.seed is None:
+        raise ConfigError("--vary: needs --seed N (the campaign flight to re-fly)")
     mission = load_checked(args.mission)
+    setup = FlightSetup()
     if args.seed is not None:
-        mission, _ = vary(mission, args.seed)
-    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile)
+        mission, setup, _ = vary_flight(mission, args.seed, VaryClass(args.vary or VaryClass.OBSTACLES.value))
+    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile,
+                   **(plant_hooks(setup, args.profile) if setup != FlightSetup() else {}))
     if args.seed is not None:
         res["seed"] = args.seed
     print(json.dumps(res) if args.json else format_result(res))
@@ -91,15 +95,30 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
-    from sim.app.campaign import format_campaign, run_campaign
+    from sim.app.campaign import VaryClass, format_campaign
+    from sim.app.campaign_run import run_campaign
 
     if args.seeds < 1:
         raise ConfigError("--seeds: must be >= 1")
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError(f"--jobs: must be >= 1, got {args.jobs}")
+    if args.jobs is not None and args.scheduler is not None:
+        raise ConfigError("--jobs: not with --scheduler (the cluster's workers are its processes)")
     variants = [v for arg in args.apf_variant for v in arg.split(",") if v]
     for v in variants:
         if v not in APF_VARIANTS:
             raise ConfigError(f"--apf-variant: must be dynamic or khatib, got {v!r}")
-    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=not args.json)
+    names = [v for arg in args.vary for v in arg.split(",") if v]
+    known = {c.value: c for c in VaryClass}
+    for v in names:
+        if v not in known:
+            raise ConfigError(f"--vary: must be among {', '.join(known)}, got {v!r}")
+    if args.sitl and {"vehicle", "all"} & set(names):
+        raise ConfigError("--sitl: the vehicle variation is not modelled by the sim process (fly it in process)")
+    logging.getLogger("quadsitl.campaign").setLevel(logging.INFO)  # progress lines when stderr is no terminal
+    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=True,
+                       scheduler=args.scheduler, out=args.out, resume=args.resume,
+                       classes=[known[v] for v in names], sitl=args.sitl)
     if args.json:
         print(json.dumps({"campaign": res}))
     else:
@@ -248,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--controller", choices=CONTROLLERS, help="override the mission's controller")
     s.add_argument("--apf-variant", choices=APF_VARIANTS, help="avoidance field (default dynamic)")
     s.add_argument("--seed", type=int, help="fly campaign variation N of the mission instead of the nominal one")
+    s.add_argument("--vary", choices=("obstacles", "sensors", "wind", "vehicle", "all"),
+                   help="with --seed: the campaign's variation class to re-fly (default obstacles)")
     s.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
     s.add_argument("--strict", action="store_true", help="exit 1 when the mission fails")
     s.add_argument("--json", action="store_true", help="print one JSON object")
@@ -260,6 +281,15 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--controller", choices=CONTROLLERS, help="override the missions' controller")
     m.add_argument("--apf-variant", nargs="+", default=["dynamic"], metavar="V",
                    help="one or more of dynamic, khatib (compared on identical seeds)")
+    m.add_argument("--vary", nargs="+", default=["obstacles"], metavar="CLASS",
+                   help="variation classes, one summary row each: obstacles (default: obstacle timing, spawn, "
+                        "target speed), sensors, wind, vehicle (each on top of obstacles), all (all at once)")
+    m.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the flights on this Dask scheduler's workers (pip install 'quadsitl[cluster]')")
+    m.add_argument("--out", metavar="FILE.jsonl", help="stream one flight per line, the summary last (a new file)")
+    m.add_argument("--resume", metavar="FILE.jsonl", help="complete this campaign file: skip the flights in it")
+    m.add_argument("--sitl", action="store_true",
+                   help="fly each flight through the process stack (gcs + sim + fc, lockstep) on a free instance")
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_campaign)
 
