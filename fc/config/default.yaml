@@ -94,3 +94,12 @@ fence:                         # the geofence about home; PX4 parameter names in
   box_d_min_m: 0.0             # Down: minus the box's height above home
   box_d_max_m: 0.0
   margin_m: 1.0                # GF_MARGIN: a breach holds, and a follow goal stops, this far inside
+
+follow:                        # Follow-target's offset from a MAVLink FOLLOW_TARGET target (PX4's FLW_TGT_*, defaults and
+                               # ranges as PX4; fc/flight/follow.py). The world stream's target is followed on itself.
+  distance_m: 8.0              # FLW_TGT_DST: horizontal distance from the target [m], >= 1
+  height_m: 8.0                # FLW_TGT_HT: height above home (2d, terrain) or the target (3d) [m], >= 8
+  angle_deg: 180.0             # FLW_TGT_FA: from the target's course, clockwise: 0 front, 90 right, 180 behind
+  responsiveness: 0.1          # FLW_TGT_RS: target estimate filter time constant [s] in [0, 1]; lower = more responsive
+  alt_mode: 2d                 # FLW_TGT_ALT_M: 2d | terrain | 3d (PX4 0, 1, 2; terrain = home's ground here)
+  max_vel_m_s: 5.0             # FLW_TGT_MAX_VEL: tangential speed limit while the orbit angle turns [m/s]

@@ -258,6 +258,14 @@ PARAMS: tuple[ParamSpec, ...] = (
     _named("fence.box_d_min_m"),
     _named("fence.box_d_max_m"),
     _p("GF_MARGIN", "fence.margin_m"),
+    # follow-target (PX4's FLW_TGT_*, as MAVSDK's follow_me plugin reads and sets them; fc/flight/follow.py)
+    _p("FLW_TGT_DST", "follow.distance_m"),
+    _p("FLW_TGT_HT", "follow.height_m"),
+    _p("FLW_TGT_FA", "follow.angle_deg"),
+    _p("FLW_TGT_RS", "follow.responsiveness"),
+    _p("FLW_TGT_ALT_M", "follow.alt_mode", "Follow altitude mode (PX4 values: 0 2D, 1 2D + terrain, 2 3D)",
+       enum=("2d", "terrain", "3d")),
+    _p("FLW_TGT_MAX_VEL", "follow.max_vel_m_s"),
     # vehicle model the model-based laws assume: readable, fixed at start
     _p("MDL_MASS", "model.mass_kg", "Vehicle mass", readonly=_MODEL_RO),
     _p("MDL_IXX", "model.inertia_kg_m2[0]", "Vehicle inertia Ixx (FRD)", readonly=_MODEL_RO),

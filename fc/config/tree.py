@@ -103,6 +103,29 @@ class FenceConfig:
                           doc="a breach holds, and a follow goal stops, this far inside the fence")
 
 
+FollowAltMode = Literal["2d", "terrain", "3d"]  # FLW_TGT_ALT_M 0, 1, 2 (PX4's values)
+
+
+@dataclass(frozen=True, slots=True)
+class FollowConfig:
+    """Follow-target's offset from a MAVLink target and its estimate filter (PX4's names in brackets)."""
+
+    distance_m: float = num(8.0, lo=1.0, hi=1000.0, unit="m",
+                            doc="horizontal distance from the target [FLW_TGT_DST]")
+    height_m: float = num(8.0, lo=8.0, hi=500.0, unit="m",
+                          doc="height above home (2D, terrain) or above the target (3D) [FLW_TGT_HT]")
+    angle_deg: float = num(180.0, lo=-180.0, hi=180.0, unit="deg",
+                           doc="follow angle from the target's course, clockwise: 0 in front, 90 right, "
+                               "180 behind [FLW_TGT_FA]")
+    responsiveness: float = num(0.1, lo=0.0, hi=1.0, unit="s",
+                                doc="target estimate filter time constant; lower is more responsive, "
+                                    "0 takes each sample as it is [FLW_TGT_RS]")
+    alt_mode: FollowAltMode = "2d"  # [FLW_TGT_ALT_M]: 2d (height above home), terrain (= home here), 3d (target)
+    max_vel_m_s: float = num(5.0, lo=0.0, hi=20.0, unit="m/s",
+                             doc="maximum tangential speed around the target while the orbit angle turns to "
+                                 "the follow angle [FLW_TGT_MAX_VEL]")
+
+
 @dataclass(frozen=True, slots=True)
 class FcConfig(ControlConfig):
     """The whole flight-controller configuration: the laws' settings and the rest."""
@@ -113,6 +136,7 @@ class FcConfig(ControlConfig):
     failsafe: FailsafeConfig = FailsafeConfig()
     link: LinkConfig = LinkConfig()
     fence: FenceConfig = FenceConfig()
+    follow: FollowConfig = FollowConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> FcConfig:

@@ -69,11 +69,15 @@ class ReferenceGenerator:
                                     c.vz_max_m_s)
         self._a = ZERO3
 
-    def update(self, v_cmd_ned_m_s: Vec3, p_measured_ned_m: Vec3, dt_s: float) -> tuple[Vec3, Vec3, Vec3]:
+    def update(self, v_cmd_ned_m_s: Vec3, p_measured_ned_m: Vec3, dt_s: float,
+               a_ff_ned_m_s2: Vec3 = ZERO3) -> tuple[Vec3, Vec3, Vec3]:
         """Advance by `dt_s` [s] towards `v_cmd_ned_m_s` [m/s]; returns (x_d [m], v_d [m/s], a_d [m/s^2]) NED.
 
-        A non-finite command is taken as zero (brake); a non-finite position skips the leash; dt <= 0 or
-        non-finite leaves the state unchanged. (Written flat: it runs every control step.)
+        `a_ff_ned_m_s2` [m/s^2]: an acceleration the reference should have (a_d_dot = w_r^2 (v_cmd - v_d) +
+        2 w_r (a_ff - a_d)): with v_cmd = v_T and a_ff = a_T the reference follows a moving target without the
+        filter's lag (zero: the filter of control.md 4.4 as it was). A non-finite command is taken as zero
+        (brake), a non-finite a_ff as zero; a non-finite position skips the leash; dt <= 0 or non-finite leaves
+        the state unchanged. (Written flat: it runs every control step.)
         """
         c = self.cfg
         if not (dt_s > 0.0 and dt_s < math.inf):
@@ -81,12 +85,15 @@ class ReferenceGenerator:
         cx, cy, cz = v_cmd_ned_m_s
         if not (abs(cx) < math.inf and abs(cy) < math.inf and abs(cz) < math.inf):  # False for NaN too
             cx = cy = cz = 0.0
+        fx, fy, fz = a_ff_ned_m_s2
+        if not (abs(fx) < math.inf and abs(fy) < math.inf and abs(fz) < math.inf):
+            fx = fy = fz = 0.0
         w = c.w_r_rad_s
         w2, w2x = w * w, 2.0 * w
         (xx, xy, xz), (vx, vy, vz), (ax, ay, az) = self._x, self._v, self._a
-        dax = (w2 * (cx - vx) - w2x * ax) * dt_s
-        day = (w2 * (cy - vy) - w2x * ay) * dt_s
-        daz = (w2 * (cz - vz) - w2x * az) * dt_s
+        dax = (w2 * (cx - vx) + w2x * (fx - ax)) * dt_s
+        day = (w2 * (cy - vy) + w2x * (fy - ay)) * dt_s
+        daz = (w2 * (cz - vz) + w2x * (fz - az)) * dt_s
         jdt = J_MAX_M_S3 * dt_s
         dn2 = dax * dax + day * day + daz * daz
         if dn2 > jdt * jdt:

@@ -19,11 +19,13 @@ from fc.flight.land_detector import LandDetector
 
 
 class Goal(NamedTuple):
-    """Where the active mode wants to go: a point, its velocity and the attraction gain [1/s]."""
+    """Where the active mode wants to go: a point, its velocity, the attraction gain [1/s] and an acceleration
+    fed forward to the reference generator (follow-target's lead: the target's acceleration)."""
 
     p_ned_m: Vec3
     v_ned_m_s: Vec3 = ZERO3
     k_p_1_s: float | None = None  # None: the APF's own k_p (follow-target)
+    a_ff_ned_m_s2: Vec3 = ZERO3  # [m/s^2], added after the avoidance (fc.control.refgen)
 
 
 class FlightContext:

@@ -209,10 +209,12 @@ class FlightController(FlightContext):
         st = self.last_state
         self.offboard.set_setpoint(sp, st.t_s if st is not None else None)
 
-    def set_external_target(self, target: Obstacle | None) -> None:
-        """A target from MAVLink FOLLOW_TARGET, used by Follow-target when no world stream gives one."""
+    def set_external_target(self, target: Obstacle | None, v_known: bool = True) -> None:
+        """A target from MAVLink FOLLOW_TARGET, used by Follow-target when no world stream gives one.
+
+        `v_known` False (no VEL bit, as MAVSDK sends): its velocity is estimated from its positions."""
         st = self.last_state
-        self.follow.set_external(target, st.t_s if st is not None else None)
+        self.follow.set_external(target, st.t_s if st is not None else None, v_known)
 
     # ------------------------------------------------------------------ failsafes
     def _failsafe(self, reason: FailsafeReason, action: FailsafeAction, last: Goal | None = None) -> None:
@@ -400,7 +402,7 @@ class FlightController(FlightContext):
             self.apf_escaping = plan.escaping
             if plan.min_rho_m < self.min_clearance_m:
                 self.min_clearance_m = plan.min_rho_m
-        x_d, v_d, a_d = self.refgen.update(self._v_cmd, state.p_ned_m, self.dt_s)
+        x_d, v_d, a_d = self.refgen.update(self._v_cmd, state.p_ned_m, self.dt_s, goal.a_ff_ned_m_s2)
         # landed while flying: taking off, still on the ground (the detector has not seen the takeoff yet)
         out = self.cascade.step(state, fast_tuple(Reference, (x_d, v_d, a_d, self.yaw_sp_rad, None)), True,
                                 self.landed)

@@ -19,6 +19,7 @@ from fc.control.attitude import YAW_RATE_MAX_RAD_S
 from fc.flight.context import FlightContext, Goal
 from fc.flight.events import SEV_INFO
 from fc.flight.failsafe import FailsafeReason
+from fc.flight.follow import CAPTURE, CROWD_K_1_S, Follower, offset_of, stand_off
 from fc.flight.mission import NavAction
 from fc.flight.mission_store import MissionStore
 
@@ -59,20 +60,33 @@ class AnchoredTask(FlightTask):
             self.p_ned_m = state.p_ned_m if state is not None else None
 
 
-class FollowTargetTask(FlightTask):
-    """AUTO.FOLLOW_TARGET: the world's target, else MAVLink FOLLOW_TARGET's extrapolated while fresh."""
+class FollowTargetTask(AnchoredTask):
+    """AUTO.FOLLOW_TARGET: the world's target, else MAVLink FOLLOW_TARGET's while fresh (fc.flight.follow's law).
+
+    With no target yet it waits, holding where the mode began (PX4), and follows once one comes; a target that
+    was followed and is then lost is the TARGET_LOST fallback (Hold, following again when it is back)."""
 
     def __init__(self, ctx: FlightContext) -> None:
         super().__init__(ctx)
         self.loss = FailsafeReason.TARGET_LOST
         self.external: Obstacle | None = None
         self.external_t_s: float | None = None  # the fc time it came [s]
+        self.external_v_known = True  # FOLLOW_TARGET's VEL bit (MAVSDK sends positions only)
+        self.follower = Follower()
+        self.seen = False  # a target was followed since the mode began (a loss after this is TARGET_LOST)
 
-    def set_external(self, target: Obstacle | None, t_s: float | None) -> None:
+    def activate(self, last: Goal | None, state: VehicleState | None) -> None:
+        super().activate(last, state)
+        self.follower.reset()
+        self.seen = False
+
+    def set_external(self, target: Obstacle | None, t_s: float | None, v_known: bool = True) -> None:
         self.external = target
         self.external_t_s = t_s
+        self.external_v_known = v_known
 
     def target(self, st: VehicleState, world: WorldSnapshot | None) -> Obstacle | None:
+        """The target to follow now: the world's, else MAVLink's extrapolated while fresh (None: none)."""
         target = world.target if world is not None else None
         e = self.external
         if target is None and e is not None:
@@ -84,22 +98,54 @@ class FollowTargetTask(FlightTask):
                                          e.p_ned_m[2] + v[2] * age), v, 0.0)
         return target
 
-    def goal(self, target: Obstacle) -> Goal:
-        """Follow `target`, but stop inside the geofence: a target beyond it gives the nearest point, at rest."""
+    def fenced(self, goal: Goal) -> Goal:
+        """Stop inside the geofence: a goal beyond it gives the nearest point, at rest."""
         fence = self.ctx.geofence
         if fence.enabled:
-            p = fence.clamp(target.p_ned_m, self.ctx.home_ned_m)
-            if p != target.p_ned_m:
+            p = fence.clamp(goal.p_ned_m, self.ctx.home_ned_m)
+            if p != goal.p_ned_m:
                 return Goal(p, ZERO3, None)
-        return Goal(target.p_ned_m, target.v_ned_m_s, None)
+        return goal
+
+    def goal(self, target: Obstacle) -> Goal:
+        """Follow `target` (the geofence applied) as it is, without the estimate (Hold seeing it back)."""
+        return self.fenced(Goal(target.p_ned_m, target.v_ned_m_s, None))
+
+    def follow_goal(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
+        """The goal of fc.flight.follow's law on the current target; None when there is none."""
+        ctx = self.ctx
+        cfg = ctx.cfg
+        a_max = cfg.refgen.a_max_m_s2
+        follower = self.follower
+        wt = world.target if world is not None else None
+        if wt is not None:
+            assert world is not None
+            follower.sample("world", world.t_s, wt.p_ned_m, wt.v_ned_m_s, cfg.follow, a_max)
+            offset, age = CAPTURE, 0.0
+        else:
+            e, t_ext = self.external, self.external_t_s
+            if e is None or t_ext is None or state.t_s - t_ext > cfg.failsafe.target_loss_s:
+                return None
+            follower.sample("mavlink", t_ext, e.p_ned_m, e.v_ned_m_s if self.external_v_known else None,
+                            cfg.follow, a_max)
+            offset, age = offset_of(cfg.follow), state.t_s - t_ext
+        home = ctx.home_ned_m
+        p, v, a = follower.goal(offset, state.p_ned_m, home[2] if home is not None else 0.0, a_max, ctx.dt_s, age)
+        k: float | None = None  # the APF's own gain (APF_KP) ...
+        if world is not None and world.obstacles:
+            p, crowded = stand_off(p, world.obstacles, cfg.apf.r_uav_m)
+            if crowded:  # ... but a stiffer pull on a crowded point, where the field's repulsion weight is small
+                k = CROWD_K_1_S
+        return self.fenced(Goal(p, v, k, a))
 
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
-        target = self.target(state, world)
-        if target is None:
-            return None
-        if self.ctx.geofence.enabled:
-            return self.goal(target)
-        return Goal(target.p_ned_m, target.v_ned_m_s, None)
+        goal = self.follow_goal(state, world)
+        if goal is not None:
+            self.seen = True
+            return goal
+        if self.seen:
+            return None  # followed, then lost: TARGET_LOST
+        return fast_tuple(Goal, (self.p_ned_m or state.p_ned_m, ZERO3, self.ctx.cfg.nav.k_goto_1_s, ZERO3))  # waiting
 
 
 class HoldTask(AnchoredTask):
@@ -117,16 +163,18 @@ class HoldTask(AnchoredTask):
             if target is not None:
                 self.ctx.switch_mode(Mode.FOLLOW_TARGET)
                 self.ctx.event(SEV_INFO, "Target back: following")
-                return self.follow.goal(target)
+                goal = self.follow.update(state, world)
+                if goal is not None:
+                    return goal
         hold = self.p_ned_m or state.p_ned_m
-        return fast_tuple(Goal, (hold, ZERO3, k))
+        return fast_tuple(Goal, (hold, ZERO3, k, ZERO3))
 
 
 class PositionTask(AnchoredTask):
     """POSCTL (no sticks in SITL): hold where the mode began."""
 
     def update(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
-        return fast_tuple(Goal, (self.p_ned_m or state.p_ned_m, ZERO3, self.ctx.cfg.nav.k_goto_1_s))
+        return fast_tuple(Goal, (self.p_ned_m or state.p_ned_m, ZERO3, self.ctx.cfg.nav.k_goto_1_s, ZERO3))
 
 
 class TakeoffTask(FlightTask):
@@ -237,7 +285,7 @@ class MissionTask(AnchoredTask):
         k = nav.k_goto_1_s
         home_alt = ctx.home_alt_amsl_m()
         if home_alt is None:
-            return fast_tuple(Goal, (self.p_ned_m or state.p_ned_m, ZERO3, k))
+            return fast_tuple(Goal, (self.p_ned_m or state.p_ned_m, ZERO3, k, ZERO3))
         runner = self.store.runner
         if runner is None:
             runner = self.store.start_runner(home_alt, ctx.geo_to_ned, nav.acceptance_radius_m,

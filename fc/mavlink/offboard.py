@@ -123,14 +123,15 @@ class OffboardService:
         return []
 
     def on_follow_target(self, ls: LinkState, msg: Any, now_wall_s: float) -> list[Reply]:
-        vals = (msg.lat, msg.lon, msg.alt, *msg.vel)
+        v_known = bool(msg.est_capabilities & FOLLOW_TARGET_VEL)  # without the bit vel is unused (may be NaN)
+        vals = (msg.lat, msg.lon, msg.alt, *(msg.vel if v_known else ()))
         if not all(math.isfinite(v) for v in vals) or not (-90e7 <= msg.lat <= 90e7 and -180e7 <= msg.lon <= 180e7):
             self.reject("FOLLOW_TARGET", "bad position")
             return []
         if not -ALT_LIMIT_M <= msg.alt <= ALT_LIMIT_M:
             self.reject("FOLLOW_TARGET", "altitude out of range")
             return []
-        v = tuple(float(x) for x in msg.vel) if msg.est_capabilities & FOLLOW_TARGET_VEL else (0.0, 0.0, 0.0)
+        v = tuple(float(x) for x in msg.vel) if v_known else (0.0, 0.0, 0.0)
         if math.hypot(v[0], v[1]) > MAX_HORIZONTAL_SPEED_M_S or abs(v[2]) > MAX_VERTICAL_SPEED_M_S:
             self.reject("FOLLOW_TARGET", "velocity out of range")
             return []
@@ -139,5 +140,5 @@ class OffboardService:
         if verdict is FenceVerdict.NOT_FINITE or verdict is FenceVerdict.PHYSICAL:  # beyond the fence: followed to it
             self.reject("FOLLOW_TARGET", verdict.words)
             return []
-        self.fc.set_external_target(Obstacle(FOLLOW_TARGET_ID, p, v, 0.0))  # type: ignore[arg-type]
+        self.fc.set_external_target(Obstacle(FOLLOW_TARGET_ID, p, v, 0.0), v_known)  # type: ignore[arg-type]
         return []

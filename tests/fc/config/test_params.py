@@ -107,7 +107,8 @@ def test_enum_parameters_are_int32_and_list_every_literal_value(cfg):
         assert (s.lo, s.hi) == (0.0, len(s.enum) - 1)
     assert [s.name for s in PARAMS if s.enum] == [
         "SMC_MODE", "SMC_INNER", "APF_VARIANT", "COM_OBL_RC_ACT", "NAV_DLL_ACT",
-        "MAV_PROTO_V1", "MAV_UNKNOWN_MSG", "MAV_GCS_SIGN", "MAV_API_SIGN", "MAV_SIGN_SETUP", "GF_ACTION"]
+        "MAV_PROTO_V1", "MAV_UNKNOWN_MSG", "MAV_GCS_SIGN", "MAV_API_SIGN", "MAV_SIGN_SETUP", "GF_ACTION",
+        "FLW_TGT_ALT_M"]
 
 
 def test_the_params_table_is_immutable():
@@ -153,7 +154,7 @@ def other_value(spec, current):
     if spec.enum is not None:
         return next(i for i, v in enumerate(spec.enum) if v and v != spec.enum[current])
     if current:
-        return current * 0.9
+        return current * 0.9 if spec.lo is None or current * 0.9 >= spec.lo else current * 1.1  # FLW_TGT_HT at its min
     return 0.1 if spec.hi is None or spec.hi > 0.0 else -0.1  # a box minimum is <= 0
 
 
@@ -325,3 +326,27 @@ def test_param_id_is_16_bytes_nul_padded():
                                  bytearray(b"SMC_MODE\0junk")])
 def test_param_id_str_accepts_bytes_or_str(raw):
     assert param_id_str(raw) == "SMC_MODE"
+
+
+# PX4's follow-target parameters as MAVSDK's follow_me plugin reads them at creation (name, PX4 default, wire type)
+FLW_TGT = (("FLW_TGT_HT", 8.0, MAV_PARAM_TYPE_REAL32), ("FLW_TGT_DST", 8.0, MAV_PARAM_TYPE_REAL32),
+           ("FLW_TGT_FA", 180.0, MAV_PARAM_TYPE_REAL32), ("FLW_TGT_RS", 0.1, MAV_PARAM_TYPE_REAL32),
+           ("FLW_TGT_ALT_M", 0, MAV_PARAM_TYPE_INT32), ("FLW_TGT_MAX_VEL", 5.0, MAV_PARAM_TYPE_REAL32))
+
+
+@pytest.mark.parametrize("name,default,mav_type", FLW_TGT)
+def test_px4_follow_target_parameters_exist_with_px4_defaults_and_types(store, name, default, mav_type):
+    assert store.get(name) == pytest.approx(default)
+    assert store.spec(name).mav_type == mav_type
+
+
+def test_follow_target_parameters_keep_px4_ranges(store):
+    # Given PX4's minimums (FLW_TGT_HT >= 8, FLW_TGT_DST >= 1) and the follow angle in [-180, 180]
+    for name, bad in (("FLW_TGT_HT", 7.5), ("FLW_TGT_DST", 0.5), ("FLW_TGT_FA", 181.0), ("FLW_TGT_RS", 1.5),
+                      ("FLW_TGT_ALT_M", 3), ("FLW_TGT_MAX_VEL", -1.0)):
+        with pytest.raises(ParamError):
+            store.set(name, bad)
+    # an accepted set is what the follow law reads
+    cfg = store.set("FLW_TGT_FA", -90.0)
+    cfg = store.set("FLW_TGT_ALT_M", 2)
+    assert cfg.follow.angle_deg == -90.0 and cfg.follow.alt_mode == "3d"

@@ -220,12 +220,50 @@ def test_target_loss_holds_and_its_return_resumes():
 def test_an_explicit_mode_change_cancels_the_resume():
     rig = airborne()
     rig.fc.command(SetMode(Mode.FOLLOW_TARGET))
-    rig.step()  # no world: lost -> hold with resume
-    assert rig.fc.mode is Mode.HOLD
+    rig.world = WorldSnapshot(0.0, Obstacle("target", (5.0, 0.0, -5.0)))
+    rig.step()
+    rig.world = None
+    rig.step()  # followed, then lost: hold with resume
+    assert rig.fc.mode is Mode.HOLD and rig.fc.hold.watching
     rig.fc.command(SetMode(Mode.HOLD))
     rig.world = WorldSnapshot(0.0, Obstacle("target", (5.0, 0.0, -5.0)))
     rig.step()
     assert rig.fc.mode is Mode.HOLD
+
+
+def test_follow_target_without_a_target_waits_holding_and_follows_when_one_comes():
+    # Given a hovering vehicle switched to Follow-target before any target exists (MAVSDK's start() first)
+    rig = airborne()
+    hover = rig.p
+    assert rig.fc.command(SetMode(Mode.FOLLOW_TARGET)) is CommandResult.ACCEPTED
+    # When no target comes for 5 s (longer than FT_LOSS_T)
+    rig.fly(5)
+    # Then it stays in Follow-target, holding where the mode began, with no loss told
+    assert rig.fc.mode is Mode.FOLLOW_TARGET and rig.fc.failsafe is None
+    assert math.dist(rig.p, hover) < 0.1
+    assert not any("Target lost" in t for _, t in rig.fc.events)
+    # And when a target comes, it follows it
+    for k in range(15 * 500):
+        rig.world = WorldSnapshot(k / 500, Obstacle("target", (5.0, 2.0, -6.0)))
+        rig.step()
+    assert rig.fc.mode is Mode.FOLLOW_TARGET and math.dist(rig.p, (5.0, 2.0, -6.0)) < 0.2
+
+
+def test_a_target_lost_while_waiting_for_it_keeps_waiting_a_followed_one_lost_holds():
+    # Given Follow-target waiting (no target yet): an outdated MAVLink target changes nothing
+    rig = airborne()
+    rig.fc.set_external_target(Obstacle("follow_target", (5.0, 0.0, -5.0)))
+    rig.fly(2)  # older than FT_LOSS_T (1 s)
+    rig.fc.command(SetMode(Mode.FOLLOW_TARGET))
+    rig.fly(2)
+    assert rig.fc.mode is Mode.FOLLOW_TARGET
+    # When a fresh MAVLink target comes and then stops coming
+    rig.fc.set_external_target(Obstacle("follow_target", (3.0, 0.0, -12.0)))
+    rig.step()
+    rig.fly(2)
+    # Then the loss of a followed target is TARGET_LOST: Hold, watching for it
+    assert rig.fc.mode is Mode.HOLD and rig.fc.hold.watching
+    assert "Target lost: holding" in [t for _, t in rig.fc.events]
 
 
 def test_hold_avoids_an_obstacle_drifting_onto_it():

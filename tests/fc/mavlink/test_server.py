@@ -237,7 +237,7 @@ def test_command_validation_classes(bench):
     assert bench.fc.armed and bench.fc.mode is mode and bench.fc.hold_ned_m == hold
 
 
-def test_follow_target_message_is_tracked(bench):
+def test_follow_target_message_is_followed_at_px4s_distance_and_height(bench):
     from fc.contracts.geometry import ned_to_geodetic
 
     assert bench.command(ARM, 1).result == 0
@@ -249,8 +249,13 @@ def test_follow_target_message_is_tracked(bench):
         bench.gcs.mav.follow_target_send(0, 1, round(lat * 1e7), round(lon * 1e7), alt, [0, 0, 0], [0, 0, 0],
                                          [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], 0)
         bench.pump(50)
+    # PX4's Follow Target: FLW_TGT_DST (8 m) from the target, FLW_TGT_HT (8 m) above home; a target at rest has
+    # no course yet, so the vehicle stays on the side it came from (its bearing from the target when it began)
     assert bench.fc.mode is Mode.FOLLOW_TARGET
-    assert math.dist(bench.sim.state().p_ned_m, (6.0, -3.0, -4.0)) < 0.3
+    p, home = bench.sim.state().p_ned_m, bench.fc.home_ned_m
+    assert math.hypot(p[0] - 6.0, p[1] + 3.0) == pytest.approx(8.0, abs=0.3)
+    assert p[2] == pytest.approx(home[2] - 8.0, abs=0.3)
+    assert math.atan2(p[1] + 3.0, p[0] - 6.0) == pytest.approx(math.atan2(3.0 + home[1], home[0] - 6.0), abs=0.1)
 
 
 def test_every_frame_on_a_link_takes_the_next_sequence_number(bench):
