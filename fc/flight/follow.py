@@ -27,7 +27,6 @@ from fc.contracts.types import ZERO3, Obstacle, Vec3
 
 COURSE_MIN_SPEED_M_S = 0.5  # the target's course (for the follow angle) is kept below this horizontal speed
 ACCEL_TAU_S = 0.1  # low-pass time constant of the target's acceleration estimate [s]
-GAP_S = 0.5  # samples farther apart than this restart the estimate [s]
 DT_MIN_S = 1e-4  # samples closer than this are skipped [s]
 V_MAX_M_S = 20.0  # a velocity measured by position differences is bounded to this [m/s]
 SHADOW_W_RAD_S = 4.0  # the shadow's natural frequency (critically damped) [rad/s] ...
@@ -85,7 +84,7 @@ class TargetTracker:
 
     A sample without a velocity (FOLLOW_TARGET without the VEL bit) measures it by the position difference. The
     prediction uses the estimated velocity and acceleration, so the filter does not lag a steadily moving
-    target. A gap longer than GAP_S (or time going back) restarts it.
+    target. A gap longer than `gap_s` (the target-loss timeout, FT_LOSS_T) or time going back restarts it.
     """
 
     __slots__ = ("_a", "_p", "_p_raw", "_t", "_v")
@@ -107,10 +106,11 @@ class TargetTracker:
     def estimate(self) -> TargetEstimate:
         return TargetEstimate(self._p, self._v, self._a)
 
-    def update(self, t_s: float, p: Vec3, v: Vec3 | None, tau_s: float, a_max_m_s2: float) -> None:
+    def update(self, t_s: float, p: Vec3, v: Vec3 | None, tau_s: float, a_max_m_s2: float,
+               gap_s: float = 1.0) -> None:
         """Take one sample at `t_s` [s] (its own clock): position [m], velocity [m/s] or None (unknown)."""
         t0 = self._t
-        if t0 is None or not (t_s - t0 < GAP_S) or t_s < t0:
+        if t0 is None or not (t_s - t0 <= gap_s) or t_s < t0:
             self._t = t_s
             self._p = self._p_raw = p
             self._v = v if v is not None else ZERO3
@@ -168,7 +168,7 @@ class Follower:
         self._shadow = None
 
     def sample(self, source: str, stamp_s: float, p: Vec3, v: Vec3 | None, cfg: FollowConfig,
-               a_max_m_s2: float) -> None:
+               a_max_m_s2: float, gap_s: float = 1.0) -> None:
         """One look at the target from `source` stamped `stamp_s` [s]: a new stamp (or source) updates the estimate."""
         if source != self._source:
             self._source = source
@@ -177,7 +177,7 @@ class Follower:
         elif self._stamp is not None and stamp_s == self._stamp:
             return
         self._stamp = stamp_s
-        self.tracker.update(stamp_s, p, v, cfg.responsiveness, a_max_m_s2)
+        self.tracker.update(stamp_s, p, v, cfg.responsiveness, a_max_m_s2, gap_s)
 
     def point(self, offset: FollowOffset, vehicle_ned_m: Vec3, home_d_m: float, dt_s: float,
               age_s: float) -> TargetEstimate:

@@ -115,19 +115,19 @@ class FollowTargetTask(AnchoredTask):
         """The goal of fc.flight.follow's law on the current target; None when there is none."""
         ctx = self.ctx
         cfg = ctx.cfg
-        a_max = cfg.refgen.a_max_m_s2
+        a_max, loss_s = cfg.refgen.a_max_m_s2, cfg.failsafe.target_loss_s
         follower = self.follower
         wt = world.target if world is not None else None
         if wt is not None:
             assert world is not None
-            follower.sample("world", world.t_s, wt.p_ned_m, wt.v_ned_m_s, cfg.follow, a_max)
+            follower.sample("world", world.t_s, wt.p_ned_m, wt.v_ned_m_s, cfg.follow, a_max, loss_s)
             offset, age = CAPTURE, 0.0
         else:
             e, t_ext = self.external, self.external_t_s
-            if e is None or t_ext is None or state.t_s - t_ext > cfg.failsafe.target_loss_s:
+            if e is None or t_ext is None or state.t_s - t_ext > loss_s:
                 return None
             follower.sample("mavlink", t_ext, e.p_ned_m, e.v_ned_m_s if self.external_v_known else None,
-                            cfg.follow, a_max)
+                            cfg.follow, a_max, loss_s)
             offset, age = offset_of(cfg.follow), state.t_s - t_ext
         home = ctx.home_ned_m
         p, v, a = follower.goal(offset, state.p_ned_m, home[2] if home is not None else 0.0, a_max, ctx.dt_s, age)

@@ -54,6 +54,7 @@ COMPILED_MODULES = (
     "fc.flight.land_detector",
     "fc.flight.failsafe",
     "fc.flight.context",
+    "fc.flight.follow",
     "fc.flight.tasks",
     "fc.flight.controller",
     "fc.links.sim_link",

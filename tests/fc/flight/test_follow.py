@@ -48,7 +48,7 @@ def test_the_acceleration_estimate_is_bounded_and_a_gap_restarts_it():
     tr.update(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, A_MAX)
     tr.update(DT, (0.0, 0.0, 0.0), (15.0, 0.0, 0.0), 0.0, A_MAX)  # a velocity step of 15 m/s in one sample
     assert math.hypot(*tr.estimate().a_ned_m_s2) <= A_MAX + 1e-9
-    tr.update(DT + 2.0, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, A_MAX)  # 2 s later (> GAP_S): a new start
+    tr.update(DT + 2.0, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, A_MAX, 1.0)  # 2 s later (> FT_LOSS_T): a new start
     assert tr.estimate().a_ned_m_s2 == (0.0, 0.0, 0.0) and tr.estimate().p_ned_m == (1.0, 0.0, 0.0)
 
 

@@ -10,10 +10,13 @@ mavsdk = pytest.importorskip("mavsdk.asyncio")
 
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.action import ActionAsync  # noqa: E402
+from mavsdk.asyncio.plugins.follow_me import FollowMeAsync  # noqa: E402
 from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync  # noqa: E402
 from mavsdk.asyncio.plugins.offboard import OffboardAsync  # noqa: E402
 from mavsdk.asyncio.plugins.param import ParamAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync  # noqa: E402
+from mavsdk.plugins.follow_me import Config as FollowConfig  # noqa: E402
+from mavsdk.plugins.follow_me import TargetLocation  # noqa: E402
 from mavsdk.plugins.mission_raw import MissionItem  # noqa: E402
 from mavsdk.plugins.offboard import PositionNedYaw  # noqa: E402
 from mavsdk.plugins.telemetry import FlightMode, LandedState  # noqa: E402
@@ -208,3 +211,73 @@ def test_mission_raw_upload_and_run_to_completion(drone):
         await drone.first(drone.telemetry.subscribe_armed(), lambda a: not a)
 
     drone.run(fly(), 180.0)
+
+
+def test_follow_me_waits_for_its_target_then_follows_it_at_the_configured_offset(drone):
+    """MAVSDK's documented order: create the plugin (it reads six FLW_TGT_* parameters), set_config, start()
+    (Follow Target with no target yet: PX4 waits in the mode), then set_target_location along a moving path."""
+    speed_m_s, n0, e0 = 1.5, 0.0, 8.0  # the target walks North from where the last test landed, at home's height
+
+    async def sim_time_s():
+        return (await drone.first(drone.telemetry.subscribe_imu())).timestamp_us * 1e-6
+
+    async def fly():
+        # the plugin's reads are answered at once with the vehicle's values (PX4's: MAVSDK's own default
+        # for the tangential speed is 8 m/s, PX4's FLW_TGT_MAX_VEL 5 m/s)
+        t0 = time.monotonic()
+        follow = FollowMeAsync(drone.system)
+        while (await follow.get_config()).max_tangential_vel_m_s != 5.0:
+            assert time.monotonic() - t0 < 5.0, "follow_me's parameter reads were not answered"
+            await asyncio.sleep(0.05)
+        t1 = time.monotonic()
+        assert await drone.param.get_param_float("FLW_TGT_DST") == pytest.approx(8.0)  # no stalled param call
+        assert time.monotonic() - t1 < 2.0
+        want = FollowConfig(follow_height_m=10.0, follow_distance_m=6.0, responsiveness=0.2,
+                            altitude_mode=FollowConfig.FollowAltitudeMode.CONSTANT, max_tangential_vel_m_s=4.0,
+                            follow_angle_deg=90.0)  # 6 m to the right of the target's course, 10 m above home
+        await follow.set_config(want)
+        got = await follow.get_config()
+        assert (got.follow_height_m, got.follow_distance_m, got.follow_angle_deg, got.altitude_mode) == (
+            10.0, 6.0, 90.0, FollowConfig.FollowAltitudeMode.CONSTANT)
+        assert got.responsiveness == pytest.approx(0.2) and got.max_tangential_vel_m_s == pytest.approx(4.0)
+        assert await drone.param.get_param_float("FLW_TGT_FA") == pytest.approx(90.0)
+        assert await drone.param.get_param_int("FLW_TGT_ALT_M") == 0
+        # MAVSDK sends a target when set_target_location is called (and once a second of wall time): in
+        # lockstep that is seconds of sim time apart, so widen the target-loss timeout (FT_LOSS_T), as for
+        # offboard's COM_OF_LOSS_T above
+        await drone.param.set_param_float("FT_LOSS_T", 10.0)
+
+        await drone.action.set_takeoff_altitude(5.0)
+        await drone.action.arm()
+        await drone.action.takeoff()
+        await drone.first(drone.telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD)
+        await follow.start()
+        # no target yet: it stays in Follow Target (it fell to Hold at once before), holding
+        s0 = await sim_time_s()
+        while await sim_time_s() - s0 < 3.0:
+            assert await drone.first(drone.telemetry.subscribe_flight_mode()) == FlightMode.FOLLOW_ME
+            await asyncio.sleep(0.05)
+        assert math.hypot(*(await drone.ned())[:2]) == pytest.approx(8.0, abs=0.5)  # still over (0, 8)
+
+        # the target walks North; set_target_location works once the heartbeat shows Follow Target
+        s0 = await sim_time_s()
+        errors = []
+        while (t := await sim_time_s() - s0) < 30.0:
+            n = n0 + speed_m_s * t
+            lat, lon, alt = ned_to_geodetic((n, e0, 0.0), *HOME)
+            try:
+                await follow.set_target_location(TargetLocation(lat, lon, alt, speed_m_s, 0.0, 0.0))
+            except Exception as exc:  # NOT_ACTIVE until MAVSDK sees the mode in a heartbeat (1 Hz of wall time)
+                assert t < 5.0, f"set_target_location refused after start(): {exc}"
+            if t > 20.0:  # settled: 6 m East of the target (right of its course North), 10 m above home
+                p = await drone.ned()
+                errors.append(math.dist(p, (n, e0 + 6.0, -10.0)))
+            await asyncio.sleep(0.02)
+        assert await drone.first(drone.telemetry.subscribe_flight_mode()) == FlightMode.FOLLOW_ME
+        assert errors and max(errors) < 0.5, f"follow error {max(errors):.2f} m"
+        print(f"\nfollow_me: {len(errors)} samples after 20 s, follow error max {max(errors):.3f} m")
+        await follow.stop()
+        await drone.action.land()
+        await drone.first(drone.telemetry.subscribe_armed(), lambda a: not a)
+
+    drone.run(fly(), 120.0)
