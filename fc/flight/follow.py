@@ -1,19 +1,20 @@
-"""Follow-target's law, written once: the target estimate, the follow point and the lead (PX4's FLW_TGT_*). Pure.
+"""Follow-target's law, written once: target estimate, follow point, the goal that leads (PX4's FLW_TGT_*). Pure.
 
 `Follower` turns the target's samples into the goal the APF flies to: a filtered estimate of the target's
-position, velocity and acceleration (`TargetTracker`, time constant FLW_TGT_RS), the point at FLW_TGT_DST from
-it at the follow angle FLW_TGT_FA from its course (the orbit angle turns towards it at most at FLW_TGT_MAX_VEL
-/ FLW_TGT_DST rad/s, as PX4), FLW_TGT_HT above home (FLW_TGT_ALT_M 2D; terrain = home's ground, there is no
-terrain estimate) or above the target (3D), and the goal's velocity, which leads: the target's velocity plus
-its acceleration and jerk fed forward through the reference generator's inverse, v + (2/w_r) a + (1/w_r^2) j,
-so the reference's velocity lag (2/w_r, 1 s) cancels and a turning target is flown on, not trailed.
+position, velocity and acceleration (`TargetTracker`, time constant FLW_TGT_RS), the point FLW_TGT_DST from it
+at the follow angle FLW_TGT_FA from its course (the orbit angle turns towards it at most at FLW_TGT_MAX_VEL /
+FLW_TGT_DST rad/s, as PX4), FLW_TGT_HT above home (FLW_TGT_ALT_M 2D; terrain = home's ground, there is no
+terrain estimate) or above the target (3D), and a reference-feasible shadow of that point whose acceleration is
+fed forward to the reference generator (Goal.a_ff_ned_m_s2): the reference then has no lag on a moving or
+turning target (its filter's 2 / w_r = 1 s trailed a circling one by 0.6-1.4 m), and at a corner the goal turns
+at the bounded acceleration instead of overshooting.
 
-The one thing to know: which offset applies to which target. A MAVLink FOLLOW_TARGET target (MAVSDK
-follow_me, a person with a phone) is followed as PX4 follows it, with the FLW_TGT_* offset. The world
-stream's target is the mission's capture target (the paper's "reach and follow", judged by the distance to
-the target itself), so it is followed with `CAPTURE`, the zero offset in 3D; the same estimate, orbit and
-lead apply to both. Only where obstacles crowd the followed point does the goal stand off (`stand_off`):
-to the nearest point on the free side with `STANDOFF_CLEARANCE_M` of clearance.
+The one thing to know: which offset applies to which target. A MAVLink FOLLOW_TARGET target (MAVSDK follow_me,
+a person with a phone) is followed as PX4 follows it, at the FLW_TGT_* offset. The world stream's target is the
+mission's capture target (the paper's "reach and follow", judged by the distance to the target itself), so it
+is followed with `CAPTURE`, the zero offset in 3D; estimate, orbit and shadow are the same for both. Where
+obstacles crowd the followed point (`stand_off`) the goal pulls harder and, short of clearance, stands off to
+the nearest point on the free side.
 """
 
 from __future__ import annotations
