@@ -107,10 +107,6 @@ class FollowTargetTask(AnchoredTask):
                 return Goal(p, ZERO3, None)
         return goal
 
-    def goal(self, target: Obstacle) -> Goal:
-        """Follow `target` (the geofence applied) as it is, without the estimate (Hold seeing it back)."""
-        return self.fenced(Goal(target.p_ned_m, target.v_ned_m_s, None))
-
     def follow_goal(self, state: VehicleState, world: WorldSnapshot | None) -> Goal | None:
         """The goal of fc.flight.follow's law on the current target; None when there is none."""
         ctx = self.ctx
