@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 from fc.config.tree import FollowConfig
 from fc.contracts.geometry import wrap_pi
-from fc.contracts.types import ZERO3, Obstacle, Vec3
+from fc.contracts.types import ZERO3, Obstacle, Vec3, fast_tuple
 
 COURSE_MIN_SPEED_M_S = 0.5  # the target's course (for the follow angle) is kept below this horizontal speed
 ACCEL_TAU_S = 0.1  # low-pass time constant of the target's acceleration estimate [s]
@@ -105,7 +105,7 @@ class TargetTracker:
         self._t = None
 
     def estimate(self) -> TargetEstimate:
-        return TargetEstimate(self._p, self._v, self._a)
+        return fast_tuple(TargetEstimate, (self._p, self._v, self._a))
 
     def update(self, t_s: float, p: Vec3, v: Vec3 | None, tau_s: float, a_max_m_s2: float,
                gap_s: float = 1.0) -> None:
@@ -214,23 +214,27 @@ class Follower:
             gz, vz, az = p[2] - offset.height_m, v[2], a[2]
         else:  # 2D, terrain: a constant height above home's ground
             gz, vz, az = home_d_m - offset.height_m, 0.0, 0.0
-        return TargetEstimate((gx, gy, gz), (v[0] + tx, v[1] + ty, vz), (a[0], a[1], az))
+        return fast_tuple(TargetEstimate, ((gx, gy, gz), (v[0] + tx, v[1] + ty, vz), (a[0], a[1], az)))
 
     def goal(self, offset: FollowOffset, vehicle_ned_m: Vec3, home_d_m: float, a_max_m_s2: float, dt_s: float,
              age_s: float = 0.0) -> TargetEstimate:
         """The goal: the shadow of the follow point, advanced by `dt_s` [s] (position, velocity, acceleration)."""
         (px, py, pz), (vx, vy, vz), (ax, ay, az) = self.point(offset, vehicle_ned_m, home_d_m, dt_s, age_s)
         sh = self._shadow
-        if sh is None or math.dist(sh.p_ned_m, (px, py, pz)) > SHADOW_RESET_M:  # start (or a jump): on the point
-            sh = self._shadow = TargetEstimate((px, py, pz), (vx, vy, vz), (ax, ay, az))
+        if sh is not None:
+            mx, my, mz = sh.p_ned_m
+            dx, dy, dz = px - mx, py - my, pz - mz
+        if sh is None or dx * dx + dy * dy + dz * dz > SHADOW_RESET_M * SHADOW_RESET_M:  # start, or a jump
+            sh = self._shadow = fast_tuple(TargetEstimate, ((px, py, pz), (vx, vy, vz), (ax, ay, az)))
             return sh
-        (mx, my, mz), (ux, uy, uz), _ = sh
+        ux, uy, uz = sh.v_ned_m_s
         w = SHADOW_W_RAD_S
         w2, w2x = w * w, 2.0 * w
         ca = _bounded(ax + w2 * (px - mx) + w2x * (vx - ux), ay + w2 * (py - my) + w2x * (vy - uy),
                       az + w2 * (pz - mz) + w2x * (vz - uz), a_max_m_s2)
         ux, uy, uz = ux + ca[0] * dt_s, uy + ca[1] * dt_s, uz + ca[2] * dt_s
-        sh = self._shadow = TargetEstimate((mx + ux * dt_s, my + uy * dt_s, mz + uz * dt_s), (ux, uy, uz), ca)
+        sh = self._shadow = fast_tuple(TargetEstimate, ((mx + ux * dt_s, my + uy * dt_s, mz + uz * dt_s),
+                                                        (ux, uy, uz), ca))
         return sh
 
 
