@@ -33,6 +33,7 @@ V_MAX_M_S = 20.0  # a velocity measured by position differences is bounded to th
 SHADOW_W_RAD_S = 4.0  # the shadow's natural frequency (critically damped) [rad/s] ...
 SHADOW_RESET_M = 3.0  # ... and a follow point farther than this from it is a jump: the shadow restarts on it [m]
 CROWD_M = 1.0  # an obstacle surface within this of the vehicle at the followed point crowds it [m] ...
+CROWD_REL_SPEED_M_S = 0.2  # ... by an obstacle settled about it: moving with it within this [m/s] ...
 CROWD_K_1_S = 1.0  # ... and the goal then pulls at this gain (the field's weight on repulsion is small there) [1/s]
 STANDOFF_CLEARANCE_M = 0.15  # a crowded point with less clearance than this moves to the nearest that has it [m]
 STANDOFF_STEP_M = 0.1  # stand-off search: radial step [m] ...
@@ -238,27 +239,34 @@ class Follower:
         return sh
 
 
-def stand_off(p_ned_m: Vec3, obstacles: tuple[Obstacle, ...], r_uav_m: float) -> tuple[Vec3, bool]:
-    """Where to follow a point among `obstacles`, and whether they crowd it (a surface within CROWD_M of the
-    vehicle there: the goal then pulls at CROWD_K_1_S). The point itself if every obstacle leaves it
-    STANDOFF_CLEARANCE_M, else the nearest point that does (rings in the horizontal plane, up to
-    STANDOFF_MAX_M; none: the point, the field copes)."""
+def stand_off(p_ned_m: Vec3, v_ned_m_s: Vec3, obstacles: tuple[Obstacle, ...],
+              r_uav_m: float) -> tuple[Vec3, bool]:
+    """Where to follow a point moving at `v_ned_m_s` among `obstacles`, and whether they crowd it: an obstacle
+    settled about it (moving with it, within CROWD_REL_SPEED_M_S) whose surface is within CROWD_M of the
+    vehicle there (the goal then pulls at CROWD_K_1_S; a passing obstacle is the avoidance's alone). The point
+    itself if the settled obstacles leave it STANDOFF_CLEARANCE_M, else the nearest point that they do (rings
+    in the horizontal plane, up to STANDOFF_MAX_M; none: the point, the field copes)."""
     x0, y0, z0 = p_ned_m
     need = STANDOFF_CLEARANCE_M + r_uav_m
     crowd = CROWD_M + r_uav_m
+    s2 = CROWD_REL_SPEED_M_S * CROWD_REL_SPEED_M_S
+    settled: list[Obstacle] = []
     crowded = False
     for o in obstacles:
-        c = o.p_ned_m
+        c, w = o.p_ned_m, o.v_ned_m_s
+        ux, uy, uz = w[0] - v_ned_m_s[0], w[1] - v_ned_m_s[1], w[2] - v_ned_m_s[2]
+        if ux * ux + uy * uy + uz * uz > s2:
+            continue
         lim = crowd + o.radius_m
         dx, dy, dz = x0 - c[0], y0 - c[1], z0 - c[2]
         if dx * dx + dy * dy + dz * dz < lim * lim:
             crowded = True
-            break
+        settled.append(o)
     if not crowded:
         return p_ned_m, False
 
     def clear(x: float, y: float, z: float) -> bool:
-        for o in obstacles:
+        for o in settled:
             c = o.p_ned_m
             lim = need + o.radius_m
             dx, dy, dz = x - c[0], y - c[1], z - c[2]

@@ -129,7 +129,7 @@ class FollowTargetTask(AnchoredTask):
         p, v, a = follower.goal(offset, state.p_ned_m, home[2] if home is not None else 0.0, a_max, ctx.dt_s, age)
         k: float | None = None  # the APF's own gain (APF_KP) ...
         if world is not None and world.obstacles:
-            p, crowded = stand_off(p, world.obstacles, cfg.apf.r_uav_m)
+            p, crowded = stand_off(p, v, world.obstacles, cfg.apf.r_uav_m)
             if crowded:  # ... but a stiffer pull on a crowded point, where the field's repulsion weight is small
                 k = CROWD_K_1_S
         return self.fenced(Goal(p, v, k, a))

@@ -131,10 +131,13 @@ def test_a_crowded_point_stands_off_on_the_free_side_with_the_clearance():
     # Given spheres closing in on a point from North, East and South, leaving it too little clearance
     obs = (Obstacle("n", (1.6, 0.0, 0.0), radius_m=1.2), Obstacle("e", (0.0, 1.7, 0.0), radius_m=1.2),
            Obstacle("s", (-1.6, 0.0, 0.0), radius_m=1.2))
-    p, crowded = stand_off((0.0, 0.0, 0.0), obs, 0.4)
+    p, crowded = stand_off((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), obs, 0.4)
     # Then the goal moves West (the free side) to the nearest point with the clearance, and is marked crowded
     assert crowded and p[1] < 0.0
     assert min(math.dist(p, o.p_ned_m) - o.radius_m - 0.4 for o in obs) >= STANDOFF_CLEARANCE_M - 1e-9
     assert math.dist(p, (0.0, 0.0, 0.0)) < 1.0
     # and a point far from every obstacle is left alone
-    assert stand_off((10.0, 0.0, 0.0), obs, 0.4) == ((10.0, 0.0, 0.0), False)
+    assert stand_off((10.0, 0.0, 0.0), (0.0, 0.0, 0.0), obs, 0.4) == ((10.0, 0.0, 0.0), False)
+    # and obstacles passing by (not settled about the point) are the avoidance's alone
+    passing = tuple(Obstacle(o.id, o.p_ned_m, (0.0, 1.0, 0.0), o.radius_m) for o in obs)
+    assert stand_off((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), passing, 0.4) == ((0.0, 0.0, 0.0), False)
