@@ -94,3 +94,19 @@ fence:                         # the geofence about home; PX4 parameter names in
   box_d_min_m: 0.0             # Down: minus the box's height above home
   box_d_max_m: 0.0
   margin_m: 1.0                # GF_MARGIN: a breach holds, and a follow goal stops, this far inside
+
+estimator: ekf                 # EKF2_EN: ekf (the onboard EKF on HIL_SENSOR + HIL_GPS) | truth (HIL_STATE_QUATERNION)
+ekf:                           # the onboard EKF (fc/estimation/ekf.py); PX4 EKF2 names in fc/estimation/config.py
+  gyr_noise: 0.003             # EKF2_GYR_NOISE [rad/s] (PX4 0.015; the sim's gyro is cleaner than real hardware)
+  acc_noise: 0.04              # EKF2_ACC_NOISE [m/s^2] (PX4 0.35)
+  gyr_b_noise: 0.001           # EKF2_GYR_B_NOISE [rad/s^2]
+  acc_b_noise: 0.003           # EKF2_ACC_B_NOISE [m/s^3]
+  gps_p_noise: 1.8             # EKF2_GPS_P_NOISE [m] (PX4 0.5; the sim's GPS error is correlated over 2 s)
+  gps_v_noise: 0.1             # EKF2_GPS_V_NOISE [m/s] (PX4 0.3)
+  baro_noise: 0.1              # EKF2_BARO_NOISE [m] (PX4 3.5)
+  head_noise: 0.1              # EKF2_HEAD_NOISE [rad] (PX4 0.3)
+  mag_decl_deg: 4.085          # EKF2_MAG_DECL [deg]: the sim's field at home
+  gps_p_gate: 5.0              # EKF2_GPS_P_GATE [SD]
+  gps_v_gate: 5.0              # EKF2_GPS_V_GATE [SD]
+  baro_gate: 5.0               # EKF2_BARO_GATE [SD]
+  hdg_gate: 2.6                # EKF2_HDG_GATE [SD]

@@ -154,6 +154,7 @@ def _rules(tag: str, section: str, title: str) -> Iterator[ParamSpec]:
 
 
 _MODEL_RO = "the vehicle model is fixed at start (fc config `model:`); restart the fc to change it"
+_EST_RO = "the estimator is built at start (fc config `estimator:`, `ekf:`); restart the fc to change it"
 _LINK_RO = "the links read it when they are built (fc config `link:`); restart the fc to change it"
 
 PARAMS: tuple[ParamSpec, ...] = (
@@ -258,6 +259,29 @@ PARAMS: tuple[ParamSpec, ...] = (
     _named("fence.box_d_min_m"),
     _named("fence.box_d_max_m"),
     _p("GF_MARGIN", "fence.margin_m"),
+    # the estimator (PX4 EKF2 names and units; fc/estimation/config.py)
+    _p("EKF2_EN", "estimator", "Estimator flown on (0 truth: the sim's HIL_STATE_QUATERNION, 1 the onboard EKF)",
+       enum=("truth", "ekf"), readonly=_EST_RO),
+    _p("EKF2_GYR_NOISE", "ekf.gyr_noise"),
+    _p("EKF2_ACC_NOISE", "ekf.acc_noise"),
+    _p("EKF2_GYR_B_NOISE", "ekf.gyr_b_noise"),
+    _p("EKF2_ACC_B_NOISE", "ekf.acc_b_noise"),
+    _p("EKF2_GPS_P_NOISE", "ekf.gps_p_noise"),
+    _p("EKF2_GPS_V_NOISE", "ekf.gps_v_noise"),
+    _p("EKF2_BARO_NOISE", "ekf.baro_noise"),
+    _p("EKF2_HEAD_NOISE", "ekf.head_noise"),
+    _p("EKF2_MAG_DECL", "ekf.mag_decl_deg"),
+    _p("EKF2_GPS_P_GATE", "ekf.gps_p_gate"),
+    _p("EKF2_GPS_V_GATE", "ekf.gps_v_gate"),
+    _p("EKF2_BARO_GATE", "ekf.baro_gate"),
+    _p("EKF2_HDG_GATE", "ekf.hdg_gate"),
+    _p("EKF2_FILTER_HZ", "ekf.filter_rate_hz", readonly=_EST_RO),
+    _p("EKF2_ALIGN_T", "ekf.align_s", readonly=_EST_RO),
+    _p("EKF2_VALID_T", "ekf.valid_s", readonly=_EST_RO),
+    _p("EKF2_NOAID_T", "ekf.noaid_tout_s", "Without GPS fused this long the horizontal solution is invalid "
+                                           "(PX4's EKF2_NOAID_TOUT, in seconds here)"),
+    _p("EKF2_GPS_TOUT", "ekf.gps_tout_s"),
+    _p("EKF2_HPOS_ACC", "ekf.hpos_acc_max_m"),
     # vehicle model the model-based laws assume: readable, fixed at start
     _p("MDL_MASS", "model.mass_kg", "Vehicle mass", readonly=_MODEL_RO),
     _p("MDL_IXX", "model.inertia_kg_m2[0]", "Vehicle inertia Ixx (FRD)", readonly=_MODEL_RO),

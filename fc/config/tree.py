@@ -16,6 +16,7 @@ from fc.avoidance.apf import ApfConfig
 from fc.contracts.schema import ConfigError, deep_merge, from_dict, num, read_yaml
 from fc.control.config import ControlConfig
 from fc.control.refgen import RefGenConfig
+from fc.estimation.config import EkfConfig
 
 DEFAULT_CONFIG_PATH = Path(__file__).with_name("default.yaml")
 
@@ -81,6 +82,7 @@ class LinkConfig:
 
 
 FenceAction = Literal["none", "warn", "hold", "rtl", "land"]
+EstimatorName = Literal["truth", "ekf"]  # fc.contracts.estimator_status.EstimatorKind values
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,6 +115,8 @@ class FcConfig(ControlConfig):
     failsafe: FailsafeConfig = FailsafeConfig()
     link: LinkConfig = LinkConfig()
     fence: FenceConfig = FenceConfig()
+    estimator: EstimatorName = "ekf"  # what the fc flies on: the onboard EKF or the sim's truth [EKF2_EN]
+    ekf: EkfConfig = EkfConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> FcConfig:

@@ -107,7 +107,7 @@ def test_enum_parameters_are_int32_and_list_every_literal_value(cfg):
         assert (s.lo, s.hi) == (0.0, len(s.enum) - 1)
     assert [s.name for s in PARAMS if s.enum] == [
         "SMC_MODE", "SMC_INNER", "APF_VARIANT", "COM_OBL_RC_ACT", "NAV_DLL_ACT",
-        "MAV_PROTO_V1", "MAV_UNKNOWN_MSG", "MAV_GCS_SIGN", "MAV_API_SIGN", "MAV_SIGN_SETUP", "GF_ACTION"]
+        "MAV_PROTO_V1", "MAV_UNKNOWN_MSG", "MAV_GCS_SIGN", "MAV_API_SIGN", "MAV_SIGN_SETUP", "GF_ACTION", "EKF2_EN"]
 
 
 def test_the_params_table_is_immutable():

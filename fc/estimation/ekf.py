@@ -1,0 +1,547 @@
+"""The onboard state estimator: an error-state (multiplicative) EKF on HIL_SENSOR and HIL_GPS alone. Pure.
+
+The design of PX4's EKF2, cut to what a quadrotor in SITL needs:
+
+- Nominal state: attitude q (FRD -> NED), velocity NED, position NED about the home origin, gyro bias FRD,
+  accelerometer bias FRD. It is integrated at the IMU rate on every HIL_SENSOR (`update_sensor`), with the
+  bias-corrected delta angle and delta velocity: this is the output the controller reads each step (cheap:
+  plain floats). With no sensor delay in SITL, the filter's state and its output predictor are the same
+  state; the filter's corrections apply at the filter rate.
+- Error state (15): attitude error dtheta (a rotation vector in NED: q_true = exp(dtheta) * q), velocity,
+  position, gyro bias, accelerometer bias. Its covariance P is predicted at `filter_rate_hz` (100 Hz, PX4's
+  EKF2_PREDICT_US) on the IMU data accumulated over the cycle, with PX4's process noise convention
+  (variance (noise * dt)^2 per step), then the measurements are fused as sequential scalar updates:
+  barometric height (every cycle), magnetic heading (every cycle, yaw only as PX4's heading fusion: the
+  measured heading is the field derotated by the estimated tilt, so a disturbed field can only move the
+  heading), GPS horizontal position (lag-compensated to the cycle time) and 3D velocity (at the GPS rate).
+- Each measurement is gated by its chi-square test ratio innovation^2 / (gate^2 * S), gate in standard
+  deviations (EKF2_*_GATE): above 1 it is rejected and counted per `Sensor`; GPS velocity is rejected as a
+  vector and GPS position as a horizontal pair when any component fails (PX4).
+- P is kept symmetric and positive: P - K (H P) per update, then symmetrised and its diagonal bounded
+  (PX4's forceSymmetry and variance constraints).
+- Alignment on the ground: `align_s` of still IMU samples give the tilt (mean specific force) and the heading
+  (mean magnetic field derotated by the tilt, plus the declination); the first GPS fix gives the horizontal
+  position, the barometer the height. The filter then converges `valid_s` with GPS before its state is valid:
+  `state()` is None and `status()` has no solution flags until then.
+
+Bad input never raises: a non-finite sample is counted and skipped (`bad_samples`), a GPS sample without a
+3D fix is ignored; a non-finite filter state (it cannot happen with finite input, but never fly on one)
+restarts the alignment.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+
+import numpy as np
+
+from fc.contracts.estimator_status import EstimatorKind, EstimatorStatus, Sensor, SensorFault
+from fc.contracts.geometry import EARTH_RADIUS_M
+from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT, HIL_SENSOR_UPDATED_XMAG
+from fc.contracts.mav import mav
+from fc.contracts.types import G_M_S2, Quat, Vec3, VehicleState
+from fc.estimation.config import EkfConfig
+from fc.estimation.estimator import HomeOrigin
+
+log = logging.getLogger(__name__)
+
+N_STATES = 15
+ATT, VEL, POS, GB, AB = 0, 3, 6, 9, 12  # first index of each error-state block
+_POS_N, _POS_E, _POS_D = POS, POS + 1, POS + 2
+
+# alignment: the vehicle counts as still while every sample is within these
+STILL_GYRO_RAD_S = 0.1
+STILL_ACC_ERR_M_S2 = 1.0  # | |f| - g |
+# initial standard deviations (PX4: EKF2_GBIAS_INIT 0.1 rad/s, EKF2_ABIAS_INIT 0.2 m/s^2, ours 0.1)
+INIT_TILT_SD_RAD = 0.002  # beyond the accelerometer bias (the mean of align_s of samples)
+INIT_YAW_SD_RAD = 0.05  # beyond the tilt's share
+INIT_VEL_SD_M_S = 0.5
+INIT_GBIAS_SD_RAD_S = 0.1
+INIT_ABIAS_SD_M_S2 = 0.1
+# bounds on the variances (PX4 constrains them likewise); the floors keep P positive definite
+_VAR_MIN = np.array([1e-9] * 3 + [1e-6] * 3 + [1e-6] * 3 + [1e-12] * 3 + [1e-10] * 3)
+_VAR_MAX = np.array([1.0] * 3 + [1e6] * 3 + [1e6] * 3 + [1e-2] * 3 + [1.0] * 3)
+MAX_DT_S = 0.02  # an IMU interval longer than this (a stall) is integrated as this
+_DEG_E7_TO_RAD = math.pi / 180.0 * 1e-7
+
+
+class Phase(enum.Enum):
+    """Where the filter is in its life."""
+
+    ALIGNING = "aligning"  # collecting still samples (and waiting for a GPS fix)
+    CONVERGING = "converging"  # running, not yet valid
+    RUNNING = "running"  # valid: the state is flown on
+
+
+def _quat_mul(a: Quat, b: Quat) -> Quat:
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+
+
+def _quat_exp(rx: float, ry: float, rz: float) -> Quat:
+    """The unit quaternion of the rotation vector (rx, ry, rz) [rad]."""
+    a2 = rx * rx + ry * ry + rz * rz
+    if a2 < 1e-12:
+        return (1.0 - a2 / 8.0, 0.5 * rx, 0.5 * ry, 0.5 * rz)
+    a = math.sqrt(a2)
+    s = math.sin(0.5 * a) / a
+    return (math.cos(0.5 * a), s * rx, s * ry, s * rz)
+
+
+def _normalised(q: Quat) -> Quat:
+    w, x, y, z = q
+    k = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+    return (w * k, x * k, y * k, z * k)
+
+
+def _rot(q: Quat) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """R(q) (FRD -> NED) row by row."""
+    w, x, y, z = q
+    return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+            2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
+            2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Ekf:
+    """The error-state EKF: `update_sensor` per HIL_SENSOR, `update_gps` per HIL_GPS; `state()`, `status()`."""
+
+    def __init__(self, cfg: EkfConfig, home: HomeOrigin, imu_rate_hz: float = 500.0) -> None:
+        self.cfg = cfg
+        self._home = home
+        self._lat0 = math.radians(home.lat_deg)
+        self._lon0 = math.radians(home.lon_deg)
+        self._cos_lat0 = math.cos(self._lat0)
+        self._decl = math.radians(cfg.mag_decl_deg)
+        self._cycle_s = 1.0 / cfg.filter_rate_hz
+        self._nominal_dt_s = 1.0 / imu_rate_hz
+        self.rejected: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # measurements failing their gate
+        self.fused: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # measurements fused
+        self.bad_samples: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # non-finite samples skipped
+        self._last_bad: dict[Sensor, float] = dict.fromkeys(Sensor, -math.inf)  # sim time of the last one
+        self.restarts = 0
+        self._t_us = -1
+        self._reset()
+
+    # ------------------------------------------------------------------ life cycle
+    def _reset(self) -> None:
+        self.phase = Phase.ALIGNING
+        self._align_n = 0
+        self._align_t0_s = math.nan
+        self._acc_sum = [0.0, 0.0, 0.0]
+        self._mag_sum = [0.0, 0.0, 0.0]
+        self._baro_sum = 0.0
+        self._baro_n = 0
+        self._gps: tuple[float, float, float, float, float, float, float] | None = None  # t, pn, pe, pd, vn, ve, vd
+        self._gps_new = False
+        self._t_gps_s = -math.inf  # last GPS sample [s sim]
+        self._t_gps_fused_s = -math.inf  # last GPS position fused
+        self._t_valid_s = math.inf
+        self.q: Quat = (1.0, 0.0, 0.0, 0.0)
+        self.v: list[float] = [0.0, 0.0, 0.0]
+        self.p: list[float] = [0.0, 0.0, 0.0]
+        self.bg: list[float] = [0.0, 0.0, 0.0]
+        self.ba: list[float] = [0.0, 0.0, 0.0]
+        self.w: Vec3 = (0.0, 0.0, 0.0)
+        self.P = np.zeros((N_STATES, N_STATES))
+        self._F = np.eye(N_STATES)
+        self._dv_ned = [0.0, 0.0, 0.0]  # specific-force delta velocity accumulated over the cycle, NED
+        self._cycle_acc_s = 0.0
+        self._mag: Vec3 | None = None
+        self._baro_d_m = math.nan
+        self.vel_ratio = self.pos_horiz_ratio = self.pos_vert_ratio = self.mag_ratio = 0.0
+        self._gps_glitch = False
+        self._t_s = math.nan
+
+    @property
+    def t_s(self) -> float:
+        """Sim time of the latest IMU sample taken [s]."""
+        return self._t_s
+
+    @property
+    def valid(self) -> bool:
+        return self.phase is Phase.RUNNING
+
+    def reset(self) -> None:
+        """Forget everything but the counters (a new sim connection): align again."""
+        self._t_us = -1
+        self._reset()
+
+    # ------------------------------------------------------------------ inputs
+    def update_sensor_fields(self, f: tuple) -> None:
+        """One HIL_SENSOR from its decoded fields (fc.contracts.hil_codec, fieldnames order)."""
+        flags: int = f[14]
+        mag = (f[7], f[8], f[9]) if flags & HIL_SENSOR_UPDATED_XMAG else None
+        baro = f[12] if flags & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
+        self.update_sensor(f[0], (f[1], f[2], f[3]), (f[4], f[5], f[6]), mag, baro)
+
+    def update_gps_fields(self, f: tuple) -> None:
+        """One HIL_GPS from its decoded fields (fc.contracts.hil_codec, fieldnames order)."""
+        self.update_gps(f[0], f[1], f[2], f[3], f[4], (f[8], f[9], f[10]))
+
+    def update_gps(self, time_usec: int, fix_type: int, lat_e7: int, lon_e7: int, alt_mm: int,
+                   v_cm_s: tuple[int, int, int]) -> None:
+        """One GPS sample (HIL_GPS units); fused at the next filter cycle. No 3D fix: ignored."""
+        if fix_type < 3:
+            return
+        t = time_usec * 1e-6
+        pn = (lat_e7 * _DEG_E7_TO_RAD - self._lat0) * EARTH_RADIUS_M
+        pe = (lon_e7 * _DEG_E7_TO_RAD - self._lon0) * EARTH_RADIUS_M * self._cos_lat0
+        pd = self._home.alt_m - alt_mm * 1e-3
+        vals = (t, pn, pe, pd, v_cm_s[0] * 0.01, v_cm_s[1] * 0.01, v_cm_s[2] * 0.01)
+        if not all(math.isfinite(x) for x in vals):  # pragma: no cover - integers are always finite
+            self._bad(Sensor.GPS, t)
+            return
+        self._gps = vals
+        self._gps_new = True
+        self._t_gps_s = t
+
+    def update_sensor(self, time_usec: int, acc_frd: Vec3, gyro_frd: Vec3, mag_frd: Vec3 | None,
+                      baro_alt_m: float) -> None:
+        """One IMU sample (specific force [m/s^2], body rates [rad/s], field [Gauss] or None, pressure
+        altitude AMSL [m] or NaN): integrate the nominal state; every filter cycle, predict P and fuse."""
+        t = time_usec * 1e-6
+        if not (math.isfinite(acc_frd[0]) and math.isfinite(acc_frd[1]) and math.isfinite(acc_frd[2])):
+            self._bad(Sensor.ACCEL, t)
+            return
+        if not (math.isfinite(gyro_frd[0]) and math.isfinite(gyro_frd[1]) and math.isfinite(gyro_frd[2])):
+            self._bad(Sensor.GYRO, t)
+            return
+        if mag_frd is not None and not (math.isfinite(mag_frd[0]) and math.isfinite(mag_frd[1])
+                                        and math.isfinite(mag_frd[2])):
+            self._bad(Sensor.MAG, t)
+            mag_frd = None
+        if baro_alt_m != baro_alt_m or math.isinf(baro_alt_m):
+            if not math.isnan(baro_alt_m):
+                self._bad(Sensor.BARO, t)
+            baro_alt_m = math.nan
+        last = self._t_us
+        dt = (time_usec - last) * 1e-6 if last >= 0 else self._nominal_dt_s
+        if not dt > 0.0:  # the same or an older time: nothing to integrate
+            return
+        dt = min(dt, MAX_DT_S)
+        self._t_us = time_usec
+        self._t_s = t
+        if mag_frd is not None:
+            self._mag = mag_frd
+        if baro_alt_m == baro_alt_m:
+            self._baro_d_m = self._home.alt_m - baro_alt_m
+        if self.phase is Phase.ALIGNING:
+            self._align(t, acc_frd, gyro_frd, mag_frd, baro_alt_m)
+            return
+        self._integrate(dt, acc_frd, gyro_frd)
+        self._cycle_acc_s += dt
+        if self._cycle_acc_s >= self._cycle_s - 0.5 * self._nominal_dt_s:
+            self._filter_cycle(t)
+
+    def _bad(self, sensor: Sensor, t: float) -> None:
+        self.bad_samples[sensor] += 1
+        self._last_bad[sensor] = t
+
+    # ------------------------------------------------------------------ alignment
+    def _align(self, t: float, acc: Vec3, gyro: Vec3, mag: Vec3 | None, baro_alt_m: float) -> None:
+        still = (abs(math.sqrt(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]) - G_M_S2) < STILL_ACC_ERR_M_S2
+                 and abs(gyro[0]) < STILL_GYRO_RAD_S and abs(gyro[1]) < STILL_GYRO_RAD_S
+                 and abs(gyro[2]) < STILL_GYRO_RAD_S)
+        if not still or mag is None:
+            self._align_n = 0
+            self._acc_sum = [0.0, 0.0, 0.0]
+            self._mag_sum = [0.0, 0.0, 0.0]
+            self._baro_sum, self._baro_n = 0.0, 0
+            return
+        if self._align_n == 0:
+            self._align_t0_s = t
+        self._align_n += 1
+        for i in range(3):
+            self._acc_sum[i] += acc[i]
+            self._mag_sum[i] += mag[i]
+        if baro_alt_m == baro_alt_m:
+            self._baro_sum += baro_alt_m
+            self._baro_n += 1
+        if t - self._align_t0_s >= self.cfg.align_s and self._gps is not None and self._baro_n > 0:
+            self._initialise(t)
+
+    def _initialise(self, t: float) -> None:
+        n = float(self._align_n)
+        ax, ay, az = (s / n for s in self._acc_sum)
+        mx, my, mz = (s / n for s in self._mag_sum)
+        roll = math.atan2(-ay, -az)
+        pitch = math.atan2(ax, math.sqrt(ay * ay + az * az))
+        q_tilt = _quat_mul(_quat_exp(0.0, pitch, 0.0), _quat_exp(roll, 0.0, 0.0))  # Ry(pitch) Rx(roll)
+        r = _rot(q_tilt)
+        m_n = r[0] * mx + r[1] * my + r[2] * mz
+        m_e = r[3] * mx + r[4] * my + r[5] * mz
+        yaw = _wrap(self._decl - math.atan2(m_e, m_n))
+        self.q = _normalised(_quat_mul(_quat_exp(0.0, 0.0, yaw), q_tilt))
+        assert self._gps is not None
+        _, pn, pe = self._gps[:3]
+        self.p = [pn, pe, self._home.alt_m - self._baro_sum / self._baro_n]
+        self.v = [0.0, 0.0, 0.0]
+        self.bg = [0.0, 0.0, 0.0]
+        self.ba = [0.0, 0.0, 0.0]
+        c = self.cfg
+        self.P = self._initial_covariance(m_n, m_e, r[6] * mx + r[7] * my + r[8] * mz)
+        self._gps_new = False
+        self._t_gps_fused_s = t
+        self._dv_ned = [0.0, 0.0, 0.0]
+        self._cycle_acc_s = 0.0
+        self.phase = Phase.CONVERGING
+        self._t_valid_s = t + c.valid_s
+        log.info("ekf: aligned at %.2f s (roll %.1f, pitch %.1f, yaw %.1f deg)", t, math.degrees(roll),
+                 math.degrees(pitch), math.degrees(yaw))
+
+    def _initial_covariance(self, m_n: float, m_e: float, m_d: float) -> np.ndarray:
+        """P after alignment. The tilt came from the mean specific force, so its error is the accelerometer
+        bias seen as gravity (dtheta_n = (R ba)_e / g, dtheta_e = -(R ba)_n / g), and the heading came from the
+        field derotated by that tilt, so its error follows (-g . dtheta_ne, g the heading's tilt sensitivity):
+        P = J S J^T over the independent sources (bias, residual tilt and heading noise, velocity, position,
+        gyro bias). Without these correlations the filter would move tilt and bias apart on noise alone."""
+        c = self.cfg
+        R = np.array(_rot(self.q)).reshape(3, 3)
+        h2 = m_n * m_n + m_e * m_e
+        g_tilt = np.array((-m_n * m_d / h2, -m_e * m_d / h2)) if h2 > 1e-6 else np.zeros(2)
+        A = np.array(((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0))) @ R / G_M_S2  # dtheta_ne per ba (FRD)
+        n_src = N_STATES + 2  # the 15 states' own sources, plus a residual tilt noise
+        J = np.zeros((N_STATES, n_src))
+        sd = np.zeros(n_src)
+        J[AB:AB + 3, AB:AB + 3] = np.eye(3)
+        sd[AB:AB + 3] = INIT_ABIAS_SD_M_S2
+        J[ATT:ATT + 2, AB:AB + 3] = A
+        J[ATT:ATT + 2, N_STATES:N_STATES + 2] = np.eye(2)
+        sd[N_STATES:N_STATES + 2] = INIT_TILT_SD_RAD
+        J[ATT + 2, :] = -g_tilt @ J[ATT:ATT + 2, :]
+        J[ATT + 2, ATT + 2] = 1.0
+        sd[ATT + 2] = INIT_YAW_SD_RAD
+        for i in range(3):
+            J[VEL + i, VEL + i] = J[POS + i, POS + i] = J[GB + i, GB + i] = 1.0
+        sd[VEL:VEL + 3] = INIT_VEL_SD_M_S
+        sd[POS:POS + 3] = (c.gps_p_noise, c.gps_p_noise, c.baro_noise)
+        sd[GB:GB + 3] = INIT_GBIAS_SD_RAD_S
+        Js = J * sd
+        P: np.ndarray = Js @ Js.T
+        return P
+
+    # ------------------------------------------------------------------ IMU rate: the nominal state
+    def _integrate(self, dt: float, acc: Vec3, gyro: Vec3) -> None:
+        bg, ba = self.bg, self.ba
+        wx, wy, wz = gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2]
+        self.w = (wx, wy, wz)
+        fx, fy, fz = acc[0] - ba[0], acc[1] - ba[1], acc[2] - ba[2]
+        q0 = self.q
+        q = _normalised(_quat_mul(q0, _quat_exp(wx * dt, wy * dt, wz * dt)))
+        self.q = q
+        # specific force rotated with the mid-interval attitude
+        w, x, y, z = q0[0] + q[0], q0[1] + q[1], q0[2] + q[2], q0[3] + q[3]
+        k = 1.0 / (w * w + x * x + y * y + z * z)
+        r00, r01, r02 = 1.0 - 2.0 * k * (y * y + z * z), 2.0 * k * (x * y - w * z), 2.0 * k * (x * z + w * y)
+        r10, r11, r12 = 2.0 * k * (x * y + w * z), 1.0 - 2.0 * k * (x * x + z * z), 2.0 * k * (y * z - w * x)
+        r20, r21, r22 = 2.0 * k * (x * z - w * y), 2.0 * k * (y * z + w * x), 1.0 - 2.0 * k * (x * x + y * y)
+        dvn = (r00 * fx + r01 * fy + r02 * fz) * dt
+        dve = (r10 * fx + r11 * fy + r12 * fz) * dt
+        dvd = (r20 * fx + r21 * fy + r22 * fz) * dt
+        acc_dv = self._dv_ned
+        acc_dv[0] += dvn
+        acc_dv[1] += dve
+        acc_dv[2] += dvd
+        v, p = self.v, self.p
+        vn, ve, vd = v[0] + dvn, v[1] + dve, v[2] + dvd + G_M_S2 * dt
+        p[0] += 0.5 * (v[0] + vn) * dt
+        p[1] += 0.5 * (v[1] + ve) * dt
+        p[2] += 0.5 * (v[2] + vd) * dt
+        v[0], v[1], v[2] = vn, ve, vd
+
+    # ------------------------------------------------------------------ filter rate: covariance and fusion
+    def _filter_cycle(self, t: float) -> None:
+        self._predict_covariance(self._cycle_acc_s)
+        self._cycle_acc_s = 0.0
+        dx = np.zeros(N_STATES)
+        c = self.cfg
+        if self._baro_d_m == self._baro_d_m:
+            y = self._baro_d_m - self.p[2]
+            ok, self.pos_vert_ratio = self._fuse_scalar(dx, _POS_D, y, c.baro_noise ** 2, c.baro_gate)
+            self._count(Sensor.BARO, ok)
+            self._baro_d_m = math.nan
+        if self._mag is not None:
+            self._fuse_heading(dx, self._mag)
+            self._mag = None
+        if self._gps_new:
+            self._gps_new = False
+            self._fuse_gps(dx, t)
+        self._inject(dx)
+        P = self.P
+        P += P.T
+        P *= 0.5
+        d = np.clip(np.diagonal(P), _VAR_MIN, _VAR_MAX)
+        np.fill_diagonal(P, d)
+        if not (math.isfinite(self.q[0]) and math.isfinite(self.p[0]) and math.isfinite(self.p[2])
+                and math.isfinite(self.v[0]) and bool(np.isfinite(P).all())):
+            log.error("ekf: non-finite state: aligning again")
+            self.restarts += 1
+            self._reset()
+            return
+        if self.phase is Phase.CONVERGING and t >= self._t_valid_s and self._horizontal_ok(t):
+            self.phase = Phase.RUNNING
+            log.info("ekf: valid at %.2f s", t)
+
+    def _predict_covariance(self, dt: float) -> None:
+        """P <- F P F^T + Q over one cycle of dt [s], the attitude error in NED (q_true = exp(dtheta) q)."""
+        r = _rot(self.q)
+        R = np.array(r).reshape(3, 3)
+        F = self._F
+        F[ATT:ATT + 3, GB:GB + 3] = -R * dt
+        dvn, dve, dvd = self._dv_ned
+        self._dv_ned = [0.0, 0.0, 0.0]
+        # d(dv)/d(dtheta) = -[dv_ned]x
+        F[VEL:VEL + 3, ATT:ATT + 3] = np.array(((0.0, dvd, -dve), (-dvd, 0.0, dvn), (dve, -dvn, 0.0)))
+        F[VEL:VEL + 3, AB:AB + 3] = -R * dt
+        F[POS, VEL] = F[POS + 1, VEL + 1] = F[POS + 2, VEL + 2] = dt
+        P = F @ self.P @ F.T
+        c = self.cfg
+        q_att = (c.gyr_noise * dt) ** 2
+        q_vel = (c.acc_noise * dt) ** 2
+        q_gb = (c.gyr_b_noise * dt) ** 2
+        q_ab = (c.acc_b_noise * dt) ** 2
+        idx = np.arange(N_STATES)
+        P[idx, idx] += np.array([q_att] * 3 + [q_vel] * 3 + [0.0] * 3 + [q_gb] * 3 + [q_ab] * 3)
+        self.P = P
+
+    def _fuse_scalar(self, dx: np.ndarray, i: int, y: float, r_var: float, gate: float) -> tuple[bool, float]:
+        """Fuse a direct measurement of error state i with innovation y (before this cycle's dx) and noise
+        variance r_var; the test ratio y^2 / (gate^2 S); rejected (nothing changes) above 1."""
+        P = self.P
+        y = y - float(dx[i])
+        s = float(P[i, i]) + r_var
+        ratio = y * y / (gate * gate * s)
+        if ratio > 1.0:
+            return False, ratio
+        pht = P[:, i].copy()
+        k = pht / s
+        dx += k * y
+        P -= np.outer(k, pht)
+        return True, ratio
+
+    def _test_ratio(self, i: int, y: float, r_var: float, gate: float) -> float:
+        return y * y / (gate * gate * (float(self.P[i, i]) + r_var))
+
+    def _count(self, sensor: Sensor, ok: bool) -> None:
+        if ok:
+            self.fused[sensor] += 1
+        else:
+            self.rejected[sensor] += 1
+
+    def _fuse_heading(self, dx: np.ndarray, mag: Vec3) -> None:
+        """Yaw from the field derotated by the estimated attitude (PX4's heading fusion), yaw only.
+
+        The measurement is modelled as the yaw error alone (H = [0, 0, 1] on the NED attitude error), so a
+        disturbed field moves the heading and not the tilt. Its innovation also holds the tilt error, seen
+        through the field's inclination (64 deg at Zurich: a tilt error shows about twice over in the
+        heading); that part's variance (g P_tilt g^T) is added to the innovation variance.
+        """
+        r = _rot(self.q)
+        mx, my, mz = mag
+        m_n = r[0] * mx + r[1] * my + r[2] * mz
+        m_e = r[3] * mx + r[4] * my + r[5] * mz
+        m_d = r[6] * mx + r[7] * my + r[8] * mz
+        h2 = m_n * m_n + m_e * m_e
+        if h2 < 1e-6:  # no horizontal field to steer by
+            return
+        # innovation = decl - atan2(m_e, m_n) of the field exp(-dtheta) m_ned = dtheta_d + g . dtheta_ne
+        g0, g1 = -m_n * m_d / h2, -m_e * m_d / h2
+        i = ATT + 2
+        y = _wrap(self._decl - math.atan2(m_e, m_n)) - float(dx[i])
+        P = self.P
+        tilt_var = g0 * g0 * P[ATT, ATT] + 2.0 * g0 * g1 * P[ATT, ATT + 1] + g1 * g1 * P[ATT + 1, ATT + 1]
+        c = self.cfg
+        s = float(P[i, i] + tilt_var) + c.head_noise ** 2
+        self.mag_ratio = ratio = y * y / (c.hdg_gate * c.hdg_gate * s)
+        if ratio > 1.0:
+            self._count(Sensor.MAG, False)
+            return
+        pht = P[:, i].copy()
+        k = pht / s
+        dx += k * y
+        P -= np.outer(k, pht)
+        self._count(Sensor.MAG, True)
+
+    def _fuse_gps(self, dx: np.ndarray, t: float) -> None:
+        assert self._gps is not None
+        tg, pn, pe, _, vn, ve, vd = self._gps
+        lag = t - tg  # the sample is older than the cycle by this: carry it forward on its own velocity
+        c = self.cfg
+        v_var = c.gps_v_noise ** 2
+        ys = (vn - self.v[0], ve - self.v[1], vd - self.v[2])
+        ratios = [self._test_ratio(VEL + i, ys[i] - float(dx[VEL + i]), v_var, c.gps_v_gate) for i in range(3)]
+        self.vel_ratio = max(ratios)
+        if self.vel_ratio <= 1.0:
+            for i in range(3):
+                self._fuse_scalar(dx, VEL + i, ys[i], v_var, c.gps_v_gate)
+        self._count(Sensor.GPS, self.vel_ratio <= 1.0)
+        p_var = c.gps_p_noise ** 2
+        yp = (pn + vn * lag - self.p[0], pe + ve * lag - self.p[1])
+        pr = [self._test_ratio(POS + i, yp[i] - float(dx[POS + i]), p_var, c.gps_p_gate) for i in range(2)]
+        self.pos_horiz_ratio = max(pr)
+        self._gps_glitch = self.pos_horiz_ratio > 1.0
+        if not self._gps_glitch:
+            for i in range(2):
+                self._fuse_scalar(dx, POS + i, yp[i], p_var, c.gps_p_gate)
+            self._t_gps_fused_s = t
+        self._count(Sensor.GPS, not self._gps_glitch)
+
+    def _inject(self, dx: np.ndarray) -> None:
+        """Move the nominal state by the fused error state (the error state is then zero again)."""
+        if not dx.any():
+            return
+        d = dx.tolist()
+        self.q = _normalised(_quat_mul(_quat_exp(d[0], d[1], d[2]), self.q))
+        for i in range(3):
+            self.v[i] += d[VEL + i]
+            self.p[i] += d[POS + i]
+            self.bg[i] += d[GB + i]
+            self.ba[i] += d[AB + i]
+
+    # ------------------------------------------------------------------ outputs
+    def _horizontal_ok(self, t: float) -> bool:
+        P = self.P
+        acc = math.sqrt(float(P[_POS_N, _POS_N] + P[_POS_E, _POS_E]))
+        return t - self._t_gps_fused_s <= self.cfg.noaid_tout_s and acc <= self.cfg.hpos_acc_max_m
+
+    def state(self) -> VehicleState | None:
+        """The estimate the controller flies on; None until the filter is valid (aligned and converged)."""
+        if self.phase is not Phase.RUNNING:
+            return None
+        v, p = self.v, self.p
+        return VehicleState(self._t_s, (p[0], p[1], p[2]), (v[0], v[1], v[2]), self.q, self.w, False)
+
+    def status(self) -> EstimatorStatus:
+        """The filter's health (fc.contracts.estimator_status): no solution flag before it is valid."""
+        t = self._t_s
+        P = self.P
+        flags = 0
+        unhealthy: list[tuple[Sensor, SensorFault]] = []
+        if self.phase is not Phase.ALIGNING:
+            if t - self._t_gps_s > self.cfg.gps_tout_s:
+                unhealthy.append((Sensor.GPS, SensorFault.TIMEOUT))
+        for sensor, t_bad in self._last_bad.items():
+            if t - t_bad < 1.0:
+                unhealthy.append((sensor, SensorFault.NON_FINITE))
+        if self.phase is Phase.RUNNING:
+            flags = mav.ESTIMATOR_ATTITUDE | mav.ESTIMATOR_VELOCITY_VERT | mav.ESTIMATOR_POS_VERT_ABS
+            if self._horizontal_ok(t):
+                flags |= (mav.ESTIMATOR_VELOCITY_HORIZ | mav.ESTIMATOR_POS_HORIZ_REL | mav.ESTIMATOR_POS_HORIZ_ABS
+                          | mav.ESTIMATOR_PRED_POS_HORIZ_REL | mav.ESTIMATOR_PRED_POS_HORIZ_ABS)
+            if self._gps_glitch:
+                flags |= mav.ESTIMATOR_GPS_GLITCH
+        return EstimatorStatus(
+            t_s=t, kind=EstimatorKind.EKF, flags=flags, vel_ratio=self.vel_ratio,
+            pos_horiz_ratio=self.pos_horiz_ratio, pos_vert_ratio=self.pos_vert_ratio, mag_ratio=self.mag_ratio,
+            pos_horiz_accuracy_m=math.sqrt(float(P[_POS_N, _POS_N] + P[_POS_E, _POS_E])),
+            pos_vert_accuracy_m=math.sqrt(float(P[_POS_D, _POS_D])),
+            unhealthy=tuple(unhealthy), rejected=tuple((s, n) for s, n in self.rejected.items() if n),
+        )

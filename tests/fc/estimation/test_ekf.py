@@ -1,0 +1,215 @@
+"""The onboard EKF fed by the sim's own sensor models on a kinematic flight: alignment, consistency (NEES within
+its chi-square bounds over seeded runs), gating of a GPS jump, a positive definite covariance, bad input."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from fc.contracts.estimate_error import EstimateError, attitude_error_vec
+from fc.contracts.estimator_status import EstimatorKind, Sensor, SensorFault
+from fc.contracts.geometry import euler_from_quat
+from fc.contracts.mav import mav
+from fc.estimation.config import EkfConfig
+from fc.estimation.ekf import Ekf, Phase
+from fc.estimation.estimator import HomeOrigin
+from sim.plant.kinematic import KinematicFlight, KinematicSample
+from sim.plant.sensors import GpsSample, SensorConfig, Sensors
+
+RATE_HZ = 500.0
+CFG = EkfConfig()
+
+
+def feed(ekf: Ekf, k: KinematicSample, gps: GpsSample | None = None) -> None:
+    """One period's frames in the sim's order: HIL_GPS (if any), then HIL_SENSOR."""
+    g = k.gps if gps is None else gps
+    if g is not None:
+        ekf.update_gps(k.t_us, g.fix_type, g.lat_degE7, g.lon_degE7, g.alt_mm, (g.vn_cm_s, g.ve_cm_s, g.vd_cm_s))
+    i = k.imu
+    ekf.update_sensor(k.t_us, (i[0], i[1], i[2]), (i[3], i[4], i[5]), (i[6], i[7], i[8]), i[11])
+
+
+def flight(seed: int, duration_s: float, *, still_s: float = 4.0, yaw0_rad: float = 0.0,
+           accel_bias: tuple[float, float, float] = (0.0, 0.0, 0.0),
+           gyro_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Iterator[KinematicSample]:
+    sensors = Sensors(SensorConfig(seed=seed, accel_bias_frd_m_s2=accel_bias, gyro_bias_frd_rad_s=gyro_bias), RATE_HZ)
+    return KinematicFlight(still_s=still_s, yaw0_rad=yaw0_rad).samples(sensors, RATE_HZ, duration_s)
+
+
+def error9(k: KinematicSample, ekf: Ekf) -> np.ndarray:
+    """Attitude (NED rotation vector), velocity and position errors, truth minus estimate."""
+    st = ekf.state()
+    assert st is not None
+    return np.array((*attitude_error_vec(k.q_wxyz, st.q_wxyz),
+                     *(np.array(k.v_ned_m_s) - st.v_ned_m_s), *(np.array(k.p_ned_m) - st.p_ned_m)))
+
+
+def test_aligns_on_the_ground_then_converges_before_it_is_valid() -> None:
+    # GIVEN a vehicle at rest heading 120 deg; WHEN the filter reads it
+    ekf = Ekf(CFG, HomeOrigin())
+    yaw0 = math.radians(120.0)
+    seen_aligned = False
+    for k in flight(7, 4.0, still_s=100.0, yaw0_rad=yaw0):
+        feed(ekf, k)
+        t = k.t_us * 1e-6
+        if t < CFG.align_s:
+            assert ekf.phase is Phase.ALIGNING
+        if ekf.phase is not Phase.RUNNING:
+            # THEN nothing is flown on and nothing is claimed until it is valid
+            assert ekf.state() is None
+            assert ekf.status().flags == 0
+            assert not ekf.status().attitude_ok
+            seen_aligned |= ekf.phase is Phase.CONVERGING
+    assert seen_aligned
+    assert ekf.phase is Phase.RUNNING
+    st = ekf.state()
+    assert st is not None
+    roll, pitch, yaw = euler_from_quat(st.q_wxyz)
+    assert abs(math.degrees(roll)) < 0.3 and abs(math.degrees(pitch)) < 0.3
+    assert abs(math.degrees(math.remainder(yaw - yaw0, 2 * math.pi))) < 1.0
+    assert math.dist(st.p_ned_m, (0.0, 0.0, 0.0)) < 1.0
+    assert math.hypot(*st.v_ned_m_s) < 0.1
+    status = ekf.status()
+    assert status.kind is EstimatorKind.EKF
+    assert status.attitude_ok and status.local_position_ok and status.global_position_ok
+    assert 0.0 < status.pos_horiz_accuracy_m < CFG.gps_p_noise and 0.0 < status.pos_vert_accuracy_m < 1.0
+
+
+def test_does_not_align_while_moving() -> None:
+    ekf = Ekf(CFG, HomeOrigin())
+    for k in flight(1, 6.0, still_s=0.0):
+        feed(ekf, k)
+    assert ekf.phase is Phase.ALIGNING and ekf.state() is None
+
+
+def _chi2_bounds(dof: int, p: float) -> tuple[float, float]:
+    """Two-sided (1 - p) interval of a chi-square with `dof` degrees of freedom (Wilson-Hilferty)."""
+    z = {0.01: 2.5758, 0.05: 1.96}[p]
+    c = 2.0 / (9.0 * dof)
+    return dof * (1.0 - c - z * math.sqrt(c)) ** 3, dof * (1.0 - c + z * math.sqrt(c)) ** 3
+
+
+def test_consistent_nees_over_seeded_flights() -> None:
+    # GIVEN 20 seeded flights (sensor noise seed, and turn-on biases drawn per seed); the errors are sampled at
+    # 2 Hz from 1 s after the filter turned valid
+    runs = 20
+    rng = np.random.default_rng(2026)
+    nees: list[list[float]] = []
+    err = EstimateError()
+    for seed in range(runs):
+        ekf = Ekf(CFG, HomeOrigin())
+        ab = tuple(float(x) for x in rng.normal(0.0, 0.1, 3))
+        gb = tuple(float(x) for x in rng.normal(0.0, 0.02, 3))
+        row = []
+        for k in flight(seed, 10.0, accel_bias=ab, gyro_bias=gb):  # type: ignore[arg-type]
+            feed(ekf, k)
+            if k.t_us >= 4_000_000 and k.t_us % 500_000 == 0:
+                e = error9(k, ekf)
+                row.append(float(e @ np.linalg.solve(ekf.P[:9, :9], e)))
+                st = ekf.state()
+                assert st is not None
+                err.add(k.p_ned_m, k.v_ned_m_s, k.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
+        nees.append(row)
+    a = np.array(nees)  # runs x times
+    anees_t = a.mean(axis=0)  # ensemble average per time: chi2(9 runs) / runs
+    lo, hi = _chi2_bounds(9 * runs, 0.01)
+    lo, hi = lo / runs, hi / runs
+    inside = float(np.mean((anees_t > lo) & (anees_t < hi)))
+    # THEN the ensemble NEES is mostly within the 99 % interval and its mean within it
+    assert lo < float(anees_t.mean()) < hi, (anees_t.mean(), lo, hi)
+    assert inside >= 0.8, f"{inside}: {anees_t.round(2)}"
+    # and the error stays small with these biases (the tilt takes the yawing to tell from the accelerometer's)
+    r = err.result()
+    assert r["pos_rms_m"] < 0.5 and r["att_rms_deg"] < 1.5, r
+
+
+def test_default_sensors_meet_the_goals() -> None:
+    # GIVEN the sim's default sensors (noise, no bias), three seeds of the weaving flight
+    err = EstimateError()
+    for seed in range(3):
+        ekf = Ekf(CFG, HomeOrigin())
+        for k in flight(seed, 10.0):
+            feed(ekf, k)
+            st = ekf.state()
+            if k.t_us >= 4_000_000 and st is not None:
+                err.add(k.p_ned_m, k.v_ned_m_s, k.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
+    # THEN position RMS < 0.5 m and attitude RMS < 1 deg (issue 14's goals)
+    r = err.result()
+    assert r["pos_rms_m"] < 0.5 and r["att_rms_deg"] < 1.0 and r["vel_rms_m_s"] < 0.1, r
+
+
+def test_a_20_m_gps_jump_is_rejected_counted_and_moves_nothing() -> None:
+    # GIVEN two filters on the same flight, one of them seeing GPS jump 20 m North for 0.5 s at t = 8 s
+    clean, glitched = Ekf(CFG, HomeOrigin()), Ekf(CFG, HomeOrigin())
+    deg_e7_per_m = math.degrees(1.0 / 6_378_137.0) * 1e7
+    ratios: list[float] = []
+    apart_m = 0.0
+    for k in flight(3, 10.0):
+        feed(clean, k)
+        g = k.gps
+        if g is not None and 8.0 <= k.t_us * 1e-6 < 8.5:
+            feed(glitched, k, g._replace(lat_degE7=g.lat_degE7 + round(20.0 * deg_e7_per_m)))
+            ratios.append(glitched.status().pos_horiz_ratio)
+            assert glitched.status().flags & mav.ESTIMATOR_GPS_GLITCH
+        else:
+            feed(glitched, k)
+        a, b = clean.state(), glitched.state()
+        if a is not None and b is not None:
+            apart_m = max(apart_m, math.dist(a.p_ned_m, b.p_ned_m))
+    # THEN every jumped sample failed its gate (test ratio > 1) and was counted, the glitch flag cleared after,
+    # and the estimate never moved more than a few centimetres from the clean filter's
+    assert len(ratios) == 5 and min(ratios) > 1.0
+    assert dict(glitched.status().rejected).get(Sensor.GPS) == 5
+    assert dict(clean.status().rejected).get(Sensor.GPS, 0) == 0
+    assert not glitched.status().flags & mav.ESTIMATOR_GPS_GLITCH
+    assert apart_m < 0.05
+
+
+def test_covariance_stays_symmetric_positive_definite() -> None:
+    ekf = Ekf(CFG, HomeOrigin())
+    checked = 0
+    for k in flight(11, 12.0, accel_bias=(0.1, -0.1, 0.05), gyro_bias=(0.01, -0.02, 0.01)):
+        feed(ekf, k)
+        if ekf.phase is not Phase.ALIGNING and k.t_us % 10_000 == 0:  # every filter cycle
+            P = ekf.P
+            assert np.array_equal(P, P.T)
+            assert float(np.linalg.eigvalsh(P).min()) > 0.0
+            checked += 1
+    assert checked > 800
+
+
+def test_bad_samples_are_counted_and_change_nothing() -> None:
+    ekf = Ekf(CFG, HomeOrigin())
+    samples = list(flight(5, 4.0))
+    for k in samples[:-1]:
+        feed(ekf, k)
+    before = ekf.state()
+    assert before is not None
+    k = samples[-1]
+    nan = math.nan
+    ekf.update_sensor(k.t_us, (nan, 0.0, -9.81), (0.0, 0.0, 0.0), None, nan)
+    ekf.update_sensor(k.t_us, (0.0, 0.0, -9.81), (math.inf, 0.0, 0.0), None, nan)
+    assert ekf.state() == before
+    assert ekf.bad_samples[Sensor.ACCEL] == 1 and ekf.bad_samples[Sensor.GYRO] == 1
+    assert (Sensor.ACCEL, SensorFault.NON_FINITE) in ekf.status().unhealthy
+    ekf.update_gps(k.t_us, 1, 0, 0, 0, (0, 0, 0))  # no 3D fix: ignored
+    feed(ekf, k)
+    assert ekf.state() is not None and ekf.state() != before
+
+
+@pytest.mark.parametrize("field", ["xmag", "baro"])
+def test_a_non_finite_mag_or_baro_is_skipped_alone(field: str) -> None:
+    ekf = Ekf(CFG, HomeOrigin())
+    for k in flight(6, 3.5):
+        i = k.imu
+        mag = (i[6], i[7], i[8]) if field != "xmag" or k.t_us < 3_200_000 else (math.nan, i[7], i[8])
+        baro = i[11] if field != "baro" or k.t_us < 3_200_000 else math.inf
+        if k.gps is not None:
+            g = k.gps
+            ekf.update_gps(k.t_us, g.fix_type, g.lat_degE7, g.lon_degE7, g.alt_mm, (g.vn_cm_s, g.ve_cm_s, g.vd_cm_s))
+        ekf.update_sensor(k.t_us, (i[0], i[1], i[2]), (i[3], i[4], i[5]), mag, baro)
+    sensor = Sensor.MAG if field == "xmag" else Sensor.BARO
+    assert ekf.bad_samples[sensor] == 150 and ekf.state() is not None
