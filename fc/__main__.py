@@ -1,11 +1,12 @@
 """`python -m fc`: the flight-controller process (PX4's simulator API to the sim, MAVLink to ground stations).
 
 Composition root: parse the command line, load the config strictly, build the FlightController, the
-truth estimator, the sim client, both ground-station links and a .tlog of each (on the sim clock), and run
-the loop until SIGINT or SIGTERM. Ports follow PX4 (interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i -> 14550, API UDP
-14580+i -> 14540+i; system id i+1. With --world, the Zenoh world stream of vehicle i+1: without endpoint
-flags the fc connects to tcp/127.0.0.1:7447+i (where that instance's gcs listens), so instances never
-share a stream; its counters go to the ground stations (NAMED_VALUE_INT WD_*, WORLD_OK) and --stats-out.
+estimator (the onboard EKF; the truth with --estimator truth), the sim client, both ground-station links and
+a .tlog of each (on the sim clock), and run the loop until SIGINT or SIGTERM. Ports follow PX4
+(interfaces.md 2): sim TCP 4560+i, GCS UDP 18570+i -> 14550, API UDP 14580+i -> 14540+i; system id i+1.
+With --world, the Zenoh world stream of vehicle i+1: without endpoint flags the fc connects to
+tcp/127.0.0.1:7447+i (where that instance's gcs listens), so instances never share a stream; its counters
+go to the ground stations (NAMED_VALUE_INT WD_*, WORLD_OK) and --stats-out.
 With --signing-key FILE the links sign and check MAVLink 2 signatures (fc/mavlink/README.md, "Signing").
 """
 
@@ -24,11 +25,12 @@ from typing import Any
 
 from fc.config.tree import load_config
 from fc.contracts.cli_args import OneLineParser
-from fc.contracts.names import CONTROLLERS
+from fc.contracts.names import CONTROLLERS, ESTIMATORS
 from fc.contracts.schema import ConfigError
 from fc.contracts.tlog import SimClock, TlogWriter
 from fc.contracts.types import WorldSnapshot
 from fc.contracts.zenoh_config import add_zenoh_arguments, default_endpoint
+from fc.estimation.ekf import Ekf
 from fc.estimation.estimator import HomeOrigin, TruthEstimator
 from fc.flight.controller import FlightController
 from fc.links.loop import FcLoop
@@ -60,6 +62,9 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
     p.add_argument("--config", help="YAML overrides of fc/config/default.yaml")
     p.add_argument("--controller", choices=CONTROLLERS, help="override the config's controller")
+    p.add_argument("--estimator", choices=ESTIMATORS,
+                   help="what to fly on: ekf (the onboard EKF on HIL_SENSOR + HIL_GPS) or truth "
+                        "(HIL_STATE_QUATERNION); default the config's (EKF2_EN), ekf")
     p.add_argument("--sim", type=_hostport, help="simulator HOST:PORT (default 127.0.0.1:4560+i)")
     p.add_argument("--gcs-bind", type=int, help="GCS link local UDP port (default 18570+i)")
     p.add_argument("--gcs-remote", type=_hostport, default=("127.0.0.1", 14550),
@@ -130,8 +135,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"python -m fc: error: --world-lag-s must be in [0, 10], got {args.world_lag_s}", file=sys.stderr)
         return 2
     try:
-        overrides = {"controller": args.controller} if args.controller else None
-        cfg = load_config(args.config, overrides)
+        overrides = {k: v for k, v in (("controller", args.controller), ("estimator", args.estimator)) if v}
+        cfg = load_config(args.config, overrides or None)
     except ConfigError as exc:
         print(f"python -m fc: error: {exc}", file=sys.stderr)
         return 2
@@ -203,7 +208,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     server = GcsServer(fc, [gcs_link, api_link], home, sysid,
                        world_counters=world_link.counters if world_link is not None else None, signing=keys)
-    loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), TruthEstimator(home), server,
+    estimator = Ekf(cfg.ekf, home, cfg.control_rate_hz) if cfg.estimator == "ekf" else TruthEstimator(home)
+    loop = FcLoop(fc, SimClient(sim_host, sim_port, sysid), estimator, server,
                   lockstep=not args.realtime, world=world if world_link is not None else None,
                   record_intervals=args.stats_out is not None, sensor=server.view.sensor)
 

@@ -222,7 +222,8 @@ class SimWorld:
         t_us = self.k * self.period_us
         gp = self._gps_period_us
         gps = sensors.gps(p, v) if t_us // gp != (t_us - self.period_us) // gp else None
-        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2]))
+        f_imu = plant.imu_specific_force_frd(self.period_s)
+        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f_imu, self._alt0 - x[2]))
 
     def record(self, motors: Sequence[float]) -> None:
         """--trajectory: this period's record (time, motors, the state before the period)."""

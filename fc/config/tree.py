@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from fc.avoidance.apf import ApfConfig
+from fc.contracts.names import EstimatorName
 from fc.contracts.schema import ConfigError, deep_merge, from_dict, num, read_yaml
 from fc.control.config import ControlConfig
 from fc.control.refgen import RefGenConfig
@@ -82,7 +83,6 @@ class LinkConfig:
 
 
 FenceAction = Literal["none", "warn", "hold", "rtl", "land"]
-EstimatorName = Literal["truth", "ekf"]  # fc.contracts.estimator_status.EstimatorKind values
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,6 +1,7 @@
-"""The names the command line, the mission file and the parameters share: controllers and APF variants. Pure.
+"""The names the command line, the mission file and the parameters share: controllers, APF variants and
+estimators. Pure.
 
-Their order is the parameters' integer encoding (SMC_MODE, APF_VARIANT).
+Their order is the parameters' integer encoding (SMC_MODE, APF_VARIANT, EKF2_EN).
 """
 
 from __future__ import annotations
@@ -9,5 +10,7 @@ from typing import Literal, get_args
 
 ControllerName = Literal["st_smc", "nt_st_smc"]
 ApfVariant = Literal["dynamic", "khatib"]
+EstimatorName = Literal["truth", "ekf"]  # fc.contracts.estimator_status.EstimatorKind values
 CONTROLLERS: tuple[str, ...] = get_args(ControllerName)
 APF_VARIANTS: tuple[str, ...] = get_args(ApfVariant)
+ESTIMATORS: tuple[str, ...] = get_args(EstimatorName)

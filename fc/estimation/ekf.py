@@ -63,6 +63,8 @@ INIT_ABIAS_SD_M_S2 = 0.1
 # bounds on the variances (PX4 constrains them likewise); the floors keep P positive definite
 _VAR_MIN = np.array([1e-9] * 3 + [1e-6] * 3 + [1e-6] * 3 + [1e-12] * 3 + [1e-10] * 3)
 _VAR_MAX = np.array([1.0] * 3 + [1e6] * 3 + [1e6] * 3 + [1e-2] * 3 + [1.0] * 3)
+RESET_VEL_S = 1.0  # GPS velocity rejected this long: the velocity is reset to it (PX4 resets likewise)
+RESET_BARO_S = 1.0  # baro height rejected this long: the height is reset to it
 MAX_DT_S = 0.02  # an IMU interval longer than this (a stall) is integrated as this
 _DEG_E7_TO_RAD = math.pi / 180.0 * 1e-7
 
@@ -127,6 +129,8 @@ class Ekf:
         self.bad_samples: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # non-finite samples skipped
         self._last_bad: dict[Sensor, float] = dict.fromkeys(Sensor, -math.inf)  # sim time of the last one
         self.restarts = 0
+        self.resets: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # states reset to a measurement rejected too long
+        self.cycles = 0  # filter cycles run (each one a new status)
         self._t_us = -1
         self._reset()
 
@@ -143,6 +147,8 @@ class Ekf:
         self._gps_new = False
         self._t_gps_s = -math.inf  # last GPS sample [s sim]
         self._t_gps_fused_s = -math.inf  # last GPS position fused
+        self._t_vel_fused_s = -math.inf  # last GPS velocity fused
+        self._t_baro_fused_s = -math.inf  # last baro height fused
         self._t_valid_s = math.inf
         self.q: Quat = (1.0, 0.0, 0.0, 0.0)
         self.v: list[float] = [0.0, 0.0, 0.0]
@@ -152,6 +158,7 @@ class Ekf:
         self.w: Vec3 = (0.0, 0.0, 0.0)
         self.P = np.zeros((N_STATES, N_STATES))
         self._F = np.eye(N_STATES)
+        self._pending_zero: list[int] = []  # states reset this cycle (their share of dx dropped)
         self._dv_ned = [0.0, 0.0, 0.0]  # specific-force delta velocity accumulated over the cycle, NED
         self._cycle_acc_s = 0.0
         self._mag: Vec3 | None = None
@@ -289,7 +296,7 @@ class Ekf:
         c = self.cfg
         self.P = self._initial_covariance(m_n, m_e, r[6] * mx + r[7] * my + r[8] * mz)
         self._gps_new = False
-        self._t_gps_fused_s = t
+        self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = t
         self._dv_ned = [0.0, 0.0, 0.0]
         self._cycle_acc_s = 0.0
         self.phase = Phase.CONVERGING
@@ -359,14 +366,21 @@ class Ekf:
 
     # ------------------------------------------------------------------ filter rate: covariance and fusion
     def _filter_cycle(self, t: float) -> None:
+        self.cycles += 1
         self._predict_covariance(self._cycle_acc_s)
         self._cycle_acc_s = 0.0
         dx = np.zeros(N_STATES)
+        self._pending_zero = []
         c = self.cfg
         if self._baro_d_m == self._baro_d_m:
             y = self._baro_d_m - self.p[2]
             ok, self.pos_vert_ratio = self._fuse_scalar(dx, _POS_D, y, c.baro_noise ** 2, c.baro_gate)
             self._count(Sensor.BARO, ok)
+            if ok:
+                self._t_baro_fused_s = t
+            elif t - self._t_baro_fused_s > RESET_BARO_S:
+                self._reset_states(Sensor.BARO, (_POS_D,), (self._baro_d_m,), c.baro_noise)
+                self._t_baro_fused_s = t
             self._baro_d_m = math.nan
         if self._mag is not None:
             self._fuse_heading(dx, self._mag)
@@ -374,6 +388,8 @@ class Ekf:
         if self._gps_new:
             self._gps_new = False
             self._fuse_gps(dx, t)
+        if self._pending_zero:
+            dx[self._pending_zero] = 0.0  # those states were reset to a measurement: nothing more to add
         self._inject(dx)
         P = self.P
         P += P.T
@@ -482,6 +498,10 @@ class Ekf:
         if self.vel_ratio <= 1.0:
             for i in range(3):
                 self._fuse_scalar(dx, VEL + i, ys[i], v_var, c.gps_v_gate)
+            self._t_vel_fused_s = t
+        elif t - self._t_vel_fused_s > RESET_VEL_S:
+            self._reset_states(Sensor.GPS, (VEL, VEL + 1, VEL + 2), (vn, ve, vd), c.gps_v_noise)
+            self._t_vel_fused_s = t
         self._count(Sensor.GPS, self.vel_ratio <= 1.0)
         p_var = c.gps_p_noise ** 2
         yp = (pn + vn * lag - self.p[0], pe + ve * lag - self.p[1])
@@ -492,7 +512,25 @@ class Ekf:
             for i in range(2):
                 self._fuse_scalar(dx, POS + i, yp[i], p_var, c.gps_p_gate)
             self._t_gps_fused_s = t
+        elif t - self._t_gps_fused_s > c.noaid_tout_s:  # rejected for longer than PX4's EKF2_NOAID_TOUT: believe it
+            self._reset_states(Sensor.GPS, (POS, POS + 1), (pn + vn * lag, pe + ve * lag), c.gps_p_noise)
+            self._t_gps_fused_s = t
         self._count(Sensor.GPS, not self._gps_glitch)
+
+    def _reset_states(self, sensor: Sensor, idx: tuple[int, ...], values: tuple[float, ...], sd: float) -> None:
+        """PX4's reset to a measurement rejected for too long: the states take it (the error state's dx for them
+        is dropped), their covariance rows and columns are cleared and their variances set to its noise."""
+        for i, val in zip(idx, values, strict=True):
+            if i >= POS:
+                self.p[i - POS] = val
+            else:
+                self.v[i - VEL] = val
+            self.P[i, :] = 0.0
+            self.P[:, i] = 0.0
+            self.P[i, i] = sd * sd
+        self._pending_zero.extend(idx)
+        self.resets[sensor] += 1
+        log.warning("ekf: %s rejected too long: state reset to it (%d resets)", sensor.value, self.resets[sensor])
 
     def _inject(self, dx: np.ndarray) -> None:
         """Move the nominal state by the fused error state (the error state is then zero again)."""

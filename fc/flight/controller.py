@@ -15,6 +15,7 @@ from collections import deque
 
 from fc.avoidance.apf import ApfPlanner
 from fc.config.tree import FcConfig
+from fc.contracts.estimator_status import NO_STATUS, EstimatorStatus
 from fc.contracts.geometry import euler_from_quat
 from fc.contracts.modes import CommandResult, LandedState, Mode
 from fc.contracts.types import (
@@ -99,6 +100,7 @@ class FlightController(FlightContext):
         self.apf_escaping = False
         self.min_clearance_m = math.inf
         self.blind = BlindDescent(cfg.model, self.dt_s, cfg.nav.land_speed_m_s, cfg.nav.land_detect_s)
+        self.estimator_status: EstimatorStatus = NO_STATUS  # the estimator's latest health
 
     # ------------------------------------------------------------------ live parameters
     def reconfigure(self, cfg: FcConfig) -> None:
@@ -142,6 +144,10 @@ class FlightController(FlightContext):
         if self.mode is Mode.LAND or (self.mode is Mode.RTL and self.rtl.phase is RtlPhase.LAND):
             return LandedState.LANDING
         return LandedState.IN_AIR
+
+    def on_estimator_status(self, status: EstimatorStatus) -> None:
+        """The estimator's latest health (after each filter update; fc.contracts.estimator_status)."""
+        self.estimator_status = status
 
     def prearm_ok(self) -> bool:
         """Pre-arm checks: a fresh state, landed (confirmed by the detector) and a level attitude."""

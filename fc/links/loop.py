@@ -1,8 +1,11 @@
 """The fc process's loop: driven by HIL_SENSOR from the sim, answering the ground stations meanwhile. I/O shell.
 
-One thread, one `select`: a HIL_STATE_QUATERNION updates the (truth) estimator; a HIL_SENSOR with id 0
-runs exactly one FlightController step on the sim's clock and is answered by exactly one
-HIL_ACTUATOR_CONTROLS (zeros while disarmed), echoing its time_usec. The ground-station links are served
+One thread, one `select`. The estimator is the onboard EKF (fc.estimation.ekf, the default) or the truth:
+with the EKF, HIL_GPS and every HIL_SENSOR (id 0) feed the filter and HIL_STATE_QUATERNION is never read;
+with the truth, HIL_STATE_QUATERNION updates the TruthEstimator. A HIL_SENSOR with id 0 runs exactly one
+FlightController step on the sim's clock (after the filter took it) and is answered by exactly one
+HIL_ACTUATOR_CONTROLS (zeros while disarmed), echoing its time_usec. After each filter cycle the EKF's
+status goes to `FlightController.on_estimator_status`. The ground-station links are served
 whenever they are readable and on a wall-clock tick (heartbeat at 1 Hz even when the sim is gone). The
 sim link is retried every 0.5 s of wall time until the sim is up, and again after it drops. The optional
 world source (fc --world: drain the Zenoh rings, then the fresh snapshot) is called once per control step
@@ -23,10 +26,11 @@ from collections import deque
 from collections.abc import Callable
 from typing import Protocol
 
-from fc.contracts.hil_codec import MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
+from fc.contracts.hil_codec import MSG_ID_HIL_GPS, MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
 from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT
 from fc.contracts.spin_link import SpinPolicy
 from fc.contracts.types import LatestSensor, SensorFields, VehicleState, WorldSnapshot
+from fc.estimation.ekf import Ekf
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.blind_descent import ImuSample
 from fc.flight.controller import FlightController
@@ -112,12 +116,15 @@ class SensorClock:
 class FcLoop:
     """Wires sim link, estimator, FlightController and ground-station server together."""
 
-    def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator, gcs: GroundStations, *,
+    def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator | Ekf, gcs: GroundStations, *,
                  lockstep: bool = True, world: Callable[[float], WorldSnapshot | None] | None = None,
                  record_intervals: bool = False, sensor: LatestSensor | None = None):
         self.fc = fc
         self.sim = sim
         self.est = estimator
+        self.ekf: Ekf | None = estimator if isinstance(estimator, Ekf) else None
+        self.truth: TruthEstimator | None = estimator if isinstance(estimator, TruthEstimator) else None
+        self._ekf_cycles = 0  # the filter cycles whose status was reported
         self.gcs = gcs
         self.lockstep = lockstep
         self.world = world
@@ -219,13 +226,17 @@ class FcLoop:
             self._set_link(False, "Simulator link lost")
             self._last_sensor_wall = None
             return
-        est = self.est
+        truth, ekf = self.truth, self.ekf
         for f in frames:
             fields = f.fields
             if fields is None:
                 continue
             if f.msgid == MSG_ID_HIL_STATE_QUATERNION:
-                est.update_hil_fields(fields)
+                if truth is not None:
+                    truth.update_hil_fields(fields)
+            elif f.msgid == MSG_ID_HIL_GPS:
+                if ekf is not None:
+                    ekf.update_gps_fields(fields)
             elif f.msgid == MSG_ID_HIL_SENSOR:
                 sensor_id: int = fields[-1]
                 if sensor_id == 0:
@@ -252,6 +263,12 @@ class FcLoop:
             return
         self.sensor.fields = sensor
         t0 = time.monotonic()
+        ekf = self.ekf
+        if ekf is not None:
+            ekf.update_sensor_fields(sensor)
+            if ekf.cycles != self._ekf_cycles:
+                self._ekf_cycles = ekf.cycles
+                self.fc.on_estimator_status(ekf.status())
         st = self.est.state()
         last = self._last_sensor_wall
         if last is not None:

@@ -3,6 +3,12 @@
 The gcs's flight procedure (gcs.procedure) and mission-to-config mapping (config_overrides) drive the
 FlightController directly; the world is the mission's WorldScript on the mission clock, and the judge sees
 the TRUE state at every control step (interfaces.md 1).
+
+The FlightController flies on what `--estimator` names (default ekf, the fc config's EKF2_EN): the onboard
+EKF fed by the sim process's own sensor models (`InProcessSim.sensor_frame`, seeded by `sensor_seed`) and
+the same estimator class as in the fc process, or the truth. Without a valid estimate a period goes to
+`step_blind`, as in the fc's loop. The result adds `estimator` and `estimate_error` (the estimate against
+the truth over the mission; zeros on truth).
 """
 
 from __future__ import annotations
@@ -13,11 +19,15 @@ from typing import Any
 
 from fc.avoidance.apf import ApfConfig
 from fc.config.tree import load_config
+from fc.contracts.estimate_error import EstimateError
 from fc.contracts.geometry import euler_from_quat
 from fc.contracts.mission_file import Mission, config_overrides, load_mission
 from fc.contracts.modes import CommandResult, Mode
 from fc.contracts.schema import ConfigError, from_dict
-from fc.contracts.types import WorldSnapshot
+from fc.contracts.types import StepOutput, VehicleState, WorldSnapshot
+from fc.estimation.ekf import Ekf
+from fc.estimation.estimator import HomeOrigin
+from fc.flight.blind_descent import ImuSample as BlindImu
 from fc.flight.commands import Arm, SetMode, Takeoff
 from fc.flight.controller import FlightController
 from gcs.judge import Judge, tilt_deg
@@ -27,6 +37,7 @@ from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
+from sim.plant.sensors import SensorConfig, Sensors
 
 PREARM_TIMEOUT_S = 10.0  # fc time: arm anyway then (the fc refuses, with its reason)
 TAKEOFF_TIMEOUT_S = 120.0  # fc time by which the takeoff must be complete
@@ -61,23 +72,70 @@ def observe(judge: Judge, t_mission_s: float, p: Any, q: Any, world: WorldSnapsh
 
 def build_flight(mission: Mission, *, controller: str | None = None, apf_variant: str | None = None,
                  profile: str = "paper", fc_overrides: dict[str, Any] | None = None,
-                 physics_hz: float = 1000.0) -> tuple[FlightController, InProcessSim]:
-    """The FlightController (model = the plant's profile, the mission's APF overrides) and the plant at spawn."""
+                 physics_hz: float = 1000.0, estimator: str | None = None,
+                 sensor_seed: int = 0) -> tuple[FlightController, InProcessSim]:
+    """The FlightController (model = the plant's profile, the mission's APF overrides, `estimator` overriding the
+    config's) and the plant at spawn, with the sim's sensor models (noise seed `sensor_seed`)."""
     model = dataclasses.replace(load_profile(profile), radius_m=mission.vehicle.radius_m)
     pairs = list(config_overrides(mission, controller))
     if apf_variant is not None:
         pairs.append(("apf.variant", apf_variant))
+    if estimator is not None:
+        pairs.append(("estimator", estimator))
     cfg = load_config(overrides={**nested(pairs), **(fc_overrides or {})})
     cfg = dataclasses.replace(cfg, model=model)
     dist = from_dict(DisturbanceConfig, dict(mission.disturbance), source=f"{mission.source}: disturbance")
     plant = Plant(model, Disturbance(dist), p_ned_m=mission.vehicle.spawn)
-    sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz)
+    sensors = Sensors(SensorConfig(seed=sensor_seed), cfg.control_rate_hz)
+    sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz, sensors=sensors)
     return FlightController(cfg), sim
+
+
+class OnboardEstimate:
+    """The fc loop's estimator path in process: the EKF fed each period's sensor frame (its status to the
+    FlightController after each filter cycle), or the truth. `state()` is what the controller flies on."""
+
+    def __init__(self, fc: FlightController, sim: InProcessSim) -> None:
+        self.fc = fc
+        self.sim = sim
+        self.ekf: Ekf | None = None
+        if fc.cfg.estimator == "ekf":
+            sc = sim.sensors.config if sim.sensors is not None else SensorConfig()
+            self.ekf = Ekf(fc.cfg.ekf, HomeOrigin(sc.home_lat_deg, sc.home_lon_deg, sc.home_alt_m),
+                           fc.cfg.control_rate_hz)
+        self._cycles = 0
+        self._imu = BlindImu(0.0, (0.0, 0.0, -9.81), (0.0, 0.0, 0.0), math.nan)
+
+    def state(self, truth: VehicleState) -> VehicleState | None:
+        ekf = self.ekf
+        if ekf is None:
+            return truth
+        imu, gps = self.sim.sensor_frame()
+        t_us = self.sim.t_us
+        if gps is not None:
+            ekf.update_gps(t_us, gps.fix_type, gps.lat_degE7, gps.lon_degE7, gps.alt_mm,
+                           (gps.vn_cm_s, gps.ve_cm_s, gps.vd_cm_s))
+        acc, gyro = (imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5])
+        ekf.update_sensor(t_us, acc, gyro, (imu[6], imu[7], imu[8]), imu[11])
+        if ekf.cycles != self._cycles:
+            self._cycles = ekf.cycles
+            self.fc.on_estimator_status(ekf.status())
+        self._imu = BlindImu(t_us * 1e-6, acc, gyro, imu[11])
+        return ekf.state()
+
+    def step(self, st: VehicleState | None, world: WorldSnapshot | None) -> StepOutput | None:
+        """One control step on `st`; None when there is no state (the blind step's motors are then held)."""
+        if st is not None:
+            return self.fc.step(st, world)
+        blind = self.fc.step_blind(self._imu)
+        self.sim.hold(blind.motors)
+        return None
 
 
 def simulate(mission: Mission, *, controller: str | None = None, apf_variant: str | None = None,
              profile: str = "paper", fc_overrides: dict[str, Any] | None = None,
-             record: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+             record: list[dict[str, Any]] | None = None, estimator: str | None = None,
+             sensor_seed: int = 0) -> dict[str, Any]:
     """Fly `mission` and return the mission result of interfaces.md 1 (plus a few extra keys).
 
     With `record` (a list), one row per control step of the mission is appended (for plots).
@@ -86,7 +144,9 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
 
     wall0 = time.perf_counter()
     fc, sim = build_flight(mission, controller=controller, apf_variant=apf_variant, profile=profile,
-                           fc_overrides=fc_overrides)
+                           fc_overrides=fc_overrides, estimator=estimator, sensor_seed=sensor_seed)
+    onboard = OnboardEstimate(fc, sim)
+    err = EstimateError()
     world = WorldScript(mission)
     judge = Judge.for_mission(mission)
     r_uav = mission.vehicle.radius_m
@@ -96,8 +156,9 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
     commands = {Action.ARM: Arm(), Action.TAKEOFF: Takeoff(mission.vehicle.takeoff_alt_m),
                 Action.START_MISSION: SetMode(Mode.FOLLOW_TARGET)}
     while True:
-        st = sim.state()
-        actions = proc.next(Observation(st.t_s, fc.armed, fc.mode, fc.landed, fc.prearm_ok()))
+        truth = sim.state()
+        st = onboard.state(truth)
+        actions = proc.next(Observation(truth.t_s, fc.armed, fc.mode, fc.landed, fc.prearm_ok()))
         if Action.LAND in actions or Action.ABORT in actions:  # in process the flight ends at the duration
             break
         for action in actions:
@@ -105,17 +166,21 @@ def simulate(mission: Mission, *, controller: str | None = None, apf_variant: st
             if res is not CommandResult.ACCEPTED and action is not Action.START_MISSION:
                 raise ConfigError(f"{mission.source}: {type(commands[action]).__name__} refused ({res.name})")
         started = proc.started
-        t_m = proc.mission_time_s(st.t_s)
+        t_m = proc.mission_time_s(truth.t_s)
         snap = world.snapshot(t_m) if started else frozen
-        out = fc.step(st, snap)
+        out = onboard.step(st, snap)
         if started:
-            observe(judge, t_m, st.p_ned_m, st.q_wxyz, snap, r_uav, out.status.saturated)
+            observe(judge, t_m, truth.p_ned_m, truth.q_wxyz, snap, r_uav, out is not None and out.status.saturated)
+            if st is not None and onboard.ekf is not None:
+                err.add(truth.p_ned_m, truth.v_ned_m_s, truth.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
             if record is not None:
                 tgt = snap.target.p_ned_m if snap.target is not None else None
-                record.append({"t": t_m, "p": st.p_ned_m, "target": tgt,
+                record.append({"t": t_m, "p": truth.p_ned_m, "target": tgt,
                                "obstacles": [(o.p_ned_m, o.radius_m) for o in snap.obstacles]})
-        sim.advance(out)
+        if out is not None:
+            sim.advance(out)
     res = judge.result(mission.name, fc.cfg.controller, started=proc.started, sim_time_s=sim.t_s,
                        wall_time_s=time.perf_counter() - wall0)
-    res.update(apf_variant=fc.cfg.apf.variant, takeoff_time_s=proc.t_start_s, apf_escapes=fc.apf.escapes)
+    res.update(apf_variant=fc.cfg.apf.variant, takeoff_time_s=proc.t_start_s, apf_escapes=fc.apf.escapes,
+               estimator=fc.cfg.estimator, estimate_error=err.result())
     return res

@@ -38,6 +38,7 @@ class Plant:
         "_ct",
         "_dist",
         "_ground",
+        "_impact",
         "_jtp",
         "_lag_dt",
         "_lag_factor",
@@ -96,6 +97,7 @@ class Plant:
         self._omega = (0.0, 0.0, 0.0, 0.0)
         self._wrench: Wrench = (0.0, 0.0, 0.0, 0.0)
         self._accel: Vec3 = ZERO3
+        self._impact: Vec3 = ZERO3  # velocity NED the ground took away since `imu_specific_force_frd` last read
         self._on_ground = False
         self._state: VehicleState | None = None
         self.set_state(
@@ -143,7 +145,14 @@ class Plant:
             x, accel = rk4_step(self._x, wrench, h, self._coeffs, dt_s, f, tq, wind, thrust_override_ned_m_s2)
         self._t += dt_s
         if self._ground and x[2] >= 0.0:
+            vn, ve, vd = x[3], x[4], x[5]
+            a_free = accel
             x, accel = self._contact(x, accel)
+            if x[5] != vd:  # the ground stopped the vehicle: what the reported accel does not account for
+                i = self._impact
+                self._impact = (i[0] + vn - x[3] - (a_free[0] - accel[0]) * dt_s,
+                                i[1] + ve - x[4] - (a_free[1] - accel[1]) * dt_s,
+                                i[2] + vd - x[5] - (a_free[2] - accel[2]) * dt_s)
             self._on_ground = True
         else:
             self._on_ground = False
@@ -269,6 +278,25 @@ class Plant:
                 self._on_ground and self._wrench[0] < self._weight,
             )
         return s
+
+    def imu_specific_force_frd(self, period_s: float) -> Vec3:
+        """What an accelerometer sampled every `period_s` [s] reads: `specific_force_frd`, plus the touchdowns since
+        the last read as their mean deceleration over the period (the contact stops the vehicle within one plant
+        step, which the last step's derivative does not show; without it the IMU's velocity would go on into
+        the ground). Call once per sample."""
+        f = self.specific_force_frd()
+        dn, de, dd = self._impact
+        if dn == 0.0 and de == 0.0 and dd == 0.0:
+            return f
+        self._impact = ZERO3
+        _, _, _, _, _, _, w, x, y, z, _, _, _ = self._x
+        k = -1.0 / period_s  # the velocity taken away, as an acceleration over the period
+        an, ae, ad = dn * k, de * k, dd * k
+        return (
+            f[0] + (1.0 - 2.0 * (y * y + z * z)) * an + 2.0 * (x * y + w * z) * ae + 2.0 * (x * z - w * y) * ad,
+            f[1] + 2.0 * (x * y - w * z) * an + (1.0 - 2.0 * (x * x + z * z)) * ae + 2.0 * (y * z + w * x) * ad,
+            f[2] + 2.0 * (x * z + w * y) * an + 2.0 * (y * z - w * x) * ae + (1.0 - 2.0 * (x * x + y * y)) * ad,
+        )
 
     def euler(self) -> Vec3:
         """(roll, pitch, yaw) [rad], ZYX, for logs."""

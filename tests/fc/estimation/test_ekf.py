@@ -168,6 +168,24 @@ def test_a_20_m_gps_jump_is_rejected_counted_and_moves_nothing() -> None:
     assert apart_m < 0.05
 
 
+def test_a_gps_offset_that_stays_is_believed_after_the_no_aiding_timeout() -> None:
+    # GIVEN GPS moved 20 m North for good at t = 6 s (PX4: rejected until EKF2_NOAID_TOUT, then reset to it)
+    ekf = Ekf(CFG, HomeOrigin())
+    deg_e7_per_m = math.degrees(1.0 / 6_378_137.0) * 1e7
+    for k in flight(4, 6.0 + CFG.noaid_tout_s + 1.0):
+        g = k.gps
+        if g is not None and k.t_us >= 6_000_000:
+            g = g._replace(lat_degE7=g.lat_degE7 + round(20.0 * deg_e7_per_m))
+        feed(ekf, k, g)
+        st = ekf.state()
+        assert st is not None or k.t_us < 4_000_000
+        if st is not None and k.t_us < 6_000_000 + (CFG.noaid_tout_s - 0.2) * 1e6:
+            assert abs(st.p_ned_m[0] - k.p_ned_m[0]) < 1.0  # THEN first held off by the gate
+    st = ekf.state()
+    assert st is not None
+    assert ekf.resets[Sensor.GPS] == 1 and abs(st.p_ned_m[0] - (k.p_ned_m[0] + 20.0)) < 1.5  # then taken
+
+
 def test_covariance_stays_symmetric_positive_definite() -> None:
     ekf = Ekf(CFG, HomeOrigin())
     checked = 0

@@ -36,11 +36,14 @@ def scenario_digest(name: str, controller: str) -> str:
 
 
 def mission_digest(name: str, controller: str) -> str:
-    """The result (without wall time) and the flown path of one paper mission in process."""
+    """The result (without wall time) and the flown path of one paper mission in process, on the truth (the control
+    path alone; the estimator's own flights are in tests/sim/app/test_missions_ekf.py)."""
     h = hashlib.sha256()
     rows: list[dict] = []
-    res = simulate(load_mission(ROOT / "missions" / f"{name}.yaml"), controller=controller, record=rows)
+    res = simulate(load_mission(ROOT / "missions" / f"{name}.yaml"), controller=controller, record=rows,
+                   estimator="truth")
     res.pop("wall_time_s")
+    assert res.pop("estimator") == "truth" and res.pop("estimate_error")["pos_max_m"] == 0.0
     h.update(json.dumps(res, sort_keys=True, default=str).encode())
     h.update(json.dumps([r["p"] for r in rows]).encode())
     return h.hexdigest()[:16]

@@ -57,7 +57,7 @@ def test_arm_takeoff_hover_land_and_disarm(tmp_path):
 
 
 def test_fc_restart_mid_hover_comes_up_disarmed(tmp_path):
-    with running_stack(tmp_path) as (stack, gcs):
+    with running_stack(tmp_path, fc_args=("--estimator", "truth")) as (stack, gcs):
         takeoff_to(gcs, 2.5)
         t_kill = local_z(gcs, lambda m: abs(m.z + 2.5) < 0.2).time_boot_ms
         stack.kill("fc")
@@ -71,6 +71,20 @@ def test_fc_restart_mid_hover_comes_up_disarmed(tmp_path):
         assert gcs.command(ARM, 1).result != 0  # falling, not landed: arming refused
         hb = gcs.wait("HEARTBEAT", lambda hb: True, 5.0)
         assert not armed(hb)
+
+
+def test_fc_restart_mid_hover_on_the_ekf_has_no_state_until_it_aligns_on_the_ground(tmp_path):
+    with running_stack(tmp_path) as (stack, gcs):
+        takeoff_to(gcs, 2.5)
+        local_z(gcs, lambda m: abs(m.z + 2.5) < 0.2)
+        stack.kill("fc")
+        stack.start_fc()
+        hb = gcs.wait("HEARTBEAT", lambda hb: True, 20.0)
+        assert not armed(hb)
+        assert gcs.command(ARM, 1).result != 0  # no estimate (a falling vehicle cannot align): arming refused
+        # the filter aligns only once the vehicle is still on the ground: the first position it gives is there
+        m = local_z(gcs, lambda _m: True, 30.0)
+        assert abs(m.z) < 0.3
 
 
 def test_killed_sim_fc_reports_and_keeps_answering(tmp_path):
@@ -91,8 +105,10 @@ def _scripted_flight(tmp_path, name):
     traj = tmp_path / f"{name}.bin"
     cfg = tmp_path / name / "fc.yaml"
     cfg.write_text("nav: {disarm_preflight_s: 600}\n")  # the script idles armed for a while on purpose
+    # on the truth: the estimator's covariance converges for ever (never a fixed point bit for bit), so a command
+    # at a wall-clock moment would meet a different filter state
     with running_stack(tmp_path / name, sim_args=("--trajectory", str(traj)),
-                       fc_args=("--config", str(cfg))) as (_stack, gcs):
+                       fc_args=("--config", str(cfg), "--estimator", "truth")) as (_stack, gcs):
         gcs.wait_armable()
         assert gcs.command(ARM, 1).result == 0
         t_arm = local_z(gcs, lambda _m: True).time_boot_ms
