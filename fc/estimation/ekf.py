@@ -335,6 +335,24 @@ class Ekf:
         P: np.ndarray = Js @ Js.T
         return P
 
+    def start_at(self, time_usec: int, p_ned_m: Vec3, v_ned_m_s: Vec3, q_wxyz: Quat) -> None:
+        """Start valid at a known state (a harness's in-flight start, e.g. the comparison scenarios that begin
+        in the air, where there is no still ground to align on). The covariance is the alignment's, diagonal;
+        the biases start at zero. Never called by the fc itself."""
+        self._reset()
+        self._t_us = time_usec
+        self._t_s = t = time_usec * 1e-6
+        self.q = _normalised(q_wxyz)
+        self.p = [p_ned_m[0], p_ned_m[1], p_ned_m[2]]
+        self.v = [v_ned_m_s[0], v_ned_m_s[1], v_ned_m_s[2]]
+        c = self.cfg
+        sd = ([INIT_TILT_SD_RAD * 5.0] * 2 + [INIT_YAW_SD_RAD] + [INIT_VEL_SD_M_S] * 3
+              + [c.gps_p_noise] * 2 + [c.baro_noise] + [INIT_GBIAS_SD_RAD_S] * 3 + [INIT_ABIAS_SD_M_S2] * 3)
+        self.P = np.diag(np.square(np.array(sd)))
+        self._t_gps_s = self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = t
+        self.phase = Phase.RUNNING
+        self._t_valid_s = t
+
     # ------------------------------------------------------------------ IMU rate: the nominal state
     def _integrate(self, dt: float, acc: Vec3, gyro: Vec3) -> None:
         bg, ba = self.bg, self.ba

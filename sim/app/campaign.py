@@ -65,9 +65,10 @@ def vary(mission: Mission, seed: int) -> tuple[Mission, dict[str, Any]]:
     return out, desc
 
 
-def _run_one(path: str, seed: int, controller: str | None, variant: str) -> dict[str, Any]:
+def _run_one(path: str, seed: int, controller: str | None, variant: str,
+             estimator: str | None = None) -> dict[str, Any]:
     mission, desc = vary(load_checked(path), seed)
-    res = simulate(mission, controller=controller, apf_variant=variant)
+    res = simulate(mission, controller=controller, apf_variant=variant, estimator=estimator, sensor_seed=seed)
     res["variation"] = desc
     res["seed"] = seed
     return res
@@ -113,17 +114,19 @@ def summarise(mission: str, controller: str, variant: str, runs: list[dict[str, 
 
 
 def run_campaign(paths: Sequence[str], seeds: int, jobs: int | None = None, controller: str | None = None,
-                 variants: Sequence[str] = ("dynamic",), progress: bool = True) -> list[dict[str, Any]]:
-    """Every (mission, variant, seed) in a process pool; one summary per (mission, variant)."""
+                 variants: Sequence[str] = ("dynamic",), progress: bool = True,
+                 estimator: str | None = None) -> list[dict[str, Any]]:
+    """Every (mission, variant, seed) in a process pool; one summary per (mission, variant). The seed also seeds
+    the sensor noise the estimator flies on (`estimator`: None = the fc config's, ekf)."""
     missions = {p: load_checked(p) for p in paths}  # fail fast on a bad file
-    tasks = [(p, s, controller, v) for p in paths for v in variants for s in range(seeds)]
+    tasks = [(p, s, controller, v, estimator) for p in paths for v in variants for s in range(seeds)]
     jobs = jobs or os.cpu_count() or 1
     results: dict[tuple[str, str], list[dict[str, Any]]] = {(p, v): [] for p in paths for v in variants}
     done = 0
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futs = {pool.submit(_run_one, *t): t for t in tasks}
         for fut in as_completed(futs):
-            p, _, _, v = futs[fut]
+            p, _, _, v, _ = futs[fut]
             results[(p, v)].append(fut.result())
             done += 1
             if progress:

@@ -15,9 +15,11 @@ from pathlib import Path
 from typing import Any
 
 from fc.contracts.cli_args import OneLineParser
-from fc.contracts.names import APF_VARIANTS, CONTROLLERS
+from fc.contracts.names import APF_VARIANTS, CONTROLLERS, ESTIMATORS
 from fc.contracts.schema import ConfigError
 from gcs.judge import format_result, format_value
+
+_EST_HELP = "what the fc flies on: ekf (the onboard EKF on the simulated sensors) or truth (the sim's state)"
 
 log = logging.getLogger("quadsitl")
 
@@ -25,7 +27,8 @@ log = logging.getLogger("quadsitl")
 def format_compare(res: dict[str, Any]) -> str:
     """A readable side-by-side table of a compare result."""
     st, nt, ratio = res["controllers"]["st_smc"], res["controllers"]["nt_st_smc"], res["nt_over_st"]
-    lines = [f"scenario {res['scenario']}  inner loop {res['inner_loop']}  profile {res['profile']}", ""]
+    lines = [f"scenario {res['scenario']}  inner loop {res['inner_loop']}  profile {res['profile']}  "
+             f"estimator {res.get('estimator', 'truth')}", ""]
     head = f"{'metric':<34}{'ST-SMC':>12}{'NT-ST-SMC':>12}{'NT/ST':>9}   paper"
     lines += [head, "-" * len(head)]
     paper = res["paper"]
@@ -50,6 +53,11 @@ def format_compare(res: dict[str, Any]) -> str:
         else:
             lines.append(f"{group:<34}{format_value(val):>12}{format_value(nt[group]):>12}"
                          f"{format_value(ratio[group]):>9}")
+    if res.get("estimator", "truth") != "truth":
+        for c, tag in (("st_smc", "ST"), ("nt_st_smc", "NT")):
+            e = res["estimate_error"][c]
+            lines.append(f"estimate error {tag}: position RMS {e['pos_rms_m']:.3f} m (max {e['pos_max_m']:.3f}), "
+                         f"velocity RMS {e['vel_rms_m_s']:.3f} m/s, attitude RMS {e['att_rms_deg']:.2f} deg")
     lines += ["", f"paper: {paper['nt_over_st']}"]
     return "\n".join(lines)
 
@@ -57,7 +65,7 @@ def format_compare(res: dict[str, Any]) -> str:
 def cmd_compare(args: argparse.Namespace) -> int:
     from sim.app.scenarios import compare
 
-    res = compare(args.scenario, args.inner_loop, args.profile)
+    res = compare(args.scenario, args.inner_loop, args.profile, estimator=args.estimator)
     if args.json:
         print(json.dumps(res))
     else:
@@ -83,7 +91,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     mission = load_checked(args.mission)
     if args.seed is not None:
         mission, _ = vary(mission, args.seed)
-    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile)
+    res = simulate(mission, controller=args.controller, apf_variant=args.apf_variant, profile=args.profile,
+                   estimator=args.estimator, sensor_seed=args.seed or 0)
     if args.seed is not None:
         res["seed"] = args.seed
     print(json.dumps(res) if args.json else format_result(res))
@@ -99,7 +108,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     for v in variants:
         if v not in APF_VARIANTS:
             raise ConfigError(f"--apf-variant: must be dynamic or khatib, got {v!r}")
-    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=not args.json)
+    res = run_campaign(args.missions, args.seeds, args.jobs, args.controller, variants, progress=not args.json,
+                       estimator=args.estimator)
     if args.json:
         print(json.dumps({"campaign": res}))
     else:
@@ -164,12 +174,12 @@ def cmd_up(args: argparse.Namespace) -> int:
                 raise ConfigError(f"--signing-key {args.signing_key}: no such file (the gcs needs the key)")
         except KeyFileError as exc:
             raise ConfigError(f"--signing-key {exc}") from None
-    extra_fc: list[str] = []
+    extra_fc: list[str] = ["--estimator", args.estimator] if args.estimator else []
     if args.gcs_remote is not None:
         host, _, port = args.gcs_remote.rpartition(":")
         if not host or not port.isdigit() or not 0 < int(port) < 65536:
             raise ConfigError(f"--gcs-remote: expected HOST:PORT, got {args.gcs_remote!r}")
-        extra_fc = ["--gcs-remote", args.gcs_remote]
+        extra_fc += ["--gcs-remote", args.gcs_remote]
     # a mission flies in lockstep (repeatable, faster than real time); a bare stack is for flying by hand: real time
     lockstep = args.lockstep or (args.speed is None and args.mission is not None)
     speed = None if lockstep else (args.speed if args.speed is not None else 1.0)
@@ -240,6 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scenario", required=True, choices=("S1", "S2", "S3"))
     c.add_argument("--inner-loop", default="physical", choices=("physical", "ideal"))
     c.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
+    c.add_argument("--estimator", choices=ESTIMATORS, default="truth",
+                   help=_EST_HELP + " (default truth: the paper's full state feedback)")
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=cmd_compare)
 
@@ -247,7 +259,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("mission", metavar="MISSION.yaml")
     s.add_argument("--controller", choices=CONTROLLERS, help="override the mission's controller")
     s.add_argument("--apf-variant", choices=APF_VARIANTS, help="avoidance field (default dynamic)")
-    s.add_argument("--seed", type=int, help="fly campaign variation N of the mission instead of the nominal one")
+    s.add_argument("--seed", type=int, help="fly campaign variation N of the mission instead of the nominal one "
+                                            "(and sensor noise seed N)")
+    s.add_argument("--estimator", choices=ESTIMATORS, help=_EST_HELP + " (default ekf)")
     s.add_argument("--profile", default="paper", help="vehicle profile: paper, paper_decimal, os4 or a YAML path")
     s.add_argument("--strict", action="store_true", help="exit 1 when the mission fails")
     s.add_argument("--json", action="store_true", help="print one JSON object")
@@ -258,6 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seeds", type=int, required=True, help="variations per mission (seeds 0..N-1)")
     m.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
     m.add_argument("--controller", choices=CONTROLLERS, help="override the missions' controller")
+    m.add_argument("--estimator", choices=ESTIMATORS, help=_EST_HELP + " (default ekf; seed N also seeds the noise)")
     m.add_argument("--apf-variant", nargs="+", default=["dynamic"], metavar="V",
                    help="one or more of dynamic, khatib (compared on identical seeds)")
     m.add_argument("--json", action="store_true", help="print one JSON object")
@@ -273,6 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
     clock.add_argument("--speed", type=float, metavar="X",
                        help="real time at X times wall clock (the default without a MISSION: X = 1)")
     u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
+    u.add_argument("--estimator", choices=ESTIMATORS, help=_EST_HELP + " (the fc's --estimator; default ekf)")
     u.add_argument("--gcs-remote", metavar="HOST:PORT",
                    help="where the fc's ground-station link sends (default 127.0.0.1:14550, QGroundControl's port)")
     u.add_argument("--zenoh-config", metavar="DIR", help="Zenoh config files of the gcs, sim and fc: DIR/gcs.json5, "

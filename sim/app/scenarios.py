@@ -14,15 +14,19 @@ from typing import Any
 import numpy as np
 
 from fc.config.tree import FcConfig, load_config
+from fc.contracts.estimate_error import EstimateError
 from fc.contracts.geometry import euler_from_quat, quat_from_euler
 from fc.contracts.names import CONTROLLERS
 from fc.contracts.schema import from_dict
-from fc.contracts.types import Reference, VehicleModel
+from fc.contracts.types import Reference, VehicleModel, VehicleState
 from fc.control.cascade import Cascade
+from fc.estimation.ekf import Ekf
+from fc.estimation.estimator import HomeOrigin
 from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
+from sim.plant.sensors import SensorConfig, Sensors
 
 SCENARIOS = ("S1", "S2", "S3")
 CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -139,20 +143,42 @@ class Trace:
 
 @dataclass(slots=True)
 class Rig:
-    """A cascade flying the in-process plant with references given directly (no modes, no avoidance)."""
+    """A cascade flying the in-process plant with references given directly (no modes, no avoidance), on the
+    truth or, with `ekf`, on the onboard EKF fed the sim's sensor models (started at the initial state: the
+    scenarios begin in the air, with no ground to align on); `error` then holds its error against the truth."""
 
     cascade: Cascade
     sim: InProcessSim
+    ekf: Ekf | None = None
+    error: EstimateError = dataclasses.field(default_factory=EstimateError)
+
+    def flown_state(self) -> VehicleState:
+        truth = self.sim.state()
+        ekf = self.ekf
+        if ekf is None:
+            return truth
+        imu, gps = self.sim.sensor_frame()
+        t_us = self.sim.t_us
+        if gps is not None:
+            ekf.update_gps(t_us, gps.fix_type, gps.lat_degE7, gps.lon_degE7, gps.alt_mm,
+                           (gps.vn_cm_s, gps.ve_cm_s, gps.vd_cm_s))
+        ekf.update_sensor(t_us, (imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5]), (imu[6], imu[7], imu[8]), imu[11])
+        st = ekf.state()
+        assert st is not None  # started valid; a filter that fails in a scenario is a bug to see
+        self.error.add(truth.p_ned_m, truth.v_ned_m_s, truth.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
+        return st
 
     def step(self, ref: Reference) -> Any:
-        out = self.cascade.step(self.sim.state(), ref)
+        out = self.cascade.step(self.flown_state(), ref)
         self.sim.advance(out)
         return out
 
 
 def build_sim(sc: Scenario, controller: str, inner_loop: str, profile: str = "paper",
-              fc_overrides: dict[str, Any] | None = None, physics_hz: float = 1000.0) -> Rig:
-    """The cascade (model = the plant's profile) and the plant at the scenario's initial condition."""
+              fc_overrides: dict[str, Any] | None = None, physics_hz: float = 1000.0,
+              estimator: str = "truth") -> Rig:
+    """The cascade (model = the plant's profile) and the plant at the scenario's initial condition; with
+    estimator "ekf", the sim's sensors (seed 0) and the EKF started at that condition."""
     model = load_profile(profile)
     overrides = {"controller": controller, "inner_loop": inner_loop, **(fc_overrides or {})}
     cfg: FcConfig = load_config(overrides=overrides)
@@ -165,14 +191,27 @@ def build_sim(sc: Scenario, controller: str, inner_loop: str, profile: str = "pa
         q_wxyz=quat_from_euler(*ETA0_RAD),
         omega_rad_s=(model.omega_hover_rad_s,) * 4,
     )
-    sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz, ideal=inner_loop == "ideal")
-    return Rig(Cascade(cfg), sim)
+    if estimator == "truth":
+        sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz, ideal=inner_loop == "ideal")
+        return Rig(Cascade(cfg), sim)
+    sensors = Sensors(SensorConfig(), cfg.control_rate_hz)
+    sim = InProcessSim(plant, control_hz=cfg.control_rate_hz, physics_hz=physics_hz, ideal=inner_loop == "ideal",
+                       sensors=sensors)
+    sc_ = sensors.config
+    ekf = Ekf(cfg.ekf, HomeOrigin(sc_.home_lat_deg, sc_.home_lon_deg, sc_.home_alt_m), cfg.control_rate_hz)
+    st = plant.state()
+    ekf.start_at(0, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
+    return Rig(Cascade(cfg), sim, ekf)
 
 
 def run(sc: Scenario, controller: str, inner_loop: str = "physical", profile: str = "paper",
-        fc_overrides: dict[str, Any] | None = None, physics_hz: float = 1000.0) -> Trace:
-    """Fly one scenario and return its trace."""
-    rig = build_sim(sc, controller, inner_loop, profile, fc_overrides, physics_hz)
+        fc_overrides: dict[str, Any] | None = None, physics_hz: float = 1000.0, estimator: str = "truth",
+        rig_out: list[Rig] | None = None) -> Trace:
+    """Fly one scenario and return its trace (the TRUE states; `rig_out` receives the rig, for its estimate
+    error)."""
+    rig = build_sim(sc, controller, inner_loop, profile, fc_overrides, physics_hz, estimator)
+    if rig_out is not None:
+        rig_out.append(rig)
     dt = rig.sim.control_dt_s
     n = round(sc.duration_s / dt)
     t_l, p_l, pd_l, eta_l, cmd_l, s_l, u_l, sat_l = [], [], [], [], [], [], [], []
@@ -258,20 +297,32 @@ def _ratio(a: Any, b: Any) -> Any:
     return a / b
 
 
-def compare_result(name: str, inner_loop: str, profile: str, ms: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """The compare JSON object of interfaces.md 1 from both controllers' `metrics` (keys st_smc, nt_st_smc)."""
+def compare_result(name: str, inner_loop: str, profile: str, ms: dict[str, dict[str, Any]],
+                   estimator: str = "truth", errors: dict[str, dict[str, float]] | None = None) -> dict[str, Any]:
+    """The compare JSON object of interfaces.md 1 from both controllers' `metrics` (keys st_smc, nt_st_smc),
+    with interfaces.md 8's `estimator` and, per controller, the estimate's `estimate_error` (zeros on truth)."""
+    zero = EstimateError().result()
     return {
         "scenario": name,
         "inner_loop": inner_loop,
         "profile": profile,
+        "estimator": estimator,
         "paper": PAPER,
         "controllers": {c: ms[c] for c in CONTROLLERS},
         "nt_over_st": _ratio(ms["nt_st_smc"], ms["st_smc"]),
+        "estimate_error": {c: (errors or {}).get(c, zero) for c in CONTROLLERS},
     }
 
 
-def compare(name: str, inner_loop: str = "physical", profile: str = "paper") -> dict[str, Any]:
-    """The compare JSON object of interfaces.md 1: both controllers on one scenario, the paper beside."""
+def compare(name: str, inner_loop: str = "physical", profile: str = "paper",
+            estimator: str = "truth") -> dict[str, Any]:
+    """The compare JSON object of interfaces.md 1: both controllers on one scenario, the paper beside; flown on
+    `estimator` (truth: the paper's full state feedback; ekf: the onboard EKF on the sim's sensors)."""
     sc = scenario(name)
-    return compare_result(name, inner_loop, profile,
-                          {c: metrics(sc, run(sc, c, inner_loop, profile)) for c in CONTROLLERS})
+    ms: dict[str, dict[str, Any]] = {}
+    errors: dict[str, dict[str, float]] = {}
+    for c in CONTROLLERS:
+        rigs: list[Rig] = []
+        ms[c] = metrics(sc, run(sc, c, inner_loop, profile, estimator=estimator, rig_out=rigs))
+        errors[c] = rigs[0].error.result()
+    return compare_result(name, inner_loop, profile, ms, estimator, errors)
