@@ -26,6 +26,7 @@ from fc.flight.commands import Arm, Takeoff
 from fc.flight.controller import FlightController
 from fc.platform import accel
 from sim.app.benchmarks.apf import bench_apf_us
+from sim.app.benchmarks.estimator import estimator_us, inprocess_ekf_steps_per_s
 from sim.app.scenarios import Scenario, build_sim
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
@@ -269,9 +270,13 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
         healthy = mavsdk_healthy_s()
         if healthy is not None:
             out["mavsdk_connected_s"], out["mavsdk_healthy_s"] = healthy
+    e50, e99 = estimator_us(800 if quick else 4000)
     return out | {
         "compiled_cores": all(accel.compiled().values()),  # fc.platform.accel: mypyc-compiled, or pure Python
-        "inprocess_steps_per_s": inprocess_steps_per_s(n),
+        "inprocess_steps_per_s": inprocess_steps_per_s(n),  # on the truth: the control path alone
+        "inprocess_ekf_steps_per_s": inprocess_ekf_steps_per_s(n),
+        "estimator_us_p50": e50,
+        "estimator_us_p99": e99,
         "inprocess_cascade_steps_per_s": inprocess_cascade_steps_per_s(n),
         "fc_step_us_p50": p50,
         "fc_step_us_p99": p99,

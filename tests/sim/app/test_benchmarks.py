@@ -20,3 +20,10 @@ def test_a_benchmark_runs_as_a_module_and_prints_its_figures(tmp_path, name, arg
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr
     assert expect in proc.stdout
+
+
+def test_the_estimator_benchmark_times_the_filter_per_imu_sample():
+    from sim.app.benchmarks.estimator import estimator_us
+
+    p50, p99 = estimator_us(cycles=60)
+    assert 0.0 < p50 <= p99 < 1e5
