@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from fc.config.tree import FcConfig
+from fc.contracts.names import ESTIMATOR_PARAM
 from fc.contracts.param_wire import BY_PATH, ParamError, ParamKind, f32, mav_param_type
 from fc.contracts.schema import ConfigError, from_dict
 
@@ -260,7 +261,7 @@ PARAMS: tuple[ParamSpec, ...] = (
     _named("fence.box_d_max_m"),
     _p("GF_MARGIN", "fence.margin_m"),
     # the estimator (PX4 EKF2 names and units; fc/estimation/config.py)
-    _p("EKF2_EN", "estimator", "Estimator flown on (0 truth: the sim's HIL_STATE_QUATERNION, 1 the onboard EKF)",
+    _p(ESTIMATOR_PARAM, "estimator", "Estimator flown on (0 truth: the sim's HIL_STATE_QUATERNION, 1 the onboard EKF)",
        enum=("truth", "ekf"), readonly=_EST_RO),
     _p("EKF2_GYR_NOISE", "ekf.gyr_noise"),
     _p("EKF2_ACC_NOISE", "ekf.acc_noise"),

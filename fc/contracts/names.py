@@ -14,3 +14,4 @@ EstimatorName = Literal["truth", "ekf"]  # fc.contracts.estimator_status.Estimat
 CONTROLLERS: tuple[str, ...] = get_args(ControllerName)
 APF_VARIANTS: tuple[str, ...] = get_args(ApfVariant)
 ESTIMATORS: tuple[str, ...] = get_args(EstimatorName)
+ESTIMATOR_PARAM = "EKF2_EN"  # the parameter naming it (int32: the index into ESTIMATORS); read-only

@@ -12,15 +12,18 @@ import logging
 import math
 import signal
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fc.contracts.estimate_error import EstimateError
 from fc.contracts.mav import mav
 from fc.contracts.mission_file import Mission
 from fc.contracts.modes import CommandResult, LandedState, Mode
-from fc.contracts.param_wire import TAKEOFF_TOL, f32
+from fc.contracts.names import ESTIMATOR_PARAM, ESTIMATORS
+from fc.contracts.param_wire import TAKEOFF_TOL, ParamError, decode_value, f32
 from fc.contracts.referee_codec import decode_report, referee_key
 from fc.contracts.types import Vec3
 from fc.contracts.world_codec import undeclare_all
@@ -118,6 +121,11 @@ class MissionRunner:
         self._last_clearance: tuple[float, str | None] | None = None
         self._result_at_end: dict[str, Any] = {}  # the result at the end of the mission clock (before landing)
         self.wall0 = time.perf_counter()
+        self.estimator: str | None = None  # what the fc flies on (its EKF2_EN), read after the mission parameters
+        self.v_ned_m_s: Vec3 | None = None
+        self._est_track: deque[tuple[float, Vec3, Vec3]] = deque(maxlen=64)  # (fc time, p, v) of LOCAL_POSITION_NED
+        self._truth_prev: tuple[float, Vec3] | None = None  # the referee's previous (t1, true p)
+        self.pos_error = EstimateError()  # the fc's position / velocity against the referee's truth
 
     # ------------------------------------------------------------------ telemetry
     @property
@@ -140,6 +148,8 @@ class MissionRunner:
                 self.armed = bool(msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
         elif t == "LOCAL_POSITION_NED":
             self.p_ned_m = (msg.x, msg.y, msg.z)
+            self.v_ned_m_s = (msg.vx, msg.vy, msg.vz)
+            self._est_track.append((msg.time_boot_ms * 1e-3, self.p_ned_m, self.v_ned_m_s))
             self._clock(msg.time_boot_ms * 1e-3)
             if not self.referee_seen and self.t_start_fc_s is not None and self.t_fc_s is not None:
                 self._judge_from_telemetry(self.p_ned_m)
@@ -226,6 +236,18 @@ class MissionRunner:
             self.judge.attitude(rep.max_tilt_deg, rep.saturated_periods, rep.periods)
             t_m = rep.t1_s - self.t_start_fc_s
             self._sample(t_m, rep.p_ned_m)
+            self._estimate_error(rep.t0_s, rep.t1_s, rep.p_ned_m)
+
+    def _estimate_error(self, t0_s: float, t1_s: float, p_true: Vec3) -> None:
+        """The fc's LOCAL_POSITION_NED at the referee's t1 (within 10 ms) against its true position, and the mean
+        velocity over the report's interval against the truth's (from consecutive true positions)."""
+        prev, self._truth_prev = self._truth_prev, (t1_s, p_true)
+        est = next((e for e in reversed(self._est_track) if abs(e[0] - t1_s) <= 0.01), None)
+        if est is None or prev is None or abs(prev[0] - t0_s) > 1e-6 or t1_s <= t0_s:
+            return
+        k = 1.0 / (t1_s - t0_s)
+        v_true = ((p_true[0] - prev[1][0]) * k, (p_true[1] - prev[1][1]) * k, (p_true[2] - prev[1][2]) * k)
+        self.pos_error.add(p_true, v_true, (1.0, 0.0, 0.0, 0.0), est[1], est[2], (1.0, 0.0, 0.0, 0.0))
 
     def _sample(self, t_m: float, p: Vec3) -> None:
         tgt = self.script.target_at(t_m).p_ned_m
@@ -289,6 +311,12 @@ class MissionRunner:
                 why = f": {self.statustext}" if self.statustext else ""
                 raise GcsError(f"the fc refused {name} = {wire!r}{why}")
         log.info("mission parameters set")
+        try:  # what the fc flies on, for the result (an fc without the parameter: not said)
+            pv = self.client.param_get(ESTIMATOR_PARAM, on_message=self.on_message)
+            index = decode_value("int32", pv.param_value, pv.param_type)
+            self.estimator = ESTIMATORS[index] if 0 <= index < len(ESTIMATORS) else None
+        except (TimeoutError, ParamError):
+            log.warning("the fc did not tell its estimator (%s)", ESTIMATOR_PARAM)
 
     # ------------------------------------------------------------------ the flight
     def connect(self) -> None:
@@ -396,6 +424,13 @@ class MissionRunner:
                                 sim_time_s=sim_time, wall_time_s=time.perf_counter() - self.wall0)
         res.update(takeoff_time_s=self.t_start_fc_s, referee=self.referee_seen,
                    world_drops=sum(v for k, v in self.world_drops.items() if k != "WD_TOTAL"))
+        if self.estimator is not None:
+            err = self.pos_error.result()
+            if self.estimator == "truth" or self.pos_error.samples == 0:
+                err = EstimateError().result()
+            else:  # the referee carries no true attitude: not measured through the stack (simulate measures it)
+                err["att_rms_deg"] = None
+            res.update(estimator=self.estimator, estimate_error=err)
         return res
 
     def close(self) -> None:

@@ -86,6 +86,11 @@ def check_against_simulate(name: str, res: dict) -> None:
     assert abs(res["min_clearance_m"] - ref["min_clearance_m"]) <= 0.3, (res, ref)
     assert abs(res["capture_time_s"] - ref["capture_time_s"]) <= 2.0, (res, ref)
     assert res["world_drops"] == 0  # in lockstep the fc waits for a late stream (fc --world-lag-s)
+    # both on the onboard EKF (the default), fed the same seeded sensor models: as far from the truth
+    assert res["estimator"] == ref["estimator"] == "ekf"
+    e, e_ref = res["estimate_error"], ref["estimate_error"]
+    assert e["pos_rms_m"] < 0.5 and abs(e["pos_rms_m"] - e_ref["pos_rms_m"]) <= 0.15, (e, e_ref)
+    assert e["att_rms_deg"] is None  # the referee carries no true attitude
 
 
 def check_run_folder(run_dir: Path, sysid: int) -> None:
