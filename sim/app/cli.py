@@ -127,7 +127,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     logging.getLogger("quadsitl.report").setLevel(logging.INFO)  # a progress line per flight on stderr
     res = build_report(Path(args.out) if args.out else DEFAULT_OUT, jobs=args.jobs,
                        scenarios=args.scenarios or DEFAULT_SCENARIOS,
-                       missions=DEFAULT_MISSIONS if args.missions is None else args.missions)
+                       missions=DEFAULT_MISSIONS if args.missions is None else args.missions,
+                       estimator=args.estimator)
     if args.json:
         print(json.dumps(res))
     else:
@@ -311,6 +312,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a subset of S1 S2 S3 S2:ideal S3:ideal (default all; Figs 1-12 from S3)")
     r.add_argument("--missions", nargs="*", metavar="MISSION.yaml",
                    help="missions to fly (default missions/paper-m1..m4.yaml; none: no mission section)")
+    r.add_argument("--estimator", choices=ESTIMATORS, default="truth",
+                   help=_EST_HELP + " (default truth: the paper's full state feedback)")
     r.add_argument("--json", action="store_true", help="print one JSON object: the files written and the tables")
     r.set_defaults(func=cmd_report)
 

@@ -320,14 +320,15 @@ def mission_figures(out: Path, track: Track, mission: Any,
 
 # ---- the jobs (top-level functions: they run in worker processes) -------------------------------------------
 
-def scenario_job(key: str, controller: str, out: str | None, profile: str = "paper") -> dict[str, Any]:
+def scenario_job(key: str, controller: str, out: str | None, profile: str = "paper",
+                 estimator: str = "truth") -> dict[str, Any]:
     """Fly one scenario with one controller; its metrics, and with `out` the figures of that run."""
     from sim.app.scenarios import metrics, run, scenario
 
     name, inner = parse_scenario_key(key)
     sc = scenario(name)
     t0 = time.perf_counter()
-    tr = run(sc, controller, inner, profile)
+    tr = run(sc, controller, inner, profile, estimator=estimator)
     res: dict[str, Any] = {"key": key, "controller": controller, "metrics": metrics(sc, tr), "figures": []}
     if out is not None:
         res["figures"] = scenario_figures(Path(out), tr, controller, f"{name} ({inner} inner loop)")
@@ -358,13 +359,13 @@ def capture_point_enu(record: list[dict[str, Any]], capture_time_s: float | None
     return None
 
 
-def mission_job(path: str, controller: str, out: str | None) -> dict[str, Any]:
+def mission_job(path: str, controller: str, out: str | None, estimator: str = "truth") -> dict[str, Any]:
     """Fly one mission with one controller; its result, the capture point and, with `out`, its pictures."""
     from sim.app.simulate import load_checked, simulate
 
     mission = load_checked(path)
     record: list[dict[str, Any]] = []
-    res = simulate(mission, controller=controller, record=record)
+    res = simulate(mission, controller=controller, record=record, estimator=estimator)
     row: dict[str, Any] = {"path": path, "mission": mission.name, "controller": controller, "result": res,
                            "capture_point_enu": capture_point_enu(record, res["capture_time_s"]), "figures": [],
                            "closest_approach": None}
@@ -403,12 +404,14 @@ def run_jobs(tasks: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], jobs: 
 
 # ---- assembling the results --------------------------------------------------------------------------------
 
-def assemble_compare(key: str, ms: dict[str, dict[str, Any]], profile: str = "paper") -> dict[str, Any]:
-    """The compare JSON object (sim.app.scenarios.compare) of scenario key `key` from the two controllers' metrics."""
+def assemble_compare(key: str, ms: dict[str, dict[str, Any]], profile: str = "paper",
+                     estimator: str = "truth") -> dict[str, Any]:
+    """The compare JSON object (sim.app.scenarios.compare) of scenario key `key` from the two controllers' metrics
+    (the estimate errors are compare's own; the report leaves them at zero)."""
     from sim.app.scenarios import compare_result
 
     name, inner = parse_scenario_key(key)
-    return compare_result(name, inner, profile, ms)
+    return compare_result(name, inner, profile, ms, estimator)
 
 
 def _f(v: Any, unit: str = "", digits: int = 3) -> str:
@@ -605,8 +608,9 @@ def render_markdown(data: dict[str, Any]) -> str:
 
 def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[str] = DEFAULT_SCENARIOS,
                  missions: Sequence[str] = DEFAULT_MISSIONS, controllers: Sequence[str] = CONTROLLERS,
-                 profile: str = "paper") -> dict[str, Any]:
-    """Run everything, write the PNGs and report.md into `out`; returns the report data (JSON-able)."""
+                 profile: str = "paper", estimator: str = "truth") -> dict[str, Any]:
+    """Run everything, write the PNGs and report.md into `out`; returns the report data (JSON-able). Flown on
+    `estimator`: truth (the paper's full state feedback, the default) or ekf (the onboard EKF)."""
     from sim.app.simulate import load_checked
 
     t0 = time.perf_counter()
@@ -624,15 +628,16 @@ def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[
     tasks: list[tuple[Callable[..., Any], tuple[Any, ...]]] = []
     for p, m in loaded.items():  # the long runs first, so the pool stays busy
         plot_ctrl = m.controller if m.controller in controllers else controllers[0]
-        tasks += [(mission_job, (p, c, str(out) if c == plot_ctrl else None)) for c in controllers]
+        tasks += [(mission_job, (p, c, str(out) if c == plot_ctrl else None, estimator)) for c in controllers]
     for k in sorted(keys, key=lambda k: k.startswith("S1")):
-        tasks += [(scenario_job, (k, c, str(out) if k == fig_key else None, profile)) for c in CONTROLLERS]
+        tasks += [(scenario_job, (k, c, str(out) if k == fig_key else None, profile, estimator))
+                  for c in CONTROLLERS]
     log.info("report: %d runs with %d process(es) into %s", len(tasks), jobs, out)
     results = run_jobs(tasks, jobs)
     sc_res = [r for r in results if "key" in r]
     ms_res = [r for r in results if "path" in r]
-    scen = {k: assemble_compare(k, {r["controller"]: r["metrics"] for r in sc_res if r["key"] == k}, profile)
-            for k in keys}
+    scen = {k: assemble_compare(k, {r["controller"]: r["metrics"] for r in sc_res if r["key"] == k}, profile,
+                                estimator) for k in keys}
     figures = [f for r in results for f in r["figures"]]
     data: dict[str, Any] = {
         "out": str(out),
