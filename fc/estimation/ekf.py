@@ -158,6 +158,8 @@ class Ekf:
         self.w: Vec3 = (0.0, 0.0, 0.0)
         self.P = np.zeros((N_STATES, N_STATES))
         self._F = np.eye(N_STATES)
+        self._q_dt = math.nan  # the cycle time the process noise diagonal was made for
+        self._q_diag = np.zeros(N_STATES)
         self._pending_zero: list[int] = []  # states reset this cycle (their share of dx dropped)
         self._dv_ned = [0.0, 0.0, 0.0]  # specific-force delta velocity accumulated over the cycle, NED
         self._cycle_acc_s = 0.0
@@ -412,10 +414,10 @@ class Ekf:
         P = self.P
         P += P.T
         P *= 0.5
-        d = np.clip(np.diagonal(P), _VAR_MIN, _VAR_MAX)
-        np.fill_diagonal(P, d)
+        diag = P.reshape(-1)[::N_STATES + 1]  # a view of the diagonal (P is C-contiguous)
+        np.clip(diag, _VAR_MIN, _VAR_MAX, out=diag)
         if not (math.isfinite(self.q[0]) and math.isfinite(self.p[0]) and math.isfinite(self.p[2])
-                and math.isfinite(self.v[0]) and bool(np.isfinite(P).all())):
+                and math.isfinite(self.v[0]) and math.isfinite(float(P.sum()))):
             log.error("ekf: non-finite state: aligning again")
             self.restarts += 1
             self._reset()
@@ -426,24 +428,32 @@ class Ekf:
 
     def _predict_covariance(self, dt: float) -> None:
         """P <- F P F^T + Q over one cycle of dt [s], the attitude error in NED (q_true = exp(dtheta) q)."""
-        r = _rot(self.q)
-        R = np.array(r).reshape(3, 3)
-        F = self._F
-        F[ATT:ATT + 3, GB:GB + 3] = -R * dt
+        mr = tuple(-x * dt for x in _rot(self.q))
         dvn, dve, dvd = self._dv_ned
         self._dv_ned = [0.0, 0.0, 0.0]
-        # d(dv)/d(dtheta) = -[dv_ned]x
-        F[VEL:VEL + 3, ATT:ATT + 3] = np.array(((0.0, dvd, -dve), (-dvd, 0.0, dvn), (dve, -dvn, 0.0)))
-        F[VEL:VEL + 3, AB:AB + 3] = -R * dt
+        F = self._F
+        # rows 0-5 of F - I in one assignment: d(dtheta)/d(bg) = -R dt; d(dv)/d(dtheta) = -[dv_ned]x,
+        # d(dv)/d(ba) = -R dt (POS rows: d(dp)/d(dv) = dt I)
+        F[ATT:VEL + 3, :] = (
+            (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[0], mr[1], mr[2], 0.0, 0.0, 0.0),
+            (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[3], mr[4], mr[5], 0.0, 0.0, 0.0),
+            (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[6], mr[7], mr[8], 0.0, 0.0, 0.0),
+            (0.0, dvd, -dve, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[0], mr[1], mr[2]),
+            (-dvd, 0.0, dvn, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[3], mr[4], mr[5]),
+            (dve, -dvn, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[6], mr[7], mr[8]),
+        )
         F[POS, VEL] = F[POS + 1, VEL + 1] = F[POS + 2, VEL + 2] = dt
         P = F @ self.P @ F.T
-        c = self.cfg
-        q_att = (c.gyr_noise * dt) ** 2
-        q_vel = (c.acc_noise * dt) ** 2
-        q_gb = (c.gyr_b_noise * dt) ** 2
-        q_ab = (c.acc_b_noise * dt) ** 2
-        idx = np.arange(N_STATES)
-        P[idx, idx] += np.array([q_att] * 3 + [q_vel] * 3 + [0.0] * 3 + [q_gb] * 3 + [q_ab] * 3)
+        if dt != self._q_dt:
+            c = self.cfg
+            q_att = (c.gyr_noise * dt) ** 2
+            q_vel = (c.acc_noise * dt) ** 2
+            q_gb = (c.gyr_b_noise * dt) ** 2
+            q_ab = (c.acc_b_noise * dt) ** 2
+            self._q_diag = np.array([q_att] * 3 + [q_vel] * 3 + [0.0] * 3 + [q_gb] * 3 + [q_ab] * 3)
+            self._q_dt = dt
+        diag = P.reshape(-1)[::N_STATES + 1]
+        diag += self._q_diag
         self.P = P
 
     def _fuse_scalar(self, dx: np.ndarray, i: int, y: float, r_var: float, gate: float) -> tuple[bool, float]:
@@ -458,7 +468,7 @@ class Ekf:
         pht = P[:, i].copy()
         k = pht / s
         dx += k * y
-        P -= np.outer(k, pht)
+        P -= np.multiply.outer(k, pht)
         return True, ratio
 
     def _test_ratio(self, i: int, y: float, r_var: float, gate: float) -> float:
@@ -501,7 +511,7 @@ class Ekf:
         pht = P[:, i].copy()
         k = pht / s
         dx += k * y
-        P -= np.outer(k, pht)
+        P -= np.multiply.outer(k, pht)
         self._count(Sensor.MAG, True)
 
     def _fuse_gps(self, dx: np.ndarray, t: float) -> None:
