@@ -1,4 +1,5 @@
-"""Every paper mission succeeds in the in-process simulator with both controllers (issue criteria)."""
+"""Every paper mission succeeds in the in-process simulator with both controllers (issue criteria), flown on the
+onboard EKF (the default estimator; on the truth the flight digests hold them bit for bit)."""
 
 import functools
 from pathlib import Path
@@ -12,8 +13,9 @@ PAPER = ("paper-m1", "paper-m2", "paper-m3", "paper-m4")
 
 
 @functools.cache
-def flown(name, controller, variant="dynamic"):
-    return simulate(load_checked(MISSIONS / f"{name}.yaml"), controller=controller, apf_variant=variant)
+def flown(name, controller, variant="dynamic", estimator=None):
+    return simulate(load_checked(MISSIONS / f"{name}.yaml"), controller=controller, apf_variant=variant,
+                    estimator=estimator)
 
 
 @pytest.mark.parametrize("controller", ("st_smc", "nt_st_smc"))
@@ -26,11 +28,15 @@ def test_paper_mission_succeeds(name, controller):
     assert r["follow_median_m"] <= 0.5
     assert r["success"]
     assert r["max_tilt_deg"] <= 35.0
+    # on the estimator, and it was close to the truth (issue 14's goals: position RMS < 0.5 m, attitude ~1 deg)
+    e = r["estimate_error"]
+    assert r["estimator"] == "ekf"
+    assert 0.0 < e["pos_rms_m"] < 0.5 and e["pos_max_m"] < 1.0 and e["vel_rms_m_s"] < 0.1 and e["att_rms_deg"] < 1.3
 
 
 def test_plain_khatib_field_collides_where_the_dynamic_one_passes():
     # The paper's field (corrected) is the baseline: on M1 it flies into an obstacle (control.md 5)
-    r = flown("paper-m1", "st_smc", "khatib")
+    r = flown("paper-m1", "st_smc", "khatib", "truth")  # the field's failure, not the estimator's
     assert r["collided"] and not r["success"]
 
 
