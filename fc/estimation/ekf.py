@@ -24,9 +24,9 @@ The design of PX4's EKF2, cut to what a quadrotor in SITL needs:
   position, the barometer the height. The filter then converges `valid_s` with GPS before its state is valid:
   `state()` is None and `status()` has no solution flags until then.
 
-Bad input never raises: a non-finite sample is counted and skipped (`bad_samples`), a GPS sample without a
-3D fix is ignored; a non-finite filter state (it cannot happen with finite input, but never fly on one)
-restarts the alignment.
+Bad input never raises: a non-finite or out-of-range sample (or a GPS sample off the globe or off the IMU's
+clock) is counted and skipped (`bad_samples`), a GPS sample without a 3D fix is ignored; a non-finite filter
+state (it cannot happen with bounded input, but never fly on one) restarts the alignment.
 """
 
 from __future__ import annotations
@@ -63,6 +63,14 @@ INIT_ABIAS_SD_M_S2 = 0.1
 # bounds on the variances (PX4 constrains them likewise); the floors keep P positive definite
 _VAR_MIN = np.array([1e-9] * 3 + [1e-6] * 3 + [1e-6] * 3 + [1e-12] * 3 + [1e-10] * 3)
 _VAR_MAX = np.array([1.0] * 3 + [1e6] * 3 + [1e6] * 3 + [1e-2] * 3 + [1.0] * 3)
+# physical bounds of a sample: beyond them it is bad data, counted and skipped (the accelerometer's allows a
+# touchdown's deceleration over a 2 ms sample; the gyro's is the truth estimator's MAX_RATE_RAD_S)
+MAX_ACC_M_S2 = 2000.0
+MAX_RATE_RAD_S = 100.0
+MAX_MAG_GAUSS = 10.0
+BARO_ALT_RANGE_M = (-1000.0, 30000.0)  # AMSL, as the truth estimator's ALT_RANGE_M (also bounds the GPS altitude)
+MAX_GPS_AGE_S = 1.0  # a GPS sample more than this from the IMU's time is off the clock
+_LAT_E7, _LON_E7 = 900_000_000, 1_800_000_000
 RESET_VEL_S = 1.0  # GPS velocity rejected this long: the velocity is reset to it (PX4 resets likewise)
 RESET_BARO_S = 1.0  # baro height rejected this long: the height is reset to it
 MAX_DT_S = 0.02  # an IMU interval longer than this (a stall) is integrated as this
@@ -205,8 +213,11 @@ class Ekf:
         pe = (lon_e7 * _DEG_E7_TO_RAD - self._lon0) * EARTH_RADIUS_M * self._cos_lat0
         pd = self._home.alt_m - alt_mm * 1e-3
         vals = (t, pn, pe, pd, v_cm_s[0] * 0.01, v_cm_s[1] * 0.01, v_cm_s[2] * 0.01)
-        if not all(math.isfinite(x) for x in vals):  # pragma: no cover - integers are always finite
-            self._bad(Sensor.GPS, t)
+        last = self._t_s
+        if not (-_LAT_E7 <= lat_e7 <= _LAT_E7 and -_LON_E7 <= lon_e7 <= _LON_E7
+                and BARO_ALT_RANGE_M[0] < alt_mm * 1e-3 < BARO_ALT_RANGE_M[1]
+                and (last != last or abs(t - last) <= MAX_GPS_AGE_S)):
+            self._bad(Sensor.GPS, t)  # off the globe, or off the IMU's clock (its lag would be carried over)
             return
         self._gps = vals
         self._gps_new = True
@@ -217,18 +228,20 @@ class Ekf:
         """One IMU sample (specific force [m/s^2], body rates [rad/s], field [Gauss] or None, pressure
         altitude AMSL [m] or NaN): integrate the nominal state; every filter cycle, predict P and fuse."""
         t = time_usec * 1e-6
-        if not (math.isfinite(acc_frd[0]) and math.isfinite(acc_frd[1]) and math.isfinite(acc_frd[2])):
+        # a comparison with NaN is false: non-finite values fail these bounds too
+        ma, mw = MAX_ACC_M_S2, MAX_RATE_RAD_S
+        if not (-ma < acc_frd[0] < ma and -ma < acc_frd[1] < ma and -ma < acc_frd[2] < ma):
             self._bad(Sensor.ACCEL, t)
             return
-        if not (math.isfinite(gyro_frd[0]) and math.isfinite(gyro_frd[1]) and math.isfinite(gyro_frd[2])):
+        if not (-mw < gyro_frd[0] < mw and -mw < gyro_frd[1] < mw and -mw < gyro_frd[2] < mw):
             self._bad(Sensor.GYRO, t)
             return
-        if mag_frd is not None and not (math.isfinite(mag_frd[0]) and math.isfinite(mag_frd[1])
-                                        and math.isfinite(mag_frd[2])):
+        mm = MAX_MAG_GAUSS
+        if mag_frd is not None and not (-mm < mag_frd[0] < mm and -mm < mag_frd[1] < mm and -mm < mag_frd[2] < mm):
             self._bad(Sensor.MAG, t)
             mag_frd = None
-        if baro_alt_m != baro_alt_m or math.isinf(baro_alt_m):
-            if not math.isnan(baro_alt_m):
+        if not BARO_ALT_RANGE_M[0] < baro_alt_m < BARO_ALT_RANGE_M[1]:
+            if not math.isnan(baro_alt_m):  # NaN: no baro in this sample (not marked updated)
                 self._bad(Sensor.BARO, t)
             baro_alt_m = math.nan
         last = self._t_us

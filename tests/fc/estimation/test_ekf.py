@@ -213,6 +213,15 @@ def test_bad_samples_are_counted_and_change_nothing() -> None:
     assert ekf.state() == before
     assert ekf.bad_samples[Sensor.ACCEL] == 1 and ekf.bad_samples[Sensor.GYRO] == 1
     assert (Sensor.ACCEL, SensorFault.NON_FINITE) in ekf.status().unhealthy
+    ekf.update_sensor(k.t_us, (0.0, 0.0, 1e30), (0.0, 0.0, 0.0), None, nan)  # finite, absurd
+    # good IMU, absurd mag and baro, at the last sample's time (nothing to integrate): counted, nothing moves
+    ekf.update_sensor(samples[-2].t_us, (0.0, 0.0, -9.81), (0.0, 0.0, 0.0), (1e9, 0.0, 0.0), 1e9)
+    assert ekf.bad_samples[Sensor.ACCEL] == 2 and ekf.bad_samples[Sensor.MAG] == 1
+    assert ekf.bad_samples[Sensor.BARO] == 1
+    ekf.update_gps(k.t_us, 3, 2_000_000_000, 0, 0, (0, 0, 0))  # off the globe
+    ekf.update_gps(k.t_us + 60_000_000, 3, 473977420, 85455940, 488000, (0, 0, 0))  # a minute off the IMU's clock
+    assert ekf.bad_samples[Sensor.GPS] == 2
+    assert ekf.state() == before
     ekf.update_gps(k.t_us, 1, 0, 0, 0, (0, 0, 0))  # no 3D fix: ignored
     feed(ekf, k)
     assert ekf.state() is not None and ekf.state() != before
