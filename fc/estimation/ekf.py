@@ -177,6 +177,13 @@ class Ekf:
         self._gps_glitch = False
         self._t_s = math.nan
 
+    def configure(self, cfg: EkfConfig) -> None:
+        """Adopt new noise and gate settings (a PARAM_SET of an EKF2_* parameter), from the next filter cycle on;
+        the filter rate is fixed at construction (EKF2_FILTER_HZ is read-only)."""
+        self.cfg = cfg
+        self._decl = math.radians(cfg.mag_decl_deg)
+        self._q_dt = math.nan  # the process noise diagonal is made again
+
     @property
     def t_s(self) -> float:
         """Sim time of the latest IMU sample taken [s]."""

@@ -265,6 +265,8 @@ class FcLoop:
         t0 = time.monotonic()
         ekf = self.ekf
         if ekf is not None:
+            if ekf.cfg is not self.fc.cfg.ekf:  # an EKF2_* parameter was set: live, as PX4's
+                ekf.configure(self.fc.cfg.ekf)
             ekf.update_sensor_fields(sensor)
             if ekf.cycles != self._ekf_cycles:
                 self._ekf_cycles = ekf.cycles

@@ -110,6 +110,8 @@ class OnboardEstimate:
         ekf = self.ekf
         if ekf is None:
             return truth
+        if ekf.cfg is not self.fc.cfg.ekf:  # a parameter set mid-flight (as the fc loop does)
+            ekf.configure(self.fc.cfg.ekf)
         imu, gps = self.sim.sensor_frame()
         t_us = self.sim.t_us
         if gps is not None:

@@ -240,3 +240,19 @@ def test_a_non_finite_mag_or_baro_is_skipped_alone(field: str) -> None:
         ekf.update_sensor(k.t_us, (i[0], i[1], i[2]), (i[3], i[4], i[5]), mag, baro)
     sensor = Sensor.MAG if field == "xmag" else Sensor.BARO
     assert ekf.bad_samples[sensor] == 150 and ekf.state() is not None
+
+
+def test_new_gates_apply_from_the_next_cycle():
+    # GIVEN a running filter WHEN its GPS position gate is set to 1 SD (EKF2_GPS_P_GATE) THEN ordinary GPS noise
+    # fails it (counted), as a 20 m jump fails the default 5 SD
+    import dataclasses
+
+    ekf = Ekf(CFG, HomeOrigin())
+    samples = list(flight(8, 10.0))
+    for k in samples[:3000]:
+        feed(ekf, k)
+    assert dict(ekf.status().rejected).get(Sensor.GPS, 0) == 0
+    ekf.configure(dataclasses.replace(CFG, gps_p_gate=1.0, gps_p_noise=0.01))
+    for k in samples[3000:]:
+        feed(ekf, k)
+    assert dict(ekf.status().rejected).get(Sensor.GPS, 0) > 5
