@@ -166,7 +166,7 @@ def test_snapshots_are_at_the_moments_claimed(cli_report):
     _out, res = cli_report
     mission = load_checked(M3)
     record = []
-    result = simulate(mission, controller="nt_st_smc", record=record)
+    result = simulate(mission, controller="nt_st_smc", record=record, estimator="truth")  # as the report flies
     pictured = next(m for m in res["missions"] if m["mission"] == "paper-m3" and m["controller"] == "nt_st_smc")
     assert pictured["result"]["capture_time_s"] == result["capture_time_s"]  # the same (deterministic) flight
     tr = _track(record, [it.id for it in mission.obstacles.items])
