@@ -231,12 +231,13 @@ class SimWorld:
         t_us = self.k * self.period_us
         gp = self._gps_period_us
         tick = t_us // gp != (t_us - self.period_us) // gp
+        f_imu = plant.imu_specific_force_frd(self.period_s)
         if self._faulted:  # fc.contracts.faults: at this period's sim time
             t_s = t_us * 1e-6
             return link.encode(t_us, sensors.truth(p, v, q, w, f), sensors.faulted_gps(t_s, p, v) if tick else None,
-                               sensors.faulted_imu(t_s, q, w, f, self._alt0 - x[2]))
+                               sensors.faulted_imu(t_s, q, w, f_imu, self._alt0 - x[2]))
         gps = sensors.gps(p, v) if tick else None
-        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f, self._alt0 - x[2]))
+        return link.encode(t_us, sensors.truth(p, v, q, w, f), gps, sensors.imu(q, w, f_imu, self._alt0 - x[2]))
 
     def record(self, motors: Sequence[float]) -> None:
         """--trajectory: this period's record (time, motors, the state before the period)."""

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from fc.config.tree import FcConfig
+from fc.contracts.names import ESTIMATOR_PARAM
 from fc.contracts.param_wire import BY_PATH, ParamError, ParamKind, f32, mav_param_type
 from fc.contracts.schema import ConfigError, from_dict
 
@@ -154,6 +155,7 @@ def _rules(tag: str, section: str, title: str) -> Iterator[ParamSpec]:
 
 
 _MODEL_RO = "the vehicle model is fixed at start (fc config `model:`); restart the fc to change it"
+_EST_RO = "the estimator is built at start (fc config `estimator:`, `ekf:`); restart the fc to change it"
 _LINK_RO = "the links read it when they are built (fc config `link:`); restart the fc to change it"
 
 PARAMS: tuple[ParamSpec, ...] = (
@@ -267,6 +269,29 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("FLW_TGT_ALT_M", "follow.alt_mode", "Follow altitude mode (PX4 values: 0 2D, 1 2D + terrain, 2 3D)",
        enum=("2d", "terrain", "3d")),
     _p("FLW_TGT_MAX_VEL", "follow.max_vel_m_s"),
+    # the estimator (PX4 EKF2 names and units; fc/estimation/config.py)
+    _p(ESTIMATOR_PARAM, "estimator", "Estimator flown on (0 truth: the sim's HIL_STATE_QUATERNION, 1 the onboard EKF)",
+       enum=("truth", "ekf"), readonly=_EST_RO),
+    _p("EKF2_GYR_NOISE", "ekf.gyr_noise"),
+    _p("EKF2_ACC_NOISE", "ekf.acc_noise"),
+    _p("EKF2_GYR_B_NOISE", "ekf.gyr_b_noise"),
+    _p("EKF2_ACC_B_NOISE", "ekf.acc_b_noise"),
+    _p("EKF2_GPS_P_NOISE", "ekf.gps_p_noise"),
+    _p("EKF2_GPS_V_NOISE", "ekf.gps_v_noise"),
+    _p("EKF2_BARO_NOISE", "ekf.baro_noise"),
+    _p("EKF2_HEAD_NOISE", "ekf.head_noise"),
+    _p("EKF2_MAG_DECL", "ekf.mag_decl_deg"),
+    _p("EKF2_GPS_P_GATE", "ekf.gps_p_gate"),
+    _p("EKF2_GPS_V_GATE", "ekf.gps_v_gate"),
+    _p("EKF2_BARO_GATE", "ekf.baro_gate"),
+    _p("EKF2_HDG_GATE", "ekf.hdg_gate"),
+    _p("EKF2_FILTER_HZ", "ekf.filter_rate_hz", readonly=_EST_RO),
+    _p("EKF2_ALIGN_T", "ekf.align_s", readonly=_EST_RO),
+    _p("EKF2_VALID_T", "ekf.valid_s", readonly=_EST_RO),
+    _p("EKF2_NOAID_T", "ekf.noaid_tout_s", "Without GPS fused this long the horizontal solution is invalid "
+                                           "(PX4's EKF2_NOAID_TOUT, in seconds here)"),
+    _p("EKF2_GPS_TOUT", "ekf.gps_tout_s"),
+    _p("EKF2_HPOS_ACC", "ekf.hpos_acc_max_m"),
     # vehicle model the model-based laws assume: readable, fixed at start
     _p("MDL_MASS", "model.mass_kg", "Vehicle mass", readonly=_MODEL_RO),
     _p("MDL_IXX", "model.inertia_kg_m2[0]", "Vehicle inertia Ixx (FRD)", readonly=_MODEL_RO),

@@ -13,9 +13,11 @@ from pathlib import Path
 from typing import Any, Literal
 
 from fc.avoidance.apf import ApfConfig
+from fc.contracts.names import EstimatorName
 from fc.contracts.schema import ConfigError, deep_merge, from_dict, num, read_yaml
 from fc.control.config import ControlConfig
 from fc.control.refgen import RefGenConfig
+from fc.estimation.config import EkfConfig
 
 DEFAULT_CONFIG_PATH = Path(__file__).with_name("default.yaml")
 
@@ -140,6 +142,8 @@ class FcConfig(ControlConfig):
     link: LinkConfig = LinkConfig()
     fence: FenceConfig = FenceConfig()
     follow: FollowConfig = FollowConfig()
+    estimator: EstimatorName = "ekf"  # what the fc flies on: the onboard EKF or the sim's truth [EKF2_EN]
+    ekf: EkfConfig = EkfConfig()
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> FcConfig:

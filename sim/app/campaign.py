@@ -170,7 +170,7 @@ CLASS_DRAWS: dict[VaryClass, tuple[VaryClass, ...]] = {VaryClass.OBSTACLES: (), 
 def vary_flight(mission: Mission, seed: int, cls: VaryClass) -> tuple[Mission, FlightSetup, dict[str, Any]]:
     """The mission, vehicle and sensor seed one flight of class `cls` flies, and what was drawn (pure)."""
     mission, desc = vary(mission, seed)
-    setup = FlightSetup()
+    setup = FlightSetup(sensor_seed=seed)  # the seed also seeds the sensor noise; the sensors class draws anew
     for c in CLASS_DRAWS[cls]:
         mission, setup, drawn = DRAWS[c](class_rng(mission, seed, c), mission, setup)
         desc |= drawn
@@ -191,6 +191,7 @@ class FlightSpec:
     apf_variant: str
     controller: str | None = None
     sitl: bool = False
+    estimator: str | None = None  # None: the fc config's (ekf)
 
     @property
     def key(self) -> tuple[str, str, int, str]:
@@ -222,7 +223,8 @@ def plant_hooks(setup: FlightSetup, profile: str = "paper") -> dict[str, Any]:
 def _fly_inprocess(mission: Mission, setup: FlightSetup, spec: FlightSpec) -> dict[str, Any]:
     from sim.app.simulate import simulate
 
-    return simulate(mission, controller=spec.controller, apf_variant=spec.apf_variant, **plant_hooks(setup))
+    return simulate(mission, controller=spec.controller, apf_variant=spec.apf_variant, estimator=spec.estimator,
+                    sensor_seed=setup.sensor_seed, **plant_hooks(setup))
 
 
 def _fly_sitl(mission: Mission, setup: FlightSetup, spec: FlightSpec) -> dict[str, Any]:

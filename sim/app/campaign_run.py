@@ -44,7 +44,8 @@ def read_missions(paths: Sequence[str]) -> dict[str, tuple[str, str]]:
 
 
 def plan(missions: dict[str, tuple[str, str]], seeds: int, controller: str | None, variants: Sequence[str],
-         classes: Sequence[VaryClass], sitl: bool = False) -> tuple[list[Arm], list[FlightSpec]]:
+         classes: Sequence[VaryClass], sitl: bool = False,
+         estimator: str | None = None) -> tuple[list[Arm], list[FlightSpec]]:
     """The summary rows and the flights of a campaign (pure), the long dimension (seeds) innermost."""
     arms, specs = [], []
     for name, (text, src) in missions.items():
@@ -52,20 +53,22 @@ def plan(missions: dict[str, tuple[str, str]], seeds: int, controller: str | Non
         for v in variants:
             for c in classes:
                 arms.append(Arm(name, ctrl, v, c))
-                specs += [FlightSpec(text, src, name, s, c, v, controller, sitl) for s in range(seeds)]
+                specs += [FlightSpec(text, src, name, s, c, v, controller, sitl, estimator) for s in range(seeds)]
     return arms, specs
 
 
 def run_campaign(paths: Sequence[str], seeds: int, jobs: int | None = None, controller: str | None = None,
                  variants: Sequence[str] = ("dynamic",), progress: bool = True, *, scheduler: str | None = None,
                  out: str | Path | None = None, resume: str | Path | None = None,
-                 classes: Sequence[VaryClass] = (VaryClass.OBSTACLES,), sitl: bool = False) -> list[dict[str, Any]]:
+                 classes: Sequence[VaryClass] = (VaryClass.OBSTACLES,), sitl: bool = False,
+                 estimator: str | None = None) -> list[dict[str, Any]]:
     """Every (mission, variant, variation class, seed) on the local pool or the cluster at `scheduler`; one summary
-    per (mission, variant, class). `out` streams a new campaign file, `resume` completes an existing one."""
+    per (mission, variant, class); `estimator` (None: the fc config's, ekf) is what every flight flies on. `out`
+    streams a new campaign file, `resume` completes an existing one."""
     if out is not None and resume is not None and Path(out) != Path(resume):
         raise ConfigError("--out and --resume: give one file (--resume FILE appends to FILE)")
     arms, specs = plan(read_missions(paths), seeds, controller, list(dict.fromkeys(variants)),
-                       list(dict.fromkeys(classes)), sitl)
+                       list(dict.fromkeys(classes)), sitl, estimator)
     path = Path(resume if resume is not None else out) if (resume or out) else None
     store = CampaignFile(path, campaign_header(specs), resume is not None) if path is not None else None
     wanted = {s.key for s in specs}

@@ -125,6 +125,8 @@ def fly_sitl(mission: Mission, setup: FlightSetup, spec: FlightSpec) -> dict[str
         run_dir.mkdir()
         argvs = mission_argv(str(path), i, True, None, run_dir)
         argvs["sim"] += ["--seed", str(setup.sensor_seed)]
+        if spec.estimator is not None:
+            argvs["fc"] += ["--estimator", spec.estimator]
         procs: dict[str, subprocess.Popen[bytes]] = {}
         try:
             for name, argv in argvs.items():

@@ -32,7 +32,8 @@ def campaign_header(specs: Sequence[FlightSpec]) -> dict[str, Any]:
     s0 = specs[0] if specs else None
     return {"kind": "header", "format": RECORD_FORMAT,
             "campaign": {"missions": dict(sorted(missions.items())),
-                         "controller": None if s0 is None else s0.controller, "sitl": bool(s0 and s0.sitl)}}
+                         "controller": None if s0 is None else s0.controller, "sitl": bool(s0 and s0.sitl),
+                         "estimator": None if s0 is None else s0.estimator}}
 
 
 @dataclass

@@ -108,7 +108,7 @@ def test_enum_parameters_are_int32_and_list_every_literal_value(cfg):
     assert [s.name for s in PARAMS if s.enum] == [
         "SMC_MODE", "SMC_INNER", "APF_VARIANT", "COM_OBL_RC_ACT", "NAV_DLL_ACT",
         "MAV_PROTO_V1", "MAV_UNKNOWN_MSG", "MAV_GCS_SIGN", "MAV_API_SIGN", "MAV_SIGN_SETUP", "GF_ACTION",
-        "FLW_TGT_ALT_M"]
+        "FLW_TGT_ALT_M", "EKF2_EN"]
 
 
 def test_the_params_table_is_immutable():

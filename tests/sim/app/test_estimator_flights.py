@@ -1,0 +1,34 @@
+"""Flights in process: the result JSON says which estimator flew (zeros for the truth), and a comparison scenario
+on the EKF tracks as on the truth. (The paper missions on the EKF: test_missions_inprocess.py.)"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from sim.app.scenarios import metrics, run, scenario
+from sim.app.simulate import load_checked, simulate
+
+MISSIONS = Path(__file__).resolve().parents[3] / "missions"
+ERROR_KEYS = {"pos_rms_m", "pos_max_m", "vel_rms_m_s", "att_rms_deg"}
+
+
+def test_the_result_names_the_estimator_and_its_error_zero_on_the_truth():
+    # the EKF flights of the paper missions are asserted in test_missions_inprocess.py; here the truth's zeros
+    res = simulate(load_checked(str(MISSIONS / "paper-m1.yaml")), estimator="truth")
+    assert res["estimator"] == "truth" and set(res["estimate_error"]) == ERROR_KEYS
+    assert all(v == 0.0 for v in res["estimate_error"].values())
+
+
+def test_a_scenario_flown_on_the_ekf_tracks_like_the_truth():
+    sc = scenario("S1")
+    rigs: list = []
+    m_ekf = metrics(sc, run(sc, "nt_st_smc", estimator="ekf", rig_out=rigs))
+    m_truth = metrics(sc, run(sc, "nt_st_smc"))
+    e = rigs[0].error.result()
+    assert e["att_rms_deg"] < 1.0 and e["pos_rms_m"] < 0.5
+    # started from the scenario's tilted hover, the attitude converges within the paper's 2 s as on the truth (the
+    # last crossing of the 0.01 rad floor comes later: the estimate's own error is about half of that)
+    for axis in ("roll", "pitch"):
+        assert m_truth["attitude_convergence_s"][axis] < 1.0 and m_ekf["attitude_convergence_s"][axis] < 2.0
+    assert math.isfinite(m_ekf["position_rms_m"]) and m_ekf["position_rms_m"] < m_truth["position_rms_m"] + 0.3
