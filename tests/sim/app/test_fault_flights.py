@@ -1,9 +1,8 @@
 """Sensor faults flown through the SITL stack (sim and fc processes, lockstep, loopback).
 
-On the truth estimator (today's default) a fault reaches the fc's HIL_SENSOR in its window and nowhere else, and
-the estimate ignores it (the truth comes from HIL_STATE_QUATERNION). The flights whose failsafe needs an estimator
-on the sensors (GPS loss -> dead reckoning -> descent, a NaN gyro -> Land) run once the fc takes
-`--estimator ekf`; until then they are skipped.
+On the truth estimator a fault reaches the fc's HIL_SENSOR in its window and nowhere else, and the estimate
+ignores it (the truth comes from HIL_STATE_QUATERNION). On the onboard EKF (the default) the failsafes follow:
+a GPS loss dead-reckons then descends, a NaN gyro lands.
 """
 
 from __future__ import annotations
@@ -12,11 +11,9 @@ import math
 
 import pytest
 
-from fc.__main__ import build_parser as fc_parser
 from fc.contracts.mav import mav
 from sim.app.harness import running_stack
 
-HAS_EKF = any("--estimator" in a.option_strings for a in fc_parser()._actions)
 NAN_GYRO = "{type: nan, sensor: gyro, start_s: 2.0, duration_s: 0.5}"
 MAG_DISTURBANCE = "{type: mag_disturbance, start_s: 3.0, duration_s: 1.0, field_ned_gauss: [0.3, 0.0, 0.0]}"
 
@@ -27,7 +24,8 @@ def set_interval(gcs, name, interval_us):
 
 
 def test_faults_from_the_sim_option_reach_the_fcs_sensor_sample_in_their_windows_only(tmp_path):
-    with running_stack(tmp_path, sim_args=("--fault", NAN_GYRO, "--fault", MAG_DISTURBANCE)) as (_stack, gcs):
+    with running_stack(tmp_path, sim_args=("--fault", NAN_GYRO, "--fault", MAG_DISTURBANCE),
+                       fc_args=("--estimator", "truth")) as (_stack, gcs):
         set_interval(gcs, "HIGHRES_IMU", 20_000)
         samples = []
         while not samples or samples[-1].time_usec < 4_500_000:
@@ -63,7 +61,6 @@ def texts_until(gcs, needle, timeout_s):
             return seen
 
 
-@pytest.mark.skipif(not HAS_EKF, reason="needs the fc's onboard estimator (--estimator ekf)")
 def test_a_gps_loss_in_a_hover_dead_reckons_then_descends_and_disarms(tmp_path):
     loss = "{type: gps_loss, start_s: 25.0, duration_s: 600.0}"
     with running_stack(tmp_path, sim_args=("--fault", loss), fc_args=("--estimator", "ekf")) as (_stack, gcs):
@@ -73,7 +70,6 @@ def test_a_gps_loss_in_a_hover_dead_reckons_then_descends_and_disarms(tmp_path):
         gcs.wait("HEARTBEAT", lambda hb: not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 180.0)
 
 
-@pytest.mark.skipif(not HAS_EKF, reason="needs the fc's onboard estimator (--estimator ekf)")
 def test_a_nan_gyro_in_a_hover_is_reported_and_lands(tmp_path):
     nan = "{type: nan, sensor: gyro, start_s: 25.0, duration_s: 1.0}"  # long enough to be judged, then back
     with running_stack(tmp_path, sim_args=("--fault", nan), fc_args=("--estimator", "ekf")) as (_stack, gcs):
