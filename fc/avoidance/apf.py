@@ -17,6 +17,7 @@ from fc.avoidance.arrays import ArrayScan, ObstacleArrays
 from fc.avoidance.config import ApfConfig
 from fc.avoidance.escape import LocalMinimumEscape
 from fc.avoidance.fields import DynamicField, Field, KhatibField
+from fc.avoidance.layer import PlannerLayer
 from fc.avoidance.sidestep import Sidestep
 from fc.avoidance.terms import EPS_M, floor_limit_m_s, full_speed_m_s, inside_exit_m_s, saturate_velocity
 from fc.contracts.types import ZERO3, Obstacle, Vec3, fast_tuple
@@ -46,18 +47,22 @@ class Composition(NamedTuple):
     field: Field
     sidestep: Sidestep | None  # None: the command is the saturated field
     escape: LocalMinimumEscape  # disabled where the variant has no escape (it still keeps the count)
+    layer: PlannerLayer | None  # the local planner over the field (None: the field alone)
 
 
 def _khatib(cfg: ApfConfig) -> Composition:
     """Plain Khatib: attraction and repulsion only."""
-    return Composition(KhatibField(cfg, cfg.eta_m3_s), None, LocalMinimumEscape(cfg, enabled=False))
+    return Composition(KhatibField(cfg, cfg.eta_m3_s), None, LocalMinimumEscape(cfg, enabled=False), None)
 
 
 def _dynamic(cfg: ApfConfig) -> Composition:
-    """The dynamic field; with the sidestep (vo_t_h_s > 0) its Khatib terms are a floor of gain vo_eta_m3_s."""
+    """The dynamic field; with the sidestep (vo_t_h_s > 0) its Khatib terms are a floor of gain vo_eta_m3_s; with
+    the local planner (pln_nodes > 0) the planner replaces the timed escape."""
     sidestep = Sidestep(cfg) if cfg.vo_t_h_s > 0.0 else None
     eta = cfg.vo_eta_m3_s if sidestep is not None else cfg.eta_m3_s
-    return Composition(DynamicField(cfg, eta), sidestep, LocalMinimumEscape(cfg, enabled=cfg.escape_s > 0.0))
+    layer = PlannerLayer(cfg) if cfg.pln_nodes > 0 else None
+    escape = LocalMinimumEscape(cfg, enabled=cfg.escape_s > 0.0 and layer is None)
+    return Composition(DynamicField(cfg, eta), sidestep, escape, layer)
 
 
 COMPOSITIONS: dict[str, Callable[[ApfConfig], Composition]] = {"khatib": _khatib, "dynamic": _dynamic}
@@ -74,7 +79,7 @@ class ApfPlanner:
         self.cfg = cfg if cfg is not None else ApfConfig()
         self.cfg.validate()
         self.numpy_min_obstacles = numpy_min_obstacles
-        self.field, self.sidestep, self.escape = COMPOSITIONS[self.cfg.variant](self.cfg)
+        self.field, self.sidestep, self.escape, self.layer = COMPOSITIONS[self.cfg.variant](self.cfg)
         self.arrays = ArrayScan(self.cfg, self.field, self.sidestep)
 
     # ------------------------------------------------------------------ state
@@ -85,11 +90,14 @@ class ApfPlanner:
             self.sidestep.reset()
         self.arrays.reset()
         self.escape.reset()
+        if self.layer is not None:
+            self.layer.reset()
+            self.layer.searches = 0
 
     @property
     def escapes(self) -> int:
-        """Local-minimum detections since construction or `reset`."""
-        return self.escape.escapes
+        """Local-minimum detections (or, with the local planner, its searches) since construction or `reset`."""
+        return self.escape.escapes + (self.layer.searches if self.layer is not None else 0)
 
     def carry_escapes(self, count: int) -> None:
         """Keep the escape count of a planner this one replaces (a parameter change)."""
@@ -98,7 +106,7 @@ class ApfPlanner:
     # ------------------------------------------------------------------ update
     def update(self, t_s: float, p_ned_m: Vec3, v_ned_m_s: Vec3, target: Obstacle | None,
                obstacles: Sequence[Obstacle] | ObstacleArrays, *, k_p_1_s: float | None = None,
-               ground_z_ned_m: float | None = None) -> ApfOutput:
+               ground_z_ned_m: float | None = None, box_ned_m: tuple[Vec3, Vec3] | None = None) -> ApfOutput:
         """Velocity command [m/s] NED for the vehicle at `p_ned_m` [m] moving at `v_ned_m_s` [m/s].
 
         `target` None (or non-finite) holds position: zero attraction, repulsion still acts. `t_s` [s]
@@ -109,6 +117,7 @@ class ApfPlanner:
         `ground_z_ned_m` (the home's z; None: unknown) sets a floor FLOOR_ABOVE_GROUND_M over it, or at the goal's
         height if that is lower (landing): repulsion and sidestep never push the vehicle below it (`floor_limit_m_s`).
         Inside an obstacle (clearance < 0) the command is the way out of it (`inside_exit_m_s`), bounded.
+        `box_ned_m` (min, max corners [m] NED; None: unbounded) is where the local planner may plan (the fence).
         """
         c = self.cfg
         px, py, pz = p_ned_m
@@ -130,6 +139,14 @@ class ApfPlanner:
         escaping = escape.update(t_s, px, py, pz, vx, vy, vz, goal)
         if escaping and escape.subgoal is not None:
             goal, goal_v = escape.subgoal, ZERO3
+        layer = self.layer
+        if layer is not None:
+            lg = layer.goal(t_s, p_ned_m, goal, goal_v, obstacles, self._floor_z(ground_z_ned_m, goal), box_ned_m)
+            if lg is not None:
+                escaping = lg.planning
+                goal, goal_v = lg.p_ned_m, lg.v_ned_m_s
+                if lg.k_p_1_s is not None:
+                    k_p_1_s = lg.k_p_1_s if k_p_1_s is None or not k_p_1_s > lg.k_p_1_s else k_p_1_s
 
         field = self.field
         if goal is None:
@@ -154,11 +171,7 @@ class ApfPlanner:
         else:
             fx, fy, fz, min_rho, n_active = field.scan(obstacles, px, py, pz, vx, vy, vz, ux, uy, uz, sidestep)
 
-        floor_z: float | None = None
-        if ground_z_ned_m is not None and math.isfinite(ground_z_ned_m):
-            floor_z = ground_z_ned_m - FLOOR_ABOVE_GROUND_M
-            if goal is not None and goal[2] > floor_z:  # a goal lower than that (landing): the floor is the goal's
-                floor_z = goal[2]
+        floor_z = self._floor_z(ground_z_ned_m, goal)
         if min_rho < 0.0:  # inside an obstacle (a collision): out of it the shortest free way, nothing else
             if sidestep is not None:
                 sidestep.discard()
@@ -167,6 +180,8 @@ class ApfPlanner:
             cx, cy, cz = saturate_velocity(ax + w_g * fx, ay + w_g * fy, az + w_g * fz, c.v_max_m_s, c.vz_max_m_s)
             if sidestep is not None:
                 cx, cy, cz = sidestep.apply(px, py, pz, vx, vy, vz, cx, cy, cz)
+                if layer is not None:
+                    layer.note_command(v_ned_m_s, (cx, cy, cz), sidestep.last_threats)
             if floor_z is not None:
                 cz = floor_limit_m_s(cz, pz, floor_z, az)
         if not math.isfinite(cx + cy + cz):
@@ -174,7 +189,17 @@ class ApfPlanner:
             cx = cy = cz = 0.0
         if not min_rho < NO_OBSTACLE_RHO_M:
             min_rho = NO_OBSTACLE_RHO_M
-        return fast_tuple(ApfOutput, ((cx, cy, cz), min_rho, n_active, escaping, escape.escapes))
+        return fast_tuple(ApfOutput, ((cx, cy, cz), min_rho, n_active, escaping, self.escapes))
+
+    @staticmethod
+    def _floor_z(ground_z_ned_m: float | None, goal: Vec3 | None) -> float | None:
+        """FLOOR_ABOVE_GROUND_M over the ground, or the goal's height if that is lower (landing); None: unknown."""
+        if ground_z_ned_m is None or not math.isfinite(ground_z_ned_m):
+            return None
+        floor_z = ground_z_ned_m - FLOOR_ABOVE_GROUND_M
+        if goal is not None and goal[2] > floor_z:  # a goal lower than that (landing): the floor is the goal's
+            floor_z = goal[2]
+        return floor_z
 
     def _way_out(self, obstacles: Sequence[Obstacle] | ObstacleArrays, px: float, py: float, pz: float,
                  ux: float, uy: float, floor_z: float | None) -> Vec3:

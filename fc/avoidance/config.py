@@ -42,6 +42,24 @@ class ApfConfig:
     vo_eta_m3_s: float = num(0.1, lo=0.0, hi=1000.0, unit="m^3/s",
                              doc="repulsion gain of the dynamic field while the sidestep is on (a last-resort floor)")
 
+    pln_nodes: float = num(3000.0, lo=0.0, hi=100000.0,
+                         doc="local planner: expansions per search (0: no planner, the field alone)")
+    pln_slice: float = num(60.0, lo=1.0, hi=100000.0,
+                           doc="local planner: units of search work per update (the field keeps flying)")
+    pln_grid_m: float = num(1.0, lo=0.25, hi=5.0, unit="m", doc="local planner: lattice step")
+    pln_margin_m: float = num(0.5, lo=0.0, hi=5.0, unit="m", doc="local planner: clearance kept beyond r + r_uav")
+    pln_horizon_s: float = num(8.0, lo=0.5, hi=30.0, unit="s",
+                               doc="local planner: movers predicted (constant velocity) this far")
+    pln_radius_m: float = num(30.0, lo=5.0, hi=100.0, unit="m", doc="local planner: search radius about the vehicle")
+    pln_speed_m_s: float = num(2.5, lo=0.1, hi=50.0, unit="m/s", doc="local planner: planned horizontal speed")
+    pln_stuck_s: float = num(3.0, lo=0.1, hi=120.0, unit="s",
+                             doc="local planner: search when no progress of lm_progress_m in this long")
+    pln_ttc_s: float = num(3.0, lo=0.0, hi=30.0, unit="s",
+                           doc="local planner: search when the command meets a mover within this (0: never)")
+    pln_replan_s: float = num(1.0, lo=0.1, hi=60.0, unit="s", doc="local planner: replan period while tracking")
+    pln_kp_1_s: float = num(1.0, lo=0.0, lo_open=True, hi=10.0, unit="1/s", doc="local planner: carrot gain")
+    pln_mem_s: float = num(0.5, lo=0.0, hi=60.0, unit="s", doc="local planner: cost of a well-visited place")
+
     def validate(self) -> None:
         if not self.rho_min_m < self.rho_0_m:
             raise ConfigError(f"rho_min_m: must be < rho_0_m ({self.rho_0_m}), got {self.rho_min_m}")

@@ -40,7 +40,7 @@ class Sidestep:
     """
 
     __slots__ = ("_after_s", "_cfg", "_far_m", "_ids", "_lag_s", "_miss_m", "_ob_t_s", "_rho_brake_a", "_rows",
-                 "horizon_s", "margin_m", "rho_brake_m", "sides", "threats")
+                 "horizon_s", "last_threats", "margin_m", "rho_brake_m", "sides", "threats")
 
     def __init__(self, cfg: ApfConfig) -> None:
         c = self._cfg = cfg
@@ -55,6 +55,7 @@ class Sidestep:
         self._miss_m = c.vo_margin_m + 1e-6  # the row prefilter's miss distance beyond r + r_uav
         self._rho_brake_a = np.array(self.rho_brake_m + 1e-6)
         self.threats: list[Threat] = []
+        self.last_threats: list[Threat] = []  # the threats the last `apply` consumed (the local planner reads them)
         self.sides: dict[str, Vec3] = {}  # latched sidestep direction per obstacle id (head-on encounters)
         self._rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._ids: tuple[str, ...] = ()
@@ -121,7 +122,10 @@ class Sidestep:
                 cx, cy, cz = add_with_priority_m_s(cx, cy, cz, sx, sy, sz, self._cfg.v_max_m_s,
                                                    self._cfg.vz_max_m_s)
             cx, cy, cz = self._brake(cx, cy, cz)
+            self.last_threats, self.threats = self.threats, self.last_threats
             self.threats.clear()
+        else:
+            self.last_threats.clear()
         return cx, cy, cz
 
     def _sidestep_sum(self, vx: float, vy: float, vz: float, cx: float, cy: float, cz: float) -> Vec3:

@@ -394,8 +394,9 @@ class FlightController(FlightContext):
             obstacles = world.obstacles if world is not None else ()
             tgt = Obstacle("goal", goal.p_ned_m, goal.v_ned_m_s, 0.0)
             home = self.home_ned_m
+            box = self.geofence.box_ned_m(home) if self.geofence.enabled else None
             plan = self.apf.update(state.t_s, state.p_ned_m, state.v_ned_m_s, tgt, obstacles, k_p_1_s=goal.k_p_1_s,
-                                   ground_z_ned_m=home[2] if home is not None else None)
+                                   ground_z_ned_m=home[2] if home is not None else None, box_ned_m=box)
             self._v_cmd = plan.v_cmd_ned_m_s
             self.apf_escaping = plan.escaping
             if plan.min_rho_m < self.min_clearance_m:

@@ -91,6 +91,24 @@ class Geofence:
             return FenceVerdict.BOX_DOWN
         return _INSIDE
 
+    def box_ned_m(self, home_ned_m: Vec3 | None) -> tuple[Vec3, Vec3] | None:
+        """The fence's box (and height limit) shrunk by the margin, as (min, max) corners [m] NED; an unfenced side
+        at the physical limit; None without a box or a height limit (where a planner may plan)."""
+        bn, be, bd = self._box
+        if bn is None and be is None and bd is None and not self._ver > 0.0:
+            return None
+        h = home_ned_m if home_ned_m is not None else ZERO3
+        m = self._margin
+        lo: list[float] = []
+        hi: list[float] = []
+        for k, (b, lim) in enumerate(((bn, PHYSICAL_HOR_DIST_M), (be, PHYSICAL_HOR_DIST_M), (bd, PHYSICAL_VER_DIST_M))):
+            a0, a1 = (b[0] + m, b[1] - m) if b is not None else (-lim, lim)
+            if k == 2 and self._ver > 0.0:
+                a0 = max(a0, -self._ver + m)
+            lo.append(h[k] + a0)
+            hi.append(h[k] + max(a1, a0))
+        return (lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2])
+
     def inside(self, p_ned_m: Vec3, home_ned_m: Vec3 | None) -> bool:
         return self.check(p_ned_m, home_ned_m) is FenceVerdict.INSIDE
 

@@ -426,17 +426,17 @@ def test_closed_gap_trap_is_escaped_by_the_local_minimum_logic() -> None:
     target = Obstacle("target", (30.0, 0.0, -12.0))
     obstacles = (Obstacle("a", (15.0, 2.0, -12.0), radius_m=2.0), Obstacle("b", (15.0, -2.0, -12.0), radius_m=2.0))
     world = lambda t: WorldSnapshot(t, target, obstacles)  # noqa: E731
-    stuck = ApfPlanner(ApfConfig(escape_s=0.0))
+    stuck = ApfPlanner(ApfConfig(escape_s=0.0, pln_nodes=0))
     assert _fly(stuck, world, P0, 60.0)["t_capture"] is None
-    planner = ApfPlanner()
-    res = _fly(planner, world, P0, 60.0)
-    assert planner.escapes >= 1
-    assert res["t_capture"] is not None and res["t_capture"] < 60.0
-    assert res["min_clear"] is not None and res["min_clear"] > 0.0
+    for planner in (ApfPlanner(ApfConfig(pln_nodes=0)), ApfPlanner()):  # the timed escape; the local planner
+        res = _fly(planner, world, P0, 60.0)
+        assert planner.escapes >= 1
+        assert res["t_capture"] is not None and res["t_capture"] < 60.0
+        assert res["min_clear"] is not None and res["min_clear"] > 0.0
 
 
 def test_escape_runs_for_escape_s_towards_a_subgoal_right_of_the_goal_line() -> None:
-    planner = ApfPlanner()
+    planner = ApfPlanner(ApfConfig(pln_nodes=0))  # the timed escape (the local planner replaces it by default)
     target = Obstacle("target", (30.0, 0.0, -12.0))
     t = 0.0
     while not planner.update(t, P0, ZERO3, target, ()).escaping:  # stalled (|v| = 0) 30 m from the goal
@@ -452,7 +452,7 @@ def test_escape_runs_for_escape_s_towards_a_subgoal_right_of_the_goal_line() -> 
 def test_no_progress_detector_only_beyond_rho0() -> None:
     # moving at 0.5 m/s, never closing on the target: detected after 5 s when far, never when near
     target = Obstacle("target", (0.0, 20.0, -12.0))
-    planner = ApfPlanner()
+    planner = ApfPlanner(ApfConfig(pln_nodes=0))  # the timed escape
     k = 0
     while not planner.update(0.02 * k, P0, (0.5, 0.0, 0.0), target, ()).escaping:
         k += 1
@@ -465,7 +465,7 @@ def test_no_progress_detector_only_beyond_rho0() -> None:
 
 def test_time_going_backwards_resets_the_detectors() -> None:
     # GIVEN a stall from t = 0 to 1.9 s (detection would come at 2 s)
-    planner = ApfPlanner()
+    planner = ApfPlanner(ApfConfig(pln_nodes=0))  # the timed escape
     target = Obstacle("target", (30.0, 0.0, -12.0))
     for i in range(96):
         assert not planner.update(0.02 * i, P0, ZERO3, target, ()).escaping

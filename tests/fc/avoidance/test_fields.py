@@ -12,6 +12,7 @@ from fc.avoidance.apf import COMPOSITIONS, ApfPlanner
 from fc.avoidance.arrays import ArrayScan, ObstacleArrays
 from fc.avoidance.config import ApfConfig
 from fc.avoidance.fields import DynamicField, KhatibField
+from fc.avoidance.layer import PlannerLayer
 from fc.avoidance.sidestep import Sidestep
 from sim.app.benchmarks.apf import random_scene
 
@@ -28,7 +29,9 @@ def test_the_composition_table_builds_each_variant_from_its_pieces() -> None:
     kh = COMPOSITIONS["khatib"](ApfConfig(variant="khatib"))
     assert isinstance(kh.field, KhatibField) and kh.sidestep is None and not kh.escape.enabled
     dyn = COMPOSITIONS["dynamic"](ApfConfig())
-    assert isinstance(dyn.field, DynamicField) and isinstance(dyn.sidestep, Sidestep) and dyn.escape.enabled
+    assert isinstance(dyn.field, DynamicField) and isinstance(dyn.sidestep, Sidestep)
+    assert isinstance(dyn.layer, PlannerLayer) and not dyn.escape.enabled  # the local planner replaces the escape
+    assert COMPOSITIONS["dynamic"](ApfConfig(pln_nodes=0)).escape.enabled and kh.layer is None
     assert dyn.field.eta_m3_s == ApfConfig().vo_eta_m3_s  # with the sidestep the Khatib terms are a floor
     alone = COMPOSITIONS["dynamic"](ApfConfig(vo_t_h_s=0.0, escape_s=0.0))
     assert alone.sidestep is None and alone.field.eta_m3_s == ApfConfig().eta_m3_s and not alone.escape.enabled

@@ -1,0 +1,266 @@
+"""`PlannerLayer`: when the field is stuck or a gap is predicted to close, a bounded grid search whose plan the
+field then tracks as a moving intermediate goal (a carrot). Pure.
+
+The field keeps flying while a search runs (`pln_slice` units of work per update, `pln_nodes` expansions per
+search). The specification (triggers, carrot, replanning, memory) is fc/avoidance/README.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from collections.abc import Sequence
+from enum import Enum
+from typing import NamedTuple
+
+import numpy as np
+
+from fc.avoidance.arrays import ObstacleArrays
+from fc.avoidance.config import ApfConfig
+from fc.avoidance.planner import GridSearch, Movers, Plan, PlannerLimits, Scene, SearchStatus, Sphere
+from fc.contracts.types import Obstacle, Vec3
+
+log = logging.getLogger(__name__)
+
+STATIC_SPEED_M_S = 0.05  # an obstacle slower than this is planned round as static [m/s]
+MEMORY_CELL_M = 2.0  # the visited-places memory's cell [m]
+MEMORY_FULL_S = 4.0  # a cell visited this long costs the whole `pln_mem_s` [s]
+MEMORY_CELLS = 4096  # at most this many cells remembered (the oldest are forgotten first)
+NO_BOX_M = 1.0e4  # a box side that is not fenced [m]
+CARROT_LEAD_S = 0.5  # the carrot is this far ahead along the plan [s]
+PLAN_HOLD_S = 1.0  # a plan is kept this long after its end [s]
+CLOSING_SPARE_M = 0.15  # a predicted miss this close to contact is a closing gap [m]
+FOLLOW_NEAR_M = 3.0  # a search starting this close to the goal keeps near it ...
+FOLLOW_K_DEV_1_M = 1.0  # ... at this cost per second per metre from it [1/m], on a lattice of half the step
+FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle [m]
+
+
+class PlanMode(Enum):
+    """What the layer does this update."""
+
+    FIELD = "field"  # the field alone, towards the real goal
+    SEARCHING = "searching"  # the field alone while the first search runs
+    TRACKING = "tracking"  # the field towards the plan's carrot (a replan may run meanwhile)
+
+
+class Trigger(Enum):
+    """Why a search started."""
+
+    STUCK = "stuck"  # no progress towards the goal
+    CLOSING = "closing"  # the command is predicted to run into a mover
+    REPLAN = "replan"  # the plan is being tracked and gets refreshed
+
+
+class LayerGoal(NamedTuple):
+    """The goal the field flies to this update."""
+
+    p_ned_m: Vec3
+    v_ned_m_s: Vec3
+    k_p_1_s: float | None  # None: the caller's gain
+    planning: bool  # a plan is tracked or searched for
+
+
+def limits_from(cfg: ApfConfig) -> PlannerLimits:
+    """The search's grid and limits from the avoidance parameters."""
+    return PlannerLimits(grid_m=cfg.pln_grid_m, v_xy_m_s=min(cfg.pln_speed_m_s, cfg.v_max_m_s),
+                         v_z_m_s=min(0.8 * cfg.vz_max_m_s, cfg.pln_speed_m_s), wait_s=0.4,
+                         margin_m=cfg.pln_margin_m, horizon_s=cfg.pln_horizon_s, nodes=int(cfg.pln_nodes),
+                         radius_m=cfg.pln_radius_m, goal_tol_m=1.0, weight=2.0, k_dev_1_m=0.0)
+
+
+def spheres_near(obstacles: Sequence[Obstacle] | ObstacleArrays, p: Vec3, reach_m: float, horizon_s: float,
+                 r_uav_m: float) -> tuple[list[Sphere], list[tuple[Vec3, Vec3, float]]]:
+    """Static spheres and movers (centre, velocity, r + r_uav) that can come within `reach_m` of p within the
+    horizon; non-finite rows are left out."""
+    if isinstance(obstacles, ObstacleArrays):
+        d = obstacles.data
+    else:
+        d = ObstacleArrays.from_obstacles(list(obstacles)).data if len(obstacles) else np.empty((7, 0))
+    if d.shape[1] == 0:
+        return [], []
+    speed = np.sqrt((d[3:6] * d[3:6]).sum(axis=0))
+    dist = np.sqrt(((d[0:3] - np.array(p)[:, None]) ** 2).sum(axis=0))
+    keep = (dist - d[6] - speed * horizon_s < reach_m) & np.isfinite(speed)
+    statics: list[Sphere] = []
+    movers: list[tuple[Vec3, Vec3, float]] = []
+    for x, y, z, vx, vy, vz, r, s in np.vstack((d, speed[None, :]))[:, keep].T.tolist():
+        if s < STATIC_SPEED_M_S:
+            statics.append(Sphere(x, y, z, r + r_uav_m))
+        else:
+            movers.append(((x, y, z), (vx, vy, vz), r + r_uav_m))
+    return statics, movers
+
+
+def _miss2(dx: float, dy: float, dz: float, wx: float, wy: float, wz: float, t_s: float) -> float:
+    """Squared closest distance of d + w t over t in [0, t_s]."""
+    w2 = wx * wx + wy * wy + wz * wz
+    ts = -(dx * wx + dy * wy + dz * wz) / w2 if w2 > 1e-9 else 0.0
+    ts = min(max(ts, 0.0), t_s)
+    qx, qy, qz = dx + wx * ts, dy + wy * ts, dz + wz * ts
+    return qx * qx + qy * qy + qz * qz
+
+
+class VisitMemory:
+    """Seconds spent per cell of MEMORY_CELL_M; a plan pays `cost_s` min(seconds / MEMORY_FULL_S, 1) to enter one."""
+
+    __slots__ = ("_cells", "cost_s")
+
+    def __init__(self, cost_s: float) -> None:
+        self.cost_s = cost_s
+        self._cells: dict[tuple[int, int, int], float] = {}
+
+    def reset(self) -> None:
+        self._cells.clear()
+
+    def visit(self, p: Vec3, dt_s: float) -> None:
+        key = (math.floor(p[0] / MEMORY_CELL_M), math.floor(p[1] / MEMORY_CELL_M), math.floor(p[2] / MEMORY_CELL_M))
+        cells = self._cells
+        if key not in cells and len(cells) >= MEMORY_CELLS:
+            del cells[next(iter(cells))]
+        cells[key] = cells.get(key, 0.0) + dt_s
+
+    def cost(self, x: float, y: float, z: float) -> float:
+        s = self._cells.get((math.floor(x / MEMORY_CELL_M), math.floor(y / MEMORY_CELL_M),
+                             math.floor(z / MEMORY_CELL_M)))
+        if s is None:
+            return 0.0
+        return self.cost_s * (s / MEMORY_FULL_S if s < MEMORY_FULL_S else 1.0)
+
+
+class PlannerLayer:
+    """Stuck and closing triggers, the incremental search, the tracked plan and the visited-places memory."""
+
+    def __init__(self, cfg: ApfConfig) -> None:
+        self.cfg = cfg
+        self.lim = limits_from(cfg)
+        self.enabled = cfg.pln_nodes > 0
+        self.memory = VisitMemory(cfg.pln_mem_s)
+        self.searches = 0  # searches started since construction / reset
+        self._dt_s = 1.0 / cfg.rate_hz
+        self.reset()
+
+    def reset(self) -> None:
+        self.mode = PlanMode.FIELD
+        self.search: GridSearch | None = None
+        self._search_t0 = 0.0
+        self.plan: Plan | None = None
+        self._plan_t0 = 0.0
+        self._closing = False
+        self._last_t: float | None = None
+        self._anchor_t: float | None = None
+        self._anchor_d = 0.0
+        self.memory.reset()
+
+    # ------------------------------------------------------------------ triggers
+    def _stuck(self, t: float, dist: float) -> bool:
+        """No progress of lm_progress_m towards the goal in pln_stuck_s, farther than rho_0 from it."""
+        c = self.cfg
+        if dist <= c.rho_0_m:
+            self._anchor_t = None
+            return False
+        if self._anchor_t is None or dist < self._anchor_d - c.lm_progress_m:
+            self._anchor_t, self._anchor_d = t, dist
+            return False
+        return t - self._anchor_t >= c.pln_stuck_s
+
+    def note_command(self, v: Vec3, cmd: Vec3, threats: Sequence[tuple[str, float, float, float, float, float, float,
+                                                                          float]]) -> None:
+        """After the field's command: flag a closing gap if the vehicle, keeping its velocity `v` for the response
+        lag vo_lag_s and flying `cmd` after it (the sidestep's own prediction) up to pln_ttc_s, runs into a moving
+        threat (the sidestep's list: id, p - c, v_ob, r + r_uav) closer than CLOSING_SPARE_M: the sidestep and the
+        brake could not open that miss."""
+        if not self.enabled:
+            return
+        horizon = self.cfg.pln_ttc_s
+        lag = min(self.cfg.vo_lag_s, horizon)
+        closing = False
+        spare = CLOSING_SPARE_M
+        vx, vy, vz = v
+        cx, cy, cz = cmd
+        for _, dx, dy, dz, ovx, ovy, ovz, rr in threats:
+            if ovx * ovx + ovy * ovy + ovz * ovz < STATIC_SPEED_M_S * STATIC_SPEED_M_S:
+                continue
+            rs2 = (rr + spare) * (rr + spare)
+            if _miss2(dx, dy, dz, vx - ovx, vy - ovy, vz - ovz, lag) < rs2:
+                closing = True
+                break
+            ex, ey, ez = dx + (vx - ovx) * lag, dy + (vy - ovy) * lag, dz + (vz - ovz) * lag
+            if _miss2(ex, ey, ez, cx - ovx, cy - ovy, cz - ovz, horizon - lag) < rs2:
+                closing = True
+                break
+        self._closing = closing
+
+    # ------------------------------------------------------------------ update
+    def goal(self, t: float, p: Vec3, goal: Vec3 | None, goal_v: Vec3,
+             obstacles: Sequence[Obstacle] | ObstacleArrays, floor_z: float | None,
+             box: tuple[Vec3, Vec3] | None) -> LayerGoal | None:
+        """The goal for the field this update (None: the real goal, nothing planned)."""
+        if not self.enabled:
+            return None
+        if self._last_t is not None and t < self._last_t:
+            self.reset()
+        self._last_t = t
+        if goal is None:
+            self.mode, self.search, self.plan, self._anchor_t = PlanMode.FIELD, None, None, None
+            return None
+        self.memory.visit(p, self._dt_s)
+        dist = math.dist(p, goal)
+        stuck = self._stuck(t, dist)
+        closing, self._closing = self._closing, False
+        if self.search is None:
+            if self.mode is PlanMode.FIELD and (stuck or closing):
+                self._start(t, p, goal, goal_v, obstacles, floor_z, box, Trigger.STUCK if stuck else Trigger.CLOSING)
+            elif self.mode is PlanMode.TRACKING and (closing or t - self._search_t0 >= self.cfg.pln_replan_s):
+                self._start(t, p, goal, goal_v, obstacles, floor_z, box, Trigger.REPLAN)
+        if self.search is not None:
+            self._advance()
+        plan = self.plan
+        if self.mode is PlanMode.TRACKING and plan is not None:
+            tp = t - self._plan_t0
+            done = tp >= plan.end_s and plan.reached and dist <= self.lim.goal_tol_m + self.lim.grid_m
+            if done or (tp > plan.end_s + PLAN_HOLD_S and self.search is None):
+                self.search = None
+                self.mode, self.plan, self._anchor_t = PlanMode.FIELD, None, None
+                return None
+            carrot, v = plan.at(tp + CARROT_LEAD_S)
+            return LayerGoal(carrot, v, self.cfg.pln_kp_1_s, True)
+        return LayerGoal(goal, goal_v, None, True) if self.mode is PlanMode.SEARCHING else None
+
+    def _start(self, t: float, p: Vec3, goal: Vec3, goal_v: Vec3, obstacles: Sequence[Obstacle] | ObstacleArrays,
+               floor_z: float | None, box: tuple[Vec3, Vec3] | None, why: Trigger) -> None:
+        lim = self.lim
+        c = self.cfg
+        reach = lim.radius_m + lim.grid_m
+        statics, movers = spheres_near(obstacles, p, reach, lim.horizon_s, c.r_uav_m)
+        lo, hi = box if box is not None else ((-NO_BOX_M,) * 3, (NO_BOX_M,) * 3)
+        m = lim.margin_m
+        z_hi = hi[2] - m
+        if floor_z is not None:
+            z_hi = min(z_hi, max(floor_z, p[2]))
+        scene = Scene(p, goal, goal_v, tuple(statics), Movers.constant_velocity(movers, lim.horizon_s, 0.2),
+                      (lo[0] + m, lo[1] + m, lo[2] + m), (hi[0] - m, hi[1] - m, z_hi))
+        if math.dist(p, goal) <= FOLLOW_NEAR_M:  # a dodge while following: near the goal, on a finer lattice
+            lim = dataclasses.replace(lim, k_dev_1_m=FOLLOW_K_DEV_1_M, grid_m=0.5 * lim.grid_m,
+                                      wait_s=0.5 * lim.wait_s, radius_m=min(lim.radius_m, FOLLOW_RADIUS_M))
+        self.search = GridSearch(scene, lim, self.memory.cost)
+        self._search_t0 = t
+        self.searches += 1
+        if self.mode is PlanMode.FIELD:
+            self.mode = PlanMode.SEARCHING
+        log.info("apf: plan search %d at t=%.2f s (%s): %d statics, %d movers", self.searches, t, why.value,
+                 len(statics), len(movers))
+
+    def _advance(self) -> None:
+        search = self.search
+        assert search is not None
+        status = search.step(int(self.cfg.pln_slice))
+        if status is SearchStatus.SEARCHING:
+            return
+        self.search = None
+        new = search.plan
+        if new is not None and (new.reached or self.plan is None or not self.plan.reached):
+            self.plan, self._plan_t0, self.mode = new, self._search_t0, PlanMode.TRACKING
+        elif self.mode is PlanMode.SEARCHING:
+            self.mode, self._anchor_t = PlanMode.FIELD, None
+        log.debug("apf: search %s after %d expansions", status.value, search.expanded)

@@ -1,0 +1,446 @@
+"""`GridSearch`: a time-expanded 3-D grid A* over predicted obstacle motion, run a bounded slice at a time.
+
+Pure: a search is built from a `Scene` (start, goal, spheres, movers' tracks, bounds) and advanced with
+`step(n)`, which expands at most n nodes; the whole search never expands more than `PlannerLimits.nodes`.
+The specification (moves, costs, the goal condition, the margin near the start) is fc/avoidance/README.md.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import Enum
+from typing import NamedTuple
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+
+COLLAPSED = -1  # the time index of a node past the movers' horizon: time no longer part of its key
+RASTER_WORK = 4  # units of work of rasterising one static sphere (one expansion is one unit)
+START_RELAX_S = 1.0  # during this much plan time the margin may shrink to the start's own clearance [s]
+_INF = math.inf
+
+
+class SearchStatus(Enum):
+    """Where a search is."""
+
+    SEARCHING = "searching"  # more expansions to do
+    FOUND = "found"  # a path to the goal condition
+    PARTIAL = "partial"  # budget spent or space exhausted: a path to the best node reached
+    FAILED = "failed"  # nothing to plan from (no node but the start)
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerLimits:
+    """The grid and the vehicle's limits as the search sees them."""
+
+    grid_m: float = 1.0  # lattice step [m]
+    v_xy_m_s: float = 2.5  # horizontal speed of a move [m/s]
+    v_z_m_s: float = 1.2  # vertical speed of a move [m/s]
+    wait_s: float = 0.4  # duration of a wait move; also the time bucket of the node keys [s]
+    margin_m: float = 0.5  # clearance kept beyond r + r_uav [m]
+    horizon_s: float = 8.0  # movers are predicted (and time is in the key) up to this plan time [s]
+    nodes: int = 4000  # expansions per search, in all
+    radius_m: float = 30.0  # the search stays within this horizontal distance of the start [m]
+    goal_tol_m: float = 1.0  # the goal condition: this close to the goal ...
+    weight: float = 2.0  # weighted A*: f = g + weight h
+    k_dev_1_m: float = 0.0  # cost per second per metre from the goal (keeps a dodge near a followed goal) [1/m]
+
+
+class Sphere(NamedTuple):
+    """A static keep-out sphere: centre [m] NED and radius r + r_uav [m] (the margin is added by the search)."""
+
+    x: float
+    y: float
+    z: float
+    r: float
+
+
+@dataclass(frozen=True, slots=True)
+class Movers:
+    """Moving spheres sampled every `dt_s` from plan time 0: `tracks[k][i]` is mover i's centre at k dt_s."""
+
+    dt_s: float
+    tracks: tuple[tuple[Vec3, ...], ...]
+    radii_m: tuple[float, ...]  # r + r_uav per mover [m]
+
+    @classmethod
+    def constant_velocity(cls, movers: Sequence[tuple[Vec3, Vec3, float]], horizon_s: float, dt_s: float) -> Movers:
+        """Movers (centre [m], velocity [m/s], r + r_uav [m]) predicted at constant velocity over the horizon."""
+        n = max(1, math.ceil(horizon_s / dt_s)) + 1
+        tracks = tuple(tuple((c[0] + v[0] * k * dt_s, c[1] + v[1] * k * dt_s, c[2] + v[2] * k * dt_s)
+                             for c, v, _ in movers) for k in range(n))
+        return cls(dt_s, tracks, tuple(r for _, _, r in movers))
+
+    @property
+    def end_s(self) -> float:
+        return (len(self.tracks) - 1) * self.dt_s
+
+    def near(self, x: float, y: float, z: float, t: float, reach_m: float, dt_s: float) -> list[int]:
+        """The movers that may come within `reach_m` beyond their radius of (x, y, z) during [t, t + dt_s]."""
+        u = t / self.dt_s
+        k = int(u)
+        n = len(self.tracks)
+        if k >= n - 1:
+            return []
+        k1 = min(n - 1, int((t + dt_s) / self.dt_s) + 1)
+        out = []
+        a, b = self.tracks[k], self.tracks[k1]
+        for i, r in enumerate(self.radii_m):
+            ax, ay, az = a[i]
+            bx, by, bz = b[i]
+            # the mover's path over the window lies within half its chord of the chord's midpoint
+            mx, my, mz = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
+            half = 0.5 * math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+            if math.sqrt((x - mx) ** 2 + (y - my) ** 2 + (z - mz) ** 2) < r + reach_m + half:
+                out.append(i)
+        return out
+
+    def clearance_of(self, movers: list[int], x: float, y: float, z: float, t: float) -> float:
+        """`clearance_m` over the movers listed only."""
+        u = t / self.dt_s
+        k = int(u)
+        if k >= len(self.tracks) - 1:
+            return _INF
+        f = u - k
+        a, b = self.tracks[k], self.tracks[k + 1]
+        best = _INF
+        radii = self.radii_m
+        for i in movers:
+            ax, ay, az = a[i]
+            bx, by, bz = b[i]
+            dx = x - (ax + f * (bx - ax))
+            dy = y - (ay + f * (by - ay))
+            dz = z - (az + f * (bz - az))
+            c = math.sqrt(dx * dx + dy * dy + dz * dz) - radii[i]
+            if c < best:
+                best = c
+        return best
+
+    def clearance_m(self, x: float, y: float, z: float, t: float) -> float:
+        """Smallest distance beyond the keep-out radius from (x, y, z) to a mover at plan time t (linear between
+        samples; past the last sample: +inf)."""
+        if not self.radii_m:
+            return _INF
+        u = t / self.dt_s
+        k = int(u)
+        if k >= len(self.tracks) - 1:
+            return _INF
+        f = u - k
+        a, b = self.tracks[k], self.tracks[k + 1]
+        best = _INF
+        for i, r in enumerate(self.radii_m):
+            ax, ay, az = a[i]
+            bx, by, bz = b[i]
+            dx = x - (ax + f * (bx - ax))
+            dy = y - (ay + f * (by - ay))
+            dz = z - (az + f * (bz - az))
+            c = math.sqrt(dx * dx + dy * dy + dz * dz) - r
+            if c < best:
+                best = c
+        return best
+
+
+@dataclass(frozen=True, slots=True)
+class Scene:
+    """What one search plans in: NED, plan time 0 at the start."""
+
+    start: Vec3
+    goal: Vec3
+    goal_v: Vec3  # the goal moves at this velocity up to `goal_horizon_s`, then holds [m/s]
+    statics: tuple[Sphere, ...]
+    movers: Movers
+    lo: Vec3  # box the nodes stay in [m] (the fence and the floor, already shrunk by the margin)
+    hi: Vec3
+    goal_horizon_s: float = 2.0  # [s]
+
+
+class Plan(NamedTuple):
+    """A timed path: `points[k] = (t, x, y, z)`, plan time [s] from the search's start and position [m] NED."""
+
+    points: tuple[tuple[float, float, float, float], ...]
+    reached: bool  # True: ends in the goal condition; False: at the best node a bounded search reached
+
+    def at(self, t: float) -> tuple[Vec3, Vec3]:
+        """Position [m] and velocity [m/s] along the plan at plan time t (held at its ends)."""
+        pts = self.points
+        if t <= pts[0][0] or len(pts) == 1:
+            p = pts[0]
+            return (p[1], p[2], p[3]), (0.0, 0.0, 0.0)
+        if t >= pts[-1][0]:
+            p = pts[-1]
+            return (p[1], p[2], p[3]), (0.0, 0.0, 0.0)
+        lo, hi = 0, len(pts) - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if pts[mid][0] <= t:
+                lo = mid
+            else:
+                hi = mid
+        a, b = pts[lo], pts[hi]
+        dt = b[0] - a[0]
+        f = (t - a[0]) / dt
+        v = ((b[1] - a[1]) / dt, (b[2] - a[2]) / dt, (b[3] - a[3]) / dt)
+        return (a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]), a[3] + f * (b[3] - a[3])), v
+
+    @property
+    def end_s(self) -> float:
+        return self.points[-1][0]
+
+
+def _moves(lim: PlannerLimits) -> tuple[tuple[int, int, int, float, float], ...]:
+    """(di, dj, dk, duration [s], length [m]) of the 26 lattice moves."""
+    out = []
+    h = lim.grid_m
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            for dk in (-1, 0, 1):
+                if di == dj == dk == 0:
+                    continue
+                dt = max(math.hypot(di, dj) * h / lim.v_xy_m_s, abs(dk) * h / lim.v_z_m_s)
+                out.append((di, dj, dk, dt, h * math.sqrt(di * di + dj * dj + dk * dk)))
+    return tuple(out)
+
+
+Key = tuple[int, int, int, int]
+
+
+class GridSearch:
+    """One weighted A* over (lattice cell, time bucket) from a `Scene`; `step(n)` does at most n units of work.
+
+    The statics are first rasterised on the half-step lattice round the start (one sphere per unit of work),
+    then nodes are expanded (one node per unit). Moves: the 26 lattice neighbours at (v_xy, v_z), and waiting
+    `wait_s` (only before the horizon). A node is legal inside the box and the search radius with clearance >=
+    margin to every static sphere and to every mover at its time, and so is the midpoint of the move to it.
+    Cost: time, times (1 + k_dev min(d_goal, 10)), plus the memory's cost of the cell. Goal condition: within
+    goal_tol of the goal at a plan time >= `t_clear_s` (after every predicted mover has left the goal's
+    surroundings). `cell_cost(x, y, z)` [s] is the visited-places memory (None: no memory).
+    """
+
+    def __init__(self, scene: Scene, lim: PlannerLimits,
+                 cell_cost: Callable[[float, float, float], float] | None = None) -> None:
+        self.scene = scene
+        self.lim = lim
+        self.status = SearchStatus.SEARCHING
+        self.expanded = 0  # nodes expanded
+        self.work = 0  # units of work done (spheres rasterised + nodes expanded)
+        self.plan: Plan | None = None
+        self._moves = _moves(lim)
+        self._moves_wait = (*self._moves, (0, 0, 0, lim.wait_s, 0.0))
+        self._dt_max = max(m[3] for m in self._moves_wait)
+        self._cell_cost = cell_cost
+        h = lim.grid_m
+        sx, sy, sz = scene.start
+        # the half-step lattice: a = 2 i in [-na, na] (and b), c = 2 k in [c_lo, c_hi]
+        n = max(1, int(lim.radius_m / h))
+        self._na = 2 * n
+        self._c_lo = max(-4 * n, math.ceil(2.0 * (scene.lo[2] - sz) / h))
+        self._c_hi = min(4 * n, math.floor(2.0 * (scene.hi[2] - sz) / h))
+        self._dims = (4 * n + 1, 4 * n + 1, max(self._c_hi - self._c_lo + 1, 1))
+        self._occ_np = np.zeros(self._dims, dtype=np.uint8)
+        self._occ: bytes = b""
+        self._raster = list(scene.statics)
+        self._raster.reverse()
+        self._start_clear = min(self._static_clearance(sx, sy, sz), scene.movers.clearance_m(sx, sy, sz, 0.0))
+        self._relax_m = min(lim.margin_m, max(0.0, self._start_clear - 0.05))
+        self._t_clear = self._clear_time()
+        start: Key = (0, 0, 0, 0 if scene.movers.radii_m else COLLAPSED)
+        self._g: dict[Key, float] = {start: 0.0}
+        self._t: dict[Key, float] = {start: 0.0}
+        self._parent: dict[Key, Key | None] = {start: None}
+        self._closed: set[Key] = set()
+        self._open: list[tuple[float, int, Key]] = [(self._heuristic(sx, sy, sz, 0.0), 0, start)]
+        self._count = 1
+        self._best: Key = start
+        self._best_d = self._goal_dist(sx, sy, sz, 0.0) + lim.v_xy_m_s * self._t_clear
+
+    # ------------------------------------------------------------------ geometry
+    def _static_clearance(self, x: float, y: float, z: float) -> float:
+        best = _INF
+        for s in self.scene.statics:
+            d = math.sqrt((x - s.x) ** 2 + (y - s.y) ** 2 + (z - s.z) ** 2) - s.r
+            if d < best:
+                best = d
+        return best
+
+    def _goal_at(self, t: float) -> Vec3:
+        g, v = self.scene.goal, self.scene.goal_v
+        tc = min(t, self.scene.goal_horizon_s)
+        return g[0] + v[0] * tc, g[1] + v[1] * tc, g[2] + v[2] * tc
+
+    def _goal_dist(self, x: float, y: float, z: float, t: float) -> float:
+        gx, gy, gz = self._goal_at(t)
+        return math.sqrt((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2)
+
+    def _heuristic(self, x: float, y: float, z: float, t: float) -> float:
+        d = self._goal_dist(x, y, z, t) - self.lim.goal_tol_m
+        return self.lim.weight * max(max(d, 0.0) / self.lim.v_xy_m_s, self._t_clear - t)
+
+    def _clear_time(self) -> float:
+        """The first sampled plan time after which no mover comes within reach of the goal (0: none does)."""
+        mv = self.scene.movers
+        reach = self.lim.goal_tol_m + self.lim.margin_m + self.lim.grid_m
+        t_clear = 0.0
+        for k, centres in enumerate(mv.tracks):
+            t = k * mv.dt_s
+            gx, gy, gz = self._goal_at(t)
+            for (x, y, z), r in zip(centres, mv.radii_m, strict=True):
+                if math.sqrt((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2) < r + reach:
+                    t_clear = t + mv.dt_s
+        return min(t_clear, mv.end_s)
+
+    def _rasterise(self, s: Sphere) -> None:
+        """Mark the half-step lattice points within r + margin of a static sphere (2: within r + relaxed margin)."""
+        h2 = 0.5 * self.lim.grid_m
+        sx, sy, sz = self.scene.start
+        reach = s.r + self.lim.margin_m
+        lo_hi = []
+        for centre, origin, lo, hi in ((s.x, sx, -self._na, self._na), (s.y, sy, -self._na, self._na),
+                                       (s.z, sz, self._c_lo, self._c_hi)):
+            a0 = max(lo, math.ceil((centre - reach - origin) / h2))
+            a1 = min(hi, math.floor((centre + reach - origin) / h2))
+            if a1 < a0:
+                return
+            lo_hi.append((a0, a1))
+        (a0, a1), (b0, b1), (c0, c1) = lo_hi
+        xa = (sx + h2 * np.arange(a0, a1 + 1) - s.x) ** 2
+        ya = (sy + h2 * np.arange(b0, b1 + 1) - s.y) ** 2
+        za = (sz + h2 * np.arange(c0, c1 + 1) - s.z) ** 2
+        d = np.sqrt(xa[:, None, None] + ya[None, :, None] + za[None, None, :]) - s.r
+        code = (d < self.lim.margin_m).astype(np.uint8) + (d < self._relax_m).astype(np.uint8)
+        na, cl = self._na, self._c_lo
+        view = self._occ_np[a0 + na:a1 + na + 1, b0 + na:b1 + na + 1, c0 - cl:c1 - cl + 1]
+        np.maximum(view, code, out=view)
+
+    # ------------------------------------------------------------------ search
+    def step(self, n: int) -> SearchStatus:
+        """Do at most n units of work (never past the budget: `nodes` expansions; one sphere at least); the status
+        after them."""
+        if self.status is not SearchStatus.SEARCHING:
+            return self.status
+        budget = n
+        raster = self._raster
+        while raster and budget >= RASTER_WORK:
+            self._rasterise(raster.pop())
+            budget -= RASTER_WORK
+            self.work += RASTER_WORK
+        if raster and budget == n:  # a slice smaller than one sphere's work still rasterises one
+            self._rasterise(raster.pop())
+            self.work += RASTER_WORK
+            return self.status
+        if raster or budget <= 0:
+            return self.status
+        if not self._occ:
+            self._occ = self._occ_np.tobytes()
+        return self._expand(budget)
+
+    def _expand(self, budget: int) -> SearchStatus:
+        lim = self.lim
+        h = lim.grid_m
+        sx, sy, sz = self.scene.start
+        na, c_lo, c_hi = self._na, self._c_lo, self._c_hi
+        dim_b, dim_c = self._dims[1], self._dims[2]
+        lo, hi = self.scene.lo, self.scene.hi
+        r2 = lim.radius_m * lim.radius_m
+        horizon, wait_s, margin, relax = lim.horizon_s, lim.wait_s, lim.margin_m, self._relax_m
+        goal_tol, k_dev, weight, v_xy = lim.goal_tol_m, lim.k_dev_1_m, lim.weight, lim.v_xy_m_s
+        mv = self.scene.movers
+        timed = bool(mv.radii_m)
+        mover_end = mv.end_s
+        mover_clear = mv.clearance_of
+        occ = self._occ
+        gx0, gy0, gz0 = self.scene.goal
+        gvx, gvy, gvz = self.scene.goal_v
+        goal_h = self.scene.goal_horizon_s
+        cell_cost = self._cell_cost
+        t_clear = self._t_clear
+        open_, g_of, t_of, parent, closed = self._open, self._g, self._t, self._parent, self._closed
+        budget = min(budget, lim.nodes - self.expanded)
+        while budget > 0:
+            if not open_:
+                return self._finish(self._best, reached=False)
+            _, _, key = heapq.heappop(open_)
+            if key in closed:
+                continue
+            closed.add(key)
+            budget -= 1
+            self.expanded += 1
+            self.work += 1
+            i, j, k, tb = key
+            g, t = g_of[key], t_of[key]
+            x, y, z = sx + i * h, sy + j * h, sz + k * h
+            tc = t if t < goal_h else goal_h
+            d_goal = math.sqrt((x - gx0 - gvx * tc) ** 2 + (y - gy0 - gvy * tc) ** 2 + (z - gz0 - gvz * tc) ** 2)
+            if d_goal <= goal_tol and t >= t_clear:
+                return self._finish(key, reached=True)
+            rest = d_goal + v_xy * (t_clear - t if t < t_clear else 0.0)  # metres to go, the wait as metres
+            if rest < self._best_d:
+                self._best, self._best_d = key, rest
+            near: list[int] = []
+            if timed and t < mover_end:
+                near = mv.near(x, y, z, t, margin + 1.8 * h, self._dt_max)
+            for di, dj, dk, dt, _ in (self._moves if tb == COLLAPSED else self._moves_wait):
+                ni, nj, nk = i + di, j + dj, k + dk
+                a, b, c = 2 * ni, 2 * nj, 2 * nk
+                if not (-na <= a <= na and -na <= b <= na and c_lo <= c <= c_hi):
+                    continue
+                nt = t + dt
+                nkey = (ni, nj, nk, int(nt / wait_s) if timed and nt < horizon else COLLAPSED)
+                if nkey in closed:
+                    continue
+                nx, ny, nz = sx + ni * h, sy + nj * h, sz + nk * h
+                if not (lo[0] <= nx <= hi[0] and lo[1] <= ny <= hi[1] and lo[2] <= nz <= hi[2]):
+                    continue
+                if (nx - sx) ** 2 + (ny - sy) ** 2 > r2:
+                    continue
+                relaxed = nt < START_RELAX_S
+                level = 2 if relaxed else 1
+                if occ[((a + na) * dim_b + b + na) * dim_c + c - c_lo] >= level:
+                    continue
+                if occ[((a - di + na) * dim_b + b - dj + na) * dim_c + c - dk - c_lo] >= level:
+                    continue
+                if near:
+                    need = relax if relaxed else margin
+                    if mover_clear(near, nx, ny, nz, nt) < need:
+                        continue
+                    if mover_clear(near, 0.5 * (x + nx), 0.5 * (y + ny), 0.5 * (z + nz), t + 0.5 * dt) < need:
+                        continue
+                tc = nt if nt < goal_h else goal_h
+                dn = math.sqrt((nx - gx0 - gvx * tc) ** 2 + (ny - gy0 - gvy * tc) ** 2 + (nz - gz0 - gvz * tc) ** 2)
+                cost = dt * (1.0 + k_dev * (dn if dn < 10.0 else 10.0))
+                if cell_cost is not None:
+                    cost += cell_cost(nx, ny, nz)
+                ng = g + cost
+                old = g_of.get(nkey)
+                if old is not None and old <= ng:
+                    continue
+                g_of[nkey], t_of[nkey], parent[nkey] = ng, nt, key
+                self._count += 1
+                hn = (dn - goal_tol if dn > goal_tol else 0.0) / v_xy
+                if t_clear - nt > hn:
+                    hn = t_clear - nt
+                f = ng + weight * hn
+                heapq.heappush(open_, (f, self._count, nkey))
+        if self.expanded >= lim.nodes:
+            return self._finish(self._best, reached=False)
+        return self.status
+
+    def _finish(self, key: Key, *, reached: bool) -> SearchStatus:
+        h = self.lim.grid_m
+        sx, sy, sz = self.scene.start
+        pts: list[tuple[float, float, float, float]] = []
+        node: Key | None = key
+        while node is not None:
+            pts.append((self._t[node], sx + node[0] * h, sy + node[1] * h, sz + node[2] * h))
+            node = self._parent[node]
+        pts.reverse()
+        if len(pts) < 2 and not reached:
+            self.status = SearchStatus.FAILED
+            self.plan = None
+            return self.status
+        self.plan = Plan(tuple(pts), reached)
+        self.status = SearchStatus.FOUND if reached else SearchStatus.PARTIAL
+        return self.status
