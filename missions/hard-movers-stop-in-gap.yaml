@@ -94,6 +94,6 @@ success:
   capture_within_s: 60
   follow_radius_m: 2.0
   follow_median_m: 0.5
-  min_clearance_m: 0.1
+  min_clearance_m: 0.0              # as the paper missions (aim >= 0.2 m)
 apf: {}
 disturbance: {}

@@ -33,7 +33,8 @@ PLAN_HOLD_S = 1.0  # a plan is kept this long after its end [s]
 CLOSING_SPARE_M = 0.15  # a predicted miss this close to contact is a closing gap [m]
 FOLLOW_NEAR_M = 3.0  # a search starting this close to the goal keeps near it ...
 FOLLOW_K_DEV_1_M = 1.0  # ... at this cost per second per metre from it [1/m], on a lattice of half the step
-FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle [m]
+FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle [m] ...
+FOLLOW_NODES = 1500  # ... with at most this many expansions
 
 
 class PlanMode(Enum):
@@ -242,7 +243,8 @@ class PlannerLayer:
                       (lo[0] + m, lo[1] + m, lo[2] + m), (hi[0] - m, hi[1] - m, z_hi))
         if math.dist(p, goal) <= FOLLOW_NEAR_M:  # a dodge while following: near the goal, on a finer lattice
             lim = dataclasses.replace(lim, k_dev_1_m=FOLLOW_K_DEV_1_M, grid_m=0.5 * lim.grid_m,
-                                      wait_s=0.5 * lim.wait_s, radius_m=min(lim.radius_m, FOLLOW_RADIUS_M))
+                                      wait_s=0.5 * lim.wait_s, radius_m=min(lim.radius_m, FOLLOW_RADIUS_M),
+                                      nodes=min(lim.nodes, FOLLOW_NODES))
         self.search = GridSearch(scene, lim, self.memory.cost)
         self._search_t0 = t
         self.searches += 1

@@ -12,7 +12,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -205,9 +205,6 @@ def _moves(lim: PlannerLimits) -> tuple[tuple[int, int, int, float, float], ...]
     return tuple(out)
 
 
-Key = tuple[int, int, int, int]
-
-
 class GridSearch:
     """One weighted A* over (lattice cell, time bucket) from a `Scene`; `step(n)` does at most n units of work.
 
@@ -247,15 +244,22 @@ class GridSearch:
         self._start_clear = min(self._static_clearance(sx, sy, sz), scene.movers.clearance_m(sx, sy, sz, 0.0))
         self._relax_m = min(lim.margin_m, max(0.0, self._start_clear - 0.05))
         self._t_clear = self._clear_time()
-        start: Key = (0, 0, 0, 0 if scene.movers.radii_m else COLLAPSED)
-        self._g: dict[Key, float] = {start: 0.0}
-        self._t: dict[Key, float] = {start: 0.0}
-        self._parent: dict[Key, Key | None] = {start: None}
-        self._closed: set[Key] = set()
-        self._open: list[tuple[float, int, Key]] = [(self._heuristic(sx, sy, sz, 0.0), 0, start)]
+        # node store: an int key per (i, j, k, time bucket) -> [g, t, parent key, i, j, k, time bucket, closed]
+        self._span_b = 2 * n + 3
+        self._span_c = (self._c_hi - self._c_lo) // 2 + 3
+        self._k_off = -(self._c_lo // 2) + 1
+        self._span_t = int(lim.horizon_s / lim.wait_s) + 3
+        tb0 = 0 if scene.movers.radii_m else COLLAPSED
+        start = self._key(0, 0, 0, tb0)
+        self._nodes: dict[int, list[Any]] = {start: [0.0, 0.0, -1, 0, 0, 0, tb0, False]}
+        self._open: list[tuple[float, int, int]] = [(self._heuristic(sx, sy, sz, 0.0), 0, start)]
         self._count = 1
-        self._best: Key = start
+        self._best = start
         self._best_d = self._goal_dist(sx, sy, sz, 0.0) + lim.v_xy_m_s * self._t_clear
+
+    def _key(self, i: int, j: int, k: int, tb: int) -> int:
+        n1 = self._span_b // 2
+        return (((i + n1) * self._span_b + j + n1) * self._span_c + k + self._k_off) * self._span_t + tb + 1
 
     # ------------------------------------------------------------------ geometry
     def _static_clearance(self, x: float, y: float, z: float) -> float:
@@ -357,20 +361,22 @@ class GridSearch:
         goal_h = self.scene.goal_horizon_s
         cell_cost = self._cell_cost
         t_clear = self._t_clear
-        open_, g_of, t_of, parent, closed = self._open, self._g, self._t, self._parent, self._closed
+        open_, nodes = self._open, self._nodes
+        n1, span_b, span_c, k_off, span_t = self._span_b // 2, self._span_b, self._span_c, self._k_off, self._span_t
+        heappop, heappush = heapq.heappop, heapq.heappush
         budget = min(budget, lim.nodes - self.expanded)
         while budget > 0:
             if not open_:
                 return self._finish(self._best, reached=False)
-            _, _, key = heapq.heappop(open_)
-            if key in closed:
+            key = heappop(open_)[2]
+            node = nodes[key]
+            if node[7]:
                 continue
-            closed.add(key)
+            node[7] = True
             budget -= 1
             self.expanded += 1
             self.work += 1
-            i, j, k, tb = key
-            g, t = g_of[key], t_of[key]
+            g, t, _, i, j, k, tb, _ = node
             x, y, z = sx + i * h, sy + j * h, sz + k * h
             tc = t if t < goal_h else goal_h
             d_goal = math.sqrt((x - gx0 - gvx * tc) ** 2 + (y - gy0 - gvy * tc) ** 2 + (z - gz0 - gvz * tc) ** 2)
@@ -388,8 +394,10 @@ class GridSearch:
                 if not (-na <= a <= na and -na <= b <= na and c_lo <= c <= c_hi):
                     continue
                 nt = t + dt
-                nkey = (ni, nj, nk, int(nt / wait_s) if timed and nt < horizon else COLLAPSED)
-                if nkey in closed:
+                ntb = int(nt / wait_s) if timed and nt < horizon else COLLAPSED
+                nkey = (((ni + n1) * span_b + nj + n1) * span_c + nk + k_off) * span_t + ntb + 1
+                old = nodes.get(nkey)
+                if old is not None and old[7]:
                     continue
                 nx, ny, nz = sx + ni * h, sy + nj * h, sz + nk * h
                 if not (lo[0] <= nx <= hi[0] and lo[1] <= ny <= hi[1] and lo[2] <= nz <= hi[2]):
@@ -410,32 +418,34 @@ class GridSearch:
                         continue
                 tc = nt if nt < goal_h else goal_h
                 dn = math.sqrt((nx - gx0 - gvx * tc) ** 2 + (ny - gy0 - gvy * tc) ** 2 + (nz - gz0 - gvz * tc) ** 2)
-                cost = dt * (1.0 + k_dev * (dn if dn < 10.0 else 10.0))
+                cost = dt * (1.0 + k_dev * (dn if dn < 10.0 else 10.0)) if k_dev > 0.0 else dt
                 if cell_cost is not None:
                     cost += cell_cost(nx, ny, nz)
                 ng = g + cost
-                old = g_of.get(nkey)
-                if old is not None and old <= ng:
-                    continue
-                g_of[nkey], t_of[nkey], parent[nkey] = ng, nt, key
+                if old is not None:
+                    if old[0] <= ng:
+                        continue
+                    old[0], old[1], old[2] = ng, nt, key
+                else:
+                    nodes[nkey] = [ng, nt, key, ni, nj, nk, ntb, False]
                 self._count += 1
                 hn = (dn - goal_tol if dn > goal_tol else 0.0) / v_xy
                 if t_clear - nt > hn:
                     hn = t_clear - nt
-                f = ng + weight * hn
-                heapq.heappush(open_, (f, self._count, nkey))
+                heappush(open_, (ng + weight * hn, self._count, nkey))
         if self.expanded >= lim.nodes:
             return self._finish(self._best, reached=False)
         return self.status
 
-    def _finish(self, key: Key, *, reached: bool) -> SearchStatus:
+    def _finish(self, key: int, *, reached: bool) -> SearchStatus:
         h = self.lim.grid_m
         sx, sy, sz = self.scene.start
         pts: list[tuple[float, float, float, float]] = []
-        node: Key | None = key
-        while node is not None:
-            pts.append((self._t[node], sx + node[0] * h, sy + node[1] * h, sz + node[2] * h))
-            node = self._parent[node]
+        node_key = key
+        while node_key >= 0:
+            node = self._nodes[node_key]
+            pts.append((node[1], sx + node[3] * h, sy + node[4] * h, sz + node[5] * h))
+            node_key = node[2]
         pts.reverse()
         if len(pts) < 2 and not reached:
             self.status = SearchStatus.FAILED

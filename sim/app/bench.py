@@ -26,6 +26,7 @@ from fc.flight.commands import Arm, Takeoff
 from fc.flight.controller import FlightController
 from fc.platform import accel
 from sim.app.benchmarks.apf import bench_apf_us
+from sim.app.benchmarks.planner import bench_planner_us
 from sim.app.scenarios import Scenario, build_sim
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
@@ -276,4 +277,4 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
         "fc_step_us_p50": p50,
         "fc_step_us_p99": p99,
         "apf_us": {str(k): bench_apf_us(k, reps if k < 1000 else reps // 4) for k in (6, 100, 1000)},
-    }
+    } | dict(zip(("planner_us_p50", "planner_us_p99"), bench_planner_us(1 if quick else 3), strict=True))

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fc.avoidance.apf import ApfPlanner, ObstacleArrays
+from fc.avoidance.apf import ApfConfig, ApfPlanner, ObstacleArrays
 from fc.contracts.types import Obstacle, Vec3
 
 
@@ -37,7 +37,9 @@ def bench_apf_us(n_obstacles: int, repeats: int = 2000, *, packed: bool | None =
     obstacle set should; the packing itself is not timed.
     """
     p, v, target, obs = random_scene(n_obstacles, seed)
-    planner = ApfPlanner()
+    # the field's update with the local planner's per-update checks; its search slices are `planner_us`
+    # (sim/app/benchmarks/planner.py): the vehicle here never moves, so the stuck monitor is held off
+    planner = ApfPlanner(ApfConfig(pln_stuck_s=120.0))
     if packed is None:
         packed = n_obstacles >= planner.numpy_min_obstacles
     world: Sequence[Obstacle] | ObstacleArrays = ObstacleArrays.from_obstacles(obs) if packed else obs

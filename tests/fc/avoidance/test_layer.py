@@ -1,0 +1,90 @@
+"""The local planner's layer (fc.avoidance.layer): triggers, sliced work, tracking, memory, bad input."""
+
+import math
+
+from fc.avoidance.apf import ApfPlanner
+from fc.avoidance.config import ApfConfig
+from fc.avoidance.layer import MEMORY_CELLS, PlanMode, PlannerLayer, VisitMemory
+from fc.contracts.types import Obstacle
+
+WALL = tuple(Obstacle(f"w{k}", (20.0, float(e), float(d)), (0.0, 0.0, 0.0), 2.5)
+             for k, (e, d) in enumerate((e, d) for e in range(-18, 19, 4) for d in range(0, -25, -4))
+             if (e, d) not in ((-10, -16), (-6, -16)))
+P_STUCK = (16.0, 0.0, -10.0)
+GOAL = (36.0, 0.0, -10.0)
+BOX = ((-20.0, -22.0, -23.0), (50.0, 22.0, 1.0))
+
+
+def test_a_stuck_field_starts_a_sliced_search_then_tracks_a_plan_through_the_window():
+    cfg = ApfConfig()
+    layer = PlannerLayer(cfg)
+    t, dt = 0.0, 1.0 / cfg.rate_hz
+    # GIVEN the vehicle hovering in front of a closed wall: nothing for pln_stuck_s
+    while t < cfg.pln_stuck_s - 0.1:
+        assert layer.goal(t, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX) is None
+        t += dt
+    # THEN a search starts, runs a slice per update (never more than the budget), and a plan is tracked
+    updates = 0
+    while layer.mode is not PlanMode.TRACKING:
+        out = layer.goal(t, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX)
+        assert out is None or out.planning
+        if layer.search is not None:
+            assert layer.search.work <= (updates + 1) * cfg.pln_slice and layer.search.expanded <= cfg.pln_nodes
+        t += dt
+        updates += 1
+        assert updates < 1000
+    assert layer.searches == 1 and layer.plan is not None and layer.plan.reached
+    out = layer.goal(t, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX)
+    assert out is not None and out.planning and out.k_p_1_s == cfg.pln_kp_1_s
+    assert math.dist(out.p_ned_m, P_STUCK) < 3.0  # the carrot: just ahead on the plan, not the goal
+    assert any(p[3] < -13.5 and -12 < p[2] < -4 for p in layer.plan.points)  # up and to the left: the window
+
+
+def test_open_flight_never_plans():
+    planner = ApfPlanner()
+    target = Obstacle("t", (40.0, 0.0, -10.0))
+    p, v = (0.0, 0.0, -10.0), (0.0, 0.0, 0.0)
+    for i in range(600):
+        out = planner.update(0.02 * i, p, v, target, (Obstacle("o", (20.0, 8.0, -10.0), radius_m=2.0),))
+        v = out.v_cmd_ned_m_s
+        p = tuple(a + 0.02 * b for a, b in zip(p, v, strict=True))
+        assert not out.escaping
+    assert planner.escapes == 0 and planner.layer is not None and planner.layer.searches == 0
+
+
+def test_no_goal_and_time_going_backwards_drop_the_plan():
+    layer = PlannerLayer(ApfConfig())
+    for k in range(200):
+        layer.goal(0.02 * k, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX)
+    assert layer.mode is not PlanMode.FIELD
+    assert layer.goal(4.1, P_STUCK, None, (0, 0, 0), WALL, -2.0, BOX) is None and layer.mode is PlanMode.FIELD
+    for k in range(200):
+        layer.goal(0.02 * k, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX)
+    layer.goal(1.0, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX)  # back in time: forget it all
+    assert layer.mode is PlanMode.FIELD and layer.search is None and layer.plan is None
+
+
+def test_bad_obstacles_do_not_crash_a_search():
+    bad = (*WALL, Obstacle("nan", (math.nan, 0.0, -10.0), (0.0, 0.0, 0.0), 1.0),
+           Obstacle("inf-v", (18.0, 3.0, -10.0), (math.inf, 0.0, 0.0), 1.0))
+    layer = PlannerLayer(ApfConfig())
+    for k in range(400):
+        out = layer.goal(0.02 * k, P_STUCK, GOAL, (0, 0, 0), bad, -2.0, None)
+        assert out is None or all(math.isfinite(c) for c in (*out.p_ned_m, *out.v_ned_m_s))
+    assert layer.searches >= 1
+
+
+def test_memory_is_bounded_and_costs_well_visited_places_most():
+    mem = VisitMemory(0.5)
+    for k in range(MEMORY_CELLS + 100):
+        mem.visit((2.0 * k, 0.0, 0.0), 0.02)
+    assert len(mem._cells) == MEMORY_CELLS
+    for _ in range(400):
+        mem.visit((-50.0, 0.0, 0.0), 0.02)
+    assert mem.cost(-50.0, 0.0, 0.0) == 0.5 and 0.0 < mem.cost(2.0 * MEMORY_CELLS, 0.0, 0.0) < 0.01
+    assert mem.cost(1000.0, 1000.0, 0.0) == 0.0
+
+
+def test_planner_off_is_the_field_alone():
+    assert ApfPlanner(ApfConfig(pln_nodes=0)).layer is None
+    assert PlannerLayer(ApfConfig(pln_nodes=0)).goal(0.0, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX) is None
