@@ -44,7 +44,7 @@ class ApfConfig:
 
     pln_nodes: float = num(3000.0, lo=0.0, hi=100000.0,
                          doc="local planner: expansions per search (0: no planner, the field alone)")
-    pln_slice: float = num(30.0, lo=1.0, hi=100000.0,
+    pln_slice: float = num(60.0, lo=1.0, hi=100000.0,
                            doc="local planner: units of search work per update (the field keeps flying)")
     pln_grid_m: float = num(1.0, lo=0.25, hi=5.0, unit="m", doc="local planner: lattice step")
     pln_margin_m: float = num(0.5, lo=0.0, hi=5.0, unit="m", doc="local planner: clearance kept beyond r + r_uav")

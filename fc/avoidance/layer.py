@@ -145,6 +145,9 @@ class PlannerLayer:
         self.mode = PlanMode.FIELD
         self.search: GridSearch | None = None
         self._search_t0 = 0.0
+        self._search_movers = self._planned_movers = False
+        self._search_goal: Vec3 = (0.0, 0.0, 0.0)
+        self._planned_goal: Vec3 = (0.0, 0.0, 0.0)
         self.plan: Plan | None = None
         self._plan_t0 = 0.0
         self._closing = False
@@ -212,7 +215,8 @@ class PlannerLayer:
         if self.search is None:
             if self.mode is PlanMode.FIELD and (stuck or closing):
                 self._start(t, p, goal, goal_v, obstacles, floor_z, box, Trigger.STUCK if stuck else Trigger.CLOSING)
-            elif self.mode is PlanMode.TRACKING and (closing or t - self._search_t0 >= self.cfg.pln_replan_s):
+            elif self.mode is PlanMode.TRACKING and (closing or (t - self._search_t0 >= self.cfg.pln_replan_s
+                                                                 and self._stale(t, p, goal))):
                 self._start(t, p, goal, goal_v, obstacles, floor_z, box, Trigger.REPLAN)
         if self.search is not None:
             self._advance()
@@ -227,6 +231,18 @@ class PlannerLayer:
             carrot, v = plan.at(tp + CARROT_LEAD_S)
             return LayerGoal(carrot, v, self.cfg.pln_kp_1_s, True)
         return LayerGoal(goal, goal_v, None, True) if self.mode is PlanMode.SEARCHING else None
+
+    def _stale(self, t: float, p: Vec3, goal: Vec3) -> bool:
+        """The tracked plan needs a replan: it is partial, movers were near when it was made, the goal has moved
+        or the vehicle is off it (a plan round static obstacles to a still goal is kept as it is)."""
+        plan = self.plan
+        if plan is None or not plan.reached or self._planned_movers:
+            return True
+        grid = self.lim.grid_m
+        if math.dist(goal, self._planned_goal) > grid:
+            return True
+        on_plan, _ = plan.at(t - self._plan_t0)
+        return math.dist(p, on_plan) > 2.0 * grid
 
     def _start(self, t: float, p: Vec3, goal: Vec3, goal_v: Vec3, obstacles: Sequence[Obstacle] | ObstacleArrays,
                floor_z: float | None, box: tuple[Vec3, Vec3] | None, why: Trigger) -> None:
@@ -247,6 +263,7 @@ class PlannerLayer:
                                       nodes=min(lim.nodes, FOLLOW_NODES))
         self.search = GridSearch(scene, lim, self.memory.cost)
         self._search_t0 = t
+        self._search_movers, self._search_goal = bool(movers), goal
         self.searches += 1
         if self.mode is PlanMode.FIELD:
             self.mode = PlanMode.SEARCHING
@@ -263,6 +280,7 @@ class PlannerLayer:
         new = search.plan
         if new is not None and (new.reached or self.plan is None or not self.plan.reached):
             self.plan, self._plan_t0, self.mode = new, self._search_t0, PlanMode.TRACKING
+            self._planned_movers, self._planned_goal = self._search_movers, self._search_goal
         elif self.mode is PlanMode.SEARCHING:
             self.mode, self._anchor_t = PlanMode.FIELD, None
         log.debug("apf: search %s after %d expansions", status.value, search.expanded)
