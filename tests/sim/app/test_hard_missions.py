@@ -19,8 +19,7 @@ CONTROLLERS = ("st_smc", "nt_st_smc")
 # fix shows as XPASS (then remove the entry).
 KNOWN_FAILING = {
     ("hard-movers-overtake-pair", "st_smc"): "follow max 2.14 m > 2 m (the dodge and the lag of the ST-SMC)",
-    ("hard-movers-overtake-pair-wind", "st_smc"): "follow max 2.03 m > 2 m",
-    ("hard-movers-stop-in-gap-wind", "st_smc"): "no capture in 60 s (the far high window, partial plans)",
+    ("hard-movers-overtake-pair-wind", "st_smc"): "follow max 2.19 m > 2 m",
     ("hard-movers-tube-headon-wind", "st_smc"): "contact with the mover at the tube's mouth (tailwind)",
     ("hard-movers-tube-headon-wind", "nt_st_smc"): "contact with the mover at the tube's mouth (tailwind)",
 }
