@@ -28,6 +28,7 @@ from fc.platform import accel
 from sim.app.benchmarks.apf import bench_apf_us
 from sim.app.benchmarks.campaign import campaign_flights_per_s
 from sim.app.benchmarks.estimator import estimator_us, inprocess_ekf_steps_per_s
+from sim.app.benchmarks.planner import bench_planner_us
 from sim.app.scenarios import Scenario, build_sim
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
@@ -283,4 +284,4 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
         "fc_step_us_p99": p99,
         "apf_us": {str(k): bench_apf_us(k, reps if k < 1000 else reps // 4) for k in (6, 100, 1000)},
         "campaign_flights_per_s": campaign_flights_per_s(4 if quick else 10),  # local pool vs loopback cluster
-    }
+    } | dict(zip(("planner_us_p50", "planner_us_p99"), bench_planner_us(1 if quick else 3), strict=True))
