@@ -13,7 +13,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from fc.contracts.referee_codec import Report
-from fc.contracts.types import ZERO3, Obstacle, Vec3
+from fc.contracts.types import ZERO3, Obstacle, Quat, Vec3
 from fc.contracts.world_codec import Drop
 
 REPORT_EVERY_PERIODS = 10  # one report per 10 control periods (20 ms at 500 Hz)
@@ -47,7 +47,7 @@ class RefereeMeter:
     """Clearance, contact, tilt and saturation of the true vehicle, accumulated into report intervals."""
 
     __slots__ = ("_arr", "_i_id", "_i_min", "_i_periods", "_i_sat", "_i_sin2", "_known", "_moving",
-                 "_numpy_above", "_p1", "_p_contact", "_p_id", "_p_min", "_p_sin2", "_r_vehicle", "_stale_s",
+                 "_numpy_above", "_p1", "_q1", "_p_contact", "_p_id", "_p_min", "_p_sin2", "_r_vehicle", "_stale_s",
                  "_static", "_t0", "_t1", "_t_rx", "_t_ref", "_offset", "_t_msg", "_touching", "_x_last",
                  "collided", "contacts", "drops_by_class", "expired", "obstacle_sets", "pending", "seq")
 
@@ -74,6 +74,7 @@ class RefereeMeter:
         self._touching = False
         self._x_last: Sequence[float] | None = None
         self._p1: Vec3 = (float(p0_ned_m[0]), float(p0_ned_m[1]), float(p0_ned_m[2]))
+        self._q1: Quat = (1.0, 0.0, 0.0, 0.0)  # the true attitude at t1 (level, North, before any period)
         self._t0 = self._t1 = float(t0_s)
         self._reset_period()
         self._reset_interval()
@@ -229,6 +230,7 @@ class RefereeMeter:
         x = self._x_last
         if x is not None:
             self._p1 = (x[0], x[1], x[2])
+            self._q1 = (x[6], x[7], x[8], x[9])
         self._t1 = t1_s
 
     # ------------------------------------------------------------------ output
@@ -237,7 +239,7 @@ class RefereeMeter:
         c = max(-1.0, min(1.0, 1.0 - 2.0 * self._i_sin2))
         r = Report(self.seq, self._t0, self._t1, None if self._i_id is None else self._i_min, self._i_id,
                    self._i_id is not None and self._i_min < 0.0, self.collided,
-                   math.degrees(math.acos(c)), self._i_periods, self._i_sat, self._p1, self.drops)
+                   math.degrees(math.acos(c)), self._i_periods, self._i_sat, self._p1, self.drops, self._q1)
         self.seq += 1
         self._t0 = self._t1
         self._reset_interval()

@@ -11,13 +11,14 @@ import math
 from typing import Any, NamedTuple
 
 from fc.contracts.strict_json import strict_loads
-from fc.contracts.types import Vec3
+from fc.contracts.types import Quat, Vec3
 
 MAX_REPORT_BYTES = 4096  # a report is about 250 bytes; anything much bigger is not one
 MAX_ID_CHARS = 64
 MAX_INT = 2**63 - 1
 MAX_ABS_VALUE = 1e9  # bound of every float of a report (times [s], clearance and position [m])
-_ROUND = 6  # decimals of tilt [deg] and position [m] on the wire (clearance and times are sent exactly)
+_ROUND = 6  # decimals of tilt [deg], position [m] and quaternion on the wire (clearance and times are sent exactly)
+Q_NORM2_TOL = 1e-4  # | |q|^2 - 1 | of a report's quaternion (rounded to _ROUND decimals) must be below this
 
 
 def referee_key(vehicle: int) -> str:
@@ -42,19 +43,22 @@ class Report(NamedTuple):
     saturated_periods: int  # of those, armed with some motor command <= 0 or >= 1
     p_ned_m: Vec3  # true position at t1_s
     drops: int  # obstacle payloads dropped so far (all classes)
+    q_wxyz: Quat = (1.0, 0.0, 0.0, 0.0)  # true attitude (FRD -> NED) at t1_s, unit
 
 
 def encode_report(report: Report) -> bytes:
     """The compact JSON payload of a report (what json.dumps gives, formatted directly: 5x faster). Raises
     ValueError on a non-finite value."""
     p = report.p_ned_m
+    q = report.q_wxyz
     mc = report.min_clearance_m
     floats = (float(report.t0_s), float(report.t1_s), round(float(report.max_tilt_deg), _ROUND),
               round(float(p[0]), _ROUND), round(float(p[1]), _ROUND), round(float(p[2]), _ROUND),
-              0.0 if mc is None else float(mc))
+              0.0 if mc is None else float(mc), round(float(q[0]), _ROUND), round(float(q[1]), _ROUND),
+              round(float(q[2]), _ROUND), round(float(q[3]), _ROUND))
     if not all(map(math.isfinite, floats)):
         raise ValueError(f"referee report with a non-finite value: {report}")
-    t0, t1, tilt, pn, pe, pd, c = floats
+    t0, t1, tilt, pn, pe, pd, c, qw, qx, qy, qz = floats
     nid = report.nearest_id
     text = (f'{{"seq":{int(report.seq)},"t0_s":{t0!r},"t1_s":{t1!r},'
             f'"min_clearance_m":{"null" if mc is None else repr(c)},'
@@ -62,7 +66,7 @@ def encode_report(report: Report) -> bytes:
             f'"contact":{"true" if report.contact else "false"},"collided":{"true" if report.collided else "false"},'
             f'"max_tilt_deg":{tilt!r},"periods":{int(report.periods)},'
             f'"saturated_periods":{int(report.saturated_periods)},"p_ned_m":[{pn!r},{pe!r},{pd!r}],'
-            f'"drops":{int(report.drops)}}}')
+            f'"drops":{int(report.drops)},"q_wxyz":[{qw!r},{qx!r},{qy!r},{qz!r}]}}')
     return text.encode("utf-8")
 
 
@@ -118,6 +122,12 @@ def decode_report(payload: bytes) -> Report | None:
             return None
         pos = (_num(p[0]), _num(p[1]), _num(p[2]))
         drops = _count(obj["drops"])
+        qa = obj["q_wxyz"]
+        if type(qa) is not list or len(qa) != 4:
+            return None
+        q = (_num(qa[0], -1.0, 1.0), _num(qa[1], -1.0, 1.0), _num(qa[2], -1.0, 1.0), _num(qa[3], -1.0, 1.0))
+        if not abs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] - 1.0) < Q_NORM2_TOL:
+            return None
     except (_BadReportError, ValueError, RecursionError, TypeError):  # JSON, UTF-8, int-digit limit
         return None
-    return Report(seq, t0, t1, mc, nid, contact, collided, tilt, periods, sat, pos, drops)
+    return Report(seq, t0, t1, mc, nid, contact, collided, tilt, periods, sat, pos, drops, q)

@@ -25,7 +25,7 @@ from fc.contracts.modes import CommandResult, LandedState, Mode
 from fc.contracts.names import ESTIMATOR_PARAM, ESTIMATORS
 from fc.contracts.param_wire import TAKEOFF_TOL, ParamError, decode_value, f32
 from fc.contracts.referee_codec import decode_report, referee_key
-from fc.contracts.types import Vec3
+from fc.contracts.types import Quat, Vec3
 from fc.contracts.world_codec import undeclare_all
 from gcs.judge import Judge, tilt_deg
 from gcs.links.mav_link import MavClient
@@ -124,6 +124,7 @@ class MissionRunner:
         self.estimator: str | None = None  # what the fc flies on (its EKF2_EN), read after the mission parameters
         self.v_ned_m_s: Vec3 | None = None
         self._est_track: deque[tuple[float, Vec3, Vec3]] = deque(maxlen=64)  # (fc time, p, v) of LOCAL_POSITION_NED
+        self._att_track: deque[tuple[float, Quat]] = deque(maxlen=64)  # (fc time, q) of ATTITUDE_QUATERNION
         self._truth_prev: tuple[float, Vec3] | None = None  # the referee's previous (t1, true p)
         self.pos_error = EstimateError()  # the fc's position / velocity against the referee's truth
 
@@ -153,6 +154,8 @@ class MissionRunner:
             self._clock(msg.time_boot_ms * 1e-3)
             if not self.referee_seen and self.t_start_fc_s is not None and self.t_fc_s is not None:
                 self._judge_from_telemetry(self.p_ned_m)
+        elif t == "ATTITUDE_QUATERNION":
+            self._att_track.append((msg.time_boot_ms * 1e-3, (msg.q1, msg.q2, msg.q3, msg.q4)))
         elif t == "ATTITUDE":
             self._clock(msg.time_boot_ms * 1e-3)
             if not self.referee_seen and self._in_window(self.t_fc_s):
@@ -236,18 +239,20 @@ class MissionRunner:
             self.judge.attitude(rep.max_tilt_deg, rep.saturated_periods, rep.periods)
             t_m = rep.t1_s - self.t_start_fc_s
             self._sample(t_m, rep.p_ned_m)
-            self._estimate_error(rep.t0_s, rep.t1_s, rep.p_ned_m)
+            self._estimate_error(rep.t0_s, rep.t1_s, rep.p_ned_m, rep.q_wxyz)
 
-    def _estimate_error(self, t0_s: float, t1_s: float, p_true: Vec3) -> None:
-        """The fc's LOCAL_POSITION_NED at the referee's t1 (within 10 ms) against its true position, and the mean
-        velocity over the report's interval against the truth's (from consecutive true positions)."""
+    def _estimate_error(self, t0_s: float, t1_s: float, p_true: Vec3, q_true: Quat) -> None:
+        """The fc's LOCAL_POSITION_NED and ATTITUDE_QUATERNION at the referee's t1 (each within 10 ms) against the
+        true position and attitude, and the mean velocity over the report's interval against the truth's (from
+        consecutive true positions)."""
         prev, self._truth_prev = self._truth_prev, (t1_s, p_true)
         est = next((e for e in reversed(self._est_track) if abs(e[0] - t1_s) <= 0.01), None)
-        if est is None or prev is None or abs(prev[0] - t0_s) > 1e-6 or t1_s <= t0_s:
+        att = next((a for a in reversed(self._att_track) if abs(a[0] - t1_s) <= 0.01), None)
+        if est is None or att is None or prev is None or abs(prev[0] - t0_s) > 1e-6 or t1_s <= t0_s:
             return
         k = 1.0 / (t1_s - t0_s)
         v_true = ((p_true[0] - prev[1][0]) * k, (p_true[1] - prev[1][1]) * k, (p_true[2] - prev[1][2]) * k)
-        self.pos_error.add(p_true, v_true, (1.0, 0.0, 0.0, 0.0), est[1], est[2], (1.0, 0.0, 0.0, 0.0))
+        self.pos_error.add(p_true, v_true, q_true, est[1], est[2], att[1])
 
     def _sample(self, t_m: float, p: Vec3) -> None:
         tgt = self.script.target_at(t_m).p_ned_m
@@ -358,6 +363,8 @@ class MissionRunner:
             raise GcsError(str(exc)) from None
         self.command("LOCAL_POSITION_NED at 50 Hz", mav.MAV_CMD_SET_MESSAGE_INTERVAL,
                      mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 * PUBLISH_PERIOD_S)
+        self.command("ATTITUDE_QUATERNION at 50 Hz", mav.MAV_CMD_SET_MESSAGE_INTERVAL,  # estimate_error's attitude
+                     mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, 1e6 * PUBLISH_PERIOD_S)
         self.drive(FlightProcedure(Plan(m.vehicle.takeoff_alt_m, m.duration_s, takeoff_tol_m=tol)))
         self.drain_referee()
         return self.result() | {"wall_time_s": self._result_at_end["wall_time_s"]}
@@ -428,8 +435,6 @@ class MissionRunner:
             err = self.pos_error.result()
             if self.estimator == "truth" or self.pos_error.samples == 0:
                 err = EstimateError().result()
-            else:  # the referee carries no true attitude: not measured through the stack (simulate measures it)
-                err["att_rms_deg"] = None
             res.update(estimator=self.estimator, estimate_error=err)
         return res
 

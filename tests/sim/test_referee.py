@@ -209,7 +209,7 @@ def test_encode_decode_round_trip_and_the_exact_payload():
     obj = json.loads(encode_report(sample_report()))
     assert obj == {"seq": 7, "t0_s": 0.14, "t1_s": 0.16, "min_clearance_m": -0.031, "nearest_id": "o3",
                    "contact": True, "collided": True, "max_tilt_deg": 12.5, "periods": 10, "saturated_periods": 3,
-                   "p_ned_m": [1.0, -2.0, -10.5], "drops": 2}
+                   "p_ned_m": [1.0, -2.0, -10.5], "drops": 2, "q_wxyz": [1.0, 0.0, 0.0, 0.0]}
 
 
 def test_a_meter_report_round_trips_bit_exactly():
@@ -250,6 +250,8 @@ def _mutated(**changes: object) -> bytes:
     _mutated(p_ned_m=[1.0, 2.0]), _mutated(p_ned_m=[1.0, 2.0, "3"]), _mutated(p_ned_m=[[1.0], 2.0, 3.0]),
     _mutated(p_ned_m={"n": 1}), _mutated(p_ned_m=[1.0, 2.0, 1e10]),
     _mutated(drops=-1), _mutated(drops=None), _mutated(seq=KeyError), _mutated(drops=KeyError),
+    _mutated(q_wxyz=KeyError), _mutated(q_wxyz=[1.0, 0.0, 0.0]), _mutated(q_wxyz=[0.5, 0.0, 0.0, 0.0]),
+    _mutated(q_wxyz=[2.0, 0.0, 0.0, 0.0]), _mutated(q_wxyz=[1.0, 0.0, 0.0, "0"]), _mutated(q_wxyz=None),
     b'{"seq": 1' + b"0" * 5000 + b"}",
 ])  # fmt: skip
 def test_decode_rejects_malformed_input_without_raising(payload):
@@ -267,7 +269,7 @@ def test_encoding_is_what_json_dumps_gives_and_rejects_non_finite():
     for r in (sample_report(), sample_report(min_clearance_m=None, nearest_id=None, contact=False),
               sample_report(nearest_id='a"b\\c', p_ned_m=(1e-7, -123456.123456789, 0.0), t1_s=1e-5),
               sample_report(max_tilt_deg=0.1 + 0.2)):
-        obj = {k: (list(v) if k == "p_ned_m" else v) for k, v in r._asdict().items()}
+        obj = {k: (list(v) if k in ("p_ned_m", "q_wxyz") else v) for k, v in r._asdict().items()}
         obj["max_tilt_deg"] = round(obj["max_tilt_deg"], 6)
         obj["p_ned_m"] = [round(v, 6) for v in obj["p_ned_m"]]
         assert encode_report(r) == json.dumps(obj, separators=(",", ":"), ensure_ascii=False).encode()

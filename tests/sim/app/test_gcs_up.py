@@ -90,7 +90,7 @@ def check_against_simulate(name: str, res: dict) -> None:
     assert res["estimator"] == ref["estimator"] == "ekf"
     e, e_ref = res["estimate_error"], ref["estimate_error"]
     assert e["pos_rms_m"] < 0.5 and abs(e["pos_rms_m"] - e_ref["pos_rms_m"]) <= 0.15, (e, e_ref)
-    assert e["att_rms_deg"] is None  # the referee carries no true attitude
+    assert 0.0 < e["att_rms_deg"] < 1.5  # the referee's true attitude against ATTITUDE_QUATERNION
 
 
 def check_run_folder(run_dir: Path, sysid: int) -> None:
