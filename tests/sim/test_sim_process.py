@@ -195,7 +195,9 @@ def test_zero_commands_free_fall_then_rest_on_the_ground():
     # landed and at rest: home altitude, -g on the accelerometer, no velocity
     assert alts[-1] == HOME_ALT_MM
     assert state_of(periods[-1])[Q_VZ] == 0
-    assert zacc[-1] == pytest.approx(-9.81, abs=1e-6)
+    # the accelerometer also carries the resting contact's impulses (sim.plant.Plant.imu_specific_force_frd): -g
+    # to 1e-4 g, where it was -g exactly before the IMU saw touchdowns
+    assert zacc[-1] == pytest.approx(-9.81, abs=1e-3)
 
 
 def test_hil_gps_arrives_at_10_hz_of_sim_time():
