@@ -84,6 +84,11 @@ class EstimatorStatus:
 TRUTH_FLAGS = (mav.ESTIMATOR_ATTITUDE | mav.ESTIMATOR_VELOCITY_HORIZ | mav.ESTIMATOR_VELOCITY_VERT
                | mav.ESTIMATOR_POS_HORIZ_REL | mav.ESTIMATOR_POS_HORIZ_ABS | mav.ESTIMATOR_POS_VERT_ABS
                | mav.ESTIMATOR_PRED_POS_HORIZ_REL | mav.ESTIMATOR_PRED_POS_HORIZ_ABS)
+# the EKF's flags (fc.estimation.ekf; typed here, the dialect is untyped): valid, with the horizontal solution, glitch
+EKF_FLAGS_VALID: int = mav.ESTIMATOR_ATTITUDE | mav.ESTIMATOR_VELOCITY_VERT | mav.ESTIMATOR_POS_VERT_ABS
+EKF_FLAGS_HORIZ: int = (mav.ESTIMATOR_VELOCITY_HORIZ | mav.ESTIMATOR_POS_HORIZ_REL | mav.ESTIMATOR_POS_HORIZ_ABS
+                        | mav.ESTIMATOR_PRED_POS_HORIZ_REL | mav.ESTIMATOR_PRED_POS_HORIZ_ABS)
+EKF_FLAG_GPS_GLITCH: int = mav.ESTIMATOR_GPS_GLITCH
 
 
 def truth_status(t_s: float) -> EstimatorStatus:

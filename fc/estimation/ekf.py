@@ -19,6 +19,12 @@ The design of PX4's EKF2, cut to what a quadrotor in SITL needs:
   vector and GPS position as a horizontal pair when any component fails (PX4).
 - P is kept symmetric and positive: P - K (H P) per update, then symmetrised and its diagonal bounded
   (PX4's forceSymmetry and variance constraints).
+- The covariance maths is plain floats, compiled with mypyc (fc.platform.accel), on a flat row-major 15 x 15
+  `librt.vecs.vec[float]` (mypyc's unboxed float array: a list would box every float it stores): the
+  prediction F P F^T + Q exploits the sparsity of F = I + A (A has 30 entries) as two passes of F's rows
+  (F (F P)^T, O(n^2) each), each fusion is a scalar update with a one-entry H (O(n^2)). The same equations as
+  the dense matrices (the covariance equal to them to float rounding). `P` gives it as a 15 x 15 numpy array
+  (a copy) for inspection.
 - Alignment on the ground: `align_s` of still IMU samples give the tilt (mean specific force) and the heading
   (mean magnetic field derotated by the tilt, plus the declination); the first GPS fix gives the horizontal
   position, the barometer the height. The filter then converges `valid_s` with GPS before its state is valid:
@@ -34,47 +40,72 @@ from __future__ import annotations
 import enum
 import logging
 import math
+from typing import TYPE_CHECKING, Final
 
-import numpy as np
+from librt.vecs import vec
 
-from fc.contracts.estimator_status import EstimatorKind, EstimatorStatus, Sensor, SensorFault
+from fc.contracts.estimator_status import (
+    EKF_FLAG_GPS_GLITCH,
+    EKF_FLAGS_HORIZ,
+    EKF_FLAGS_VALID,
+    EstimatorKind,
+    EstimatorStatus,
+    Sensor,
+    SensorFault,
+)
 from fc.contracts.geometry import EARTH_RADIUS_M
-from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT, HIL_SENSOR_UPDATED_XMAG
-from fc.contracts.mav import mav
+from fc.contracts.hil_numbers import (
+    HIL_SENSOR_UPDATED_PRESSURE_ALT,
+    HIL_SENSOR_UPDATED_XMAG,
+)
 from fc.contracts.types import G_M_S2, Quat, Vec3, VehicleState
 from fc.estimation.config import EkfConfig
 from fc.estimation.estimator import HomeOrigin
 
+if TYPE_CHECKING:
+    import numpy as np
+
 log = logging.getLogger(__name__)
 
-N_STATES = 15
-ATT, VEL, POS, GB, AB = 0, 3, 6, 9, 12  # first index of each error-state block
-_POS_N, _POS_E, _POS_D = POS, POS + 1, POS + 2
+# Final: compiled, mypyc inlines them (a plain module global is a dictionary look-up and a boxed value)
+N_STATES: Final = 15
+ATT: Final = 0  # first index of each error-state block
+VEL: Final = 3
+POS: Final = 6
+GB: Final = 9
+AB: Final = 12
+_POS_N: Final = POS
+_POS_E: Final = POS + 1
+_POS_D: Final = POS + 2
 
 # alignment: the vehicle counts as still while every sample is within these
-STILL_GYRO_RAD_S = 0.1
-STILL_ACC_ERR_M_S2 = 1.0  # | |f| - g |
+STILL_GYRO_RAD_S: Final = 0.1
+STILL_ACC_ERR_M_S2: Final = 1.0  # | |f| - g |
 # initial standard deviations (PX4: EKF2_GBIAS_INIT 0.1 rad/s, EKF2_ABIAS_INIT 0.2 m/s^2, ours 0.1)
-INIT_TILT_SD_RAD = 0.002  # beyond the accelerometer bias (the mean of align_s of samples)
-INIT_YAW_SD_RAD = 0.05  # beyond the tilt's share
-INIT_VEL_SD_M_S = 0.5
-INIT_GBIAS_SD_RAD_S = 0.1
-INIT_ABIAS_SD_M_S2 = 0.1
+INIT_TILT_SD_RAD: Final = 0.002  # beyond the accelerometer bias (the mean of align_s of samples)
+INIT_YAW_SD_RAD: Final = 0.05  # beyond the tilt's share
+INIT_VEL_SD_M_S: Final = 0.5
+INIT_GBIAS_SD_RAD_S: Final = 0.1
+INIT_ABIAS_SD_M_S2: Final = 0.1
 # bounds on the variances (PX4 constrains them likewise); the floors keep P positive definite
-_VAR_MIN = np.array([1e-9] * 3 + [1e-6] * 3 + [1e-6] * 3 + [1e-12] * 3 + [1e-10] * 3)
-_VAR_MAX = np.array([1.0] * 3 + [1e6] * 3 + [1e6] * 3 + [1e-2] * 3 + [1.0] * 3)
+_VAR_MIN: Final[tuple[float, ...]] = (1e-9,) * 3 + (1e-6,) * 3 + (1e-6,) * 3 + (1e-12,) * 3 + (1e-10,) * 3
+_VAR_MAX: Final[tuple[float, ...]] = (1.0,) * 3 + (1e6,) * 3 + (1e6,) * 3 + (1e-2,) * 3 + (1.0,) * 3
+_NN: Final = N_STATES * N_STATES  # P's entries, row-major: P[i, j] is _P[i * N_STATES + j]
 # physical bounds of a sample: beyond them it is bad data, counted and skipped (the accelerometer's allows a
 # touchdown's deceleration over a 2 ms sample; the gyro's is the truth estimator's MAX_RATE_RAD_S)
-MAX_ACC_M_S2 = 2000.0
-MAX_RATE_RAD_S = 100.0
-MAX_MAG_GAUSS = 10.0
-BARO_ALT_RANGE_M = (-1000.0, 30000.0)  # AMSL, as the truth estimator's ALT_RANGE_M (also bounds the GPS altitude)
-MAX_GPS_AGE_S = 1.0  # a GPS sample more than this from the IMU's time is off the clock
-_LAT_E7, _LON_E7 = 900_000_000, 1_800_000_000
-RESET_VEL_S = 1.0  # GPS velocity rejected this long: the velocity is reset to it (PX4 resets likewise)
-RESET_BARO_S = 1.0  # baro height rejected this long: the height is reset to it
-MAX_DT_S = 0.02  # an IMU interval longer than this (a stall) is integrated as this
-_DEG_E7_TO_RAD = math.pi / 180.0 * 1e-7
+MAX_ACC_M_S2: Final = 2000.0
+MAX_RATE_RAD_S: Final = 100.0
+MAX_MAG_GAUSS: Final = 10.0
+# AMSL, as the truth estimator's ALT_RANGE_M (also bounds the GPS altitude)
+BARO_ALT_MIN_M: Final = -1000.0
+BARO_ALT_MAX_M: Final = 30000.0
+MAX_GPS_AGE_S: Final = 1.0  # a GPS sample more than this from the IMU's time is off the clock
+_LAT_E7: Final = 900_000_000
+_LON_E7: Final = 1_800_000_000
+RESET_VEL_S: Final = 1.0  # GPS velocity rejected this long: the velocity is reset to it (PX4 resets likewise)
+RESET_BARO_S: Final = 1.0  # baro height rejected this long: the height is reset to it
+MAX_DT_S: Final = 0.02  # an IMU interval longer than this (a stall) is integrated as this
+_DEG_E7_TO_RAD: Final = math.pi / 180.0 * 1e-7
 
 
 class Phase(enum.Enum):
@@ -118,6 +149,66 @@ def _rot(q: Quat) -> tuple[float, float, float, float, float, float, float, floa
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _f_rows_transposed(P: vec[float], out: vec[float], mr: list[float], dvn: float, dve: float, dvd: float,
+                       dt: float) -> None:
+    """(F P)^T for F = I + A of the cycle (mr = -R dt row-major, dv_ned the cycle's delta velocity): each row
+    of F P is P's row plus A's few entries times P's rows (A: 3 per attitude row, 5 per velocity row, 1 per
+    position row). Row-major, into `out` (every entry written; not P)."""
+    n = N_STATES
+    for j in range(n):  # column j of F P, written as row j of the result
+        p_att0, p_att1, p_att2 = P[ATT * n + j], P[(ATT + 1) * n + j], P[(ATT + 2) * n + j]
+        p_gb0, p_gb1, p_gb2 = P[GB * n + j], P[(GB + 1) * n + j], P[(GB + 2) * n + j]
+        p_ab0, p_ab1, p_ab2 = P[AB * n + j], P[(AB + 1) * n + j], P[(AB + 2) * n + j]
+        p_v0, p_v1, p_v2 = P[VEL * n + j], P[(VEL + 1) * n + j], P[(VEL + 2) * n + j]
+        row = j * n
+        out[row + ATT] = p_att0 + (mr[0] * p_gb0 + mr[1] * p_gb1 + mr[2] * p_gb2)
+        out[row + ATT + 1] = p_att1 + (mr[3] * p_gb0 + mr[4] * p_gb1 + mr[5] * p_gb2)
+        out[row + ATT + 2] = p_att2 + (mr[6] * p_gb0 + mr[7] * p_gb1 + mr[8] * p_gb2)
+        out[row + VEL] = p_v0 + (dvd * p_att1 - dve * p_att2) + (mr[0] * p_ab0 + mr[1] * p_ab1 + mr[2] * p_ab2)
+        out[row + VEL + 1] = p_v1 + (dvn * p_att2 - dvd * p_att0) + (mr[3] * p_ab0 + mr[4] * p_ab1 + mr[5] * p_ab2)
+        out[row + VEL + 2] = p_v2 + (dve * p_att0 - dvn * p_att1) + (mr[6] * p_ab0 + mr[7] * p_ab1 + mr[8] * p_ab2)
+        out[row + POS] = P[POS * n + j] + dt * p_v0
+        out[row + POS + 1] = P[(POS + 1) * n + j] + dt * p_v1
+        out[row + POS + 2] = P[(POS + 2) * n + j] + dt * p_v2
+        for i in range(GB, n):
+            out[row + i] = P[i * n + j]
+
+
+def _update(P: vec[float], pht: vec[float], dx: vec[float], i: int, s: float, y: float) -> None:
+    """The scalar update of a direct measurement of state i (H = e_i), innovation y, variance s:
+    K = P[:, i] / s, dx += K y, P -= K (H P) (in place; pht: room for P's column i)."""
+    n = N_STATES
+    for a in range(n):
+        pht[a] = P[a * n + i]
+    for a in range(n):
+        k = pht[a] / s
+        dx[a] = dx[a] + k * y
+        row = a * n
+        for b in range(n):
+            P[row + b] = P[row + b] - k * pht[b]
+
+
+def _symmetrise_and_bound(P: vec[float]) -> float:
+    """P <- (P + P^T) / 2 with its diagonal bounded to [_VAR_MIN, _VAR_MAX] (in place); the sum of P's entries
+    (non-finite if any entry is)."""
+    n = N_STATES
+    total = 0.0
+    for i in range(n):
+        d = P[i * n + i]
+        if d < _VAR_MIN[i]:
+            d = _VAR_MIN[i]
+        elif d > _VAR_MAX[i]:
+            d = _VAR_MAX[i]
+        P[i * n + i] = d
+        total += d
+        for j in range(i + 1, n):
+            v = (P[i * n + j] + P[j * n + i]) * 0.5
+            P[i * n + j] = v
+            P[j * n + i] = v
+            total += v + v
+    return total
 
 
 class Ekf:
@@ -164,10 +255,11 @@ class Ekf:
         self.bg: list[float] = [0.0, 0.0, 0.0]
         self.ba: list[float] = [0.0, 0.0, 0.0]
         self.w: Vec3 = (0.0, 0.0, 0.0)
-        self.P = np.zeros((N_STATES, N_STATES))
-        self._F = np.eye(N_STATES)
+        self._P: vec[float] = vec[float]([0.0] * _NN)  # the covariance, row-major (symmetric after each cycle)
+        self._tmp: vec[float] = vec[float]([0.0] * _NN)  # the prediction's intermediate (F P)^T
+        self._col: vec[float] = vec[float]([0.0] * N_STATES)  # a fusion's P H^T
         self._q_dt = math.nan  # the cycle time the process noise diagonal was made for
-        self._q_diag = np.zeros(N_STATES)
+        self._q_diag: list[float] = [0.0] * N_STATES
         self._pending_zero: list[int] = []  # states reset this cycle (their share of dx dropped)
         self._dv_ned = [0.0, 0.0, 0.0]  # specific-force delta velocity accumulated over the cycle, NED
         self._cycle_acc_s = 0.0
@@ -193,6 +285,13 @@ class Ekf:
     def valid(self) -> bool:
         return self.phase is Phase.RUNNING
 
+    @property
+    def P(self) -> np.ndarray:
+        """The error-state covariance as a 15 x 15 array (a copy; for inspection and tests)."""
+        import numpy as np
+
+        return np.array(list(self._P), dtype=np.float64).reshape(N_STATES, N_STATES)
+
     def reset(self) -> None:
         """Forget everything but the counters (a new sim connection): align again."""
         self._t_us = -1
@@ -201,14 +300,37 @@ class Ekf:
     # ------------------------------------------------------------------ inputs
     def update_sensor_fields(self, f: tuple) -> None:
         """One HIL_SENSOR from its decoded fields (fc.contracts.hil_codec, fieldnames order)."""
+        time_usec: int = f[0]
+        ax: float = f[1]
+        ay: float = f[2]
+        az: float = f[3]
+        gx: float = f[4]
+        gy: float = f[5]
+        gz: float = f[6]
         flags: int = f[14]
-        mag = (f[7], f[8], f[9]) if flags & HIL_SENSOR_UPDATED_XMAG else None
-        baro = f[12] if flags & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
-        self.update_sensor(f[0], (f[1], f[2], f[3]), (f[4], f[5], f[6]), mag, baro)
+        mag: Vec3 | None = None
+        if flags & HIL_SENSOR_UPDATED_XMAG:
+            mx: float = f[7]
+            my: float = f[8]
+            mz: float = f[9]
+            mag = (mx, my, mz)
+        baro = math.nan
+        if flags & HIL_SENSOR_UPDATED_PRESSURE_ALT:
+            baro_f: float = f[12]
+            baro = baro_f
+        self.update_sensor(time_usec, (ax, ay, az), (gx, gy, gz), mag, baro)
 
     def update_gps_fields(self, f: tuple) -> None:
         """One HIL_GPS from its decoded fields (fc.contracts.hil_codec, fieldnames order)."""
-        self.update_gps(f[0], f[1], f[2], f[3], f[4], (f[8], f[9], f[10]))
+        time_usec: int = f[0]
+        fix_type: int = f[1]
+        lat_e7: int = f[2]
+        lon_e7: int = f[3]
+        alt_mm: int = f[4]
+        vn: int = f[8]
+        ve: int = f[9]
+        vd: int = f[10]
+        self.update_gps(time_usec, fix_type, lat_e7, lon_e7, alt_mm, (vn, ve, vd))
 
     def update_gps(self, time_usec: int, fix_type: int, lat_e7: int, lon_e7: int, alt_mm: int,
                    v_cm_s: tuple[int, int, int]) -> None:
@@ -222,7 +344,7 @@ class Ekf:
         vals = (t, pn, pe, pd, v_cm_s[0] * 0.01, v_cm_s[1] * 0.01, v_cm_s[2] * 0.01)
         last = self._t_s
         if not (-_LAT_E7 <= lat_e7 <= _LAT_E7 and -_LON_E7 <= lon_e7 <= _LON_E7
-                and BARO_ALT_RANGE_M[0] < alt_mm * 1e-3 < BARO_ALT_RANGE_M[1]
+                and BARO_ALT_MIN_M < alt_mm * 1e-3 < BARO_ALT_MAX_M
                 and (last != last or abs(t - last) <= MAX_GPS_AGE_S)):
             self._bad(Sensor.GPS, t)  # off the globe, or off the IMU's clock (its lag would be carried over)
             return
@@ -247,7 +369,7 @@ class Ekf:
         if mag_frd is not None and not (-mm < mag_frd[0] < mm and -mm < mag_frd[1] < mm and -mm < mag_frd[2] < mm):
             self._bad(Sensor.MAG, t)
             mag_frd = None
-        if not BARO_ALT_RANGE_M[0] < baro_alt_m < BARO_ALT_RANGE_M[1]:
+        if not BARO_ALT_MIN_M < baro_alt_m < BARO_ALT_MAX_M:
             if not math.isnan(baro_alt_m):  # NaN: no baro in this sample (not marked updated)
                 self._bad(Sensor.BARO, t)
             baro_alt_m = math.nan
@@ -271,7 +393,7 @@ class Ekf:
             self._filter_cycle(t)
 
     def _bad(self, sensor: Sensor, t: float) -> None:
-        self.bad_samples[sensor] += 1
+        self.bad_samples[sensor] = self.bad_samples[sensor] + 1
         self._last_bad[sensor] = t
 
     # ------------------------------------------------------------------ alignment
@@ -289,8 +411,8 @@ class Ekf:
             self._align_t0_s = t
         self._align_n += 1
         for i in range(3):
-            self._acc_sum[i] += acc[i]
-            self._mag_sum[i] += mag[i]
+            self._acc_sum[i] = self._acc_sum[i] + acc[i]
+            self._mag_sum[i] = self._mag_sum[i] + mag[i]
         if baro_alt_m == baro_alt_m:
             self._baro_sum += baro_alt_m
             self._baro_n += 1
@@ -299,8 +421,9 @@ class Ekf:
 
     def _initialise(self, t: float) -> None:
         n = float(self._align_n)
-        ax, ay, az = (s / n for s in self._acc_sum)
-        mx, my, mz = (s / n for s in self._mag_sum)
+        acc_sum, mag_sum = self._acc_sum, self._mag_sum
+        ax, ay, az = acc_sum[0] / n, acc_sum[1] / n, acc_sum[2] / n
+        mx, my, mz = mag_sum[0] / n, mag_sum[1] / n, mag_sum[2] / n
         roll = math.atan2(-ay, -az)
         pitch = math.atan2(ax, math.sqrt(ay * ay + az * az))
         q_tilt = _quat_mul(_quat_exp(0.0, pitch, 0.0), _quat_exp(roll, 0.0, 0.0))  # Ry(pitch) Rx(roll)
@@ -316,7 +439,7 @@ class Ekf:
         self.bg = [0.0, 0.0, 0.0]
         self.ba = [0.0, 0.0, 0.0]
         c = self.cfg
-        self.P = self._initial_covariance(m_n, m_e, r[6] * mx + r[7] * my + r[8] * mz)
+        self._P = self._initial_covariance(m_n, m_e, r[6] * mx + r[7] * my + r[8] * mz)
         self._gps_new = False
         self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = t
         self._dv_ned = [0.0, 0.0, 0.0]
@@ -326,36 +449,46 @@ class Ekf:
         log.info("ekf: aligned at %.2f s (roll %.1f, pitch %.1f, yaw %.1f deg)", t, math.degrees(roll),
                  math.degrees(pitch), math.degrees(yaw))
 
-    def _initial_covariance(self, m_n: float, m_e: float, m_d: float) -> np.ndarray:
+    def _initial_covariance(self, m_n: float, m_e: float, m_d: float) -> vec[float]:
         """P after alignment. The tilt came from the mean specific force, so its error is the accelerometer
         bias seen as gravity (dtheta_n = (R ba)_e / g, dtheta_e = -(R ba)_n / g), and the heading came from the
         field derotated by that tilt, so its error follows (-g . dtheta_ne, g the heading's tilt sensitivity):
         P = J S J^T over the independent sources (bias, residual tilt and heading noise, velocity, position,
         gyro bias). Without these correlations the filter would move tilt and bias apart on noise alone."""
         c = self.cfg
-        R = np.array(_rot(self.q)).reshape(3, 3)
+        R = _rot(self.q)
         h2 = m_n * m_n + m_e * m_e
-        g_tilt = np.array((-m_n * m_d / h2, -m_e * m_d / h2)) if h2 > 1e-6 else np.zeros(2)
-        A = np.array(((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0))) @ R / G_M_S2  # dtheta_ne per ba (FRD)
+        g0, g1 = (-m_n * m_d / h2, -m_e * m_d / h2) if h2 > 1e-6 else (0.0, 0.0)
         n_src = N_STATES + 2  # the 15 states' own sources, plus a residual tilt noise
-        J = np.zeros((N_STATES, n_src))
-        sd = np.zeros(n_src)
-        J[AB:AB + 3, AB:AB + 3] = np.eye(3)
-        sd[AB:AB + 3] = INIT_ABIAS_SD_M_S2
-        J[ATT:ATT + 2, AB:AB + 3] = A
-        J[ATT:ATT + 2, N_STATES:N_STATES + 2] = np.eye(2)
-        sd[N_STATES:N_STATES + 2] = INIT_TILT_SD_RAD
-        J[ATT + 2, :] = -g_tilt @ J[ATT:ATT + 2, :]
-        J[ATT + 2, ATT + 2] = 1.0
+        J = [[0.0] * n_src for _ in range(N_STATES)]
+        sd = [0.0] * n_src
+        for j in range(3):
+            J[AB + j][AB + j] = 1.0
+            sd[AB + j] = INIT_ABIAS_SD_M_S2
+            J[ATT][AB + j] = R[3 + j] / G_M_S2  # dtheta_ne per ba (FRD): ((0, 1, 0), (-1, 0, 0)) R / g
+            J[ATT + 1][AB + j] = -R[j] / G_M_S2
+        J[ATT][N_STATES] = J[ATT + 1][N_STATES + 1] = 1.0
+        sd[N_STATES] = sd[N_STATES + 1] = INIT_TILT_SD_RAD
+        for k in range(n_src):
+            J[ATT + 2][k] = -g0 * J[ATT][k] + -g1 * J[ATT + 1][k]
+        J[ATT + 2][ATT + 2] = 1.0
         sd[ATT + 2] = INIT_YAW_SD_RAD
         for i in range(3):
-            J[VEL + i, VEL + i] = J[POS + i, POS + i] = J[GB + i, GB + i] = 1.0
-        sd[VEL:VEL + 3] = INIT_VEL_SD_M_S
-        sd[POS:POS + 3] = (c.gps_p_noise, c.gps_p_noise, c.baro_noise)
-        sd[GB:GB + 3] = INIT_GBIAS_SD_RAD_S
-        Js = J * sd
-        P: np.ndarray = Js @ Js.T
-        return P
+            J[VEL + i][VEL + i] = J[POS + i][POS + i] = J[GB + i][GB + i] = 1.0
+            sd[VEL + i] = INIT_VEL_SD_M_S
+            sd[GB + i] = INIT_GBIAS_SD_RAD_S
+        sd[POS], sd[POS + 1], sd[POS + 2] = c.gps_p_noise, c.gps_p_noise, c.baro_noise
+        Js = [[row[k] * sd[k] for k in range(n_src)] for row in J]
+        P = [0.0] * _NN
+        for i in range(N_STATES):  # (Js Js^T)[i, j], the upper triangle mirrored
+            a = Js[i]
+            for j in range(i, N_STATES):
+                b = Js[j]
+                acc = 0.0
+                for k in range(n_src):
+                    acc += a[k] * b[k]
+                P[i * N_STATES + j] = P[j * N_STATES + i] = acc
+        return vec[float](P)
 
     def start_at(self, time_usec: int, p_ned_m: Vec3, v_ned_m_s: Vec3, q_wxyz: Quat) -> None:
         """Start valid at a known state (a harness's in-flight start, e.g. the comparison scenarios that begin
@@ -370,7 +503,10 @@ class Ekf:
         c = self.cfg
         sd = ([INIT_TILT_SD_RAD * 5.0] * 2 + [INIT_YAW_SD_RAD] + [INIT_VEL_SD_M_S] * 3
               + [c.gps_p_noise] * 2 + [c.baro_noise] + [INIT_GBIAS_SD_RAD_S] * 3 + [INIT_ABIAS_SD_M_S2] * 3)
-        self.P = np.diag(np.square(np.array(sd)))
+        P = [0.0] * _NN
+        for i in range(N_STATES):
+            P[i * N_STATES + i] = sd[i] * sd[i]
+        self._P = vec[float](P)
         self._t_gps_s = self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = t
         self.phase = Phase.RUNNING
         self._t_valid_s = t
@@ -394,14 +530,14 @@ class Ekf:
         dve = (r10 * fx + r11 * fy + r12 * fz) * dt
         dvd = (r20 * fx + r21 * fy + r22 * fz) * dt
         acc_dv = self._dv_ned
-        acc_dv[0] += dvn
-        acc_dv[1] += dve
-        acc_dv[2] += dvd
+        acc_dv[0] = acc_dv[0] + dvn
+        acc_dv[1] = acc_dv[1] + dve
+        acc_dv[2] = acc_dv[2] + dvd
         v, p = self.v, self.p
         vn, ve, vd = v[0] + dvn, v[1] + dve, v[2] + dvd + G_M_S2 * dt
-        p[0] += 0.5 * (v[0] + vn) * dt
-        p[1] += 0.5 * (v[1] + ve) * dt
-        p[2] += 0.5 * (v[2] + vd) * dt
+        p[0] = p[0] + 0.5 * (v[0] + vn) * dt
+        p[1] = p[1] + 0.5 * (v[1] + ve) * dt
+        p[2] = p[2] + 0.5 * (v[2] + vd) * dt
         v[0], v[1], v[2] = vn, ve, vd
 
     # ------------------------------------------------------------------ filter rate: covariance and fusion
@@ -409,7 +545,7 @@ class Ekf:
         self.cycles += 1
         self._predict_covariance(self._cycle_acc_s)
         self._cycle_acc_s = 0.0
-        dx = np.zeros(N_STATES)
+        dx = vec[float]([0.0] * N_STATES)
         self._pending_zero = []
         c = self.cfg
         if self._baro_d_m == self._baro_d_m:
@@ -428,16 +564,12 @@ class Ekf:
         if self._gps_new:
             self._gps_new = False
             self._fuse_gps(dx, t)
-        if self._pending_zero:
-            dx[self._pending_zero] = 0.0  # those states were reset to a measurement: nothing more to add
+        for i in self._pending_zero:
+            dx[i] = 0.0  # those states were reset to a measurement: nothing more to add
         self._inject(dx)
-        P = self.P
-        P += P.T
-        P *= 0.5
-        diag = P.reshape(-1)[::N_STATES + 1]  # a view of the diagonal (P is C-contiguous)
-        np.clip(diag, _VAR_MIN, _VAR_MAX, out=diag)
+        total = _symmetrise_and_bound(self._P)
         if not (math.isfinite(self.q[0]) and math.isfinite(self.p[0]) and math.isfinite(self.p[2])
-                and math.isfinite(self.v[0]) and math.isfinite(float(P.sum()))):
+                and math.isfinite(self.v[0]) and math.isfinite(total)):
             log.error("ekf: non-finite state: aligning again")
             self.restarts += 1
             self._reset()
@@ -447,60 +579,51 @@ class Ekf:
             log.info("ekf: valid at %.2f s", t)
 
     def _predict_covariance(self, dt: float) -> None:
-        """P <- F P F^T + Q over one cycle of dt [s], the attitude error in NED (q_true = exp(dtheta) q)."""
-        mr = tuple(-x * dt for x in _rot(self.q))
-        dvn, dve, dvd = self._dv_ned
+        """P <- F P F^T + Q over one cycle of dt [s], the attitude error in NED (q_true = exp(dtheta) q).
+
+        F - I: d(dtheta)/d(bg) = -R dt; d(dv)/d(dtheta) = -[dv_ned]x, d(dv)/d(ba) = -R dt; d(dp)/d(dv) = dt I.
+        F P F^T = F (F P)^T with P symmetric: the same sparse row pass twice."""
+        r = _rot(self.q)
+        mr = [-x * dt for x in r]
+        dv = self._dv_ned
         self._dv_ned = [0.0, 0.0, 0.0]
-        F = self._F
-        # rows 0-5 of F - I in one assignment: d(dtheta)/d(bg) = -R dt; d(dv)/d(dtheta) = -[dv_ned]x,
-        # d(dv)/d(ba) = -R dt (POS rows: d(dp)/d(dv) = dt I)
-        F[ATT:VEL + 3, :] = (
-            (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[0], mr[1], mr[2], 0.0, 0.0, 0.0),
-            (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[3], mr[4], mr[5], 0.0, 0.0, 0.0),
-            (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[6], mr[7], mr[8], 0.0, 0.0, 0.0),
-            (0.0, dvd, -dve, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[0], mr[1], mr[2]),
-            (-dvd, 0.0, dvn, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[3], mr[4], mr[5]),
-            (dve, -dvn, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr[6], mr[7], mr[8]),
-        )
-        F[POS, VEL] = F[POS + 1, VEL + 1] = F[POS + 2, VEL + 2] = dt
-        P = F @ self.P @ F.T
+        P, fp = self._P, self._tmp
+        _f_rows_transposed(P, fp, mr, dv[0], dv[1], dv[2], dt)  # (F P)^T
+        _f_rows_transposed(fp, P, mr, dv[0], dv[1], dv[2], dt)  # (F (F P)^T)^T = F P F^T
         if dt != self._q_dt:
             c = self.cfg
             q_att = (c.gyr_noise * dt) ** 2
             q_vel = (c.acc_noise * dt) ** 2
             q_gb = (c.gyr_b_noise * dt) ** 2
             q_ab = (c.acc_b_noise * dt) ** 2
-            self._q_diag = np.array([q_att] * 3 + [q_vel] * 3 + [0.0] * 3 + [q_gb] * 3 + [q_ab] * 3)
+            self._q_diag = [q_att] * 3 + [q_vel] * 3 + [0.0] * 3 + [q_gb] * 3 + [q_ab] * 3
             self._q_dt = dt
-        diag = P.reshape(-1)[::N_STATES + 1]
-        diag += self._q_diag
-        self.P = P
+        qd = self._q_diag
+        for i in range(N_STATES):
+            P[i * (N_STATES + 1)] = P[i * (N_STATES + 1)] + qd[i]
 
-    def _fuse_scalar(self, dx: np.ndarray, i: int, y: float, r_var: float, gate: float) -> tuple[bool, float]:
+    def _fuse_scalar(self, dx: vec[float], i: int, y: float, r_var: float, gate: float) -> tuple[bool, float]:
         """Fuse a direct measurement of error state i with innovation y (before this cycle's dx) and noise
         variance r_var; the test ratio y^2 / (gate^2 S); rejected (nothing changes) above 1."""
-        P = self.P
-        y = y - float(dx[i])
-        s = float(P[i, i]) + r_var
+        P = self._P
+        y = y - dx[i]
+        s = P[i * (N_STATES + 1)] + r_var
         ratio = y * y / (gate * gate * s)
         if ratio > 1.0:
             return False, ratio
-        pht = P[:, i].copy()
-        k = pht / s
-        dx += k * y
-        P -= np.multiply.outer(k, pht)
+        _update(P, self._col, dx, i, s, y)
         return True, ratio
 
     def _test_ratio(self, i: int, y: float, r_var: float, gate: float) -> float:
-        return y * y / (gate * gate * (float(self.P[i, i]) + r_var))
+        return y * y / (gate * gate * (self._P[i * (N_STATES + 1)] + r_var))
 
     def _count(self, sensor: Sensor, ok: bool) -> None:
         if ok:
-            self.fused[sensor] += 1
+            self.fused[sensor] = self.fused[sensor] + 1
         else:
-            self.rejected[sensor] += 1
+            self.rejected[sensor] = self.rejected[sensor] + 1
 
-    def _fuse_heading(self, dx: np.ndarray, mag: Vec3) -> None:
+    def _fuse_heading(self, dx: vec[float], mag: Vec3) -> None:
         """Yaw from the field derotated by the estimated attitude (PX4's heading fusion), yaw only.
 
         The measurement is modelled as the yaw error alone (H = [0, 0, 1] on the NED attitude error), so a
@@ -519,29 +642,29 @@ class Ekf:
         # innovation = decl - atan2(m_e, m_n) of the field exp(-dtheta) m_ned = dtheta_d + g . dtheta_ne
         g0, g1 = -m_n * m_d / h2, -m_e * m_d / h2
         i = ATT + 2
-        y = _wrap(self._decl - math.atan2(m_e, m_n)) - float(dx[i])
-        P = self.P
-        tilt_var = g0 * g0 * P[ATT, ATT] + 2.0 * g0 * g1 * P[ATT, ATT + 1] + g1 * g1 * P[ATT + 1, ATT + 1]
+        y = _wrap(self._decl - math.atan2(m_e, m_n)) - dx[i]
+        P = self._P
+        n = N_STATES
+        tilt_var = (g0 * g0 * P[ATT * n + ATT] + 2.0 * g0 * g1 * P[ATT * n + ATT + 1]
+                    + g1 * g1 * P[(ATT + 1) * n + ATT + 1])
         c = self.cfg
-        s = float(P[i, i] + tilt_var) + c.head_noise ** 2
+        s = (P[i * n + i] + tilt_var) + c.head_noise ** 2
         self.mag_ratio = ratio = y * y / (c.hdg_gate * c.hdg_gate * s)
         if ratio > 1.0:
             self._count(Sensor.MAG, False)
             return
-        pht = P[:, i].copy()
-        k = pht / s
-        dx += k * y
-        P -= np.multiply.outer(k, pht)
+        _update(P, self._col, dx, i, s, y)
         self._count(Sensor.MAG, True)
 
-    def _fuse_gps(self, dx: np.ndarray, t: float) -> None:
-        assert self._gps is not None
-        tg, pn, pe, _, vn, ve, vd = self._gps
+    def _fuse_gps(self, dx: vec[float], t: float) -> None:
+        gps = self._gps
+        assert gps is not None
+        tg, pn, pe, _, vn, ve, vd = gps
         lag = t - tg  # the sample is older than the cycle by this: carry it forward on its own velocity
         c = self.cfg
         v_var = c.gps_v_noise ** 2
         ys = (vn - self.v[0], ve - self.v[1], vd - self.v[2])
-        ratios = [self._test_ratio(VEL + i, ys[i] - float(dx[VEL + i]), v_var, c.gps_v_gate) for i in range(3)]
+        ratios = [self._test_ratio(VEL + i, ys[i] - dx[VEL + i], v_var, c.gps_v_gate) for i in range(3)]
         self.vel_ratio = max(ratios)
         if self.vel_ratio <= 1.0:
             for i in range(3):
@@ -553,7 +676,7 @@ class Ekf:
         self._count(Sensor.GPS, self.vel_ratio <= 1.0)
         p_var = c.gps_p_noise ** 2
         yp = (pn + vn * lag - self.p[0], pe + ve * lag - self.p[1])
-        pr = [self._test_ratio(POS + i, yp[i] - float(dx[POS + i]), p_var, c.gps_p_gate) for i in range(2)]
+        pr = [self._test_ratio(POS + i, yp[i] - dx[POS + i], p_var, c.gps_p_gate) for i in range(2)]
         self.pos_horiz_ratio = max(pr)
         self._gps_glitch = self.pos_horiz_ratio > 1.0
         if not self._gps_glitch:
@@ -568,34 +691,40 @@ class Ekf:
     def _reset_states(self, sensor: Sensor, idx: tuple[int, ...], values: tuple[float, ...], sd: float) -> None:
         """PX4's reset to a measurement rejected for too long: the states take it (the error state's dx for them
         is dropped), their covariance rows and columns are cleared and their variances set to its noise."""
+        P = self._P
+        n = N_STATES
         for i, val in zip(idx, values, strict=True):
             if i >= POS:
                 self.p[i - POS] = val
             else:
                 self.v[i - VEL] = val
-            self.P[i, :] = 0.0
-            self.P[:, i] = 0.0
-            self.P[i, i] = sd * sd
+            for j in range(n):
+                P[i * n + j] = 0.0
+                P[j * n + i] = 0.0
+            P[i * n + i] = sd * sd
         self._pending_zero.extend(idx)
-        self.resets[sensor] += 1
+        self.resets[sensor] = self.resets[sensor] + 1
         log.warning("ekf: %s rejected too long: state reset to it (%d resets)", sensor.value, self.resets[sensor])
 
-    def _inject(self, dx: np.ndarray) -> None:
+    def _inject(self, dx: vec[float]) -> None:
         """Move the nominal state by the fused error state (the error state is then zero again)."""
-        if not dx.any():
+        for x in dx:
+            if x != 0.0:  # NaN too
+                break
+        else:
             return
-        d = dx.tolist()
+        d = dx
         self.q = _normalised(_quat_mul(_quat_exp(d[0], d[1], d[2]), self.q))
         for i in range(3):
-            self.v[i] += d[VEL + i]
-            self.p[i] += d[POS + i]
-            self.bg[i] += d[GB + i]
-            self.ba[i] += d[AB + i]
+            self.v[i] = self.v[i] + d[VEL + i]
+            self.p[i] = self.p[i] + d[POS + i]
+            self.bg[i] = self.bg[i] + d[GB + i]
+            self.ba[i] = self.ba[i] + d[AB + i]
 
     # ------------------------------------------------------------------ outputs
     def _horizontal_ok(self, t: float) -> bool:
-        P = self.P
-        acc = math.sqrt(float(P[_POS_N, _POS_N] + P[_POS_E, _POS_E]))
+        P = self._P
+        acc = math.sqrt(P[_POS_N * (N_STATES + 1)] + P[_POS_E * (N_STATES + 1)])
         return t - self._t_gps_fused_s <= self.cfg.noaid_tout_s and acc <= self.cfg.hpos_acc_max_m
 
     def state(self) -> VehicleState | None:
@@ -608,7 +737,7 @@ class Ekf:
     def status(self) -> EstimatorStatus:
         """The filter's health (fc.contracts.estimator_status): no solution flag before it is valid."""
         t = self._t_s
-        P = self.P
+        P = self._P
         flags = 0
         unhealthy: list[tuple[Sensor, SensorFault]] = []
         if self.phase is not Phase.ALIGNING:
@@ -618,16 +747,15 @@ class Ekf:
             if t - t_bad < 1.0:
                 unhealthy.append((sensor, SensorFault.NON_FINITE))
         if self.phase is Phase.RUNNING:
-            flags = mav.ESTIMATOR_ATTITUDE | mav.ESTIMATOR_VELOCITY_VERT | mav.ESTIMATOR_POS_VERT_ABS
+            flags = EKF_FLAGS_VALID
             if self._horizontal_ok(t):
-                flags |= (mav.ESTIMATOR_VELOCITY_HORIZ | mav.ESTIMATOR_POS_HORIZ_REL | mav.ESTIMATOR_POS_HORIZ_ABS
-                          | mav.ESTIMATOR_PRED_POS_HORIZ_REL | mav.ESTIMATOR_PRED_POS_HORIZ_ABS)
+                flags |= EKF_FLAGS_HORIZ
             if self._gps_glitch:
-                flags |= mav.ESTIMATOR_GPS_GLITCH
+                flags |= EKF_FLAG_GPS_GLITCH
         return EstimatorStatus(
             t_s=t, kind=EstimatorKind.EKF, flags=flags, vel_ratio=self.vel_ratio,
             pos_horiz_ratio=self.pos_horiz_ratio, pos_vert_ratio=self.pos_vert_ratio, mag_ratio=self.mag_ratio,
-            pos_horiz_accuracy_m=math.sqrt(float(P[_POS_N, _POS_N] + P[_POS_E, _POS_E])),
-            pos_vert_accuracy_m=math.sqrt(float(P[_POS_D, _POS_D])),
+            pos_horiz_accuracy_m=math.sqrt(P[_POS_N * (N_STATES + 1)] + P[_POS_E * (N_STATES + 1)]),
+            pos_vert_accuracy_m=math.sqrt(P[_POS_D * (N_STATES + 1)]),
             unhealthy=tuple(unhealthy), rejected=tuple((s, n) for s, n in self.rejected.items() if n),
         )

@@ -45,6 +45,7 @@ COMPILED_MODULES = (
     "fc.contracts.hil_codec",
     "fc.contracts.spin_link",
     "fc.estimation.estimator",
+    "fc.estimation.ekf",
     "fc.control.smc",
     "fc.control.attitude",
     "fc.control.position",
