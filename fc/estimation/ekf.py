@@ -178,7 +178,8 @@ def _f_rows_transposed(P: vec[float], out: vec[float], mr: list[float], dvn: flo
 
 def _update(P: vec[float], pht: vec[float], dx: vec[float], i: int, s: float, y: float) -> None:
     """The scalar update of a direct measurement of state i (H = e_i), innovation y, variance s:
-    K = P[:, i] / s, dx += K y, P -= K (H P) (in place; pht: room for P's column i)."""
+    K = P[:, i] / s, dx += K y, P -= K (H P) (in place; pht: room for P's column i). P - K (H P) is symmetric:
+    its upper triangle is computed and mirrored (half the work; P leaves symmetric)."""
     n = N_STATES
     for a in range(n):
         pht[a] = P[a * n + i]
@@ -186,8 +187,10 @@ def _update(P: vec[float], pht: vec[float], dx: vec[float], i: int, s: float, y:
         k = pht[a] / s
         dx[a] = dx[a] + k * y
         row = a * n
-        for b in range(n):
-            P[row + b] = P[row + b] - k * pht[b]
+        for b in range(a, n):
+            v = P[row + b] - k * pht[b]
+            P[row + b] = v
+            P[b * n + a] = v
 
 
 def _symmetrise_and_bound(P: vec[float]) -> float:
