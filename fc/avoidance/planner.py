@@ -12,14 +12,16 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
-import numpy as np
+from fc.contracts.types import mypyc_attr
 
 Vec3 = tuple[float, float, float]
 
 COLLAPSED = -1  # the time index of a node past the movers' horizon: time no longer part of its key
-RASTER_WORK = 4  # units of work of rasterising one static sphere (one expansion is one unit)
+RASTER_WORK = 1  # units of work of indexing one static sphere (one expansion is one unit)
+BUCKET = 4  # the static spheres' spatial hash: buckets of this many half-steps per axis
+UNKNOWN = 3  # the occupancy code of a half-step point not evaluated yet
 START_RELAX_S = 1.0  # during this much plan time the margin may shrink to the start's own clearance [s]
 _INF = math.inf
 
@@ -33,6 +35,7 @@ class SearchStatus(Enum):
     FAILED = "failed"  # nothing to plan from (no node but the start)
 
 
+@mypyc_attr(native_class=False)
 @dataclass(frozen=True, slots=True)
 class PlannerLimits:
     """The grid and the vehicle's limits as the search sees them."""
@@ -59,6 +62,7 @@ class Sphere(NamedTuple):
     r: float
 
 
+@mypyc_attr(native_class=False)
 @dataclass(frozen=True, slots=True)
 class Movers:
     """Moving spheres sampled every `dt_s` from plan time 0: `tracks[k][i]` is mover i's centre at k dt_s."""
@@ -94,8 +98,10 @@ class Movers:
             bx, by, bz = b[i]
             # the mover's path over the window lies within half its chord of the chord's midpoint
             mx, my, mz = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
-            half = 0.5 * math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
-            if math.sqrt((x - mx) ** 2 + (y - my) ** 2 + (z - mz) ** 2) < r + reach_m + half:
+            ux, uy, uz = bx - ax, by - ay, bz - az
+            half = 0.5 * math.sqrt(ux * ux + uy * uy + uz * uz)
+            dx, dy, dz = x - mx, y - my, z - mz
+            if math.sqrt(dx * dx + dy * dy + dz * dz) < r + reach_m + half:
                 out.append(i)
         return out
 
@@ -144,6 +150,7 @@ class Movers:
         return best
 
 
+@mypyc_attr(native_class=False)
 @dataclass(frozen=True, slots=True)
 class Scene:
     """What one search plans in: NED, plan time 0 at the start."""
@@ -208,13 +215,16 @@ def _moves(lim: PlannerLimits) -> tuple[tuple[int, int, int, float, float], ...]
 class GridSearch:
     """One weighted A* over (lattice cell, time bucket) from a `Scene`; `step(n)` does at most n units of work.
 
-    The statics are first rasterised on the half-step lattice round the start (one sphere per unit of work),
-    then nodes are expanded (one node per unit). Moves: the 26 lattice neighbours at (v_xy, v_z), and waiting
-    `wait_s` (only before the horizon). A node is legal inside the box and the search radius with clearance >=
-    margin to every static sphere and to every mover at its time, and so is the midpoint of the move to it.
-    Cost: time, times (1 + k_dev min(d_goal, 10)), plus the memory's cost of the cell. Goal condition: within
-    goal_tol of the goal at a plan time >= `t_clear_s` (after every predicted mover has left the goal's
-    surroundings). `cell_cost(x, y, z)` [s] is the visited-places memory (None: no memory).
+    The statics are first indexed in a spatial hash of `BUCKET` half-steps round the start (one sphere per unit
+    of work), then nodes are expanded (one node per unit). The half-step occupancy is evaluated lazily, once per
+    lattice point, from the few spheres of its bucket (the same arithmetic as rasterising them). Moves: the 26
+    lattice neighbours at (v_xy, v_z), and waiting `wait_s` (only before the horizon). A node is legal inside the
+    box and the search radius with clearance >= margin to every static sphere and to every mover at its time, and
+    so is the midpoint of the move to it. Cost: time, times (1 + k_dev min(d_goal, 10)), plus the memory's cost
+    of the cell. Goal condition: within goal_tol of the goal at a plan time >= `t_clear_s` (after every predicted
+    mover has left the goal's surroundings). `cell_cost(x, y, z)` [s] is the visited-places memory (None: no
+    memory). Nodes live in flat arrays indexed by their creation order; an int key per (cell, time bucket) maps
+    to that index.
     """
 
     def __init__(self, scene: Scene, lim: PlannerLimits,
@@ -223,38 +233,57 @@ class GridSearch:
         self.lim = lim
         self.status = SearchStatus.SEARCHING
         self.expanded = 0  # nodes expanded
-        self.work = 0  # units of work done (spheres rasterised + nodes expanded)
+        self.work = 0  # units of work done (spheres indexed + nodes expanded)
         self.plan: Plan | None = None
         self._moves = _moves(lim)
         self._moves_wait = (*self._moves, (0, 0, 0, lim.wait_s, 0.0))
         self._dt_max = max(m[3] for m in self._moves_wait)
         self._cell_cost = cell_cost
         h = lim.grid_m
+        self._h = h
+        self._h2 = 0.5 * h
+        self._margin = lim.margin_m
         sx, sy, sz = scene.start
+        self._sx, self._sy, self._sz = sx, sy, sz
         # the half-step lattice: a = 2 i in [-na, na] (and b), c = 2 k in [c_lo, c_hi]
         n = max(1, int(lim.radius_m / h))
         self._na = 2 * n
         self._c_lo = max(-4 * n, math.ceil(2.0 * (scene.lo[2] - sz) / h))
         self._c_hi = min(4 * n, math.floor(2.0 * (scene.hi[2] - sz) / h))
-        self._dims = (4 * n + 1, 4 * n + 1, max(self._c_hi - self._c_lo + 1, 1))
-        self._occ_np = np.zeros(self._dims, dtype=np.uint8)
-        self._occ: bytes = b""
-        self._raster = list(scene.statics)
-        self._raster.reverse()
+        self._dim_b = 4 * n + 1
+        self._dim_c = max(self._c_hi - self._c_lo + 1, 1)
+        self._occ = bytearray(b"\x03") * (self._dim_b * self._dim_b * self._dim_c)  # 3: not evaluated yet
+        self._nbb = self._dim_b // BUCKET + 1
+        self._nbc = self._dim_c // BUCKET + 1
+        self._buckets: dict[int, list[int]] = {}
+        self._px: list[float] = []
+        self._py: list[float] = []
+        self._pz: list[float] = []
+        self._pr: list[float] = []
+        statics = list(scene.statics)
+        statics.reverse()
+        self._raster: list[Sphere] = statics
         self._start_clear = min(self._static_clearance(sx, sy, sz), scene.movers.clearance_m(sx, sy, sz, 0.0))
         self._relax_m = min(lim.margin_m, max(0.0, self._start_clear - 0.05))
         self._t_clear = self._clear_time()
-        # node store: an int key per (i, j, k, time bucket) -> [g, t, parent key, i, j, k, time bucket, closed]
+        # node store: key per (i, j, k, time bucket) -> index into the flat arrays
         self._span_b = 2 * n + 3
         self._span_c = (self._c_hi - self._c_lo) // 2 + 3
         self._k_off = -(self._c_lo // 2) + 1
         self._span_t = int(lim.horizon_s / lim.wait_s) + 3
         tb0 = 0 if scene.movers.radii_m else COLLAPSED
-        start = self._key(0, 0, 0, tb0)
-        self._nodes: dict[int, list[Any]] = {start: [0.0, 0.0, -1, 0, 0, 0, tb0, False]}
-        self._open: list[tuple[float, int, int]] = [(self._heuristic(sx, sy, sz, 0.0), 0, start)]
+        self._index: dict[int, int] = {self._key(0, 0, 0, tb0): 0}
+        self._g: list[float] = [0.0]
+        self._t: list[float] = [0.0]
+        self._parent: list[int] = [-1]
+        self._ni: list[int] = [0]
+        self._nj: list[int] = [0]
+        self._nk: list[int] = [0]
+        self._ntb: list[int] = [tb0]
+        self._closed = bytearray(1)
+        self._open: list[tuple[float, int, int]] = [(self._heuristic(sx, sy, sz, 0.0), 0, 0)]
         self._count = 1
-        self._best = start
+        self._best = 0
         self._best_d = self._goal_dist(sx, sy, sz, 0.0) + lim.v_xy_m_s * self._t_clear
 
     def _key(self, i: int, j: int, k: int, tb: int) -> int:
@@ -265,7 +294,8 @@ class GridSearch:
     def _static_clearance(self, x: float, y: float, z: float) -> float:
         best = _INF
         for s in self.scene.statics:
-            d = math.sqrt((x - s.x) ** 2 + (y - s.y) ** 2 + (z - s.z) ** 2) - s.r
+            dx, dy, dz = x - s.x, y - s.y, z - s.z
+            d = math.sqrt(dx * dx + dy * dy + dz * dz) - s.r
             if d < best:
                 best = d
         return best
@@ -277,7 +307,7 @@ class GridSearch:
 
     def _goal_dist(self, x: float, y: float, z: float, t: float) -> float:
         gx, gy, gz = self._goal_at(t)
-        return math.sqrt((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2)
+        return math.sqrt((x - gx) * (x - gx) + (y - gy) * (y - gy) + (z - gz) * (z - gz))
 
     def _heuristic(self, x: float, y: float, z: float, t: float) -> float:
         d = self._goal_dist(x, y, z, t) - self.lim.goal_tol_m
@@ -288,36 +318,65 @@ class GridSearch:
         mv = self.scene.movers
         reach = self.lim.goal_tol_m + self.lim.margin_m + self.lim.grid_m
         t_clear = 0.0
+        radii = mv.radii_m
         for k, centres in enumerate(mv.tracks):
             t = k * mv.dt_s
             gx, gy, gz = self._goal_at(t)
-            for (x, y, z), r in zip(centres, mv.radii_m, strict=True):
-                if math.sqrt((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2) < r + reach:
+            for m, c in enumerate(centres):
+                dx, dy, dz = c[0] - gx, c[1] - gy, c[2] - gz
+                if math.sqrt(dx * dx + dy * dy + dz * dz) < radii[m] + reach:
                     t_clear = t + mv.dt_s
         return min(t_clear, mv.end_s)
 
-    def _rasterise(self, s: Sphere) -> None:
-        """Mark the half-step lattice points within r + margin of a static sphere (2: within r + relaxed margin)."""
-        h2 = 0.5 * self.lim.grid_m
-        sx, sy, sz = self.scene.start
-        reach = s.r + self.lim.margin_m
-        lo_hi = []
-        for centre, origin, lo, hi in ((s.x, sx, -self._na, self._na), (s.y, sy, -self._na, self._na),
-                                       (s.z, sz, self._c_lo, self._c_hi)):
-            a0 = max(lo, math.ceil((centre - reach - origin) / h2))
-            a1 = min(hi, math.floor((centre + reach - origin) / h2))
-            if a1 < a0:
-                return
-            lo_hi.append((a0, a1))
-        (a0, a1), (b0, b1), (c0, c1) = lo_hi
-        xa = (sx + h2 * np.arange(a0, a1 + 1) - s.x) ** 2
-        ya = (sy + h2 * np.arange(b0, b1 + 1) - s.y) ** 2
-        za = (sz + h2 * np.arange(c0, c1 + 1) - s.z) ** 2
-        d = np.sqrt(xa[:, None, None] + ya[None, :, None] + za[None, None, :]) - s.r
-        code = (d < self.lim.margin_m).astype(np.uint8) + (d < self._relax_m).astype(np.uint8)
-        na, cl = self._na, self._c_lo
-        view = self._occ_np[a0 + na:a1 + na + 1, b0 + na:b1 + na + 1, c0 - cl:c1 - cl + 1]
-        np.maximum(view, code, out=view)
+    def _index_sphere(self, s: Sphere) -> None:
+        """Put a static sphere in every bucket its reach (r + margin) overlaps on the half-step lattice."""
+        h2 = self._h2
+        reach = s.r + self._margin
+        na, c_lo, c_hi = self._na, self._c_lo, self._c_hi
+        a0 = max(-na, math.ceil((s.x - reach - self._sx) / h2))
+        a1 = min(na, math.floor((s.x + reach - self._sx) / h2))
+        b0 = max(-na, math.ceil((s.y - reach - self._sy) / h2))
+        b1 = min(na, math.floor((s.y + reach - self._sy) / h2))
+        c0 = max(c_lo, math.ceil((s.z - reach - self._sz) / h2))
+        c1 = min(c_hi, math.floor((s.z + reach - self._sz) / h2))
+        if a1 < a0 or b1 < b0 or c1 < c0:
+            return
+        m = len(self._pr)
+        self._px.append(s.x)
+        self._py.append(s.y)
+        self._pz.append(s.z)
+        self._pr.append(s.r)
+        nbb, nbc, buckets = self._nbb, self._nbc, self._buckets
+        for ba in range((a0 + na) // BUCKET, (a1 + na) // BUCKET + 1):
+            for bb in range((b0 + na) // BUCKET, (b1 + na) // BUCKET + 1):
+                for bc in range((c0 - c_lo) // BUCKET, (c1 - c_lo) // BUCKET + 1):
+                    key = (ba * nbb + bb) * nbc + bc
+                    row = buckets.get(key)
+                    if row is None:
+                        buckets[key] = [m]
+                    else:
+                        row.append(m)
+
+    def _occupancy(self, a: int, b: int, c: int) -> int:
+        """The half-step point's code: 2 within r + relaxed margin of a static sphere, 1 within r + margin, else 0."""
+        na, c_lo = self._na, self._c_lo
+        row = self._buckets.get((((a + na) // BUCKET) * self._nbb + (b + na) // BUCKET) * self._nbc
+                                + (c - c_lo) // BUCKET)
+        if row is None:
+            return 0
+        h2 = self._h2
+        x, y, z = self._sx + h2 * a, self._sy + h2 * b, self._sz + h2 * c
+        margin, relax = self._margin, self._relax_m
+        px, py, pz, pr = self._px, self._py, self._pz, self._pr
+        code = 0
+        for m in row:
+            dx, dy, dz = x - px[m], y - py[m], z - pz[m]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz) - pr[m]
+            if d < margin:
+                if d < relax:
+                    return 2
+                code = 1
+        return code
 
     # ------------------------------------------------------------------ search
     def step(self, n: int) -> SearchStatus:
@@ -328,67 +387,65 @@ class GridSearch:
         budget = n
         raster = self._raster
         while raster and budget >= RASTER_WORK:
-            self._rasterise(raster.pop())
+            self._index_sphere(raster.pop())
             budget -= RASTER_WORK
             self.work += RASTER_WORK
-        if raster and budget == n:  # a slice smaller than one sphere's work still rasterises one
-            self._rasterise(raster.pop())
-            self.work += RASTER_WORK
-            return self.status
         if raster or budget <= 0:
             return self.status
-        if not self._occ:
-            self._occ = self._occ_np.tobytes()
         return self._expand(budget)
 
     def _expand(self, budget: int) -> SearchStatus:
         lim = self.lim
-        h = lim.grid_m
-        sx, sy, sz = self.scene.start
+        h = self._h
+        sx, sy, sz = self._sx, self._sy, self._sz
         na, c_lo, c_hi = self._na, self._c_lo, self._c_hi
-        dim_b, dim_c = self._dims[1], self._dims[2]
+        dim_b, dim_c = self._dim_b, self._dim_c
         lo, hi = self.scene.lo, self.scene.hi
+        lo_x, lo_y, lo_z = lo
+        hi_x, hi_y, hi_z = hi
         r2 = lim.radius_m * lim.radius_m
         horizon, wait_s, margin, relax = lim.horizon_s, lim.wait_s, lim.margin_m, self._relax_m
         goal_tol, k_dev, weight, v_xy = lim.goal_tol_m, lim.k_dev_1_m, lim.weight, lim.v_xy_m_s
         mv = self.scene.movers
-        timed = bool(mv.radii_m)
+        timed = len(mv.radii_m) > 0
         mover_end = mv.end_s
-        mover_clear = mv.clearance_of
         occ = self._occ
         gx0, gy0, gz0 = self.scene.goal
         gvx, gvy, gvz = self.scene.goal_v
         goal_h = self.scene.goal_horizon_s
         cell_cost = self._cell_cost
         t_clear = self._t_clear
-        open_, nodes = self._open, self._nodes
+        dt_max = self._dt_max
+        open_, index = self._open, self._index
+        g_, t_, parent_, i_, j_, k_, tb_, closed = (self._g, self._t, self._parent, self._ni, self._nj, self._nk,
+                                                    self._ntb, self._closed)
         n1, span_b, span_c, k_off, span_t = self._span_b // 2, self._span_b, self._span_c, self._k_off, self._span_t
-        heappop, heappush = heapq.heappop, heapq.heappush
+        moves, moves_wait = self._moves, self._moves_wait
         budget = min(budget, lim.nodes - self.expanded)
         while budget > 0:
             if not open_:
                 return self._finish(self._best, reached=False)
-            key = heappop(open_)[2]
-            node = nodes[key]
-            if node[7]:
+            node = heapq.heappop(open_)[2]
+            if closed[node]:
                 continue
-            node[7] = True
+            closed[node] = 1
             budget -= 1
             self.expanded += 1
             self.work += 1
-            g, t, _, i, j, k, tb, _ = node
+            g, t, i, j, k, tb = g_[node], t_[node], i_[node], j_[node], k_[node], tb_[node]
             x, y, z = sx + i * h, sy + j * h, sz + k * h
             tc = t if t < goal_h else goal_h
-            d_goal = math.sqrt((x - gx0 - gvx * tc) ** 2 + (y - gy0 - gvy * tc) ** 2 + (z - gz0 - gvz * tc) ** 2)
+            ex, ey, ez = x - gx0 - gvx * tc, y - gy0 - gvy * tc, z - gz0 - gvz * tc
+            d_goal = math.sqrt(ex * ex + ey * ey + ez * ez)
             if d_goal <= goal_tol and t >= t_clear:
-                return self._finish(key, reached=True)
+                return self._finish(node, reached=True)
             rest = d_goal + v_xy * (t_clear - t if t < t_clear else 0.0)  # metres to go, the wait as metres
             if rest < self._best_d:
-                self._best, self._best_d = key, rest
+                self._best, self._best_d = node, rest
             near: list[int] = []
             if timed and t < mover_end:
-                near = mv.near(x, y, z, t, margin + 1.8 * h, self._dt_max)
-            for di, dj, dk, dt, _ in (self._moves if tb == COLLAPSED else self._moves_wait):
+                near = mv.near(x, y, z, t, margin + 1.8 * h, dt_max)
+            for di, dj, dk, dt, _ in (moves if tb == COLLAPSED else moves_wait):
                 ni, nj, nk = i + di, j + dj, k + dk
                 a, b, c = 2 * ni, 2 * nj, 2 * nk
                 if not (-na <= a <= na and -na <= b <= na and c_lo <= c <= c_hi):
@@ -396,56 +453,75 @@ class GridSearch:
                 nt = t + dt
                 ntb = int(nt / wait_s) if timed and nt < horizon else COLLAPSED
                 nkey = (((ni + n1) * span_b + nj + n1) * span_c + nk + k_off) * span_t + ntb + 1
-                old = nodes.get(nkey)
-                if old is not None and old[7]:
+                old = index.get(nkey, -1)
+                if old >= 0 and closed[old]:
                     continue
                 nx, ny, nz = sx + ni * h, sy + nj * h, sz + nk * h
-                if not (lo[0] <= nx <= hi[0] and lo[1] <= ny <= hi[1] and lo[2] <= nz <= hi[2]):
+                if not (lo_x <= nx <= hi_x and lo_y <= ny <= hi_y and lo_z <= nz <= hi_z):
                     continue
-                if (nx - sx) ** 2 + (ny - sy) ** 2 > r2:
+                if (nx - sx) * (nx - sx) + (ny - sy) * (ny - sy) > r2:
                     continue
                 relaxed = nt < START_RELAX_S
                 level = 2 if relaxed else 1
-                if occ[((a + na) * dim_b + b + na) * dim_c + c - c_lo] >= level:
+                cell = ((a + na) * dim_b + b + na) * dim_c + c - c_lo
+                code = occ[cell]
+                if code == UNKNOWN:
+                    code = self._occupancy(a, b, c)
+                    occ[cell] = code
+                if code >= level:
                     continue
-                if occ[((a - di + na) * dim_b + b - dj + na) * dim_c + c - dk - c_lo] >= level:
+                cell = ((a - di + na) * dim_b + b - dj + na) * dim_c + c - dk - c_lo
+                code = occ[cell]
+                if code == UNKNOWN:
+                    code = self._occupancy(a - di, b - dj, c - dk)
+                    occ[cell] = code
+                if code >= level:
                     continue
                 if near:
                     need = relax if relaxed else margin
-                    if mover_clear(near, nx, ny, nz, nt) < need:
+                    if mv.clearance_of(near, nx, ny, nz, nt) < need:
                         continue
-                    if mover_clear(near, 0.5 * (x + nx), 0.5 * (y + ny), 0.5 * (z + nz), t + 0.5 * dt) < need:
+                    if mv.clearance_of(near, 0.5 * (x + nx), 0.5 * (y + ny), 0.5 * (z + nz), t + 0.5 * dt) < need:
                         continue
                 tc = nt if nt < goal_h else goal_h
-                dn = math.sqrt((nx - gx0 - gvx * tc) ** 2 + (ny - gy0 - gvy * tc) ** 2 + (nz - gz0 - gvz * tc) ** 2)
+                ex, ey, ez = nx - gx0 - gvx * tc, ny - gy0 - gvy * tc, nz - gz0 - gvz * tc
+                dn = math.sqrt(ex * ex + ey * ey + ez * ez)
                 cost = dt * (1.0 + k_dev * (dn if dn < 10.0 else 10.0)) if k_dev > 0.0 else dt
                 if cell_cost is not None:
                     cost += cell_cost(nx, ny, nz)
                 ng = g + cost
-                if old is not None:
-                    if old[0] <= ng:
+                if old >= 0:
+                    if g_[old] <= ng:
                         continue
-                    old[0], old[1], old[2] = ng, nt, key
+                    g_[old], t_[old], parent_[old] = ng, nt, node
+                    target = old
                 else:
-                    nodes[nkey] = [ng, nt, key, ni, nj, nk, ntb, False]
+                    target = len(g_)
+                    index[nkey] = target
+                    g_.append(ng)
+                    t_.append(nt)
+                    parent_.append(node)
+                    i_.append(ni)
+                    j_.append(nj)
+                    k_.append(nk)
+                    tb_.append(ntb)
+                    closed.append(0)
                 self._count += 1
                 hn = (dn - goal_tol if dn > goal_tol else 0.0) / v_xy
                 if t_clear - nt > hn:
                     hn = t_clear - nt
-                heappush(open_, (ng + weight * hn, self._count, nkey))
+                heapq.heappush(open_, (ng + weight * hn, self._count, target))
         if self.expanded >= lim.nodes:
             return self._finish(self._best, reached=False)
         return self.status
 
-    def _finish(self, key: int, *, reached: bool) -> SearchStatus:
-        h = self.lim.grid_m
-        sx, sy, sz = self.scene.start
+    def _finish(self, node: int, *, reached: bool) -> SearchStatus:
+        h = self._h
+        sx, sy, sz = self._sx, self._sy, self._sz
         pts: list[tuple[float, float, float, float]] = []
-        node_key = key
-        while node_key >= 0:
-            node = self._nodes[node_key]
-            pts.append((node[1], sx + node[3] * h, sy + node[4] * h, sz + node[5] * h))
-            node_key = node[2]
+        while node >= 0:
+            pts.append((self._t[node], sx + self._ni[node] * h, sy + self._nj[node] * h, sz + self._nk[node] * h))
+            node = self._parent[node]
         pts.reverse()
         if len(pts) < 2 and not reached:
             self.status = SearchStatus.FAILED

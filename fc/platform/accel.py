@@ -51,6 +51,7 @@ COMPILED_MODULES = (
     "fc.control.mixer",
     "fc.control.cascade",
     "fc.control.refgen",
+    "fc.avoidance.planner",
     "fc.flight.land_detector",
     "fc.flight.failsafe",
     "fc.flight.context",

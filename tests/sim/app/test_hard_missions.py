@@ -27,7 +27,9 @@ KNOWN_FAILING = {
 
 @functools.cache
 def flown(path, controller):
-    return simulate(load_checked(path), controller=controller)
+    # On the true state: the suite judges the avoidance; the onboard EKF has its own tests (tests/fc/estimation)
+    # and the EKF campaign over these scenes is in fc/avoidance/README.md.
+    return simulate(load_checked(path), controller=controller, estimator="truth")
 
 
 def test_the_suite_covers_every_failure_class():
