@@ -18,15 +18,13 @@ import numpy as np
 
 from fc.avoidance.arrays import ObstacleArrays
 from fc.avoidance.config import ApfConfig
-from fc.avoidance.planner import GridSearch, Movers, Plan, PlannerLimits, Scene, SearchStatus, Sphere
+from fc.avoidance.planner import MEMORY_CELLS as MEMORY_CELLS  # the memory lives with the search (compiled)
+from fc.avoidance.planner import GridSearch, Movers, Plan, PlannerLimits, Scene, SearchStatus, Sphere, VisitMemory
 from fc.contracts.types import Obstacle, Vec3
 
 log = logging.getLogger(__name__)
 
 STATIC_SPEED_M_S = 0.05  # an obstacle slower than this is planned round as static [m/s]
-MEMORY_CELL_M = 2.0  # the visited-places memory's cell [m]
-MEMORY_FULL_S = 4.0  # a cell visited this long costs the whole `pln_mem_s` [s]
-MEMORY_CELLS = 4096  # at most this many cells remembered (the oldest are forgotten first)
 NO_BOX_M = 1.0e4  # a box side that is not fenced [m]
 CARROT_LEAD_S = 0.5  # the carrot is this far ahead along the plan [s]
 PLAN_HOLD_S = 1.0  # a plan is kept this long after its end [s]
@@ -100,33 +98,6 @@ def _miss2(dx: float, dy: float, dz: float, wx: float, wy: float, wz: float, t_s
     ts = min(max(ts, 0.0), t_s)
     qx, qy, qz = dx + wx * ts, dy + wy * ts, dz + wz * ts
     return qx * qx + qy * qy + qz * qz
-
-
-class VisitMemory:
-    """Seconds spent per cell of MEMORY_CELL_M; a plan pays `cost_s` min(seconds / MEMORY_FULL_S, 1) to enter one."""
-
-    __slots__ = ("_cells", "cost_s")
-
-    def __init__(self, cost_s: float) -> None:
-        self.cost_s = cost_s
-        self._cells: dict[tuple[int, int, int], float] = {}
-
-    def reset(self) -> None:
-        self._cells.clear()
-
-    def visit(self, p: Vec3, dt_s: float) -> None:
-        key = (math.floor(p[0] / MEMORY_CELL_M), math.floor(p[1] / MEMORY_CELL_M), math.floor(p[2] / MEMORY_CELL_M))
-        cells = self._cells
-        if key not in cells and len(cells) >= MEMORY_CELLS:
-            del cells[next(iter(cells))]
-        cells[key] = cells.get(key, 0.0) + dt_s
-
-    def cost(self, x: float, y: float, z: float) -> float:
-        s = self._cells.get((math.floor(x / MEMORY_CELL_M), math.floor(y / MEMORY_CELL_M),
-                             math.floor(z / MEMORY_CELL_M)))
-        if s is None:
-            return 0.0
-        return self.cost_s * (s / MEMORY_FULL_S if s < MEMORY_FULL_S else 1.0)
 
 
 class PlannerLayer:
@@ -212,13 +183,16 @@ class PlannerLayer:
         dist = math.dist(p, goal)
         stuck = self._stuck(t, dist)
         closing, self._closing = self._closing, False
+        started = False  # the update that starts a search (culling the obstacles, the scene) does no slice
         if self.search is None:
             if self.mode is PlanMode.FIELD and (stuck or closing):
                 self._start(t, p, goal, goal_v, obstacles, floor_z, box, Trigger.STUCK if stuck else Trigger.CLOSING)
+                started = True
             elif self.mode is PlanMode.TRACKING and (closing or (t - self._search_t0 >= self.cfg.pln_replan_s
                                                                  and self._stale(t, p, goal))):
                 self._start(t, p, goal, goal_v, obstacles, floor_z, box, Trigger.REPLAN)
-        if self.search is not None:
+                started = True
+        if self.search is not None and not started:
             self._advance()
         plan = self.plan
         if self.mode is PlanMode.TRACKING and plan is not None:
@@ -261,7 +235,7 @@ class PlannerLayer:
             lim = dataclasses.replace(lim, k_dev_1_m=FOLLOW_K_DEV_1_M, grid_m=0.5 * lim.grid_m,
                                       wait_s=0.5 * lim.wait_s, radius_m=min(lim.radius_m, FOLLOW_RADIUS_M),
                                       nodes=min(lim.nodes, FOLLOW_NODES))
-        self.search = GridSearch(scene, lim, self.memory.cost)
+        self.search = GridSearch(scene, lim, self.memory)
         self._search_t0 = t
         self._search_movers, self._search_goal = bool(movers), goal
         self.searches += 1

@@ -7,23 +7,22 @@ The specification (moves, costs, the goal condition, the margin near the start) 
 
 from __future__ import annotations
 
-import heapq
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
 from fc.contracts.types import mypyc_attr
 
 Vec3 = tuple[float, float, float]
 
-COLLAPSED = -1  # the time index of a node past the movers' horizon: time no longer part of its key
-RASTER_WORK = 1  # units of work of indexing one static sphere (one expansion is one unit)
-BUCKET = 4  # the static spheres' spatial hash: buckets of this many half-steps per axis
-UNKNOWN = 3  # the occupancy code of a half-step point not evaluated yet
-START_RELAX_S = 1.0  # during this much plan time the margin may shrink to the start's own clearance [s]
-_INF = math.inf
+COLLAPSED: Final = -1  # the time index of a node past the movers' horizon: time no longer part of its key
+RASTER_WORK: Final = 1  # units of work of indexing one static sphere (one expansion is one unit)
+BUCKET: Final = 4  # the static spheres' spatial hash: buckets of this many half-steps per axis
+UNKNOWN: Final = 3  # the occupancy code of a half-step point not evaluated yet
+START_RELAX_S: Final = 1.0  # during this much plan time the margin may shrink to the start's own clearance [s]
+_INF: Final = math.inf
 
 
 class SearchStatus(Enum):
@@ -212,6 +211,86 @@ def _moves(lim: PlannerLimits) -> tuple[tuple[int, int, int, float, float], ...]
     return tuple(out)
 
 
+MEMORY_CELL_M: Final = 2.0  # the visited-places memory's cell [m]
+MEMORY_FULL_S: Final = 4.0  # a cell visited this long costs the whole cost [s]
+MEMORY_CELLS: Final = 4096  # at most this many cells remembered (the oldest are forgotten first)
+_MEM_OFF: Final = 1 << 15  # a memory cell index is clamped to +-(_MEM_OFF - 1) per axis and packed into one int
+_MEM_SPAN: Final = 1 << 16
+
+
+def _mem_axis(v: float) -> int:
+    c = math.floor(v / MEMORY_CELL_M)
+    return _MEM_OFF + (c if -_MEM_OFF < c < _MEM_OFF else (_MEM_OFF - 1 if c > 0 else 1 - _MEM_OFF))
+
+
+class VisitMemory:
+    """Seconds spent per cell of MEMORY_CELL_M (cells packed into int keys); a plan pays `cost_s`
+    min(seconds / MEMORY_FULL_S, 1) to enter one."""
+
+    def __init__(self, cost_s: float) -> None:
+        self.cost_s = cost_s
+        self._cells: dict[int, float] = {}
+
+    def reset(self) -> None:
+        self._cells.clear()
+
+    def __len__(self) -> int:
+        return len(self._cells)
+
+    def visit(self, p: Vec3, dt_s: float) -> None:
+        key = (_mem_axis(p[0]) * _MEM_SPAN + _mem_axis(p[1])) * _MEM_SPAN + _mem_axis(p[2])
+        cells = self._cells
+        if key not in cells and len(cells) >= MEMORY_CELLS:
+            del cells[next(iter(cells))]
+        cells[key] = cells.get(key, 0.0) + dt_s
+
+    def cost(self, x: float, y: float, z: float) -> float:
+        s = self._cells.get((_mem_axis(x) * _MEM_SPAN + _mem_axis(y)) * _MEM_SPAN + _mem_axis(z), -1.0)
+        if s < 0.0:
+            return 0.0
+        return self.cost_s * (s / MEMORY_FULL_S if s < MEMORY_FULL_S else 1.0)
+
+
+def _heap_push(hf: list[float], hc: list[int], hn: list[int], f: float, c: int, node: int) -> None:
+    """Push (f, c, node) on the binary heap kept in three parallel lists, ordered by (f, c)."""
+    hf.append(f)
+    hc.append(c)
+    hn.append(node)
+    pos = len(hf) - 1
+    while pos > 0:
+        up = (pos - 1) >> 1
+        uf = hf[up]
+        if uf < f or (uf == f and hc[up] < c):
+            break
+        hf[pos], hc[pos], hn[pos] = uf, hc[up], hn[up]
+        pos = up
+    hf[pos], hc[pos], hn[pos] = f, c, node
+
+
+def _heap_pop(hf: list[float], hc: list[int], hn: list[int]) -> int:
+    """Pop the node of the smallest (f, c) from the heap of `_heap_push` (not empty)."""
+    top = hn[0]
+    f, c, node = hf.pop(), hc.pop(), hn.pop()
+    size = len(hf)
+    if size == 0:
+        return top
+    pos = 0
+    while True:
+        child = 2 * pos + 1
+        if child >= size:
+            break
+        right = child + 1
+        if right < size and (hf[right] < hf[child] or (hf[right] == hf[child] and hc[right] < hc[child])):
+            child = right
+        cf = hf[child]
+        if f < cf or (f == cf and c < hc[child]):
+            break
+        hf[pos], hc[pos], hn[pos] = cf, hc[child], hn[child]
+        pos = child
+    hf[pos], hc[pos], hn[pos] = f, c, node
+    return top
+
+
 class GridSearch:
     """One weighted A* over (lattice cell, time bucket) from a `Scene`; `step(n)` does at most n units of work.
 
@@ -222,13 +301,13 @@ class GridSearch:
     box and the search radius with clearance >= margin to every static sphere and to every mover at its time, and
     so is the midpoint of the move to it. Cost: time, times (1 + k_dev min(d_goal, 10)), plus the memory's cost
     of the cell. Goal condition: within goal_tol of the goal at a plan time >= `t_clear_s` (after every predicted
-    mover has left the goal's surroundings). `cell_cost(x, y, z)` [s] is the visited-places memory (None: no
-    memory). Nodes live in flat arrays indexed by their creation order; an int key per (cell, time bucket) maps
-    to that index.
+    mover has left the goal's surroundings). `memory` is the visited-places memory (None: none).
+    Nodes live in flat arrays indexed by their creation order (an int key per (cell, time bucket) maps to the
+    index); the open set is a binary heap on three parallel lists ordered by (f, push count).
     """
 
     def __init__(self, scene: Scene, lim: PlannerLimits,
-                 cell_cost: Callable[[float, float, float], float] | None = None) -> None:
+                 memory: VisitMemory | None = None) -> None:
         self.scene = scene
         self.lim = lim
         self.status = SearchStatus.SEARCHING
@@ -238,7 +317,7 @@ class GridSearch:
         self._moves = _moves(lim)
         self._moves_wait = (*self._moves, (0, 0, 0, lim.wait_s, 0.0))
         self._dt_max = max(m[3] for m in self._moves_wait)
-        self._cell_cost = cell_cost
+        self._memory = memory
         h = lim.grid_m
         self._h = h
         self._h2 = 0.5 * h
@@ -260,6 +339,20 @@ class GridSearch:
         self._py: list[float] = []
         self._pz: list[float] = []
         self._pr: list[float] = []
+        # the movers' tracks flattened (sample k, mover i at k * nm + i), read natively by `_near`, `_mover_clear`
+        mv = scene.movers
+        self._nm = len(mv.radii_m)
+        self._m_dt = mv.dt_s
+        self._m_samples = len(mv.tracks)
+        self._m_r: list[float] = list(mv.radii_m)
+        self._m_x: list[float] = []
+        self._m_y: list[float] = []
+        self._m_z: list[float] = []
+        for centres in mv.tracks:
+            for c in centres:
+                self._m_x.append(c[0])
+                self._m_y.append(c[1])
+                self._m_z.append(c[2])
         statics = list(scene.statics)
         statics.reverse()
         self._raster: list[Sphere] = statics
@@ -280,8 +373,10 @@ class GridSearch:
         self._nj: list[int] = [0]
         self._nk: list[int] = [0]
         self._ntb: list[int] = [tb0]
-        self._closed = bytearray(1)
-        self._open: list[tuple[float, int, int]] = [(self._heuristic(sx, sy, sz, 0.0), 0, 0)]
+        self._closed: list[bool] = [False]
+        self._open_f: list[float] = [self._heuristic(sx, sy, sz, 0.0)]  # the open heap: (f, push count, node)
+        self._open_c: list[int] = [0]
+        self._open_n: list[int] = [0]
         self._count = 1
         self._best = 0
         self._best_d = self._goal_dist(sx, sy, sz, 0.0) + lim.v_xy_m_s * self._t_clear
@@ -327,6 +422,48 @@ class GridSearch:
                 if math.sqrt(dx * dx + dy * dy + dz * dz) < radii[m] + reach:
                     t_clear = t + mv.dt_s
         return min(t_clear, mv.end_s)
+
+    def _near(self, x: float, y: float, z: float, t: float, reach_m: float, dt_s: float) -> list[int]:
+        """`Movers.near` on the flattened tracks."""
+        out: list[int] = []
+        n, nm = self._m_samples, self._nm
+        k = int(t / self._m_dt)
+        if k >= n - 1:
+            return out
+        k1 = min(n - 1, int((t + dt_s) / self._m_dt) + 1)
+        mx_, my_, mz_, radii = self._m_x, self._m_y, self._m_z, self._m_r
+        for i in range(nm):
+            ia, ib = k * nm + i, k1 * nm + i
+            ax, ay, az = mx_[ia], my_[ia], mz_[ia]
+            bx, by, bz = mx_[ib], my_[ib], mz_[ib]
+            mx, my, mz = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
+            ux, uy, uz = bx - ax, by - ay, bz - az
+            half = 0.5 * math.sqrt(ux * ux + uy * uy + uz * uz)
+            dx, dy, dz = x - mx, y - my, z - mz
+            if math.sqrt(dx * dx + dy * dy + dz * dz) < radii[i] + reach_m + half:
+                out.append(i)
+        return out
+
+    def _mover_clear(self, movers: list[int], x: float, y: float, z: float, t: float) -> float:
+        """`Movers.clearance_of` on the flattened tracks."""
+        u = t / self._m_dt
+        k = int(u)
+        if k >= self._m_samples - 1:
+            return _INF
+        f = u - k
+        nm = self._nm
+        mx_, my_, mz_, radii = self._m_x, self._m_y, self._m_z, self._m_r
+        best = _INF
+        for i in movers:
+            ia, ib = k * nm + i, (k + 1) * nm + i
+            ax, ay, az = mx_[ia], my_[ia], mz_[ia]
+            dx = x - (ax + f * (mx_[ib] - ax))
+            dy = y - (ay + f * (my_[ib] - ay))
+            dz = z - (az + f * (mz_[ib] - az))
+            c = math.sqrt(dx * dx + dy * dy + dz * dz) - radii[i]
+            if c < best:
+                best = c
+        return best
 
     def _index_sphere(self, s: Sphere) -> None:
         """Put a static sphere in every bucket its reach (r + margin) overlaps on the half-step lattice."""
@@ -413,22 +550,22 @@ class GridSearch:
         gx0, gy0, gz0 = self.scene.goal
         gvx, gvy, gvz = self.scene.goal_v
         goal_h = self.scene.goal_horizon_s
-        cell_cost = self._cell_cost
+        memory = self._memory if self._memory is not None and len(self._memory) > 0 else None
         t_clear = self._t_clear
         dt_max = self._dt_max
-        open_, index = self._open, self._index
+        open_f, open_c, open_n, index = self._open_f, self._open_c, self._open_n, self._index
         g_, t_, parent_, i_, j_, k_, tb_, closed = (self._g, self._t, self._parent, self._ni, self._nj, self._nk,
                                                     self._ntb, self._closed)
         n1, span_b, span_c, k_off, span_t = self._span_b // 2, self._span_b, self._span_c, self._k_off, self._span_t
         moves, moves_wait = self._moves, self._moves_wait
         budget = min(budget, lim.nodes - self.expanded)
         while budget > 0:
-            if not open_:
+            if not open_f:
                 return self._finish(self._best, reached=False)
-            node = heapq.heappop(open_)[2]
+            node = _heap_pop(open_f, open_c, open_n)
             if closed[node]:
                 continue
-            closed[node] = 1
+            closed[node] = True
             budget -= 1
             self.expanded += 1
             self.work += 1
@@ -444,23 +581,18 @@ class GridSearch:
                 self._best, self._best_d = node, rest
             near: list[int] = []
             if timed and t < mover_end:
-                near = mv.near(x, y, z, t, margin + 1.8 * h, dt_max)
+                near = self._near(x, y, z, t, margin + 1.8 * h, dt_max)
             for di, dj, dk, dt, _ in (moves if tb == COLLAPSED else moves_wait):
                 ni, nj, nk = i + di, j + dj, k + dk
                 a, b, c = 2 * ni, 2 * nj, 2 * nk
                 if not (-na <= a <= na and -na <= b <= na and c_lo <= c <= c_hi):
-                    continue
-                nt = t + dt
-                ntb = int(nt / wait_s) if timed and nt < horizon else COLLAPSED
-                nkey = (((ni + n1) * span_b + nj + n1) * span_c + nk + k_off) * span_t + ntb + 1
-                old = index.get(nkey, -1)
-                if old >= 0 and closed[old]:
                     continue
                 nx, ny, nz = sx + ni * h, sy + nj * h, sz + nk * h
                 if not (lo_x <= nx <= hi_x and lo_y <= ny <= hi_y and lo_z <= nz <= hi_z):
                     continue
                 if (nx - sx) * (nx - sx) + (ny - sy) * (ny - sy) > r2:
                     continue
+                nt = t + dt
                 relaxed = nt < START_RELAX_S
                 level = 2 if relaxed else 1
                 cell = ((a + na) * dim_b + b + na) * dim_c + c - c_lo
@@ -477,18 +609,23 @@ class GridSearch:
                     occ[cell] = code
                 if code >= level:
                     continue
+                ntb = int(nt / wait_s) if timed and nt < horizon else COLLAPSED
+                nkey = (((ni + n1) * span_b + nj + n1) * span_c + nk + k_off) * span_t + ntb + 1
+                old = index.get(nkey, -1)
+                if old >= 0 and closed[old]:
+                    continue
                 if near:
                     need = relax if relaxed else margin
-                    if mv.clearance_of(near, nx, ny, nz, nt) < need:
+                    if self._mover_clear(near, nx, ny, nz, nt) < need:
                         continue
-                    if mv.clearance_of(near, 0.5 * (x + nx), 0.5 * (y + ny), 0.5 * (z + nz), t + 0.5 * dt) < need:
+                    if self._mover_clear(near, 0.5 * (x + nx), 0.5 * (y + ny), 0.5 * (z + nz), t + 0.5 * dt) < need:
                         continue
                 tc = nt if nt < goal_h else goal_h
                 ex, ey, ez = nx - gx0 - gvx * tc, ny - gy0 - gvy * tc, nz - gz0 - gvz * tc
                 dn = math.sqrt(ex * ex + ey * ey + ez * ez)
                 cost = dt * (1.0 + k_dev * (dn if dn < 10.0 else 10.0)) if k_dev > 0.0 else dt
-                if cell_cost is not None:
-                    cost += cell_cost(nx, ny, nz)
+                if memory is not None:
+                    cost += memory.cost(nx, ny, nz)
                 ng = g + cost
                 if old >= 0:
                     if g_[old] <= ng:
@@ -505,12 +642,12 @@ class GridSearch:
                     j_.append(nj)
                     k_.append(nk)
                     tb_.append(ntb)
-                    closed.append(0)
+                    closed.append(False)
                 self._count += 1
                 hn = (dn - goal_tol if dn > goal_tol else 0.0) / v_xy
                 if t_clear - nt > hn:
                     hn = t_clear - nt
-                heapq.heappush(open_, (ng + weight * hn, self._count, target))
+                _heap_push(open_f, open_c, open_n, ng + weight * hn, self._count, target)
         if self.expanded >= lim.nodes:
             return self._finish(self._best, reached=False)
         return self.status
