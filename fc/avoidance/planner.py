@@ -67,8 +67,8 @@ class Movers:
     """Moving spheres sampled every `dt_s` from plan time 0: `tracks[k][i]` is mover i's centre at k dt_s."""
 
     dt_s: float
-    tracks: tuple[tuple[Vec3, ...], ...]
-    radii_m: tuple[float, ...]  # r + r_uav per mover [m]
+    tracks: "tuple[tuple[Vec3, ...], ...]"  # noqa: UP037 (quoted: fc.platform.accel)
+    radii_m: "tuple[float, ...]"  # noqa: UP037  r + r_uav per mover [m]
 
     @classmethod
     def constant_velocity(cls, movers: Sequence[tuple[Vec3, Vec3, float]], horizon_s: float, dt_s: float) -> Movers:
@@ -154,13 +154,13 @@ class Movers:
 class Scene:
     """What one search plans in: NED, plan time 0 at the start."""
 
-    start: Vec3
-    goal: Vec3
-    goal_v: Vec3  # the goal moves at this velocity up to `goal_horizon_s`, then holds [m/s]
-    statics: tuple[Sphere, ...]
+    start: "Vec3"  # noqa: UP037
+    goal: "Vec3"  # noqa: UP037
+    goal_v: "Vec3"  # noqa: UP037  the goal moves at this velocity up to `goal_horizon_s`, then holds [m/s]
+    statics: "tuple[Sphere, ...]"  # noqa: UP037
     movers: Movers
-    lo: Vec3  # box the nodes stay in [m] (the fence and the floor, already shrunk by the margin)
-    hi: Vec3
+    lo: "Vec3"  # noqa: UP037  box the nodes stay in [m] (the fence and the floor, already shrunk by the margin)
+    hi: "Vec3"  # noqa: UP037
     goal_horizon_s: float = 2.0  # [s]
 
 
