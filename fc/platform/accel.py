@@ -52,6 +52,7 @@ COMPILED_MODULES = (
     "fc.control.mixer",
     "fc.control.cascade",
     "fc.control.refgen",
+    "fc.avoidance.planner",
     "fc.flight.land_detector",
     "fc.flight.failsafe",
     "fc.flight.context",
