@@ -127,26 +127,8 @@ class Movers:
 
     def clearance_m(self, x: float, y: float, z: float, t: float) -> float:
         """Smallest distance beyond the keep-out radius from (x, y, z) to a mover at plan time t (linear between
-        samples; past the last sample: +inf)."""
-        if not self.radii_m:
-            return _INF
-        u = t / self.dt_s
-        k = int(u)
-        if k >= len(self.tracks) - 1:
-            return _INF
-        f = u - k
-        a, b = self.tracks[k], self.tracks[k + 1]
-        best = _INF
-        for i, r in enumerate(self.radii_m):
-            ax, ay, az = a[i]
-            bx, by, bz = b[i]
-            dx = x - (ax + f * (bx - ax))
-            dy = y - (ay + f * (by - ay))
-            dz = z - (az + f * (bz - az))
-            c = math.sqrt(dx * dx + dy * dy + dz * dz) - r
-            if c < best:
-                best = c
-        return best
+        samples; past the last sample: +inf): `clearance_of` over every mover."""
+        return self.clearance_of(list(range(len(self.radii_m))), x, y, z, t)
 
 
 @mypyc_attr(native_class=False)
