@@ -253,7 +253,7 @@ def test_top_level_must_be_an_object(top):
     assert decode_obstacles(top) is Drop.WRONG_TYPE
 
 
-@pytest.mark.parametrize("payload", [None, "{}", 123, ["{}"], object()], ids=repr)
+@pytest.mark.parametrize("payload", [None, "{}", 123, ["{}"], object()], ids=["None", "str", "int", "list", "object"])
 def test_non_bytes_are_a_drop_not_an_exception(payload):
     assert decode_target(payload) is Drop.WRONG_TYPE
     assert decode_obstacles(payload) is Drop.WRONG_TYPE
