@@ -262,9 +262,10 @@ def test_follow_me_waits_for_its_target_then_follows_it_at_the_configured_offset
         assert await drone.param.get_param_float("FLW_TGT_FA") == pytest.approx(90.0)
         assert await drone.param.get_param_int("FLW_TGT_ALT_M") == 0
         # MAVSDK sends a target when set_target_location is called (and once a second of wall time): in
-        # lockstep that is seconds of sim time apart, so widen the target-loss timeout (FT_LOSS_T), as for
-        # offboard's COM_OF_LOSS_T above
-        await drone.param.set_param_float("FT_LOSS_T", 10.0)
+        # lockstep that is seconds of sim time apart (tens of seconds while this process waits for a core on a
+        # loaded machine), so widen the target-loss timeout (FT_LOSS_T) to its maximum, as for offboard's
+        # COM_OF_LOSS_T above
+        await drone.param.set_param_float("FT_LOSS_T", 60.0)
 
         await drone.action.set_takeoff_altitude(5.0)
         await drone.action.arm()
