@@ -1,8 +1,9 @@
 """How far an estimate was from the truth: the result JSON's `estimate_error` (interfaces.md 8). Pure.
 
 `EstimateError.add(truth, estimate)` once per control step (position [m] and velocity [m/s] NED, attitude as
-quaternions FRD -> NED); `result()` gives `pos_rms_m`, `pos_max_m`, `vel_rms_m_s`, `att_rms_deg` (all zero
-without samples, as for the truth estimator). The attitude error is the angle of q_true * conj(q_est).
+quaternions FRD -> NED); `result()` gives `pos_rms_m`, `pos_max_m`, `vel_rms_m_s`, `att_rms_deg`, and the maxima
+`vel_max_m_s`, `att_max_deg` (all zero without samples, as for the truth estimator). The attitude error is the
+angle of q_true * conj(q_est).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ def attitude_error_vec(q_true: Quat, q_est: Quat) -> Vec3:
 class EstimateError:
     """Running RMS and maximum of the estimate's error against the truth."""
 
-    __slots__ = ("_att2", "_n", "_pos2", "_pos_max", "_vel2")
+    __slots__ = ("_att2", "_att_max2", "_n", "_pos2", "_pos_max", "_vel2", "_vel_max2")
 
     def __init__(self) -> None:
         self._n = 0
@@ -40,14 +41,20 @@ class EstimateError:
         self._vel2 = 0.0
         self._att2 = 0.0
         self._pos_max = 0.0
+        self._vel_max2 = 0.0
+        self._att_max2 = 0.0
 
     def add(self, p_true: Vec3, v_true: Vec3, q_true: Quat, p_est: Vec3, v_est: Vec3, q_est: Quat) -> None:
         e2 = (p_true[0] - p_est[0]) ** 2 + (p_true[1] - p_est[1]) ** 2 + (p_true[2] - p_est[2]) ** 2
         self._pos2 += e2
         self._pos_max = max(self._pos_max, math.sqrt(e2))
-        self._vel2 += (v_true[0] - v_est[0]) ** 2 + (v_true[1] - v_est[1]) ** 2 + (v_true[2] - v_est[2]) ** 2
+        ev2 = (v_true[0] - v_est[0]) ** 2 + (v_true[1] - v_est[1]) ** 2 + (v_true[2] - v_est[2]) ** 2
+        self._vel2 += ev2
+        self._vel_max2 = max(self._vel_max2, ev2)
         ax, ay, az = attitude_error_vec(q_true, q_est)
-        self._att2 += ax * ax + ay * ay + az * az
+        ea2 = ax * ax + ay * ay + az * az
+        self._att2 += ea2
+        self._att_max2 = max(self._att_max2, ea2)
         self._n += 1
 
     @property
@@ -58,6 +65,8 @@ class EstimateError:
         """The `estimate_error` object (zeros without samples)."""
         n = self._n
         if n == 0:
-            return {"pos_rms_m": 0.0, "pos_max_m": 0.0, "vel_rms_m_s": 0.0, "att_rms_deg": 0.0}
+            return {"pos_rms_m": 0.0, "pos_max_m": 0.0, "vel_rms_m_s": 0.0, "att_rms_deg": 0.0,
+                    "vel_max_m_s": 0.0, "att_max_deg": 0.0}
         return {"pos_rms_m": math.sqrt(self._pos2 / n), "pos_max_m": self._pos_max,
-                "vel_rms_m_s": math.sqrt(self._vel2 / n), "att_rms_deg": math.degrees(math.sqrt(self._att2 / n))}
+                "vel_rms_m_s": math.sqrt(self._vel2 / n), "att_rms_deg": math.degrees(math.sqrt(self._att2 / n)),
+                "vel_max_m_s": math.sqrt(self._vel_max2), "att_max_deg": math.degrees(math.sqrt(self._att_max2))}

@@ -27,6 +27,7 @@ from fc.flight.controller import FlightController
 from fc.platform import accel
 from sim.app.benchmarks.apf import bench_apf_us
 from sim.app.benchmarks.campaign import campaign_flights_per_s
+from sim.app.benchmarks.estimate_error import estimate_errors
 from sim.app.benchmarks.estimator import estimator_us, inprocess_ekf_steps_per_s
 from sim.app.benchmarks.planner import bench_planner_us
 from sim.app.scenarios import Scenario, build_sim
@@ -277,6 +278,7 @@ def run_bench(quick: bool = False, sitl: bool = True) -> dict[str, Any]:
         "compiled_cores": all(accel.compiled().values()),  # fc.platform.accel: mypyc-compiled, or pure Python
         "inprocess_steps_per_s": inprocess_steps_per_s(n),  # on the truth: the control path alone
         "inprocess_ekf_steps_per_s": inprocess_ekf_steps_per_s(n),
+        "estimate_error": estimate_errors(quick),  # the EKF against the truth per flight (hover, S2, S3, M1-M4)
         "estimator_us_p50": e50,
         "estimator_us_p99": e99,
         "inprocess_cascade_steps_per_s": inprocess_cascade_steps_per_s(n),

@@ -15,15 +15,9 @@ import time
 import numpy as np
 
 from fc.config.tree import load_config
-from fc.contracts.modes import Mode
 from fc.estimation.ekf import Ekf
 from fc.estimation.estimator import HomeOrigin
-from fc.flight.commands import Arm, Takeoff
-from sim.app.simulate import OnboardEstimate
-from sim.plant.inprocess import InProcessSim
 from sim.plant.kinematic import KinematicFlight
-from sim.plant.params import load_profile
-from sim.plant.plant import Plant
 from sim.plant.sensors import SensorConfig, Sensors
 
 
@@ -54,31 +48,9 @@ def estimator_us(cycles: int = 4000) -> tuple[float, float]:
 def inprocess_ekf_steps_per_s(steps: int = 20_000) -> float:
     """Control steps per wall second of the full FlightController hovering at 10 m on the EKF (sensors made,
     filter fed, controller stepped on the estimate; NT-ST-SMC, 500 Hz, two 1 kHz physics steps per step)."""
-    cfg = load_config(overrides={"controller": "nt_st_smc", "estimator": "ekf"})
-    from fc.flight.controller import FlightController
+    from sim.app.benchmarks.estimate_error import hovering_on_ekf
 
-    fc = FlightController(cfg)
-    sim = InProcessSim(Plant(load_profile("paper")), control_hz=cfg.control_rate_hz,
-                       sensors=Sensors(SensorConfig(), cfg.control_rate_hz))
-    onboard = OnboardEstimate(fc, sim)
-
-    def one() -> None:
-        out = onboard.step(onboard.state(sim.state()), None)
-        if out is not None:
-            sim.advance(out)
-
-    for _ in range(10 * 500):  # align, converge, the land detector confirms the ground
-        one()
-        if fc.prearm_ok():
-            break
-    if fc.command(Arm()) or fc.command(Takeoff(10.0)):
-        raise RuntimeError("bench: arm or takeoff refused on the EKF")
-    for _ in range(60 * 500):
-        one()
-        if fc.mode is Mode.HOLD:
-            break
-    for _ in range(2500):
-        one()
+    one = hovering_on_ekf("nt_st_smc")
     t0 = time.perf_counter()
     for _ in range(steps):
         one()

@@ -27,3 +27,13 @@ def test_the_estimator_benchmark_times_the_filter_per_imu_sample():
 
     p50, p99 = estimator_us(cycles=60)
     assert 0.0 < p50 <= p99 < 1e5
+
+
+def test_the_estimate_error_benchmark_gives_the_ekfs_error_in_a_hover_and_a_scenario():
+    from sim.app.benchmarks.estimate_error import hover_error, scenario_error
+
+    keys = {"pos_rms_m", "pos_max_m", "vel_rms_m_s", "vel_max_m_s", "att_rms_deg", "att_max_deg"}
+    for e in (hover_error(hold_s=2.0), scenario_error("S2")):
+        assert set(e) == keys
+        assert 0.0 < e["pos_rms_m"] <= e["pos_max_m"] < 1.0 and 0.0 < e["vel_rms_m_s"] <= e["vel_max_m_s"] < 0.5
+        assert 0.0 < e["att_rms_deg"] <= e["att_max_deg"] < 5.0 and e["att_rms_deg"] < 1.0

@@ -10,7 +10,7 @@ from sim.app.scenarios import metrics, run, scenario
 from sim.app.simulate import load_checked, simulate
 
 MISSIONS = Path(__file__).resolve().parents[3] / "missions"
-ERROR_KEYS = {"pos_rms_m", "pos_max_m", "vel_rms_m_s", "att_rms_deg"}
+ERROR_KEYS = {"pos_rms_m", "pos_max_m", "vel_rms_m_s", "att_rms_deg", "vel_max_m_s", "att_max_deg"}
 
 
 def test_the_result_names_the_estimator_and_its_error_zero_on_the_truth():
