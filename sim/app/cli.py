@@ -143,13 +143,13 @@ def cmd_report(args: argparse.Namespace) -> int:
         import matplotlib  # noqa: F401  (the `plot` extra)
     except ImportError:
         raise ConfigError("report needs matplotlib: install quadsitl[plot] (pip install 'quadsitl[plot]')") from None
-    from sim.app.report import DEFAULT_MISSIONS, DEFAULT_OUT, DEFAULT_SCENARIOS, build_report
+    from sim.app.report import DEFAULT_MISSIONS, DEFAULT_OUT, DEFAULT_SCENARIOS, ESTIMATORS_DEFAULT, build_report
 
     logging.getLogger("quadsitl.report").setLevel(logging.INFO)  # a progress line per flight on stderr
     res = build_report(Path(args.out) if args.out else DEFAULT_OUT, jobs=args.jobs,
                        scenarios=args.scenarios or DEFAULT_SCENARIOS,
                        missions=DEFAULT_MISSIONS if args.missions is None else args.missions,
-                       estimator=args.estimator)
+                       estimators=ESTIMATORS_DEFAULT if args.estimator is None else (args.estimator,))
     if args.json:
         print(json.dumps(res))
     else:
@@ -344,8 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a subset of S1 S2 S3 S2:ideal S3:ideal (default all; Figs 1-12 from S3)")
     r.add_argument("--missions", nargs="*", metavar="MISSION.yaml",
                    help="missions to fly (default missions/paper-m1..m4.yaml; none: no mission section)")
-    r.add_argument("--estimator", choices=ESTIMATORS, default="truth",
-                   help=_EST_HELP + " (default truth: the paper's full state feedback)")
+    r.add_argument("--estimator", choices=ESTIMATORS,
+                   help="fly everything on this one estimator alone: truth (the paper's full state feedback, as "
+                        "the report flew before the EKF's rows) or ekf (figures and tables on the onboard EKF); "
+                        "default: figures and tables on truth, and the same scenarios and missions on the EKF, "
+                        "its rows and estimate errors beside truth's")
     r.add_argument("--json", action="store_true", help="print one JSON object: the files written and the tables")
     r.set_defaults(func=cmd_report)
 

@@ -1,6 +1,8 @@
 """`quadsitl report`: the paper's figures (PNG) and tables (one Markdown file) reproduced in process. I/O shell.
 
-Deterministic; what it runs and writes is in sim/README.md.
+Deterministic. By default the figures and tables fly on the truth (the paper's full state feedback) and the
+same scenarios and missions fly again on the onboard EKF (the sim's seeded sensors), whose rows and estimate
+errors go beside truth's (`ESTIMATORS_DEFAULT`); what it runs and writes is in the README's report section.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from fc.contracts.names import CONTROLLERS
+from fc.contracts.names import CONTROLLERS, ESTIMATORS
 from fc.contracts.schema import ConfigError
 from gcs.track import Track, closest_approach, moving_obstacles, ned_to_enu
 
@@ -30,6 +32,10 @@ FIGURE_SCENARIO = "S3"
 MISSIONS_DIR = Path(__file__).resolve().parents[2] / "missions"
 DEFAULT_MISSIONS = tuple(str(MISSIONS_DIR / f"paper-m{k}.yaml") for k in range(1, 5))
 DEFAULT_OUT = Path("runs") / "report"
+# What the report flies on: the first estimator flies the figures and the tables (`scenarios`, `missions`), each
+# other one the same scenarios and missions again, its rows beside the first's (`beside`)
+ESTIMATORS_DEFAULT = ("truth", "ekf")
+EST_LABEL = {"truth": "truth", "ekf": "EKF"}
 RECORD_EVERY = 10  # mission track rows kept for the pictures: every 10th control step (50 Hz)
 WINDOW_S = 10.0  # the time axis of the surface, command and attitude figures (the t_conv window)
 
@@ -328,8 +334,10 @@ def scenario_job(key: str, controller: str, out: str | None, profile: str = "pap
     name, inner = parse_scenario_key(key)
     sc = scenario(name)
     t0 = time.perf_counter()
-    tr = run(sc, controller, inner, profile, estimator=estimator)
-    res: dict[str, Any] = {"key": key, "controller": controller, "metrics": metrics(sc, tr), "figures": []}
+    rigs: list[Any] = []
+    tr = run(sc, controller, inner, profile, estimator=estimator, rig_out=rigs)
+    res: dict[str, Any] = {"key": key, "controller": controller, "estimator": estimator, "metrics": metrics(sc, tr),
+                           "estimate_error": rigs[0].error.result(), "figures": []}
     if out is not None:
         res["figures"] = scenario_figures(Path(out), tr, controller, f"{name} ({inner} inner loop)")
     log.debug("%s %s: %.1f s", key, controller, time.perf_counter() - t0)
@@ -366,7 +374,8 @@ def mission_job(path: str, controller: str, out: str | None, estimator: str = "t
     mission = load_checked(path)
     record: list[dict[str, Any]] = []
     res = simulate(mission, controller=controller, record=record, estimator=estimator)
-    row: dict[str, Any] = {"path": path, "mission": mission.name, "controller": controller, "result": res,
+    row: dict[str, Any] = {"path": path, "mission": mission.name, "controller": controller, "estimator": estimator,
+                           "result": res,
                            "capture_point_enu": capture_point_enu(record, res["capture_time_s"]), "figures": [],
                            "closest_approach": None}
     if out is not None:
@@ -405,14 +414,14 @@ def run_jobs(tasks: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], jobs: 
 
 # ---- assembling the results --------------------------------------------------------------------------------
 
-def assemble_compare(key: str, ms: dict[str, dict[str, Any]], profile: str = "paper",
-                     estimator: str = "truth") -> dict[str, Any]:
+def assemble_compare(key: str, ms: dict[str, dict[str, Any]], profile: str = "paper", estimator: str = "truth",
+                     errors: dict[str, dict[str, float]] | None = None) -> dict[str, Any]:
     """The compare JSON object (sim.app.scenarios.compare) of scenario key `key` from the two controllers' metrics
-    (the estimate errors are compare's own; the report leaves them at zero)."""
+    and estimate errors (zeros when not given)."""
     from sim.app.scenarios import compare_result
 
     name, inner = parse_scenario_key(key)
-    return compare_result(name, inner, profile, ms, estimator)
+    return compare_result(name, inner, profile, ms, estimator, errors)
 
 
 def _f(v: Any, unit: str = "", digits: int = 3) -> str:
@@ -442,42 +451,71 @@ def _table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
     return [*out, ""]
 
 
-def scenario_tables(cmp: dict[str, Any]) -> list[str]:
-    """Markdown tables of one scenario: surfaces, attitude, tracking and chattering, paper beside ours."""
+def scenario_tables(cmp: dict[str, Any], other: dict[str, Any] | None = None) -> list[str]:
+    """Markdown tables of one scenario: surfaces, attitude, tracking and chattering, paper beside ours; with
+    `other` (the same scenario's compare object on another estimator, the EKF) its columns beside ours and its
+    estimate errors."""
     st, nt, ratio = cmp["controllers"]["st_smc"], cmp["controllers"]["nt_st_smc"], cmp["nt_over_st"]
+    if other is not None:
+        ost, ont, oratio = other["controllers"]["st_smc"], other["controllers"]["nt_st_smc"], other["nt_over_st"]
+        lab = EST_LABEL.get(other["estimator"], other["estimator"])
     lines = ["Sliding variables, t_conv [s] (paper: ST Figs 1-2, NT Figs 7-8 text and Table 3 reaching times):", ""]
     rows = []
     for ch in ("x", "y", "z", "roll", "pitch", "yaw"):
         g = "surface_convergence_s"
         rows.append([f"s_{ch}", _paper(g, ch, "st_smc"), _f(st[g][ch]), _paper(g, ch, "nt_st_smc"),
-                     _paper("reaching_time_table3_s", ch, "nt_st_smc"), _f(nt[g][ch]), _f(ratio[g][ch])])
-    lines += _table(["channel", "paper ST", "ours ST", "paper NT", "paper NT Table 3", "ours NT", "NT/ST"], rows)
+                     _paper("reaching_time_table3_s", ch, "nt_st_smc"), _f(nt[g][ch]), _f(ratio[g][ch])]
+                    + ([_f(ost[g][ch]), _f(ont[g][ch])] if other is not None else []))
+    head = ["channel", "paper ST", "ours ST", "paper NT", "paper NT Table 3", "ours NT", "NT/ST"]
+    lines += _table(head + ([f"{lab} ST", f"{lab} NT"] if other is not None else []), rows)
     lines += ["Attitude error: t_conv [s] and overshoot [%] (paper: ST Fig 5, NT Fig 11):", ""]
     rows = []
     for a in ("roll", "pitch", "yaw"):
         g, o = "attitude_convergence_s", "overshoot_pct"
         rows.append([a, _paper(g, a, "st_smc"), _f(st[g][a]), _paper(g, a, "nt_st_smc"), _f(nt[g][a]),
-                     _f(ratio[g][a]), _paper(o, a, "st_smc"), _f(st[o][a]), _f(nt[o][a])])
-    lines += _table(["angle", "paper ST t_conv", "ours ST", "paper NT t_conv", "ours NT", "NT/ST",
-                     "paper ST overshoot", "ours ST", "ours NT"], rows)
+                     _f(ratio[g][a]), _paper(o, a, "st_smc"), _f(st[o][a]), _f(nt[o][a])]
+                    + ([_f(ost[g][a]), _f(ont[g][a]), _f(ost[o][a]), _f(ont[o][a])] if other is not None else []))
+    head = ["angle", "paper ST t_conv", "ours ST", "paper NT t_conv", "ours NT", "NT/ST", "paper ST overshoot",
+            "ours ST", "ours NT"]
+    lines += _table(head + ([f"{lab} ST t_conv", f"{lab} NT t_conv", f"{lab} ST overshoot", f"{lab} NT overshoot"]
+                            if other is not None else []), rows)
     lines += ["Tracking, disturbance and chattering (the paper's claims are qualitative: Figs 3-4, 6, 9-10, 12 "
               "and the text):", ""]
-    rows = [
-        ["position RMS [m]", _f(st["position_rms_m"]), _f(nt["position_rms_m"]), _f(ratio["position_rms_m"]),
-         "tracks the reference path well (Figs 6, 12)"],
-        ["disturbance peak 10-15 s [m]", _f(st["disturbance_peak_m"]), _f(nt["disturbance_peak_m"]),
-         _f(ratio["disturbance_peak_m"]), "NT: smaller disturbance effect (text)"],
-        ["RMS after 20 s [m]", _f(st["post_disturbance_rms_m"]), _f(nt["post_disturbance_rms_m"]),
-         _f(ratio["post_disturbance_rms_m"]), "NT: smaller disturbance effect (text)"],
+    specs: list[tuple[str, Callable[[dict[str, Any]], Any], str]] = [
+        ("position RMS [m]", lambda m: m["position_rms_m"], "tracks the reference path well (Figs 6, 12)"),
+        ("disturbance peak 10-15 s [m]", lambda m: m["disturbance_peak_m"], "NT: smaller disturbance effect (text)"),
+        ("RMS after 20 s [m]", lambda m: m["post_disturbance_rms_m"], "NT: smaller disturbance effect (text)"),
     ]
     for u in ("U1", "U2", "U3", "U4"):
         unit = "N/s" if u == "U1" else "N m/s"
-        rows.append([f"total variation {u} [{unit}]", _f(st["control_tv_per_s"][u]), _f(nt["control_tv_per_s"][u]),
-                     _f(ratio["control_tv_per_s"][u]), "no chattering (Figs 3-4, 9-10)"])
-    rows.append(["saturated control steps", f"{100 * st['saturated_fraction']:.2f} %",
-                 f"{100 * nt['saturated_fraction']:.2f} %", _f(ratio["saturated_fraction"]), "-"])
-    lines += _table(["metric", "ours ST", "ours NT", "NT/ST", "paper"], rows)
+        specs.append((f"total variation {u} [{unit}]", lambda m, u=u: m["control_tv_per_s"][u],
+                      "no chattering (Figs 3-4, 9-10)"))
+    rows = []
+    for label, get, paper in specs:
+        beside = [_f(get(ost)), _f(get(ont)), _f(get(oratio))] if other is not None else []
+        rows.append([label, _f(get(st)), _f(get(nt)), _f(get(ratio)), *beside, paper])
+    pct = [f"{100 * st['saturated_fraction']:.2f} %", f"{100 * nt['saturated_fraction']:.2f} %",
+           _f(ratio["saturated_fraction"])]
+    if other is not None:
+        pct += [f"{100 * ost['saturated_fraction']:.2f} %", f"{100 * ont['saturated_fraction']:.2f} %",
+                _f(oratio["saturated_fraction"])]
+    rows.append(["saturated control steps", *pct, "-"])
+    head = ["metric", "ours ST", "ours NT", "NT/ST"]
+    lines += _table(head + ([f"{lab} ST", f"{lab} NT", f"{lab} NT/ST"] if other is not None else []) + ["paper"],
+                    rows)
+    if other is not None:
+        lines += [f"Estimate error of the {lab} runs (the estimate against the truth over the run):", ""]
+        lines += _table(ERROR_HEAD, [error_row(LABEL[c], other["estimate_error"][c]) for c in CONTROLLERS])
     return lines
+
+
+ERROR_HEAD = ("run", "position RMS", "position max", "velocity RMS", "attitude RMS")
+
+
+def error_row(run: str, err: dict[str, float]) -> list[str]:
+    """One row of an estimate-error table (fc.contracts.estimate_error's result)."""
+    return [run, _f(err["pos_rms_m"], " m"), _f(err["pos_max_m"], " m"), _f(err["vel_rms_m_s"], " m/s"),
+            _f(err["att_rms_deg"], " deg")]
 
 
 def _geomean(xs: Sequence[float | None]) -> tuple[float | None, int]:
@@ -536,6 +574,17 @@ Why our numbers differ from the paper's (the design notes are in `../shared/desi
 """
 
 
+def mission_row(m: dict[str, Any], estimator: str) -> list[str]:
+    """One row of the mission table: the run's result beside what the paper reports."""
+    r = m["result"]
+    cap = m["capture_point_enu"]
+    return [m["mission"], LABEL.get(m["controller"], m["controller"]), EST_LABEL.get(estimator, estimator),
+            _f(r["success"]), _f(r["collided"]), _f(r["min_clearance_m"], " m"), _f(r["capture_time_s"], " s"),
+            "-" if cap is None else f"({cap[0]:.1f}, {cap[1]:.1f})", _f(r["follow_median_m"], " m"),
+            _f(r["follow_max_m"], " m"), _f(r["max_tilt_deg"], " deg"),
+            PAPER_MISSIONS.get(m["mission"], {}).get("paper", "-")]
+
+
 def render_markdown(data: dict[str, Any]) -> str:
     """report.md from the assembled report data (pure)."""
     by_num = sorted(data["figures"], key=lambda f: (f["figure"] is None, f["figure"] or 0, f["file"]))
@@ -546,6 +595,16 @@ def render_markdown(data: dict[str, Any]) -> str:
              "pictures show East / North / Up (the paper's x, y, z), the time plots NED / FRD, as labelled.", "",
              f"Generated in {data['wall_time_s']:.1f} s of wall time with {data['jobs']} process(es), vehicle "
              f"profile `{data['profile']}`.", ""]
+    primary = data.get("estimator", "truth")
+    beside = data.get("beside", {})
+    lab = EST_LABEL.get(primary, primary)
+    other_lab = ", ".join(EST_LABEL.get(e, e) for e in beside)
+    flown = ("the truth (the simulator's state: the paper's full state feedback)" if primary == "truth" else
+             "the onboard EKF on the simulator's seeded, noisy sensors")
+    lines += [f"Figures and tables flown on {flown}" + (
+        f"; the same scenarios and missions flown again on the {other_lab} (the onboard estimator on the "
+        f"simulator's seeded, noisy sensors; the scenarios start the filter at their initial state), its columns "
+        f"and rows beside {lab}'s and its estimate error against the truth." if beside else "."), ""]
     fig_run = data.get("figure_scenario")
     lines += ["## Controllers: ST-SMC and NT-ST-SMC", ""]
     if fig_run is not None:
@@ -559,10 +618,11 @@ def render_markdown(data: dict[str, Any]) -> str:
             lines += [f"**Figure {f['figure']}** (paper: *{f['caption']}*). Ours: {f['ours']}.", "",
                       f"![Figure {f['figure']}]({f['file']})", ""]
     lines += ["## Tables: the paper's numbers beside ours", ""]
+    other_est = next(iter(beside), None)  # the estimator beside (the EKF), if any
     for key, cmp in data["scenarios"].items():
         name, inner = parse_scenario_key(key)
         lines += [f"### {name}, {inner} inner loop", ""]
-        lines += scenario_tables(cmp)
+        lines += scenario_tables(cmp, beside[other_est]["scenarios"].get(key) if other_est else None)
     if data["scenarios"]:
         lines += ["### Where we agree and where we do not", "", *observations(data["scenarios"]), ""]
     lines += [WHY, ""]
@@ -572,18 +632,21 @@ def render_markdown(data: dict[str, Any]) -> str:
                   "true surface distance minus the vehicle radius at every control step, times are mission-clock "
                   "seconds after takeoff. Capture point = where the target was at capture, (East, North) = the "
                   "paper's (x, y).", ""]
+        others = {(m["mission"], m["controller"]): m for m in beside[other_est]["missions"]} if other_est else {}
         rows = []
         for m in data["missions"]:
-            r = m["result"]
-            paper = PAPER_MISSIONS.get(m["mission"], {})
-            cap = m["capture_point_enu"]
-            rows.append([m["mission"], LABEL.get(m["controller"], m["controller"]), _f(r["success"]),
-                         _f(r["collided"]), _f(r["min_clearance_m"], " m"), _f(r["capture_time_s"], " s"),
-                         "-" if cap is None else f"({cap[0]:.1f}, {cap[1]:.1f})",
-                         _f(r["follow_median_m"], " m"), _f(r["follow_max_m"], " m"),
-                         _f(r["max_tilt_deg"], " deg"), paper.get("paper", "-")])
-        lines += _table(["mission", "controller", "success", "collided", "min clearance", "capture time",
-                         "capture point (E, N)", "follow median", "follow max", "max tilt", "paper"], rows)
+            rows.append(mission_row(m, primary))
+            o = others.get((m["mission"], m["controller"]))
+            if o is not None:
+                rows.append(mission_row(o, other_est))
+        lines += _table(["mission", "controller", "estimator", "success", "collided", "min clearance",
+                         "capture time", "capture point (E, N)", "follow median", "follow max", "max tilt", "paper"],
+                        rows)
+        if others:
+            lines += [f"Estimate error of the {EST_LABEL.get(other_est, other_est)} mission runs (the estimate "
+                      "against the truth at every control step):", ""]
+            lines += _table(ERROR_HEAD, [error_row(f"{o['mission']}, {LABEL.get(o['controller'], o['controller'])}",
+                                                   o["result"]["estimate_error"]) for o in others.values()])
         pictured = [m for m in data["missions"] if m.get("closest_approach")]
         if pictured:
             lines += ["Closest approach to each obstacle in the pictured runs (the 50 Hz track of the pictures; "
@@ -609,9 +672,12 @@ def render_markdown(data: dict[str, Any]) -> str:
 
 def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[str] = DEFAULT_SCENARIOS,
                  missions: Sequence[str] = DEFAULT_MISSIONS, controllers: Sequence[str] = CONTROLLERS,
-                 profile: str = "paper", estimator: str = "truth") -> dict[str, Any]:
-    """Run everything, write the PNGs and report.md into `out`; returns the report data (JSON-able). Flown on
-    `estimator`: truth (the paper's full state feedback, the default) or ekf (the onboard EKF)."""
+                 profile: str = "paper", estimators: Sequence[str] = ESTIMATORS_DEFAULT) -> dict[str, Any]:
+    """Run everything, write the PNGs and report.md into `out`; returns the report data (JSON-able).
+
+    The first of `estimators` (truth: the paper's full state feedback; ekf: the onboard EKF) flies the figures
+    and the tables (`scenarios`, `missions`); each other one flies the same scenarios and missions again, without
+    pictures, under `beside[name]` (its rows beside the first's in report.md)."""
     from sim.app.simulate import load_checked
 
     t0 = time.perf_counter()
@@ -620,6 +686,10 @@ def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[
     for c in controllers:
         if c not in CONTROLLERS:
             raise ConfigError(f"controller: must be one of {', '.join(CONTROLLERS)}, got {c!r}")
+    ests = list(dict.fromkeys(estimators))
+    if not ests or any(e not in ESTIMATORS for e in ests):
+        raise ConfigError(f"--estimator: must be one or more of {', '.join(ESTIMATORS)}, got {list(estimators)}")
+    primary = ests[0]
     keys = list(dict.fromkeys(scenarios))
     for k in keys:
         parse_scenario_key(k)
@@ -627,18 +697,29 @@ def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[
     out = check_out_dir(Path(out))
     fig_key = FIGURE_SCENARIO if FIGURE_SCENARIO in keys else (keys[0] if keys else None)
     tasks: list[tuple[Callable[..., Any], tuple[Any, ...]]] = []
-    for p, m in loaded.items():  # the long runs first, so the pool stays busy
-        plot_ctrl = m.controller if m.controller in controllers else controllers[0]
-        tasks += [(mission_job, (p, c, str(out) if c == plot_ctrl else None, estimator)) for c in controllers]
-    for k in sorted(keys, key=lambda k: k.startswith("S1")):
-        tasks += [(scenario_job, (k, c, str(out) if k == fig_key else None, profile, estimator))
-                  for c in CONTROLLERS]
+    for est in ests:
+        for p, m in loaded.items():  # the long runs first, so the pool stays busy
+            plot_ctrl = m.controller if m.controller in controllers else controllers[0]
+            tasks += [(mission_job, (p, c, str(out) if c == plot_ctrl and est == primary else None, est))
+                      for c in controllers]
+    for est in ests:
+        for k in sorted(keys, key=lambda k: k.startswith("S1")):
+            tasks += [(scenario_job, (k, c, str(out) if k == fig_key and est == primary else None, profile, est))
+                      for c in CONTROLLERS]
     log.info("report: %d runs with %d process(es) into %s", len(tasks), jobs, out)
     results = run_jobs(tasks, jobs)
-    sc_res = [r for r in results if "key" in r]
-    ms_res = [r for r in results if "path" in r]
-    scen = {k: assemble_compare(k, {r["controller"]: r["metrics"] for r in sc_res if r["key"] == k}, profile,
-                                estimator) for k in keys}
+
+    def tables(est: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+        sc_res = [r for r in results if "key" in r and r["estimator"] == est]
+        ms_res = [r for r in results if "path" in r and r["estimator"] == est]
+        scen = {k: assemble_compare(k, {r["controller"]: r["metrics"] for r in sc_res if r["key"] == k}, profile,
+                                    est, {r["controller"]: r["estimate_error"] for r in sc_res if r["key"] == k})
+                for k in keys}
+        rows = [{k: r[k] for k in ("mission", "controller", "path", "result", "capture_point_enu",
+                                   "closest_approach")} for r in ms_res]
+        return scen, rows
+
+    scen, mission_rows = tables(primary)
     figures = [f for r in results for f in r["figures"]]
     data: dict[str, Any] = {
         "out": str(out),
@@ -647,12 +728,12 @@ def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[
         "figures": figures,
         "figure_scenario": fig_key,
         "scenarios": scen,
-        "missions": [{k: r[k] for k in ("mission", "controller", "path", "result", "capture_point_enu",
-                                        "closest_approach")}
-                     for r in ms_res],
+        "missions": mission_rows,
         "jobs": jobs,
         "profile": profile,
         "wall_time_s": 0.0,
+        "estimator": primary,
+        "beside": {est: dict(zip(("scenarios", "missions"), tables(est), strict=True)) for est in ests[1:]},
     }
     data["wall_time_s"] = time.perf_counter() - t0
     (out / "report.md").write_text(render_markdown(data))

@@ -1,6 +1,7 @@
 """quadsitl report: the figures are valid PNGs named after the paper's figures, report.md shows every one and puts
-the paper's numbers beside ours, the snapshots are at the moments claimed, the JSON is the compare result,
-parallel equals serial, and bad input exits 2."""
+the paper's numbers beside ours, and the EKF's runs (the same scenarios and missions) beside truth's with their
+estimate errors; the snapshots are at the moments claimed, the JSON is the compare result (truth's and the
+EKF's), parallel equals serial, `--estimator` picks one estimator alone, and bad input exits 2."""
 
 import json
 import logging
@@ -17,14 +18,18 @@ from gcs.track import Track
 from sim.app.cli import main
 from sim.app.report import (
     DEFAULT_OUT,
+    ERROR_HEAD,
+    LABEL,
     MISSIONS_DIR,
     PAPER_MISSIONS,
     _f,
     _track,
     check_out_dir,
     closest_table,
+    error_row,
     mission_figures,
     parse_scenario_key,
+    render_markdown,
     snapshot_moments,
 )
 from sim.app.scenarios import compare
@@ -65,12 +70,13 @@ def row_of(md, first_cell, after=None):
 
 @pytest.fixture(scope="module")
 def cli_report(tmp_path_factory):
-    """The real command line, in parallel, on a subset: S1 for both controllers and missions 1 and 3 for both."""
+    """The real command line, in parallel, on a subset: S1 for both controllers and missions 1 and 3 for both,
+    each on truth and (the default) again on the EKF."""
     pytest.importorskip("matplotlib")
     out = tmp_path_factory.mktemp("rep") / "new" / "report"  # missing parents are created
     proc = subprocess.run([sys.executable, "-m", "sim.app.cli", "report", "--out", str(out), "--jobs", "2",
                            "--scenarios", "S1", "--missions", M1, M3, "--json"],
-                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+                          capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     assert len(lines) == 1, "--json prints exactly one JSON object"
@@ -116,39 +122,78 @@ def test_report_md_shows_every_png_with_relative_links(cli_report):
 def test_report_md_tables_put_the_paper_numbers_beside_ours(cli_report):
     out, res = cli_report
     md = (out / "report.md").read_text()
+    assert res["estimator"] == "truth" and list(res["beside"]) == ["ekf"]
     st = res["scenarios"]["S1"]["controllers"]["st_smc"]
     nt = res["scenarios"]["S1"]["controllers"]["nt_st_smc"]
     ratio = res["scenarios"]["S1"]["nt_over_st"]
-    # the paper's NT figures (Figs 7-8 text and Table 3) and ours, side by side
-    assert row_of(md, "s_y") == ["s_y", "all < 0.8 (Figs 1-2)", "-", "0.0145", "1", "-", "-"]  # x, y off in S1
+    ekf = res["beside"]["ekf"]["scenarios"]["S1"]
+    est, ent, eratio = ekf["controllers"]["st_smc"], ekf["controllers"]["nt_st_smc"], ekf["nt_over_st"]
+    # the paper's NT figures (Figs 7-8 text and Table 3) and ours, side by side; then the EKF's
+    assert row_of(md, "s_y") == ["s_y", "all < 0.8 (Figs 1-2)", "-", "0.0145", "1", "-", "-", "-", "-"]  # x, y off
     assert row_of(md, "s_pitch") == ["s_pitch", "all < 0.8 (Figs 1-2)", _f(st["surface_convergence_s"]["pitch"]),
                                      "0.23", "0.701", _f(nt["surface_convergence_s"]["pitch"]),
-                                     _f(ratio["surface_convergence_s"]["pitch"])]
+                                     _f(ratio["surface_convergence_s"]["pitch"]),
+                                     _f(est["surface_convergence_s"]["pitch"]),
+                                     _f(ent["surface_convergence_s"]["pitch"])]
     roll = row_of(md, "roll")
     assert roll[:6] == ["roll", "all < 2 (Fig 5)", _f(st["attitude_convergence_s"]["roll"]), "1",
                         _f(nt["attitude_convergence_s"]["roll"]), _f(ratio["attitude_convergence_s"]["roll"])]
-    assert roll[6:] == ["< 5 (Fig 5)", _f(st["overshoot_pct"]["roll"]), _f(nt["overshoot_pct"]["roll"])]
+    assert roll[6:9] == ["< 5 (Fig 5)", _f(st["overshoot_pct"]["roll"]), _f(nt["overshoot_pct"]["roll"])]
+    assert roll[9:] == [_f(est["attitude_convergence_s"]["roll"]), _f(ent["attitude_convergence_s"]["roll"]),
+                        _f(est["overshoot_pct"]["roll"]), _f(ent["overshoot_pct"]["roll"])]
     tv = row_of(md, "total variation U3 [N m/s]")
     assert tv[1:4] == [_f(st["control_tv_per_s"]["U3"]), _f(nt["control_tv_per_s"]["U3"]),
                        _f(ratio["control_tv_per_s"]["U3"])]
+    assert tv[4:7] == [_f(est["control_tv_per_s"]["U3"]), _f(ent["control_tv_per_s"]["U3"]),
+                       _f(eratio["control_tv_per_s"]["U3"])]
     assert row_of(md, "position RMS [m]")[1] == _f(st["position_rms_m"])
+    assert row_of(md, "position RMS [m]")[4] == _f(est["position_rms_m"])
+    # the EKF flies on noisy sensors: the same scenario, a real (not a copied) run; noise shows as chattering
+    assert ekf["estimator"] == "ekf" and res["scenarios"]["S1"]["estimator"] == "truth"
+    for c in ("st_smc", "nt_st_smc"):
+        assert ekf["controllers"][c]["control_tv_per_s"]["U2"] > res["scenarios"]["S1"]["controllers"][c][
+            "control_tv_per_s"]["U2"]
+        e = ekf["estimate_error"][c]
+        assert 0.0 < e["pos_rms_m"] <= e["pos_max_m"] < 0.5 and 0.0 < e["vel_rms_m_s"] < 0.2
+        assert 0.0 < e["att_rms_deg"] < 1.5
+        assert res["scenarios"]["S1"]["estimate_error"][c] == dict.fromkeys(e, 0.0)  # truth's: zeros
+    s1_md = md[md.index("### S1, physical inner loop"):]
+    assert row_of(s1_md, "ST-SMC", after="Estimate error of the EKF runs") == error_row(
+        "ST-SMC", ekf["estimate_error"]["st_smc"])
     assert "NT/ST convergence time, geometric mean" in md and "control.md 2.9" in md
     assert "control-research.md 3" in md
     # the missions: both controllers, success, clearance, capture, follow, beside what the paper reports
     assert [(m["mission"], m["controller"]) for m in res["missions"]] == [
         ("paper-m1", "st_smc"), ("paper-m1", "nt_st_smc"), ("paper-m3", "st_smc"), ("paper-m3", "nt_st_smc")]
+    ekf_missions = res["beside"]["ekf"]["missions"]
+    assert [(m["mission"], m["controller"]) for m in ekf_missions] == [(m["mission"], m["controller"])
+                                                                       for m in res["missions"]]
     results_md, closest_md = md.split("Closest approach to each obstacle in the pictured runs")
     mission_rows = [line for line in results_md.splitlines() if line.startswith("| paper-m1 |")]
-    assert len(mission_rows) == 2
-    for m, line in zip(res["missions"][:2], mission_rows):
+    assert len(mission_rows) == 4  # each run on truth, then on the EKF
+    for k, line in enumerate(mission_rows):
+        m = (res["missions"] if k % 2 == 0 else ekf_missions)[k // 2]
         r = m["result"]
+        assert r["estimator"] == ("truth" if k % 2 == 0 else "ekf")
         assert r["success"] and not r["collided"] and r["min_clearance_m"] > 0.2
         cells = [c.strip() for c in line.strip("|").split("|")]
-        assert cells[2:6] == ["yes", "no", _f(r["min_clearance_m"], " m"), _f(r["capture_time_s"], " s")]
-        assert cells[7:9] == [_f(r["follow_median_m"], " m"), _f(r["follow_max_m"], " m")]
+        assert cells[2] == ("truth" if k % 2 == 0 else "EKF")
+        assert cells[3:7] == ["yes", "no", _f(r["min_clearance_m"], " m"), _f(r["capture_time_s"], " s")]
+        assert cells[8:10] == [_f(r["follow_median_m"], " m"), _f(r["follow_max_m"], " m")]
         assert "(20, 43)" in cells[-1]  # the paper's capture point of mission 1
         e, n = m["capture_point_enu"]
         assert abs(n - 43.0) < 0.01 and abs(e - 20.0) < 0.01  # fixed target: captured where the paper says
+    # the EKF's mission runs: every one a success with its estimate error tabulated (issue 14's goals)
+    errors_md = results_md[results_md.index("Estimate error of the EKF mission runs"):]
+    for m in ekf_missions:
+        r = m["result"]
+        assert r["success"] and not r["collided"] and r["min_clearance_m"] > 0.2
+        e = r["estimate_error"]
+        assert 0.0 < e["pos_rms_m"] < 0.5 and e["pos_rms_m"] <= e["pos_max_m"] < 1.0 and 0.0 < e["att_rms_deg"] < 1.5
+        assert m["closest_approach"] is None  # not pictured
+        run = f"{m['mission']}, {LABEL[m['controller']]}"
+        assert row_of(errors_md, run) == error_row(run, e)
+    assert row_of(errors_md, "run") == list(ERROR_HEAD)
     # each obstacle's closest approach, for the pictured run of each mission (its own controller, NT-ST-SMC)
     for m in (res["missions"][1], res["missions"][3]):
         for c in m["closest_approach"]:
@@ -255,6 +300,7 @@ def test_plot_snapshot_writes_a_png_and_checks_the_sample(tmp_path):
 def test_json_scenarios_are_the_compare_results(cli_report):
     _out, res = cli_report
     assert res["scenarios"]["S1"] == json.loads(json.dumps(compare("S1")))
+    assert res["beside"]["ekf"]["scenarios"]["S1"] == json.loads(json.dumps(compare("S1", estimator="ekf")))
 
 
 def test_serial_default_out_equals_parallel(cli_report, tmp_path, monkeypatch, capsys):
@@ -266,9 +312,49 @@ def test_serial_default_out_equals_parallel(cli_report, tmp_path, monkeypatch, c
     out = tmp_path / DEFAULT_OUT
     assert res["out"] == str(DEFAULT_OUT) and (out / "report.md").is_file()
     assert res["scenarios"] == par["scenarios"]
+    assert res["beside"]["ekf"]["scenarios"] == par["beside"]["ekf"]["scenarios"]
+    assert res["beside"]["ekf"]["missions"] == []
     assert res["missions"] == [] and sorted(p.name for p in out.glob("*.png")) == sorted(SCENARIO_FIGS)
     md = (out / "report.md").read_text()
     assert "## Obstacle-avoidance missions" not in md and sorted(links(md)) == sorted(SCENARIO_FIGS)
+
+
+@pytest.mark.parametrize(("argv", "flown"), [([], ("truth", "ekf")), (["--estimator", "truth"], ("truth",)),
+                                             (["--estimator", "ekf"], ("ekf",))])
+def test_estimator_option_picks_what_flies(monkeypatch, tmp_path, capsys, argv, flown):
+    """Default: truth for the figures and tables, the EKF beside; --estimator NAME: that one alone."""
+    pytest.importorskip("matplotlib")
+    import sim.app.report as report
+
+    seen = {}
+
+    def fake(out, **kw):
+        seen.update(kw)
+        return {"report": str(out / "report.md"), "figures": [], "wall_time_s": 0.0}
+
+    monkeypatch.setattr(report, "build_report", fake)
+    assert main(["report", "--out", str(tmp_path), "--scenarios", "S1", "--missions", *argv]) == 0
+    assert tuple(seen["estimators"]) == flown
+    capsys.readouterr()
+
+
+def test_truth_alone_renders_the_tables_without_the_ekf_columns(cli_report):
+    """The same data without the EKF's runs beside (--estimator truth): the tables as before, no EKF rows."""
+    _out, res = cli_report
+    md = render_markdown({**res, "beside": {}})
+    assert len(row_of(md, "s_y")) == 7 and len(row_of(md, "roll")) == 9
+    assert row_of(md, "position RMS [m]")[4] == "tracks the reference path well (Figs 6, 12)"
+    assert "Estimate error" not in md and "| EKF |" not in md
+    assert len([line for line in md.splitlines() if line.startswith("| paper-m1 |")]) == 2
+
+
+def test_bad_estimators_are_refused(tmp_path):
+    from sim.app.report import build_report
+
+    for bad in ((), ("kalman",)):
+        with pytest.raises(ValueError, match="--estimator"):
+            build_report(tmp_path / "x", scenarios=(), missions=(), estimators=bad)
+    assert not (tmp_path / "x").exists()
 
 
 def one_line_error(capsys, argv):
