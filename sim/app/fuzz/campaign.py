@@ -1,7 +1,8 @@
 """`quadsitl fuzz`: the hostile-input campaign against a live fc (lockstep, loopback). I/O shell.
 
 The real fc process (`python -m fc --world`, harness.Stack) flies on the campaign's own simulator
-(fakesim.FakeSim, so hostile HIL frames can be interleaved with good ones) and is flown to a hover over
+(fakesim.FakeSim: the sim process's plant and seeded noisy sensors, so the fc flies on its default EKF as in SITL,
+and hostile HIL frames can be interleaved with good ones) and is flown to a hover over
 the real GCS link (observer.Observer, sysid 255). Then, per link (GCS and API) and per source (an
 attacker socket with another sysid, and the link's own client address), it floods random datagrams and
 mutated frames, runs the command and parameter sweeps and the hostile mission uploads; then hostile HIL
@@ -247,7 +248,7 @@ class Campaign:
         p = self.stack.ports
         self.fc_addr = {Link.GCS: ("127.0.0.1", p.gcs_bind), Link.API: ("127.0.0.1", p.api_bind)}
         self.zenoh_port = free_port()
-        self.sim = FakeSim(p.sim, FC_SYSID)
+        self.sim = FakeSim(p.sim, FC_SYSID, seed=seed)  # what python -m sim sends: seeded noisy sensors, HIL_GPS
         self.obs = Observer(p.gcs_remote, GCS_SYSID, key=key)
         ts = signing_timestamp(time.time())
         self.attackers = {Link.GCS: _udp(), Link.API: _udp()}

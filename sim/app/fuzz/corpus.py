@@ -20,6 +20,7 @@ from typing import Any, NamedTuple
 
 from fc.config.params import PARAMS, ParamSpec
 from fc.contracts import hil_codec
+from fc.contracts.geometry import EARTH_RADIUS_M
 from fc.contracts.mav import mav
 from fc.contracts.param_wire import PARAM_ID_LEN, encode_value
 from fc.contracts.types import Obstacle
@@ -649,6 +650,15 @@ class HilFault(enum.Enum):
     SENSOR_TIME_ZERO = enum.auto()
     SENSOR_HUGE = enum.auto()  # +-1e38 accelerations, pressure
     RANDOM_PAYLOAD = enum.auto()  # a random payload of 107 or 115 with a valid CRC
+    # HIL_GPS (what the onboard EKF reads; an fc on the truth never does)
+    GPS_NO_FIX = enum.auto()  # fix_type 0-2 (no 3D fix) with a position 1 km away: ignored
+    GPS_INT_EXTREMES = enum.auto()  # lat/lon INT32_MAX/MIN, alt INT32_MIN, speeds and accuracies at their extremes
+    GPS_SPEED_EXTREMES = enum.auto()  # a good position, the NED speeds at the int16 extremes (327 m/s)
+    GPS_TIME_BACKWARDS = enum.auto()  # a good fix stamped 5 s before now
+    GPS_TIME_JUMP = enum.auto()  # a good fix stamped 10 s after now
+    GPS_TIME_MAX = enum.auto()  # a good fix stamped 2^64 - 1
+    GPS_GLITCH = enum.auto()  # a good-looking 3D fix 20 m north of the vehicle (the glitch)
+    GPS_RANDOM_PAYLOAD = enum.auto()  # a random HIL_GPS payload with a valid CRC
 
 
 class HilState(NamedTuple):
@@ -689,8 +699,21 @@ def _sensor(seq: int, t: int, s: HilState, **over: Any) -> bytes:
     return hil_codec.encode_hil_sensor(seq, HIL_SYSID, HIL_COMPID, **f)
 
 
-def _random_payload(rng: random.Random, seq: int) -> bytes:
-    msgid = rng.choice((hil_codec.MSG_ID_HIL_SENSOR, hil_codec.MSG_ID_HIL_STATE_QUATERNION))
+GLITCH_NORTH_M = 20.0
+_E7_PER_M = 1e7 * 180.0 / (math.pi * EARTH_RADIUS_M)  # latitude [deg * 1e7] per metre north (the fc's sphere)
+
+
+def _gps(seq: int, t: int, s: HilState, **over: Any) -> bytes:
+    vn, ve, vd = s.v_ned_cm_s
+    f = dict(time_usec=t, fix_type=3, lat=s.lat_e7, lon=s.lon_e7, alt=s.alt_mm, eph=30, epv=40,
+             vel=min(65535, round(math.hypot(vn, ve))), vn=vn, ve=ve, vd=vd, cog=0, satellites_visible=10, id=0, yaw=0)
+    f.update(over)
+    return hil_codec.encode_hil_gps(seq, HIL_SYSID, HIL_COMPID, **f)
+
+
+def _random_payload(rng: random.Random, seq: int, msgid: int | None = None) -> bytes:
+    if msgid is None:
+        msgid = rng.choice((hil_codec.MSG_ID_HIL_SENSOR, hil_codec.MSG_ID_HIL_STATE_QUATERNION))
     cls = mav.mavlink_map[msgid]
     payload = rng.randbytes(cls.unpacker.size)
     body = struct.pack("<BBBBBBBBB", len(payload), 0, 0, seq & 0xFF, HIL_SYSID, HIL_COMPID,
@@ -716,6 +739,17 @@ HIL_BUILDERS: dict[HilFault, Callable[[random.Random, int, int, HilState], bytes
     HilFault.SENSOR_TIME_ZERO: lambda r, q, t, s: _sensor(q, 0, s),
     HilFault.SENSOR_HUGE: lambda r, q, t, s: _sensor(q, t, s, xacc=1e38, zacc=-1e38, abs_pressure=1e38),
     HilFault.RANDOM_PAYLOAD: lambda r, q, t, s: _random_payload(r, q),
+    HilFault.GPS_NO_FIX: lambda r, q, t, s: _gps(q, t, s, fix_type=r.randrange(3),
+                                                 lat=s.lat_e7 + round(1000.0 * _E7_PER_M)),
+    HilFault.GPS_INT_EXTREMES: lambda r, q, t, s: _gps(q, t, s, lat=INT32_MAX, lon=INT32_MIN, alt=INT32_MIN,
+                                                       eph=65535, epv=65535, vel=65535, vn=32767, ve=-32768,
+                                                       vd=32767, cog=65535, satellites_visible=255),
+    HilFault.GPS_SPEED_EXTREMES: lambda r, q, t, s: _gps(q, t, s, vel=65535, vn=32767, ve=-32768, vd=32767),
+    HilFault.GPS_TIME_BACKWARDS: lambda r, q, t, s: _gps(q, max(0, t - 5_000_000), s),
+    HilFault.GPS_TIME_JUMP: lambda r, q, t, s: _gps(q, t + 10_000_000, s),
+    HilFault.GPS_TIME_MAX: lambda r, q, t, s: _gps(q, UINT64_MAX, s),
+    HilFault.GPS_GLITCH: lambda r, q, t, s: _gps(q, t, s, lat=s.lat_e7 + round(GLITCH_NORTH_M * _E7_PER_M)),
+    HilFault.GPS_RANDOM_PAYLOAD: lambda r, q, t, s: _random_payload(r, q, hil_codec.MSG_ID_HIL_GPS),
 }
 
 
