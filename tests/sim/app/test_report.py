@@ -345,7 +345,8 @@ def test_truth_alone_renders_the_tables_without_the_ekf_columns(cli_report):
     assert len(row_of(md, "s_y")) == 7 and len(row_of(md, "roll")) == 9
     assert row_of(md, "position RMS [m]")[4] == "tracks the reference path well (Figs 6, 12)"
     assert "Estimate error" not in md and "| EKF |" not in md
-    assert len([line for line in md.splitlines() if line.startswith("| paper-m1 |")]) == 2
+    results_md = md.split("Closest approach to each obstacle in the pictured runs")[0]
+    assert len([line for line in results_md.splitlines() if line.startswith("| paper-m1 |")]) == 2
 
 
 def test_bad_estimators_are_refused(tmp_path):
