@@ -545,6 +545,34 @@ def observations(scenarios: dict[str, dict[str, Any]]) -> list[str]:
     return out
 
 
+def estimator_observations(scenarios: dict[str, dict[str, Any]], other: dict[str, dict[str, Any]]) -> list[str]:
+    """Data-driven bullets on each scenario flown again on another estimator (the EKF): its chattering (control
+    total variation) against truth's, the NT/ST ratio of it there, its tracking and its estimate error."""
+    out = []
+    for key, cmp in scenarios.items():
+        o = other.get(key)
+        if o is None:
+            continue
+        lab = EST_LABEL.get(o["estimator"], o["estimator"])
+        parts = []
+        for c in CONTROLLERS:
+            g, _n = _geomean([_ratio_of(o["controllers"][c]["control_tv_per_s"][u], cmp["controllers"][c]
+                                        ["control_tv_per_s"][u]) for u in ("U1", "U2", "U3", "U4")])
+            parts.append(f"{LABEL[c]} {_f(g)}")
+        g_nt, _n = _geomean(list(o["nt_over_st"]["control_tv_per_s"].values()))
+        err = o["estimate_error"]
+        rms = ", ".join(f"{LABEL[c]} {_f(o['controllers'][c]['position_rms_m'], ' m')}" for c in CONTROLLERS)
+        out.append(f"- **{key} on the {lab}**: control total variation (chattering) {lab} / truth, geometric mean "
+                   f"over U1-U4: {', '.join(parts)}; NT/ST on the {lab}: {_f(g_nt)}; position RMS {rms}; estimate "
+                   f"error {_f(err['st_smc']['pos_rms_m'], ' m')} / {_f(err['st_smc']['att_rms_deg'], ' deg')} RMS "
+                   f"(ST).")
+    return out
+
+
+def _ratio_of(a: float | None, b: float | None) -> float | None:
+    return None if a is None or b is None or b == 0.0 else a / b
+
+
 WHY = """\
 Why our numbers differ from the paper's (the design notes are in `../shared/design/` of the project):
 - The paper gives no initial conditions, spiral or disturbance, and does not define "converged". S1-S3 and the
@@ -625,6 +653,8 @@ def render_markdown(data: dict[str, Any]) -> str:
         lines += scenario_tables(cmp, beside[other_est]["scenarios"].get(key) if other_est else None)
     if data["scenarios"]:
         lines += ["### Where we agree and where we do not", "", *observations(data["scenarios"]), ""]
+        if other_est:
+            lines += [*estimator_observations(data["scenarios"], beside[other_est]["scenarios"]), ""]
     lines += [WHY, ""]
     if data["missions"]:
         lines += ["## Obstacle-avoidance missions", "",

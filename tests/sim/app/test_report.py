@@ -5,6 +5,7 @@ EKF's), parallel equals serial, `--estimator` picks one estimator alone, and bad
 
 import json
 import logging
+import math
 import re
 import struct
 import subprocess
@@ -157,6 +158,10 @@ def test_report_md_tables_put_the_paper_numbers_beside_ours(cli_report):
         assert 0.0 < e["pos_rms_m"] <= e["pos_max_m"] < 0.5 and 0.0 < e["vel_rms_m_s"] < 0.2
         assert 0.0 < e["att_rms_deg"] < 1.5
         assert res["scenarios"]["S1"]["estimate_error"][c] == dict.fromkeys(e, 0.0)  # truth's: zeros
+    g = math.exp(sum(math.log(est["control_tv_per_s"][u] / st["control_tv_per_s"][u]) for u in
+                     ("U1", "U2", "U3", "U4")) / 4)  # the chattering the noise costs, in the observations
+    assert (f"- **S1 on the EKF**: control total variation (chattering) EKF / truth, geometric mean over U1-U4: "
+            f"ST-SMC {_f(g)}, ") in md and g > 2.0
     s1_md = md[md.index("### S1, physical inner loop"):]
     assert row_of(s1_md, "ST-SMC", after="Estimate error of the EKF runs") == error_row(
         "ST-SMC", ekf["estimate_error"]["st_smc"])
