@@ -203,7 +203,7 @@ def test_a_stale_state_in_the_air_is_a_reported_failsafe(on_ground):
     assert t.gcs.wait(critical, HEARTBEAT_WAIT_S) is not None
 
 
-BAD_IMU = (F.SENSOR_NAN, F.SENSOR_INF, F.SENSOR_HUGE)
+BAD_IMU = corpus.BAD_IMU
 AIR_PERIODS = 150
 HOLD_DRIFT_M = 0.5  # a hovering vehicle under hostile frames it refuses stays this close to where it was
 

@@ -63,7 +63,7 @@ SETPOINT_PERIOD_S = 0.1  # of the fc's clock: 10 Hz offboard setpoints (PX4 want
 STALE_TIMEOUT_S = 5.0
 # The clock each failsafe runs on in the fc, and so the one its latency is reported on: the GCS watch runs on
 # the wall clock (even in lockstep), the offboard and state checks on the fc's (sim) clock.
-FAILSAFE_CLOCK = {"gcs_heartbeat_loss": "wall", "offboard_loss": "sim", "state_stale": "sim"}
+FAILSAFE_CLOCK = {"gcs_heartbeat_loss": "wall", "offboard_loss": "sim", "state_stale": "sim", "imu_failure": "sim"}
 SIGNING_EPOCH_UNIX_S = 1_420_070_400  # 2015-01-01 00:00 UTC, the MAVLink signing epoch
 HEARTBEAT_FRESH_S = 1.2  # a heartbeat younger than this tells the arm state and mode as they are
 SETTLE_S = 0.5  # wall time a phase keeps watching after its last frame (the fc drains its socket backlog)
@@ -97,6 +97,7 @@ class Fault(enum.Enum):
     GCS_LOSS = "gcs_heartbeat_loss"
     OFFBOARD_LOSS = "offboard_loss"
     STATE_STALE = "state_stale"
+    IMU_FAILURE = "imu_failure"
 
 
 class CrashKind(enum.Enum):
@@ -630,7 +631,7 @@ class Campaign:
         return body
 
     def hil_body(self, res: PhaseResult) -> None:
-        faults = list(corpus.HilFault)
+        faults = [f for f in corpus.HilFault if f not in corpus.BAD_IMU]  # a failing IMU is a failsafe (measured)
         sent_before = self.sim.injected, self.sim.injected_bytes
         for i in range(self.sizes.hil_frames):
             fault = self.rng.choice(faults)
@@ -780,6 +781,17 @@ class Campaign:
         finally:
             self.sim.stale = False
 
+    def failsafe_imu_failure(self) -> None:
+        """The IMU fails in Hold (NaN accelerations in every HIL_SENSOR): the estimator's IMU failure (or, its state
+        gone, the state-lost descent) is the failsafe."""
+        mode = self._hold_start()
+        try:
+            self._reaction(Fault.IMU_FAILURE, time.monotonic(), mode,
+                           (FailsafeReason.IMU_FAILURE.value, FailsafeReason.STATE_LOST.value), STALE_TIMEOUT_S,
+                           plant_clock=True, start=lambda: setattr(self.sim, "imu_nan", True))
+        finally:
+            self.sim.imu_nan = False
+
     def run_failsafe(self, fault: Fault, measure: Callable[[], None]) -> None:
         if self.aborted is not None:
             return
@@ -823,6 +835,7 @@ class Campaign:
         self.run_failsafe(Fault.GCS_LOSS, self.failsafe_gcs_loss)
         self.run_failsafe(Fault.OFFBOARD_LOSS, self.failsafe_offboard_loss)
         self.run_failsafe(Fault.STATE_STALE, self.failsafe_stale_state)
+        self.run_failsafe(Fault.IMU_FAILURE, self.failsafe_imu_failure)
         counters = dict(self.obs.state.counters)
         self.close()
         return self.result(counters, time.monotonic() - t0)

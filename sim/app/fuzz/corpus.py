@@ -661,6 +661,11 @@ class HilFault(enum.Enum):
     GPS_RANDOM_PAYLOAD = enum.auto()  # a random HIL_GPS payload with a valid CRC
 
 
+# HIL_SENSOR samples an estimator must skip: in the air, a stream of them is a failing IMU (a failsafe, not a frame
+# that changes nothing)
+BAD_IMU = (HilFault.SENSOR_NAN, HilFault.SENSOR_INF, HilFault.SENSOR_HUGE)
+
+
 class HilState(NamedTuple):
     """The good values a hostile HIL frame starts from (what the plant would send now)."""
 

@@ -8,9 +8,10 @@ HIL_GPS at the GPS rate and HIL_SENSOR each period, the same frames byte for byt
 - by its own daemon thread (`start()`; the fuzz campaign, sim.app.fuzz.campaign), which can in addition put
   hostile frames into the stream (`inject`: a frame builder, called with the period's sim time, sent just before
   that period's frames), make the state go stale (`stale = True`: every HIL_STATE_QUATERNION carries a NaN
-  attitude and rates and no HIL_GPS is sent, so an fc on the truth and one on its EKF both lose it) and
-  `reset()` a fresh vehicle on the ground for a restarted fc; the wall time of each lockstep period is recorded
-  while `recording` is set (the control period as the fc's loop lives it);
+  attitude and rates and no HIL_GPS is sent, so an fc on the truth and one on its EKF both lose it), make the
+  IMU fail (`imu_nan = True`: HIL_SENSOR's accelerations are NaN) and `reset()` a fresh vehicle on the ground
+  for a restarted fc; the wall time of each lockstep period is recorded while `recording` is set (the control
+  period as the fc's loop lives it);
 - or by the caller, one period at a time (`period()`, `send()`, `wait_answers()`; the hostile tests through
   sim.app.fuzz.sim_target), never both.
 """
@@ -38,16 +39,23 @@ ANSWER_TIMEOUT_S = 5.0  # wall clock: an fc that has not answered by then has hu
 ALIVE_CHECK_S = 0.05  # while waiting for an answer, check this often that the fc (peer_alive) still runs
 
 
-class _StaleState:
-    """The link's encoder with the state gone stale whatever the fc flies on: HIL_STATE_QUATERNION carries a NaN
-    attitude and rates (the truth estimator rejects it) and no HIL_GPS is sent (the EKF has lost its GPS)."""
+class _Faulted:
+    """The link's encoder with a fault: `stale`, the state gone stale whatever the fc flies on (HIL_STATE_QUATERNION
+    carries a NaN attitude and rates, which the truth estimator rejects, and no HIL_GPS is sent: the EKF has lost
+    its GPS); `imu_nan`, a failed IMU (HIL_SENSOR's accelerations are NaN)."""
 
-    def __init__(self, link: SimServer) -> None:
+    def __init__(self, link: SimServer, stale: bool, imu_nan: bool) -> None:
         self.link = link
+        self.stale = stale
+        self.imu_nan = imu_nan
 
     def encode(self, t_us: int, truth: TruthSample, gps: GpsSample | None, imu: ImuSample) -> bytes:
-        stale = type(truth)((math.nan,) * 4, math.nan, math.nan, math.nan, *truth[4:])
-        return self.link.encode(t_us, stale, None, imu)
+        if self.stale:
+            truth = type(truth)((math.nan,) * 4, math.nan, math.nan, math.nan, *truth[4:])
+            gps = None
+        if self.imu_nan:
+            imu = type(imu)(math.nan, math.nan, math.nan, *imu[3:])
+        return self.link.encode(t_us, truth, gps, imu)
 
 
 def hil_state(world: SimWorld) -> HilState:
@@ -76,6 +84,7 @@ class FakeSim:
         self.link.spin = None  # the machine is shared: block, never busy-poll
         self.world: SimWorld = build_world(self.setup)
         self.stale = False
+        self.imu_nan = False
         self.recording = False
         self.periods_wall_s: list[float] = []
         self.injected = 0
@@ -113,7 +122,7 @@ class FakeSim:
     def reset(self) -> None:
         """A fresh vehicle on the ground and a new connection for the next fc (after a crash)."""
         self._queue.clear()
-        self.stale = False
+        self.stale = self.imu_nan = False
         self._reset.set()
 
     def position_ned_m(self) -> tuple[float, float, float]:
@@ -130,7 +139,8 @@ class FakeSim:
         """This period's frames (sim.__main__.SimWorld.frames, the state made stale if asked), with one injected
         frame first if one is queued."""
         w = self.world
-        out = w.frames(_StaleState(self.link) if self.stale else self.link)  # type: ignore[arg-type]
+        faulted = self.stale or self.imu_nan
+        out = w.frames(_Faulted(self.link, self.stale, self.imu_nan) if faulted else self.link)  # type: ignore[arg-type]
         self._last_frames = out
         if self._queue:
             try:

@@ -27,7 +27,7 @@ def test_fuzz_json_has_every_key_with_its_type(tmp_path):
     assert res["frames_tried"] > 0 and res["bytes_tried"] >= res["frames_tried"]
     assert isinstance(res["drops"], dict)
     assert all(isinstance(k, str) and isinstance(v, int) for k, v in res["drops"].items())
-    assert set(res["failsafe_latency_s"]) == {"gcs_heartbeat_loss", "offboard_loss", "state_stale"}
+    assert set(res["failsafe_latency_s"]) == {"gcs_heartbeat_loss", "offboard_loss", "state_stale", "imu_failure"}
     assert all(number_or_none(v) for v in res["failsafe_latency_s"].values())
     assert set(res["failsafe_clock"]) == set(res["failsafe_reaction"]) == set(res["failsafe_latency_s"])
     for key in ("control_period_ms_p99", "control_period_ms_p99_calm", "control_period_error_ms_p99"):
