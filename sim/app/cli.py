@@ -145,11 +145,15 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise ConfigError("report needs matplotlib: install quadsitl[plot] (pip install 'quadsitl[plot]')") from None
     from sim.app.report import DEFAULT_MISSIONS, DEFAULT_OUT, DEFAULT_SCENARIOS, ESTIMATORS_DEFAULT, build_report
 
+    if args.ekf_missions is not None and args.estimator is not None:
+        raise ConfigError("--ekf-missions: the EKF's rows are flown beside truth's only without --estimator")
+
     logging.getLogger("quadsitl.report").setLevel(logging.INFO)  # a progress line per flight on stderr
     res = build_report(Path(args.out) if args.out else DEFAULT_OUT, jobs=args.jobs,
                        scenarios=args.scenarios or DEFAULT_SCENARIOS,
                        missions=DEFAULT_MISSIONS if args.missions is None else args.missions,
-                       estimators=ESTIMATORS_DEFAULT if args.estimator is None else (args.estimator,))
+                       estimators=ESTIMATORS_DEFAULT if args.estimator is None else (args.estimator,),
+                       beside_missions=args.ekf_missions)
     if args.json:
         print(json.dumps(res))
     else:
@@ -349,6 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "the report flew before the EKF's rows) or ekf (figures and tables on the onboard EKF); "
                         "default: figures and tables on truth, and the same scenarios and missions on the EKF, "
                         "its rows and estimate errors beside truth's")
+    r.add_argument("--ekf-missions", nargs="*", metavar="MISSION.yaml",
+                   help="of the missions, those flown again on the EKF beside truth's (default: all of them; none: "
+                        "the EKF's rows cover the scenarios alone); not with --estimator")
     r.add_argument("--json", action="store_true", help="print one JSON object: the files written and the tables")
     r.set_defaults(func=cmd_report)
 

@@ -629,8 +629,11 @@ def render_markdown(data: dict[str, Any]) -> str:
     other_lab = ", ".join(EST_LABEL.get(e, e) for e in beside)
     flown = ("the truth (the simulator's state: the paper's full state feedback)" if primary == "truth" else
              "the onboard EKF on the simulator's seeded, noisy sensors")
+    again = {m["mission"] for b in beside.values() for m in b["missions"]}
+    subset = f" (of the missions: {', '.join(sorted(again)) or 'none'})" if again != {
+        m["mission"] for m in data["missions"]} else ""
     lines += [f"Figures and tables flown on {flown}" + (
-        f"; the same scenarios and missions flown again on the {other_lab} (the onboard estimator on the "
+        f"; the same scenarios and missions{subset} flown again on the {other_lab} (the onboard estimator on the "
         f"simulator's seeded, noisy sensors; the scenarios start the filter at their initial state), its columns "
         f"and rows beside {lab}'s and its estimate error against the truth." if beside else "."), ""]
     fig_run = data.get("figure_scenario")
@@ -702,12 +705,14 @@ def render_markdown(data: dict[str, Any]) -> str:
 
 def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[str] = DEFAULT_SCENARIOS,
                  missions: Sequence[str] = DEFAULT_MISSIONS, controllers: Sequence[str] = CONTROLLERS,
-                 profile: str = "paper", estimators: Sequence[str] = ESTIMATORS_DEFAULT) -> dict[str, Any]:
+                 profile: str = "paper", estimators: Sequence[str] = ESTIMATORS_DEFAULT,
+                 beside_missions: Sequence[str] | None = None) -> dict[str, Any]:
     """Run everything, write the PNGs and report.md into `out`; returns the report data (JSON-able).
 
     The first of `estimators` (truth: the paper's full state feedback; ekf: the onboard EKF) flies the figures
-    and the tables (`scenarios`, `missions`); each other one flies the same scenarios and missions again, without
-    pictures, under `beside[name]` (its rows beside the first's in report.md)."""
+    and the tables (`scenarios`, `missions`); each other one flies the same scenarios and missions again (only
+    `beside_missions` of them, if given), without pictures, under `beside[name]` (its rows beside the first's in
+    report.md)."""
     from sim.app.simulate import load_checked
 
     t0 = time.perf_counter()
@@ -724,11 +729,17 @@ def build_report(out: Path = DEFAULT_OUT, *, jobs: int = 1, scenarios: Sequence[
     for k in keys:
         parse_scenario_key(k)
     loaded = {p: load_checked(p) for p in dict.fromkeys(str(m) for m in missions)}  # fail fast on a bad file
+    again = list(loaded) if beside_missions is None else list(dict.fromkeys(str(m) for m in beside_missions))
+    if any(p not in loaded for p in again):
+        raise ConfigError(f"--ekf-missions: each must be one of the report's missions ({', '.join(loaded) or 'none'}), "
+                          f"got {', '.join(p for p in again if p not in loaded)}")
     out = check_out_dir(Path(out))
     fig_key = FIGURE_SCENARIO if FIGURE_SCENARIO in keys else (keys[0] if keys else None)
     tasks: list[tuple[Callable[..., Any], tuple[Any, ...]]] = []
     for est in ests:
         for p, m in loaded.items():  # the long runs first, so the pool stays busy
+            if est != primary and p not in again:
+                continue
             plot_ctrl = m.controller if m.controller in controllers else controllers[0]
             tasks += [(mission_job, (p, c, str(out) if c == plot_ctrl and est == primary else None, est))
                       for c in controllers]

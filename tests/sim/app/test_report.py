@@ -72,11 +72,11 @@ def row_of(md, first_cell, after=None):
 @pytest.fixture(scope="module")
 def cli_report(tmp_path_factory):
     """The real command line, in parallel, on a subset: S1 for both controllers and missions 1 and 3 for both,
-    each on truth and (the default) again on the EKF."""
+    on truth, and (the default) again on the EKF: S1 and mission 1."""
     pytest.importorskip("matplotlib")
     out = tmp_path_factory.mktemp("rep") / "new" / "report"  # missing parents are created
     proc = subprocess.run([sys.executable, "-m", "sim.app.cli", "report", "--out", str(out), "--jobs", "2",
-                           "--scenarios", "S1", "--missions", M1, M3, "--json"],
+                           "--scenarios", "S1", "--missions", M1, M3, "--ekf-missions", M1, "--json"],
                           capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
@@ -172,10 +172,12 @@ def test_report_md_tables_put_the_paper_numbers_beside_ours(cli_report):
         ("paper-m1", "st_smc"), ("paper-m1", "nt_st_smc"), ("paper-m3", "st_smc"), ("paper-m3", "nt_st_smc")]
     ekf_missions = res["beside"]["ekf"]["missions"]
     assert [(m["mission"], m["controller"]) for m in ekf_missions] == [(m["mission"], m["controller"])
-                                                                       for m in res["missions"]]
+                                                                       for m in res["missions"][:2]]
+    assert "the same scenarios and missions (of the missions: paper-m1) flown again on the EKF" in md
     results_md, closest_md = md.split("Closest approach to each obstacle in the pictured runs")
     mission_rows = [line for line in results_md.splitlines() if line.startswith("| paper-m1 |")]
     assert len(mission_rows) == 4  # each run on truth, then on the EKF
+    assert len([line for line in results_md.splitlines() if line.startswith("| paper-m3 |")]) == 2  # truth alone
     for k, line in enumerate(mission_rows):
         m = (res["missions"] if k % 2 == 0 else ekf_missions)[k // 2]
         r = m["result"]
@@ -324,10 +326,12 @@ def test_serial_default_out_equals_parallel(cli_report, tmp_path, monkeypatch, c
     assert "## Obstacle-avoidance missions" not in md and sorted(links(md)) == sorted(SCENARIO_FIGS)
 
 
-@pytest.mark.parametrize(("argv", "flown"), [([], ("truth", "ekf")), (["--estimator", "truth"], ("truth",)),
-                                             (["--estimator", "ekf"], ("ekf",))])
-def test_estimator_option_picks_what_flies(monkeypatch, tmp_path, capsys, argv, flown):
-    """Default: truth for the figures and tables, the EKF beside; --estimator NAME: that one alone."""
+@pytest.mark.parametrize(("argv", "flown", "again"), [
+    ([], ("truth", "ekf"), None), (["--estimator", "truth"], ("truth",), None),
+    (["--estimator", "ekf"], ("ekf",), None), (["--ekf-missions", M1], ("truth", "ekf"), [M1])])
+def test_estimator_option_picks_what_flies(monkeypatch, tmp_path, capsys, argv, flown, again):
+    """Default: truth for the figures and tables, the EKF beside (on every mission, or --ekf-missions); --estimator
+    NAME: that one alone."""
     pytest.importorskip("matplotlib")
     import sim.app.report as report
 
@@ -338,8 +342,8 @@ def test_estimator_option_picks_what_flies(monkeypatch, tmp_path, capsys, argv, 
         return {"report": str(out / "report.md"), "figures": [], "wall_time_s": 0.0}
 
     monkeypatch.setattr(report, "build_report", fake)
-    assert main(["report", "--out", str(tmp_path), "--scenarios", "S1", "--missions", *argv]) == 0
-    assert tuple(seen["estimators"]) == flown
+    assert main(["report", "--out", str(tmp_path), "--scenarios", "S1", "--missions", M1, *argv]) == 0
+    assert tuple(seen["estimators"]) == flown and seen["beside_missions"] == again
     capsys.readouterr()
 
 
@@ -354,13 +358,18 @@ def test_truth_alone_renders_the_tables_without_the_ekf_columns(cli_report):
     assert len([line for line in results_md.splitlines() if line.startswith("| paper-m1 |")]) == 2
 
 
-def test_bad_estimators_are_refused(tmp_path):
+def test_bad_estimators_are_refused(tmp_path, capsys):
     from sim.app.report import build_report
 
     for bad in ((), ("kalman",)):
         with pytest.raises(ValueError, match="--estimator"):
             build_report(tmp_path / "x", scenarios=(), missions=(), estimators=bad)
+    with pytest.raises(ValueError, match="--ekf-missions: each must be one of the report's missions"):
+        build_report(tmp_path / "x", scenarios=(), missions=(M1,), beside_missions=(M3,))
     assert not (tmp_path / "x").exists()
+    pytest.importorskip("matplotlib")
+    assert "only without --estimator" in one_line_error(capsys, ["report", "--out", str(tmp_path / "y"),
+                                                                "--estimator", "truth", "--ekf-missions", M1])
 
 
 def one_line_error(capsys, argv):
