@@ -103,6 +103,13 @@ class ApfPlanner:
         """Keep the escape count of a planner this one replaces (a parameter change)."""
         self.escape.escapes = count
 
+    def work(self, periods: int) -> None:
+        """Every control period: its share of a running local-planner search, `periods` control periods per
+        update (`PlannerLayer.work`; nothing without the planner or a search). Without these calls each update
+        does its whole slice, with them the same work is spread and the flight is the same."""
+        if self.layer is not None:
+            self.layer.work(periods)
+
     # ------------------------------------------------------------------ update
     def update(self, t_s: float, p_ned_m: Vec3, v_ned_m_s: Vec3, target: Obstacle | None,
                obstacles: Sequence[Obstacle] | ObstacleArrays, *, k_p_1_s: float | None = None,

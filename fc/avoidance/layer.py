@@ -1,8 +1,9 @@
 """`PlannerLayer`: when the field is stuck or a gap is predicted to close, a bounded grid search whose plan the
 field then tracks as a moving intermediate goal (a carrot). Pure.
 
-The field keeps flying while a search runs (`pln_slice` units of work per update, `pln_nodes` expansions per
-search). The specification (triggers, carrot, replanning, memory) is fc/avoidance/README.md.
+The field keeps flying while a search runs (`pln_slice` units of work per avoidance update, `pln_nodes` expansions
+per search), spread over the control periods by `work` (the rest, if a period's calls fell short, at the update).
+The specification (triggers, carrot, replanning, memory) is fc/avoidance/README.md.
 """
 
 from __future__ import annotations
@@ -125,6 +126,8 @@ class PlannerLayer:
         self._last_t: float | None = None
         self._anchor_t: float | None = None
         self._anchor_d = 0.0
+        self._slice_done = 0  # units of the running search done since the last update (by `work`)
+        self._slice_calls = 0  # `work` calls since the last update
         self.memory.reset()
 
     # ------------------------------------------------------------------ triggers
@@ -166,6 +169,23 @@ class PlannerLayer:
                 break
         self._closing = closing
 
+    # ------------------------------------------------------------------ work
+    def work(self, periods: int) -> None:
+        """One control period's share of the running search's slice, `periods` control periods per avoidance update:
+        the k-th call since the update brings the units done to pln_slice * k // periods (exact integer carry, so
+        the slice is the same total by the next update, whichever way it is cut); calls beyond `periods` do
+        nothing. A search is not split-sensitive (one unit is one expansion or one sphere indexed), so it reaches
+        the same node by the same update as when the update did the whole slice."""
+        search = self.search
+        if search is None or periods < 1 or self._slice_calls >= periods:
+            return
+        self._slice_calls += 1
+        target = int(self.cfg.pln_slice) * self._slice_calls // periods
+        n = target - self._slice_done
+        if n > 0:
+            self._slice_done = target
+            search.step(n)
+
     # ------------------------------------------------------------------ update
     def goal(self, t: float, p: Vec3, goal: Vec3 | None, goal_v: Vec3,
              obstacles: Sequence[Obstacle] | ObstacleArrays, floor_z: float | None,
@@ -194,6 +214,7 @@ class PlannerLayer:
                 started = True
         if self.search is not None and not started:
             self._advance()
+        self._slice_done = self._slice_calls = 0
         plan = self.plan
         if self.mode is PlanMode.TRACKING and plan is not None:
             tp = t - self._plan_t0
@@ -247,7 +268,7 @@ class PlannerLayer:
     def _advance(self) -> None:
         search = self.search
         assert search is not None
-        status = search.step(int(self.cfg.pln_slice))
+        status = search.step(int(self.cfg.pln_slice) - self._slice_done)  # what `work` left of the slice
         if status is SearchStatus.SEARCHING:
             return
         self.search = None

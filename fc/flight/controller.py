@@ -439,6 +439,7 @@ class FlightController(FlightContext):
             self.cascade.reset()
             self._tick = 0
         assert goal is not None
+        self.apf.work(self._apf_div)  # the planner's search, a share per control period (before the update's rest)
         if self._tick % self._apf_div == 0:
             obstacles = world.obstacles if world is not None else ()
             tgt = Obstacle("goal", goal.p_ned_m, goal.v_ned_m_s, 0.0)

@@ -88,3 +88,39 @@ def test_memory_is_bounded_and_costs_well_visited_places_most():
 def test_planner_off_is_the_field_alone():
     assert ApfPlanner(ApfConfig(pln_nodes=0)).layer is None
     assert PlannerLayer(ApfConfig(pln_nodes=0)).goal(0.0, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX) is None
+
+
+def test_work_spread_over_the_control_periods_reaches_the_same_nodes_by_the_same_update():
+    cfg = ApfConfig()
+    whole, spread, short = PlannerLayer(cfg), PlannerLayer(cfg), PlannerLayer(cfg)
+    t, dt = 0.0, 1.0 / cfg.rate_hz
+    slices: list[int] = []
+    for _ in range(400):
+        # GIVEN the same updates, one layer doing the whole slice in them, one getting 10 work calls (500 Hz over
+        # 50 Hz) before each update, one only 7 of them and more than 10 once (the update does the rest)
+        if spread.search is not None:
+            before = spread.search.work
+            for _ in range(10):
+                w0 = spread.search.work
+                spread.work(10)
+                slices.append(spread.search.work - w0)
+            assert spread.search.work - before <= cfg.pln_slice
+        for _ in range(7 if short.searches % 2 else 12):
+            short.work(10)
+        outs = [layer.goal(t, P_STUCK, GOAL, (0, 0, 0), WALL, -2.0, BOX) for layer in (whole, spread, short)]
+        # THEN every update sees the same goal, the same search state and the same plan
+        assert outs[0] == outs[1] == outs[2]
+        progress = [(s.work, s.expanded) if s is not None else None for s in (whole.search, spread.search,
+                                                                               short.search)]
+        assert progress[0] == progress[1] == progress[2]
+        assert whole.plan == spread.plan == short.plan
+        t += dt
+    assert whole.searches >= 2  # the first search and replans ran through the comparison
+    assert max(slices) <= -(-cfg.pln_slice // 10) and sum(slices) > 0  # a tenth of the slice per control period
+
+
+def test_work_without_a_search_or_without_periods_does_nothing():
+    layer = PlannerLayer(ApfConfig())
+    layer.work(10)
+    layer.work(0)
+    assert layer.search is None and layer.searches == 0
