@@ -32,15 +32,17 @@ PLAN_HOLD_S = 1.0  # a plan is kept this long after its end [s]
 CLOSING_SPARE_M = 0.15  # a predicted miss this close to contact is a closing gap [m]
 FOLLOW_NEAR_M = 3.0  # a search starting this close to the goal keeps near it ...
 FOLLOW_K_DEV_1_M = 1.0  # ... at this cost per second per metre from it [1/m], on a lattice of half the step
-FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle [m] ...
-FOLLOW_NODES = 1500  # ... with at most this many expansions
+FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle, plus what the goal travels over the horizon [m] ...
+FOLLOW_NODES = 1500  # ... with at most this many expansions, ...
+FOLLOW_BAND_M = 1.6  # ... every node within this of the goal (or of the start's distance to it, if farther) [m],
+# the goal predicted at its velocity over the whole horizon; such a search that does not reach leaves it to the field
 
 
 class PlanMode(Enum):
     """What the layer does this update."""
 
     FIELD = "field"  # the field alone, towards the real goal
-    SEARCHING = "searching"  # the field alone while the first search runs
+    SEARCHING = "searching"  # the field alone while the first search runs (holding where it started, if closing)
     TRACKING = "tracking"  # the field towards the plan's carrot (a replan may run meanwhile)
 
 
@@ -118,6 +120,8 @@ class PlannerLayer:
         self.search: GridSearch | None = None
         self._search_t0 = 0.0
         self._search_movers = self._planned_movers = False
+        self._search_follow = False
+        self._hold_p: Vec3 | None = None  # where the field holds while the first search of a closing gap runs
         self._search_goal: Vec3 = (0.0, 0.0, 0.0)
         self._planned_goal: Vec3 = (0.0, 0.0, 0.0)
         self.plan: Plan | None = None
@@ -225,7 +229,10 @@ class PlannerLayer:
                 return None
             carrot, v = plan.at(tp + CARROT_LEAD_S)
             return LayerGoal(carrot, v, self.cfg.pln_kp_1_s, True)
-        return LayerGoal(goal, goal_v, None, True) if self.mode is PlanMode.SEARCHING else None
+        if self.mode is not PlanMode.SEARCHING:
+            return None
+        hold = self._hold_p
+        return LayerGoal(goal, goal_v, None, True) if hold is None else LayerGoal(hold, (0.0, 0.0, 0.0), None, True)
 
     def _stale(self, t: float, p: Vec3, goal: Vec3) -> bool:
         """The tracked plan needs a replan: it is partial, movers were near when it was made, the goal has moved
@@ -250,18 +257,25 @@ class PlannerLayer:
         z_hi = hi[2] - m
         if floor_z is not None:
             z_hi = min(z_hi, max(floor_z, p[2]))
+        d_goal = math.dist(p, goal)
+        follow = d_goal <= FOLLOW_NEAR_M
         scene = Scene(p, goal, goal_v, tuple(statics), Movers.constant_velocity(movers, lim.horizon_s, 0.2),
-                      (lo[0] + m, lo[1] + m, lo[2] + m), (hi[0] - m, hi[1] - m, z_hi))
-        if math.dist(p, goal) <= FOLLOW_NEAR_M:  # a dodge while following: near the goal, on a finer lattice
+                      (lo[0] + m, lo[1] + m, lo[2] + m), (hi[0] - m, hi[1] - m, z_hi),
+                      goal_horizon_s=lim.horizon_s if follow else 2.0)
+        if follow:  # a dodge while following: near the goal (within the band, moving with it), on a finer lattice
+            radius = min(lim.radius_m, FOLLOW_RADIUS_M + math.hypot(*goal_v) * lim.horizon_s)
             lim = dataclasses.replace(lim, k_dev_1_m=FOLLOW_K_DEV_1_M, grid_m=0.5 * lim.grid_m,
-                                      wait_s=0.5 * lim.wait_s, radius_m=min(lim.radius_m, FOLLOW_RADIUS_M),
-                                      nodes=min(lim.nodes, FOLLOW_NODES))
+                                      wait_s=0.5 * lim.wait_s, radius_m=radius,
+                                      nodes=min(lim.nodes, FOLLOW_NODES), band_m=max(FOLLOW_BAND_M, d_goal))
+        self._search_follow = follow
         self.search = GridSearch(scene, lim, self.memory)
         self._search_t0 = t
         self._search_movers, self._search_goal = bool(movers), goal
         self.searches += 1
         if self.mode is PlanMode.FIELD:
             self.mode = PlanMode.SEARCHING
+            # a gap closing far from the goal: wait (hold here) while the search runs, instead of flying on into it
+            self._hold_p = p if why is Trigger.CLOSING and not follow else None
         log.info("apf: plan search %d at t=%.2f s (%s): %d statics, %d movers", self.searches, t, why.value,
                  len(statics), len(movers))
 
@@ -273,6 +287,8 @@ class PlannerLayer:
             return
         self.search = None
         new = search.plan
+        if new is not None and self._search_follow and not new.reached:
+            new = None  # a dodge that cannot keep the band: the field's (it keeps the band where the plan cannot)
         if new is not None and (new.reached or self.plan is None or not self.plan.reached):
             self.plan, self._plan_t0, self.mode = new, self._search_t0, PlanMode.TRACKING
             self._planned_movers, self._planned_goal = self._search_movers, self._search_goal

@@ -50,6 +50,7 @@ class PlannerLimits:
     goal_tol_m: float = 1.0  # the goal condition: this close to the goal ...
     weight: float = 2.0  # weighted A*: f = g + weight h
     k_dev_1_m: float = 0.0  # cost per second per metre from the goal (keeps a dodge near a followed goal) [1/m]
+    band_m: float = 0.0  # a node farther than this from the goal (at its time) is illegal; 0: no band [m]
 
 
 class Sphere(NamedTuple):
@@ -281,9 +282,10 @@ class GridSearch:
     lattice point, from the few spheres of its bucket (the same arithmetic as rasterising them). Moves: the 26
     lattice neighbours at (v_xy, v_z), and waiting `wait_s` (only before the horizon). A node is legal inside the
     box and the search radius with clearance >= margin to every static sphere and to every mover at its time, and
-    so is the midpoint of the move to it. Cost: time, times (1 + k_dev min(d_goal, 10)), plus the memory's cost
-    of the cell. Goal condition: within goal_tol of the goal at a plan time >= `t_clear_s` (after every predicted
-    mover has left the goal's surroundings). `memory` is the visited-places memory (None: none).
+    so is the midpoint of the move to it, and (`band_m` > 0) within band_m of the goal at its time. Cost: time,
+    times (1 + k_dev min(d_goal, 10)), plus the memory's cost of the cell. Goal condition: within goal_tol of the
+    goal at a plan time >= `t_clear_s` (after every predicted mover has left the goal's surroundings). `memory` is
+    the visited-places memory (None: none).
     Nodes live in flat arrays indexed by their creation order (an int key per (cell, time bucket) maps to the
     index); the open set is a binary heap on three parallel lists ordered by (f, push count).
     """
@@ -525,6 +527,7 @@ class GridSearch:
         r2 = lim.radius_m * lim.radius_m
         horizon, wait_s, margin, relax = lim.horizon_s, lim.wait_s, lim.margin_m, self._relax_m
         goal_tol, k_dev, weight, v_xy = lim.goal_tol_m, lim.k_dev_1_m, lim.weight, lim.v_xy_m_s
+        band = lim.band_m
         mv = self.scene.movers
         timed = len(mv.radii_m) > 0
         mover_end = mv.end_s
@@ -605,6 +608,8 @@ class GridSearch:
                 tc = nt if nt < goal_h else goal_h
                 ex, ey, ez = nx - gx0 - gvx * tc, ny - gy0 - gvy * tc, nz - gz0 - gvz * tc
                 dn = math.sqrt(ex * ex + ey * ey + ez * ez)
+                if band > 0.0 and dn > band:
+                    continue
                 cost = dt * (1.0 + k_dev * (dn if dn < 10.0 else 10.0)) if k_dev > 0.0 else dt
                 if memory is not None:
                     cost += memory.cost(nx, ny, nz)

@@ -138,3 +138,22 @@ def test_partial_plan_when_the_budget_runs_out():
     s = run(scene, PlannerLimits(nodes=100))
     assert s.status is SearchStatus.PARTIAL and not s.plan.reached
     assert s.expanded == 100
+
+
+def test_a_follow_band_keeps_every_node_near_the_moving_goal():
+    # GIVEN the overtaking pair with the goal predicted over the whole horizon, the follow search's lattice and a
+    # 1.6 m band round the goal
+    pair = [((-6.0, 1.75, -10.0), (2.4, 0, 0), 1.7), ((-6.0, -1.75, -10.0), (2.4, 0, 0), 1.7)]
+    movers = Movers.constant_velocity(pair, 8.0, 0.2)
+    scene = Scene((0.0, 0.0, -10.0), (0.0, 0.0, -10.0), (1.2, 0, 0), (), movers, *BOX, goal_horizon_s=8.0)
+    lim = PlannerLimits(grid_m=0.5, wait_s=0.2, radius_m=18.0, nodes=1500, k_dev_1_m=1.0, band_m=1.6)
+    s = run(scene, lim)
+    # THEN it still dodges the pair (vertically), and no point of the plan leaves the band round the goal
+    assert s.status is SearchStatus.FOUND
+    assert clearance(s.plan.points, (), movers) >= 0.5 - 0.3
+    assert max(math.dist(p[1:], (1.2 * p[0], 0.0, -10.0)) for p in s.plan.points) <= 1.6
+    # AND without room in the band (movers sweeping all of it) there is no plan that reaches
+    wide = [((-6.0, e, d), (2.4, 0, 0), 1.7) for e in (-3.0, 0.0, 3.0) for d in (-13.0, -10.0, -7.0)]
+    scene = Scene((0.0, 0.0, -10.0), (0.0, 0.0, -10.0), (1.2, 0, 0), (), Movers.constant_velocity(wide, 8.0, 0.2),
+                  *BOX, goal_horizon_s=8.0)
+    assert run(scene, lim).status is not SearchStatus.FOUND
