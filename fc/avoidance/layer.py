@@ -35,7 +35,9 @@ FOLLOW_K_DEV_1_M = 1.0  # ... at this cost per second per metre from it [1/m], o
 FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle, plus what the goal travels over the horizon [m] ...
 FOLLOW_NODES = 1500  # ... with at most this many expansions, ...
 FOLLOW_BAND_M = 1.6  # ... every node within this of the goal (or of the start's distance to it, if farther) [m],
-# the goal predicted at its velocity over the whole horizon; such a search that does not reach leaves it to the field
+# the goal predicted at its velocity over the whole horizon; such a search that does not reach leaves it to the field;
+# its plan is tracked as an offset from the goal (`_follow_carrot`), its velocity a secant over
+FOLLOW_SECANT_S = 0.5  # [s]
 
 
 class PlanMode(Enum):
@@ -124,6 +126,8 @@ class PlannerLayer:
         self._hold_p: Vec3 | None = None  # where the field holds while the first search of a closing gap runs
         self._search_goal: Vec3 = (0.0, 0.0, 0.0)
         self._planned_goal: Vec3 = (0.0, 0.0, 0.0)
+        self._search_goal_v: Vec3 = (0.0, 0.0, 0.0)
+        self._planned_goal_v: Vec3 | None = None  # a follow plan's goal velocity (None: the plan is not a follow dodge)
         self.plan: Plan | None = None
         self._plan_t0 = 0.0
         self._closing = False
@@ -227,12 +231,36 @@ class PlannerLayer:
                 self.search = None
                 self.mode, self.plan, self._anchor_t = PlanMode.FIELD, None, None
                 return None
-            carrot, v = plan.at(tp + CARROT_LEAD_S)
+            if self._planned_goal_v is not None:
+                carrot, v = self._follow_carrot(plan, tp + CARROT_LEAD_S, goal, goal_v)
+            else:
+                carrot, v = plan.at(tp + CARROT_LEAD_S)
             return LayerGoal(carrot, v, self.cfg.pln_kp_1_s, True)
         if self.mode is not PlanMode.SEARCHING:
             return None
         hold = self._hold_p
         return LayerGoal(goal, goal_v, None, True) if hold is None else LayerGoal(hold, (0.0, 0.0, 0.0), None, True)
+
+    def _follow_offset(self, plan: Plan, tl: float) -> Vec3:
+        """A follow plan's offset at plan time tl from the goal it was planned for (predicted at its velocity)."""
+        (x, y, z), _ = plan.at(tl)
+        g, gv = self._planned_goal, self._planned_goal_v
+        assert gv is not None
+        tc = min(max(tl, 0.0), self.lim.horizon_s)
+        return x - g[0] - gv[0] * tc, y - g[1] - gv[1] * tc, z - g[2] - gv[2] * tc
+
+    def _follow_carrot(self, plan: Plan, tl: float, goal: Vec3, goal_v: Vec3) -> tuple[Vec3, Vec3]:
+        """A follow dodge is an offset from the goal: the plan's offset from its predicted goal, added to the goal now
+        (where the target really is, if it turned or stopped) at the carrot's lead, with the goal's velocity plus
+        the offset's, as a secant over FOLLOW_SECANT_S (the lattice's moves and waits would make it jump)."""
+        ox, oy, oz = self._follow_offset(plan, tl)
+        h = 0.5 * FOLLOW_SECANT_S
+        ax, ay, az = self._follow_offset(plan, tl - h)
+        bx, by, bz = self._follow_offset(plan, tl + h)
+        lead = CARROT_LEAD_S
+        p = (goal[0] + goal_v[0] * lead + ox, goal[1] + goal_v[1] * lead + oy, goal[2] + goal_v[2] * lead + oz)
+        k = 1.0 / FOLLOW_SECANT_S
+        return p, (goal_v[0] + k * (bx - ax), goal_v[1] + k * (by - ay), goal_v[2] + k * (bz - az))
 
     def _stale(self, t: float, p: Vec3, goal: Vec3) -> bool:
         """The tracked plan needs a replan: it is partial, movers were near when it was made, the goal has moved
@@ -270,7 +298,7 @@ class PlannerLayer:
         self._search_follow = follow
         self.search = GridSearch(scene, lim, self.memory)
         self._search_t0 = t
-        self._search_movers, self._search_goal = bool(movers), goal
+        self._search_movers, self._search_goal, self._search_goal_v = bool(movers), goal, goal_v
         self.searches += 1
         if self.mode is PlanMode.FIELD:
             self.mode = PlanMode.SEARCHING
@@ -292,6 +320,7 @@ class PlannerLayer:
         if new is not None and (new.reached or self.plan is None or not self.plan.reached):
             self.plan, self._plan_t0, self.mode = new, self._search_t0, PlanMode.TRACKING
             self._planned_movers, self._planned_goal = self._search_movers, self._search_goal
+            self._planned_goal_v = self._search_goal_v if self._search_follow else None
         elif self.mode is PlanMode.SEARCHING:
             self.mode, self._anchor_t = PlanMode.FIELD, None
         log.debug("apf: search %s after %d expansions", status.value, search.expanded)

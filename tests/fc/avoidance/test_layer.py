@@ -5,6 +5,7 @@ import math
 from fc.avoidance.apf import ApfPlanner
 from fc.avoidance.config import ApfConfig
 from fc.avoidance.layer import MEMORY_CELLS, PlanMode, PlannerLayer, VisitMemory
+from fc.avoidance.planner import Plan
 from fc.contracts.types import Obstacle
 
 WALL = tuple(Obstacle(f"w{k}", (20.0, float(e), float(d)), (0.0, 0.0, 0.0), 2.5)
@@ -124,3 +125,34 @@ def test_work_without_a_search_or_without_periods_does_nothing():
     layer.work(10)
     layer.work(0)
     assert layer.search is None and layer.searches == 0
+
+
+def test_a_gap_closing_far_from_the_goal_is_waited_for_while_the_search_runs():
+    cfg = ApfConfig(pln_slice=2)
+    layer = PlannerLayer(cfg)
+    p, goal = (0.0, 0.0, -10.0), (30.0, 0.0, -10.0)
+    mover = Obstacle("m", (6.0, 0.0, -10.0), (-1.6, 0.0, 0.0), 1.35)
+    # GIVEN the command predicted to run head-on into a mover 6 m ahead (the sidestep's threat list)
+    layer.note_command((2.0, 0.0, 0.0), (2.0, 0.0, 0.0), [("m", -6.0, 0.0, 0.0, -1.6, 0.0, 0.0, 1.75)])
+    out = layer.goal(0.0, p, goal, (0.0, 0.0, 0.0), [mover], -2.0, BOX)
+    # THEN a search starts and the field holds where it started (not on towards the goal) until it ends
+    assert layer.mode is PlanMode.SEARCHING and layer.search is not None
+    assert out is not None and out.planning and out.p_ned_m == p and out.v_ned_m_s == (0.0, 0.0, 0.0)
+    out = layer.goal(0.02, (0.1, 0.0, -10.0), goal, (0.0, 0.0, 0.0), [mover], -2.0, BOX)
+    assert layer.mode is PlanMode.SEARCHING and out is not None and out.p_ned_m == p
+
+
+def test_a_follow_dodge_is_tracked_as_an_offset_from_the_goal_now():
+    layer = PlannerLayer(ApfConfig())
+    # GIVEN a follow plan 1.5 m above a goal moving North at 1 m/s, planned from (0, 0, -10)
+    pts = tuple((0.2 * k, 0.2 * k, 0.0, -10.0 - min(0.3 * k, 1.5)) for k in range(41))
+    plan = Plan(pts, True)
+    layer._planned_goal, layer._planned_goal_v = (0.0, 0.0, -10.0), (1.0, 0.0, 0.0)
+    # WHEN the target has stopped at N 3 m (the goal now), 4 s into the plan
+    p, v = layer._follow_carrot(plan, 4.5, (3.0, 0.0, -10.0), (0.0, 0.0, 0.0))
+    # THEN the carrot is 1.5 m above where the goal is now (not 1.5 m ahead where it was predicted), at its speed
+    assert math.dist(p, (3.0, 0.0, -11.5)) < 1e-9
+    assert math.dist(v, (0.0, 0.0, 0.0)) < 1e-9
+    # AND while the plan climbs, the velocity is the goal's plus the offset's climb (a secant, not a lattice move)
+    p, v = layer._follow_carrot(plan, 0.5, (1.0, 0.0, -10.0), (1.0, 0.0, 0.0))
+    assert math.dist(v, (1.0, 0.0, -1.5)) < 1e-9 and math.dist(p, (1.5, 0.0, -10.75)) < 1e-9

@@ -31,9 +31,6 @@ def test_a_turning_target_is_followed_within_0_3_m_median(name, controller):
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
-@pytest.mark.xfail(strict=False, reason="the local planner's closing-gap dodge leaves the band when the movers "
-                   "settle around the target: follow max 2.37 m (st_smc, ekf); with APF_PLN_NODES 0 the field alone "
-                   "keeps it (median 0.11 m, max 0.29 m). Open: gate the planner on obstacles settling at the target")
 def test_a_crowded_static_target_keeps_the_follow_band_without_contact(controller):
     r = flown("hard-follow-crowded", controller)
     assert r["success"] and not r["collided"] and r["min_clearance_m"] > 0.0

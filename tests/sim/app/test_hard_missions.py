@@ -19,18 +19,16 @@ MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 HARD = sorted(MISSIONS.glob("hard-*.yaml"))
 SUITE = [p for p in HARD if p.stem.startswith(("hard-trap-", "hard-movers-"))]
 CONTROLLERS = ("st_smc", "nt_st_smc")
-# Measured failures of the current avoidance, on the true state (the flights below; issue 15 report and the
-# planner's cost work), expected to fail until fixed: not strict, so a fix shows as XPASS (then remove the entry).
+# Measured failures of the current avoidance, on the true state (the flights below) or on the EKF (the same scene
+# and controller flown with estimator="ekf"), expected to fail until fixed: not strict, so a fix shows as XPASS (an
+# entry goes when its scene passes with both controllers on both; fc/avoidance/README.md has the table).
 KNOWN_FAILING = {
-    ("hard-follow-crowded", "st_smc"): "follow max 2.01 m > 2 m on the true state (2.37 m before the planner's "
-                                       "cost work, also on the true state)",
-    ("hard-follow-crowded", "nt_st_smc"): "follow max 2.12 m > 2 m on the true state (2.47 m before)",
-    ("hard-movers-overtake-pair", "st_smc"): "follow max 2.16 m > 2 m (the dodge and the lag of the ST-SMC)",
-    ("hard-movers-overtake-pair-wind", "st_smc"): "follow max 2.09 m > 2 m",
-    ("hard-movers-overtake-pair-wind", "nt_st_smc"): "follow max 2.00 m, just over the 2 m band",
-    ("hard-movers-stop-in-gap-wind", "nt_st_smc"): "no capture in 60 s: held off by the stopped movers",
-    ("hard-movers-tube-headon-wind", "st_smc"): "contact with the mover at the tube's mouth (tailwind)",
-    ("hard-movers-tube-headon-wind", "nt_st_smc"): "contact with the mover at the tube's mouth (tailwind)",
+    ("hard-movers-overtake-pair-wind", "st_smc"): "passes on the true state and the EKF (follow max "
+                                                  "1.85 / 1.86 m); kept while the scene fails with the NT-ST-SMC",
+    ("hard-movers-overtake-pair-wind", "nt_st_smc"): "follow max 2.01 m on the EKF, just over the 2 m band (1.82 m on "
+                                                     "the true state)",
+    ("hard-movers-stop-in-gap-wind", "nt_st_smc"): "a graze (-0.01 m) hovering at the plugged window in the 7 m/s "
+                                                   "crosswind, true state and EKF",
 }
 
 
