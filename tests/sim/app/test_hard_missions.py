@@ -5,7 +5,11 @@ inside the fence and above the floor).
 
 Both controllers fly every scene; to keep the default run within its CI budget (both controllers on all 15 scenes
 cost about twice the budget compiled), each scene flies one controller by default, alternating in sorted order so
-both are flown, and the other controller's flight is marked `slow` (`pytest -m slow` runs those)."""
+both are flown, and the other controller's flight is marked `slow` (`pytest -m slow` runs those).
+
+The flights are on the true state: on the onboard EKF (the default estimator) the suite is not yet as good (28 of
+30 flights pass against 29 of 30 on the truth, fc/avoidance/README.md), so the suite judges the avoidance on the
+truth and KNOWN_FAILING names the EKF's failures too."""
 
 import functools
 from pathlib import Path
@@ -34,8 +38,8 @@ KNOWN_FAILING = {
 
 @functools.cache
 def flown(path, controller):
-    # On the true state: the suite judges the avoidance; the onboard EKF has its own tests (tests/fc/estimation)
-    # and the EKF campaign over these scenes is in fc/avoidance/README.md.
+    # On the true state (the module docstring: the EKF is not yet as good here); the onboard EKF has its own tests
+    # (tests/fc/estimation) and the EKF campaign over these scenes is in fc/avoidance/README.md.
     return simulate(load_checked(path), controller=controller, estimator="truth")
 
 
