@@ -1,8 +1,9 @@
 """`PlannerLayer`: when the field is stuck or a gap is predicted to close, a bounded grid search whose plan the
 field then tracks as a moving intermediate goal (a carrot). Pure.
 
-The field keeps flying while a search runs (`pln_slice` units of work per update, `pln_nodes` expansions per
-search). The specification (triggers, carrot, replanning, memory) is fc/avoidance/README.md.
+The field keeps flying while a search runs (`pln_slice` units of work per avoidance update, `pln_nodes` expansions
+per search), spread over the control periods by `work` (the rest, if a period's calls fell short, at the update).
+The specification (triggers, carrot, replanning, memory) is fc/avoidance/README.md.
 """
 
 from __future__ import annotations
@@ -31,15 +32,19 @@ PLAN_HOLD_S = 1.0  # a plan is kept this long after its end [s]
 CLOSING_SPARE_M = 0.15  # a predicted miss this close to contact is a closing gap [m]
 FOLLOW_NEAR_M = 3.0  # a search starting this close to the goal keeps near it ...
 FOLLOW_K_DEV_1_M = 1.0  # ... at this cost per second per metre from it [1/m], on a lattice of half the step
-FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle [m] ...
-FOLLOW_NODES = 1500  # ... with at most this many expansions
+FOLLOW_RADIUS_M = 8.0  # ... within this of the vehicle, plus what the goal travels over the horizon [m] ...
+FOLLOW_NODES = 1500  # ... with at most this many expansions, ...
+FOLLOW_BAND_M = 1.6  # ... every node within this of the goal (or of the start's distance to it, if farther) [m],
+# the goal predicted at its velocity over the whole horizon; such a search that does not reach leaves it to the field;
+# its plan is tracked as an offset from the goal (`_follow_carrot`), its velocity a secant over
+FOLLOW_SECANT_S = 0.5  # [s]
 
 
 class PlanMode(Enum):
     """What the layer does this update."""
 
     FIELD = "field"  # the field alone, towards the real goal
-    SEARCHING = "searching"  # the field alone while the first search runs
+    SEARCHING = "searching"  # the field alone while the first search runs (holding where it started, if closing)
     TRACKING = "tracking"  # the field towards the plan's carrot (a replan may run meanwhile)
 
 
@@ -117,14 +122,20 @@ class PlannerLayer:
         self.search: GridSearch | None = None
         self._search_t0 = 0.0
         self._search_movers = self._planned_movers = False
+        self._search_follow = False
+        self._hold_p: Vec3 | None = None  # where the field holds while the first search of a closing gap runs
         self._search_goal: Vec3 = (0.0, 0.0, 0.0)
         self._planned_goal: Vec3 = (0.0, 0.0, 0.0)
+        self._search_goal_v: Vec3 = (0.0, 0.0, 0.0)
+        self._planned_goal_v: Vec3 | None = None  # a follow plan's goal velocity (None: the plan is not a follow dodge)
         self.plan: Plan | None = None
         self._plan_t0 = 0.0
         self._closing = False
         self._last_t: float | None = None
         self._anchor_t: float | None = None
         self._anchor_d = 0.0
+        self._slice_done = 0  # units of the running search done since the last update (by `work`)
+        self._slice_calls = 0  # `work` calls since the last update
         self.memory.reset()
 
     # ------------------------------------------------------------------ triggers
@@ -166,6 +177,23 @@ class PlannerLayer:
                 break
         self._closing = closing
 
+    # ------------------------------------------------------------------ work
+    def work(self, periods: int) -> None:
+        """One control period's share of the running search's slice, `periods` control periods per avoidance update:
+        the k-th call since the update brings the units done to pln_slice * k // periods (exact integer carry, so
+        the slice is the same total by the next update, whichever way it is cut); calls beyond `periods` do
+        nothing. A search is not split-sensitive (one unit is one expansion or one sphere indexed), so it reaches
+        the same node by the same update as when the update did the whole slice."""
+        search = self.search
+        if search is None or periods < 1 or self._slice_calls >= periods:
+            return
+        self._slice_calls += 1
+        target = int(self.cfg.pln_slice) * self._slice_calls // periods
+        n = target - self._slice_done
+        if n > 0:
+            self._slice_done = target
+            search.step(n)
+
     # ------------------------------------------------------------------ update
     def goal(self, t: float, p: Vec3, goal: Vec3 | None, goal_v: Vec3,
              obstacles: Sequence[Obstacle] | ObstacleArrays, floor_z: float | None,
@@ -194,6 +222,7 @@ class PlannerLayer:
                 started = True
         if self.search is not None and not started:
             self._advance()
+        self._slice_done = self._slice_calls = 0
         plan = self.plan
         if self.mode is PlanMode.TRACKING and plan is not None:
             tp = t - self._plan_t0
@@ -202,9 +231,36 @@ class PlannerLayer:
                 self.search = None
                 self.mode, self.plan, self._anchor_t = PlanMode.FIELD, None, None
                 return None
-            carrot, v = plan.at(tp + CARROT_LEAD_S)
+            if self._planned_goal_v is not None:
+                carrot, v = self._follow_carrot(plan, tp + CARROT_LEAD_S, goal, goal_v)
+            else:
+                carrot, v = plan.at(tp + CARROT_LEAD_S)
             return LayerGoal(carrot, v, self.cfg.pln_kp_1_s, True)
-        return LayerGoal(goal, goal_v, None, True) if self.mode is PlanMode.SEARCHING else None
+        if self.mode is not PlanMode.SEARCHING:
+            return None
+        hold = self._hold_p
+        return LayerGoal(goal, goal_v, None, True) if hold is None else LayerGoal(hold, (0.0, 0.0, 0.0), None, True)
+
+    def _follow_offset(self, plan: Plan, tl: float) -> Vec3:
+        """A follow plan's offset at plan time tl from the goal it was planned for (predicted at its velocity)."""
+        (x, y, z), _ = plan.at(tl)
+        g, gv = self._planned_goal, self._planned_goal_v
+        assert gv is not None
+        tc = min(max(tl, 0.0), self.lim.horizon_s)
+        return x - g[0] - gv[0] * tc, y - g[1] - gv[1] * tc, z - g[2] - gv[2] * tc
+
+    def _follow_carrot(self, plan: Plan, tl: float, goal: Vec3, goal_v: Vec3) -> tuple[Vec3, Vec3]:
+        """A follow dodge is an offset from the goal: the plan's offset from its predicted goal, added to the goal now
+        (where the target really is, if it turned or stopped) at the carrot's lead, with the goal's velocity plus
+        the offset's, as a secant over FOLLOW_SECANT_S (the lattice's moves and waits would make it jump)."""
+        ox, oy, oz = self._follow_offset(plan, tl)
+        h = 0.5 * FOLLOW_SECANT_S
+        ax, ay, az = self._follow_offset(plan, tl - h)
+        bx, by, bz = self._follow_offset(plan, tl + h)
+        lead = CARROT_LEAD_S
+        p = (goal[0] + goal_v[0] * lead + ox, goal[1] + goal_v[1] * lead + oy, goal[2] + goal_v[2] * lead + oz)
+        k = 1.0 / FOLLOW_SECANT_S
+        return p, (goal_v[0] + k * (bx - ax), goal_v[1] + k * (by - ay), goal_v[2] + k * (bz - az))
 
     def _stale(self, t: float, p: Vec3, goal: Vec3) -> bool:
         """The tracked plan needs a replan: it is partial, movers were near when it was made, the goal has moved
@@ -229,32 +285,42 @@ class PlannerLayer:
         z_hi = hi[2] - m
         if floor_z is not None:
             z_hi = min(z_hi, max(floor_z, p[2]))
+        d_goal = math.dist(p, goal)
+        follow = d_goal <= FOLLOW_NEAR_M
         scene = Scene(p, goal, goal_v, tuple(statics), Movers.constant_velocity(movers, lim.horizon_s, 0.2),
-                      (lo[0] + m, lo[1] + m, lo[2] + m), (hi[0] - m, hi[1] - m, z_hi))
-        if math.dist(p, goal) <= FOLLOW_NEAR_M:  # a dodge while following: near the goal, on a finer lattice
+                      (lo[0] + m, lo[1] + m, lo[2] + m), (hi[0] - m, hi[1] - m, z_hi),
+                      goal_horizon_s=lim.horizon_s if follow else 2.0)
+        if follow:  # a dodge while following: near the goal (within the band, moving with it), on a finer lattice
+            radius = min(lim.radius_m, FOLLOW_RADIUS_M + math.hypot(*goal_v) * lim.horizon_s)
             lim = dataclasses.replace(lim, k_dev_1_m=FOLLOW_K_DEV_1_M, grid_m=0.5 * lim.grid_m,
-                                      wait_s=0.5 * lim.wait_s, radius_m=min(lim.radius_m, FOLLOW_RADIUS_M),
-                                      nodes=min(lim.nodes, FOLLOW_NODES))
+                                      wait_s=0.5 * lim.wait_s, radius_m=radius,
+                                      nodes=min(lim.nodes, FOLLOW_NODES), band_m=max(FOLLOW_BAND_M, d_goal))
+        self._search_follow = follow
         self.search = GridSearch(scene, lim, self.memory)
         self._search_t0 = t
-        self._search_movers, self._search_goal = bool(movers), goal
+        self._search_movers, self._search_goal, self._search_goal_v = bool(movers), goal, goal_v
         self.searches += 1
         if self.mode is PlanMode.FIELD:
             self.mode = PlanMode.SEARCHING
+            # a gap closing far from the goal: wait (hold here) while the search runs, instead of flying on into it
+            self._hold_p = p if why is Trigger.CLOSING and not follow else None
         log.info("apf: plan search %d at t=%.2f s (%s): %d statics, %d movers", self.searches, t, why.value,
                  len(statics), len(movers))
 
     def _advance(self) -> None:
         search = self.search
         assert search is not None
-        status = search.step(int(self.cfg.pln_slice))
+        status = search.step(int(self.cfg.pln_slice) - self._slice_done)  # what `work` left of the slice
         if status is SearchStatus.SEARCHING:
             return
         self.search = None
         new = search.plan
+        if new is not None and self._search_follow and not new.reached:
+            new = None  # a dodge that cannot keep the band: the field's (it keeps the band where the plan cannot)
         if new is not None and (new.reached or self.plan is None or not self.plan.reached):
             self.plan, self._plan_t0, self.mode = new, self._search_t0, PlanMode.TRACKING
             self._planned_movers, self._planned_goal = self._search_movers, self._search_goal
+            self._planned_goal_v = self._search_goal_v if self._search_follow else None
         elif self.mode is PlanMode.SEARCHING:
             self.mode, self._anchor_t = PlanMode.FIELD, None
         log.debug("apf: search %s after %d expansions", status.value, search.expanded)

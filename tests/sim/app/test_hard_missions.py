@@ -5,7 +5,11 @@ inside the fence and above the floor).
 
 Both controllers fly every scene; to keep the default run within its CI budget (both controllers on all 15 scenes
 cost about twice the budget compiled), each scene flies one controller by default, alternating in sorted order so
-both are flown, and the other controller's flight is marked `slow` (`pytest -m slow` runs those)."""
+both are flown, and the other controller's flight is marked `slow` (`pytest -m slow` runs those).
+
+The flights are on the true state: on the onboard EKF (the default estimator) the suite is not yet as good (28 of
+30 flights pass against 29 of 30 on the truth, fc/avoidance/README.md), so the suite judges the avoidance on the
+truth and KNOWN_FAILING names the EKF's failures too."""
 
 import functools
 from pathlib import Path
@@ -19,25 +23,23 @@ MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 HARD = sorted(MISSIONS.glob("hard-*.yaml"))
 SUITE = [p for p in HARD if p.stem.startswith(("hard-trap-", "hard-movers-"))]
 CONTROLLERS = ("st_smc", "nt_st_smc")
-# Measured failures of the current avoidance, on the true state (the flights below; issue 15 report and the
-# planner's cost work), expected to fail until fixed: not strict, so a fix shows as XPASS (then remove the entry).
+# Measured failures of the current avoidance, on the true state (the flights below) or on the EKF (the same scene
+# and controller flown with estimator="ekf"), expected to fail until fixed: not strict, so a fix shows as XPASS (an
+# entry goes when its scene passes with both controllers on both; fc/avoidance/README.md has the table).
 KNOWN_FAILING = {
-    ("hard-follow-crowded", "st_smc"): "follow max 2.01 m > 2 m on the true state (2.37 m before the planner's "
-                                       "cost work, also on the true state)",
-    ("hard-follow-crowded", "nt_st_smc"): "follow max 2.12 m > 2 m on the true state (2.47 m before)",
-    ("hard-movers-overtake-pair", "st_smc"): "follow max 2.16 m > 2 m (the dodge and the lag of the ST-SMC)",
-    ("hard-movers-overtake-pair-wind", "st_smc"): "follow max 2.09 m > 2 m",
-    ("hard-movers-overtake-pair-wind", "nt_st_smc"): "follow max 2.00 m, just over the 2 m band",
-    ("hard-movers-stop-in-gap-wind", "nt_st_smc"): "no capture in 60 s: held off by the stopped movers",
-    ("hard-movers-tube-headon-wind", "st_smc"): "contact with the mover at the tube's mouth (tailwind)",
-    ("hard-movers-tube-headon-wind", "nt_st_smc"): "contact with the mover at the tube's mouth (tailwind)",
+    ("hard-movers-overtake-pair-wind", "st_smc"): "passes on the true state and the EKF (follow max "
+                                                  "1.85 / 1.86 m); kept while the scene fails with the NT-ST-SMC",
+    ("hard-movers-overtake-pair-wind", "nt_st_smc"): "follow max 2.01 m on the EKF, just over the 2 m band (1.82 m on "
+                                                     "the true state)",
+    ("hard-movers-stop-in-gap-wind", "nt_st_smc"): "a graze (-0.01 m) hovering at the plugged window in the 7 m/s "
+                                                   "crosswind, true state and EKF",
 }
 
 
 @functools.cache
 def flown(path, controller):
-    # On the true state: the suite judges the avoidance; the onboard EKF has its own tests (tests/fc/estimation)
-    # and the EKF campaign over these scenes is in fc/avoidance/README.md.
+    # On the true state (the module docstring: the EKF is not yet as good here); the onboard EKF has its own tests
+    # (tests/fc/estimation) and the EKF campaign over these scenes is in fc/avoidance/README.md.
     return simulate(load_checked(path), controller=controller, estimator="truth")
 
 
