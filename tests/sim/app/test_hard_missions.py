@@ -3,13 +3,9 @@ the mission's bound, the follow band), and each scene of the avoidance suite (ha
 feasible offline (sim/app/feasibility.py: a time-expanded 3-D A* over the true obstacle motion with a 0.5 m margin
 inside the fence and above the floor).
 
-Both controllers fly every scene; to keep the default run within its CI budget (both controllers on all 15 scenes
-cost about twice the budget compiled), each scene flies one controller by default, alternating in sorted order so
-both are flown, and the other controller's flight is marked `slow` (`pytest -m slow` runs those).
-
-The flights are on the true state: on the onboard EKF (the default estimator) the suite is not yet as good (28 of
-30 flights pass against 29 of 30 on the truth, fc/avoidance/README.md), so the suite judges the avoidance on the
-truth and KNOWN_FAILING names the EKF's failures too."""
+Both controllers fly every scene, on the onboard EKF (the default estimator: what `quadsitl simulate` flies), the
+realistic case the avoidance is judged on. On the truth the suite passes one flight more (29 of 30 against 28 of
+30, fc/avoidance/README.md): there the NT-ST-SMC keeps the overtaking pair's band in the crosswind."""
 
 import functools
 from pathlib import Path
@@ -23,12 +19,9 @@ MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 HARD = sorted(MISSIONS.glob("hard-*.yaml"))
 SUITE = [p for p in HARD if p.stem.startswith(("hard-trap-", "hard-movers-"))]
 CONTROLLERS = ("st_smc", "nt_st_smc")
-# Measured failures of the current avoidance, on the true state (the flights below) or on the EKF (the same scene
-# and controller flown with estimator="ekf"), expected to fail until fixed: not strict, so a fix shows as XPASS (an
-# entry goes when its scene passes with both controllers on both; fc/avoidance/README.md has the table).
+# Measured failures of the current avoidance on the EKF (the flights below), expected to fail until fixed: not strict,
+# so a fix shows as XPASS (then remove the entry; fc/avoidance/README.md has the table, truth and EKF).
 KNOWN_FAILING = {
-    ("hard-movers-overtake-pair-wind", "st_smc"): "passes on the true state and the EKF (follow max "
-                                                  "1.85 / 1.86 m); kept while the scene fails with the NT-ST-SMC",
     ("hard-movers-overtake-pair-wind", "nt_st_smc"): "follow max 2.01 m on the EKF, just over the 2 m band (1.82 m on "
                                                      "the true state)",
     ("hard-movers-stop-in-gap-wind", "nt_st_smc"): "a graze (-0.01 m) hovering at the plugged window in the 7 m/s "
@@ -38,9 +31,7 @@ KNOWN_FAILING = {
 
 @functools.cache
 def flown(path, controller):
-    # On the true state (the module docstring: the EKF is not yet as good here); the onboard EKF has its own tests
-    # (tests/fc/estimation) and the EKF campaign over these scenes is in fc/avoidance/README.md.
-    return simulate(load_checked(path), controller=controller, estimator="truth")
+    return simulate(load_checked(path), controller=controller)  # the default estimator: the onboard EKF
 
 
 def test_the_suite_covers_every_failure_class():
@@ -52,15 +43,8 @@ def test_the_suite_covers_every_failure_class():
     assert len(HARD) >= 12
 
 
-
 def _flights():
-    """(path, controller) for every scene and controller; the controller not flown by default is marked slow."""
-    out = []
-    for n, path in enumerate(HARD):
-        for k, controller in enumerate(CONTROLLERS):
-            marks = () if k == n % len(CONTROLLERS) else (pytest.mark.slow,)
-            out.append(pytest.param(path, controller, marks=marks, id=f"{path.stem}-{controller}"))
-    return out
+    return [pytest.param(path, c, id=f"{path.stem}-{c}") for path in HARD for c in CONTROLLERS]
 
 
 @pytest.mark.parametrize(("path", "controller"), _flights())
