@@ -40,6 +40,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Final
 
 from librt.vecs import vec
@@ -103,9 +104,71 @@ MAX_GPS_AGE_S: Final = 1.0  # a GPS sample more than this from the IMU's time is
 _LAT_E7: Final = 900_000_000
 _LON_E7: Final = 1_800_000_000
 RESET_VEL_S: Final = 1.0  # GPS velocity rejected this long: the velocity is reset to it (PX4 resets likewise)
-RESET_BARO_S: Final = 1.0  # baro height rejected this long: the height is reset to it
+RESET_BARO_S: Final = 1.0  # baro height rejected this long: the height is reset to it (GPS height: likewise)
+BARO_TOUT_S: Final = 0.5  # no baro height this long (stale, invalid or absent): GPS height is fused instead (PX4)
+GPS_HGT_NOISE_GAIN: Final = 1.5  # GPS height noise = this times EKF2_GPS_P_NOISE (PX4's vertical GPS noise)
 MAX_DT_S: Final = 0.02  # an IMU interval longer than this (a stall) is integrated as this
 _DEG_E7_TO_RAD: Final = math.pi / 180.0 * 1e-7
+# PX4's stale-data test (src/lib/sensor/DataValidator, ERROR_FLAG_STALE_DATA): more than VALUE_EQUAL_COUNT_DEFAULT
+# equal values in a row, counted over the sensor's axes, and the sensor is stale
+STALE_VALUE_COUNT: Final = 100
+
+
+class StaleCheck:
+    """PX4's DataValidator stale-data test on one sensor: a sample whose every value equals the last sample's
+    (bit for bit) extends the run, any other resets it; stale while the run exceeds STALE_VALUE_COUNT values over
+    the sensor's `n_values` axes (PX4 counts the axes together: 34 samples of a 3-axis sensor, 101 of the baro).
+
+    PX4 assumes a real sensor's noise: an ideal, noise-free sensor repeats itself bit for bit while the vehicle is
+    still or moves without turning, and PX4 would call it stale. So the test holds only for a sensor seen noisy:
+    one that changed in most of its samples while the vehicle was still (the alignment, `learn`); an ideal sensor
+    (the sim's --no-noise) is never judged stuck, since nothing in its data tells it from a stuck one.
+    """
+
+    def __init__(self, n_values: int) -> None:
+        self.limit = STALE_VALUE_COUNT // n_values + 1  # equal samples in a row: stale (n_values * limit > 100)
+        self.v0 = math.nan
+        self.v1 = math.nan
+        self.v2 = math.nan
+        self.run = 0  # samples in a row equal to the one before
+        self.noisy = False  # seen noisy while still: the test holds
+        self.stale = False
+        self.still_changed = 0  # samples while still (this alignment) that changed, and that did not
+        self.still_same = 0
+
+    def put(self, a: float, b: float, c: float) -> bool:
+        """One sample's values (a 1- or 2-value sensor pads with zeros); whether the sensor is stale now."""
+        if a == self.v0 and b == self.v1 and c == self.v2:
+            run = self.run + 1
+            self.run = run
+            if run >= self.limit and self.noisy:
+                if not self.stale:
+                    log.warning("ekf: a sensor repeated its value %d times: stale", run)
+                self.stale = True
+        else:
+            self.v0, self.v1, self.v2 = a, b, c
+            self.run = 0
+            self.stale = False
+        return self.stale
+
+    def learn(self) -> None:
+        """The last sample came while the vehicle was still (aligning): count whether it changed."""
+        if self.run == 0:
+            self.still_changed += 1
+        else:
+            self.still_same += 1
+
+    def end_learning(self) -> None:
+        """The alignment is done: noisy if the sensor changed in most of its still samples (once noisy, it stays)."""
+        if self.still_changed > self.still_same:
+            self.noisy = True
+        self.still_changed = self.still_same = 0
+
+    def forget(self) -> None:
+        """A new sensor (a new sim connection): learn again."""
+        self.noisy = self.stale = False
+        self.run = self.still_changed = self.still_same = 0
+        self.v0 = self.v1 = self.v2 = math.nan
 
 
 class Phase(enum.Enum):
@@ -232,8 +295,19 @@ class Ekf:
         self._last_bad: dict[Sensor, float] = dict.fromkeys(Sensor, -math.inf)  # sim time of the last one
         self.restarts = 0
         self.resets: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # states reset to a measurement rejected too long
-        self.cycles = 0  # filter cycles run (each one a new status)
+        self.cycles = 0  # filter cycles run (each one a new status; also while the IMU's samples are dropped)
         self._t_us = -1
+        # PX4's stale-data test per sensor (StaleCheck); GPS: position and velocity
+        self._st_gyro = StaleCheck(3)
+        self._st_acc = StaleCheck(3)
+        self._st_mag = StaleCheck(3)
+        self._st_baro = StaleCheck(1)
+        self._st_gps = StaleCheck(6)
+        self._gps_vel_last: tuple[int, int, int] = (0, 0, 0)
+        self._stale_checks: tuple[tuple[Sensor, StaleCheck], ...] = (
+            (Sensor.GYRO, self._st_gyro), (Sensor.ACCEL, self._st_acc), (Sensor.MAG, self._st_mag),
+            (Sensor.BARO, self._st_baro), (Sensor.GPS, self._st_gps))
+        self.stuck_samples: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # samples not used: their sensor was stale
         self._reset()
 
     # ------------------------------------------------------------------ life cycle
@@ -251,6 +325,9 @@ class Ekf:
         self._t_gps_fused_s = -math.inf  # last GPS position fused
         self._t_vel_fused_s = -math.inf  # last GPS velocity fused
         self._t_baro_fused_s = -math.inf  # last baro height fused
+        self._t_baro_s = -math.inf  # last baro sample taken (none for BARO_TOUT_S: the height is GPS's)
+        self._t_hgt_gps_fused_s = -math.inf  # last GPS height fused (while the baro is out)
+        self._drop_acc_s = 0.0  # IMU time dropped (non-finite or stale samples) since the last status cycle
         self._t_valid_s = math.inf
         self.q: Quat = (1.0, 0.0, 0.0, 0.0)
         self.v: list[float] = [0.0, 0.0, 0.0]
@@ -271,6 +348,7 @@ class Ekf:
         self.vel_ratio = self.pos_horiz_ratio = self.pos_vert_ratio = self.mag_ratio = 0.0
         self._gps_glitch = False
         self._t_s = math.nan
+        self._t_seen_s = math.nan  # the latest IMU sample's time, used or dropped (the status's time)
 
     def configure(self, cfg: EkfConfig) -> None:
         """Adopt new noise and gate settings (a PARAM_SET of an EKF2_* parameter), from the next filter cycle on;
@@ -296,8 +374,11 @@ class Ekf:
         return np.array(list(self._P), dtype=np.float64).reshape(N_STATES, N_STATES)
 
     def reset(self) -> None:
-        """Forget everything but the counters (a new sim connection): align again."""
+        """Forget everything but the counters (a new sim connection): align again, and learn the sensors' noise
+        again (the new sim's may be ideal)."""
         self._t_us = -1
+        for _, chk in self._stale_checks:
+            chk.forget()
         self._reset()
 
     # ------------------------------------------------------------------ inputs
@@ -351,9 +432,19 @@ class Ekf:
                 and (last != last or abs(t - last) <= MAX_GPS_AGE_S)):
             self._bad(Sensor.GPS, t)  # off the globe, or off the IMU's clock (its lag would be carried over)
             return
+        self._t_gps_s = t
+        chk = self._st_gps
+        vel = (v_cm_s[0], v_cm_s[1], v_cm_s[2])
+        if vel != self._gps_vel_last:
+            self._gps_vel_last = vel
+            chk.v0 = math.nan  # a new velocity: the fix changed
+        if chk.put(float(lat_e7), float(lon_e7), float(alt_mm)):
+            self.stuck_samples[Sensor.GPS] = self.stuck_samples[Sensor.GPS] + 1
+            return  # stale: not fused (a GPS loss to the filter; the samples still come)
+        if self.phase is Phase.ALIGNING and self._align_n > 0:
+            chk.learn()
         self._gps = vals
         self._gps_new = True
-        self._t_gps_s = t
 
     def update_sensor(self, time_usec: int, acc_frd: Vec3, gyro_frd: Vec3, mag_frd: Vec3 | None,
                       baro_alt_m: float) -> None:
@@ -364,9 +455,11 @@ class Ekf:
         ma, mw = MAX_ACC_M_S2, MAX_RATE_RAD_S
         if not (-ma < acc_frd[0] < ma and -ma < acc_frd[1] < ma and -ma < acc_frd[2] < ma):
             self._bad(Sensor.ACCEL, t)
+            self._drop_imu(t)
             return
         if not (-mw < gyro_frd[0] < mw and -mw < gyro_frd[1] < mw and -mw < gyro_frd[2] < mw):
             self._bad(Sensor.GYRO, t)
+            self._drop_imu(t)
             return
         mm = MAX_MAG_GAUSS
         if mag_frd is not None and not (-mm < mag_frd[0] < mm and -mm < mag_frd[1] < mm and -mm < mag_frd[2] < mm):
@@ -380,13 +473,31 @@ class Ekf:
         dt = (time_usec - last) * 1e-6 if last >= 0 else self._nominal_dt_s
         if not dt > 0.0:  # the same or an older time: nothing to integrate
             return
+        # PX4's stale-data test, a compare per value: a stale gyro or accelerometer drops the sample (as a NaN one),
+        # a stale mag or baro is not fused
+        stuck = self._st_gyro.put(gyro_frd[0], gyro_frd[1], gyro_frd[2])
+        if self._st_acc.put(acc_frd[0], acc_frd[1], acc_frd[2]):
+            stuck = True
+        if mag_frd is not None and self._st_mag.put(mag_frd[0], mag_frd[1], mag_frd[2]):
+            mag_frd = None
+            self.stuck_samples[Sensor.MAG] = self.stuck_samples[Sensor.MAG] + 1
+        if baro_alt_m == baro_alt_m and self._st_baro.put(baro_alt_m, 0.0, 0.0):
+            baro_alt_m = math.nan
+            self.stuck_samples[Sensor.BARO] = self.stuck_samples[Sensor.BARO] + 1
+        if stuck:
+            sensor = Sensor.GYRO if self._st_gyro.stale else Sensor.ACCEL
+            self.stuck_samples[sensor] = self.stuck_samples[sensor] + 1
+            self._drop_imu(t)
+            return
         dt = min(dt, MAX_DT_S)
         self._t_us = time_usec
         self._t_s = t
+        self._t_seen_s = t
         if mag_frd is not None:
             self._mag = mag_frd
         if baro_alt_m == baro_alt_m:
             self._baro_d_m = self._home.alt_m - baro_alt_m
+            self._t_baro_s = t
         if self.phase is Phase.ALIGNING:
             self._align(t, acc_frd, gyro_frd, mag_frd, baro_alt_m)
             return
@@ -399,6 +510,16 @@ class Ekf:
         self.bad_samples[sensor] = self.bad_samples[sensor] + 1
         self._last_bad[sensor] = t
 
+    def _drop_imu(self, t: float) -> None:
+        """An IMU sample not used (non-finite or stale): the state waits for a good one (it turns stale to the
+        loop), and the status goes on at the filter rate, so the fault is told while it lasts."""
+        if t > self._t_seen_s or self._t_seen_s != self._t_seen_s:
+            self._t_seen_s = t
+            self._drop_acc_s += self._nominal_dt_s
+            if self._drop_acc_s >= self._cycle_s - 0.5 * self._nominal_dt_s:
+                self._drop_acc_s = 0.0
+                self.cycles += 1
+
     # ------------------------------------------------------------------ alignment
     def _align(self, t: float, acc: Vec3, gyro: Vec3, mag: Vec3 | None, baro_alt_m: float) -> None:
         still = (abs(math.sqrt(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]) - G_M_S2) < STILL_ACC_ERR_M_S2
@@ -409,7 +530,12 @@ class Ekf:
             self._acc_sum = [0.0, 0.0, 0.0]
             self._mag_sum = [0.0, 0.0, 0.0]
             self._baro_sum, self._baro_n = 0.0, 0
+            for _, chk in self._stale_checks:
+                chk.still_changed = chk.still_same = 0
             return
+        self._st_gyro.learn()
+        self._st_acc.learn()
+        self._st_mag.learn()
         if self._align_n == 0:
             self._align_t0_s = t
         self._align_n += 1
@@ -419,6 +545,7 @@ class Ekf:
         if baro_alt_m == baro_alt_m:
             self._baro_sum += baro_alt_m
             self._baro_n += 1
+            self._st_baro.learn()
         if t - self._align_t0_s >= self.cfg.align_s and self._gps is not None and self._baro_n > 0:
             self._initialise(t)
 
@@ -449,6 +576,8 @@ class Ekf:
         self._cycle_acc_s = 0.0
         self.phase = Phase.CONVERGING
         self._t_valid_s = t + c.valid_s
+        for _, chk in self._stale_checks:
+            chk.end_learning()
         log.info("ekf: aligned at %.2f s (roll %.1f, pitch %.1f, yaw %.1f deg)", t, math.degrees(roll),
                  math.degrees(pitch), math.degrees(yaw))
 
@@ -499,7 +628,7 @@ class Ekf:
         the biases start at zero. Never called by the fc itself."""
         self._reset()
         self._t_us = time_usec
-        self._t_s = t = time_usec * 1e-6
+        self._t_s = self._t_seen_s = t = time_usec * 1e-6
         self.q = _normalised(q_wxyz)
         self.p = [p_ned_m[0], p_ned_m[1], p_ned_m[2]]
         self.v = [v_ned_m_s[0], v_ned_m_s[1], v_ned_m_s[2]]
@@ -510,7 +639,7 @@ class Ekf:
         for i in range(N_STATES):
             P[i * N_STATES + i] = sd[i] * sd[i]
         self._P = vec[float](P)
-        self._t_gps_s = self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = t
+        self._t_gps_s = self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = self._t_baro_s = t
         self.phase = Phase.RUNNING
         self._t_valid_s = t
 
@@ -662,7 +791,7 @@ class Ekf:
     def _fuse_gps(self, dx: vec[float], t: float) -> None:
         gps = self._gps
         assert gps is not None
-        tg, pn, pe, _, vn, ve, vd = gps
+        tg, pn, pe, _pd, vn, ve, vd = gps
         lag = t - tg  # the sample is older than the cycle by this: carry it forward on its own velocity
         c = self.cfg
         v_var = c.gps_v_noise ** 2
@@ -690,6 +819,16 @@ class Ekf:
             self._reset_states(Sensor.GPS, (POS, POS + 1), (pn + vn * lag, pe + ve * lag), c.gps_p_noise)
             self._t_gps_fused_s = t
         self._count(Sensor.GPS, not self._gps_glitch)
+        if t - self._t_baro_s > BARO_TOUT_S:  # no baro: PX4's height reference falls back to GPS
+            h_sd = GPS_HGT_NOISE_GAIN * c.gps_p_noise
+            y = gps[3] + vd * lag - self.p[2]
+            ok, self.pos_vert_ratio = self._fuse_scalar(dx, _POS_D, y, h_sd * h_sd, c.gps_p_gate)
+            self._count(Sensor.GPS, ok)
+            if ok:
+                self._t_hgt_gps_fused_s = t
+            elif t - self._t_hgt_gps_fused_s > RESET_BARO_S:  # the switch, or rejected too long: take it
+                self._reset_states(Sensor.GPS, (_POS_D,), (gps[3] + vd * lag,), h_sd)
+                self._t_hgt_gps_fused_s = t
 
     def _reset_states(self, sensor: Sensor, idx: tuple[int, ...], values: tuple[float, ...], sd: float) -> None:
         """PX4's reset to a measurement rejected for too long: the states take it (the error state's dx for them
@@ -739,10 +878,13 @@ class Ekf:
 
     def status(self) -> EstimatorStatus:
         """The filter's health (fc.contracts.estimator_status): no solution flag before it is valid."""
-        t = self._t_s
+        t = self._t_seen_s
         P = self._P
         flags = 0
         unhealthy: list[tuple[Sensor, SensorFault]] = []
+        for sensor, chk in self._stale_checks:
+            if chk.stale:
+                unhealthy.append((sensor, SensorFault.STUCK))
         if self.phase is not Phase.ALIGNING:
             if t - self._t_gps_s > self.cfg.gps_tout_s:
                 unhealthy.append((Sensor.GPS, SensorFault.TIMEOUT))
@@ -762,3 +904,33 @@ class Ekf:
             pos_vert_accuracy_m=math.sqrt(P[_POS_D * (N_STATES + 1)]),
             unhealthy=tuple(unhealthy), rejected=tuple((s, n) for s, n in self.rejected.items() if n),
         )
+
+
+class EkfFeed:
+    """The one path from the simulator's frames to the EKF, the same code in the fc's loop (fc.links.loop) and in
+    the in-process simulator (sim.app.simulate): `gps` per HIL_GPS, `sensor` per HIL_SENSOR (id 0), each from its
+    decoded fields (fc.contracts.hil_codec, fieldnames order). Before each sensor sample an EKF2_* parameter set
+    since takes effect (`params()` is the flight config's EkfConfig: live, as PX4's); after each filter cycle the
+    status goes to `on_status` (the FlightController's on_estimator_status)."""
+
+    def __init__(self, ekf: Ekf, params: Callable[[], EkfConfig],
+                 on_status: Callable[[EstimatorStatus], None]) -> None:
+        self.ekf = ekf
+        self.params = params
+        self.on_status = on_status
+        self._cycles = ekf.cycles  # the filter cycles whose status was told
+
+    def gps(self, f: tuple) -> None:
+        """One HIL_GPS's fields: fused at the next filter cycle."""
+        self.ekf.update_gps_fields(f)
+
+    def sensor(self, f: tuple) -> None:
+        """One HIL_SENSOR's fields: integrated, filtered at the filter rate, the status told after each cycle."""
+        ekf = self.ekf
+        cfg = self.params()
+        if ekf.cfg is not cfg:  # an EKF2_* parameter was set
+            ekf.configure(cfg)
+        ekf.update_sensor_fields(f)
+        if ekf.cycles != self._cycles:
+            self._cycles = ekf.cycles
+            self.on_status(ekf.status())

@@ -24,7 +24,7 @@ WARN_FRACTION: Final = 0.9  # dead reckoning: warn at this fraction of the loss 
 WARN_MARGIN_M: Final = 10.0
 CRITICAL_SENSORS: Final = (Sensor.GYRO, Sensor.ACCEL)  # no attitude without them: a failsafe in the air
 # an unhealthy one refuses arming (a disturbed compass only warns, as PX4's COM_ARM_MAG_STR default; the GPS
-# counts through the position check)
+# counts through the position check); a stuck sensor of any kind refuses it too (PX4's stale data: sensor failure)
 PREARM_SENSORS: Final = (Sensor.GYRO, Sensor.ACCEL, Sensor.BARO)
 
 SENSOR_WORDS: Final = {Sensor.GYRO: "Gyro", Sensor.ACCEL: "Accel", Sensor.MAG: "Compass", Sensor.BARO: "Baro",
@@ -158,7 +158,7 @@ class EstimatorHealth:
         st = self.status
         if st is not None:
             for sensor, fault in st.unhealthy:
-                if sensor in PREARM_SENSORS:
+                if sensor in PREARM_SENSORS or fault is SensorFault.STUCK:
                     return sensor, fault
         return None
 

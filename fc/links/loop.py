@@ -14,7 +14,8 @@ on the fc's clock; if it raises, that step runs without a world (counted in `wor
 A HIL_SENSOR with no good state (none, rejected, or older than COM_STATE_TOUT), or with an estimate the
 controller will not fly on (`fc.fly_blind`), goes with its IMU sample to the controller's `step_blind` (in the
 air a blind descent, never a motor cut). The estimator's status goes to `fc.on_estimator_status` at
-STATUS_RATE_HZ while the state is fresh (by default the truth's, `truth_status`, which never changes: told once).
+the filter rate (fc.estimation.ekf.EkfFeed, the same code as the in-process simulator's); the truth's
+(`truth_status`) never changes and is told once, with the first fresh state.
 A new sim connection while armed disarms: whatever vehicle is there now is not flown (a stall of the same
 connection flies on).
 """
@@ -29,16 +30,16 @@ from collections import deque
 from collections.abc import Callable
 from typing import Protocol
 
-from fc.contracts.estimator_status import EstimatorStatus, truth_status
+from fc.contracts.estimator_status import truth_status
 from fc.contracts.hil_codec import MSG_ID_HIL_GPS, MSG_ID_HIL_SENSOR, MSG_ID_HIL_STATE_QUATERNION
 from fc.contracts.hil_numbers import HIL_SENSOR_UPDATED_PRESSURE_ALT
 from fc.contracts.spin_link import SpinPolicy
 from fc.contracts.types import LatestSensor, SensorFields, VehicleState, WorldSnapshot
-from fc.estimation.ekf import Ekf
+from fc.estimation.config import EkfConfig
+from fc.estimation.ekf import Ekf, EkfFeed
 from fc.estimation.estimator import TruthEstimator
 from fc.flight.blind_descent import ImuSample
 from fc.flight.controller import FlightController
-from fc.flight.estimator_health import STATUS_RATE_HZ
 from fc.flight.events import SEV_CRITICAL, SEV_INFO
 from fc.links.sim_link import SimClient
 
@@ -123,16 +124,15 @@ class FcLoop:
 
     def __init__(self, fc: FlightController, sim: SimClient, estimator: TruthEstimator | Ekf, gcs: GroundStations, *,
                  lockstep: bool = True, world: Callable[[float], WorldSnapshot | None] | None = None,
-                 record_intervals: bool = False, sensor: LatestSensor | None = None,
-                 estimator_status: Callable[[float], EstimatorStatus] | None = None):
-        """`estimator_status(t_s)`: the estimator's status with a state at fc time t_s, told at STATUS_RATE_HZ;
-        None: the truth's (`truth_status`), which never changes, told once."""
+                 record_intervals: bool = False, sensor: LatestSensor | None = None):
         self.fc = fc
         self.sim = sim
         self.est = estimator
         self.ekf: Ekf | None = estimator if isinstance(estimator, Ekf) else None
         self.truth: TruthEstimator | None = estimator if isinstance(estimator, TruthEstimator) else None
-        self._ekf_cycles = 0  # the filter cycles whose status was reported
+        # the EKF's feed, the same code as the in-process simulator's (its status told after each filter cycle)
+        self.feed: EkfFeed | None = (EkfFeed(self.ekf, self._ekf_params, fc.on_estimator_status)
+                                     if self.ekf is not None else None)
         self.gcs = gcs
         self.lockstep = lockstep
         self.world = world
@@ -148,9 +148,9 @@ class FcLoop:
         self.spin: SpinPolicy | None = SpinPolicy() if lockstep else None  # busy-poll the sim link (lockstep)
         self.sensor = sensor if sensor is not None else LatestSensor()  # the last HIL_SENSOR taken (telemetry)
         self.stopped = False
-        self.estimator_status = estimator_status
-        self._status_div = max(1, round(fc.cfg.control_rate_hz / STATUS_RATE_HZ))  # steps between statuses
-        self._status_k = 0
+
+    def _ekf_params(self) -> EkfConfig:
+        return self.fc.cfg.ekf
 
     def stop(self) -> None:
         self.stopped = True
@@ -237,7 +237,7 @@ class FcLoop:
             self._set_link(False, "Simulator link lost")
             self._last_sensor_wall = None
             return
-        truth, ekf = self.truth, self.ekf
+        truth, feed = self.truth, self.feed
         for f in frames:
             fields = f.fields
             if fields is None:
@@ -246,8 +246,8 @@ class FcLoop:
                 if truth is not None:
                     truth.update_hil_fields(fields)
             elif f.msgid == MSG_ID_HIL_GPS:
-                if ekf is not None:
-                    ekf.update_gps_fields(fields)
+                if feed is not None:
+                    feed.gps(fields)
             elif f.msgid == MSG_ID_HIL_SENSOR:
                 sensor_id: int = fields[-1]
                 if sensor_id == 0:
@@ -274,14 +274,9 @@ class FcLoop:
             return
         self.sensor.fields = sensor
         t0 = time.monotonic()
-        ekf = self.ekf
-        if ekf is not None:
-            if ekf.cfg is not self.fc.cfg.ekf:  # an EKF2_* parameter was set: live, as PX4's
-                ekf.configure(self.fc.cfg.ekf)
-            ekf.update_sensor_fields(sensor)
-            if ekf.cycles != self._ekf_cycles:
-                self._ekf_cycles = ekf.cycles
-                self.fc.on_estimator_status(ekf.status())
+        feed = self.feed
+        if feed is not None:
+            feed.sensor(sensor)
         st = self.est.state()
         last = self._last_sensor_wall
         if last is not None:
@@ -292,16 +287,8 @@ class FcLoop:
                 self.stats.intervals_s.append(dt)
         self._last_sensor_wall = t0
         fresh = st is not None and not abs(st.t_s - time_usec * 1e-6) > self.fc.cfg.nav.state_timeout_s
-        if ekf is None and fresh and st is not None:  # the EKF tells its own, after each filter cycle
-            source = self.estimator_status
-            if source is None:
-                if self.fc.health.status is None:  # the truth's status never changes: told once
-                    self.fc.on_estimator_status(truth_status(st.t_s))
-            else:
-                k = self._status_k
-                if k == 0:
-                    self.fc.on_estimator_status(source(st.t_s))
-                self._status_k = k + 1 if k + 1 < self._status_div else 0
+        if feed is None and fresh and st is not None and self.fc.health.status is None:
+            self.fc.on_estimator_status(truth_status(st.t_s))  # the truth's status never changes: told once
         if st is None or not fresh or self.fc.fly_blind:
             if not fresh:
                 self.stats.no_state += 1

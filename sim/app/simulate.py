@@ -27,7 +27,8 @@ from fc.contracts.mission_file import Mission, config_overrides, load_mission
 from fc.contracts.modes import CommandResult, Mode
 from fc.contracts.schema import ConfigError, from_dict
 from fc.contracts.types import StepOutput, VehicleModel, VehicleState, WorldSnapshot
-from fc.estimation.ekf import Ekf
+from fc.estimation.config import EkfConfig
+from fc.estimation.ekf import Ekf, EkfFeed
 from fc.estimation.estimator import HomeOrigin
 from fc.flight.blind_descent import ImuSample as BlindImu
 from fc.flight.commands import Arm, SetMode, Takeoff
@@ -39,7 +40,7 @@ from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
-from sim.plant.sensors import SensorConfig, Sensors
+from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, SensorConfig, Sensors
 
 log = logging.getLogger(__name__)
 
@@ -101,39 +102,37 @@ def build_flight(mission: Mission, *, controller: str | None = None, apf_variant
 
 
 class OnboardEstimate:
-    """The fc loop's estimator path in process: the EKF fed each period's sensor frame (its status to the
-    FlightController after each filter cycle), or the truth. `state()` is what the controller flies on."""
+    """The fc loop's estimator path in process: the EKF fed each period's sensor frame through the fc loop's own
+    feed (fc.estimation.ekf.EkfFeed, the frames as the decoded HIL_GPS and HIL_SENSOR fields, float64 here), or
+    the truth. `state()` is what the controller flies on."""
 
     def __init__(self, fc: FlightController, sim: InProcessSim, motor_map: MotorMap | None = None) -> None:
         self.fc = fc
         self.sim = sim
         self.motor_map = motor_map  # a campaign's weak motor, on the blind descent's commands too
         self.ekf: Ekf | None = None
+        self.feed: EkfFeed | None = None
         if fc.cfg.estimator == "ekf":
             sc = sim.sensors.config if sim.sensors is not None else SensorConfig()
             self.ekf = Ekf(fc.cfg.ekf, HomeOrigin(sc.home_lat_deg, sc.home_lon_deg, sc.home_alt_m),
                            fc.cfg.control_rate_hz)
-        self._cycles = 0
+            self.feed = EkfFeed(self.ekf, self._ekf_params, fc.on_estimator_status)
         self._imu = BlindImu(0.0, (0.0, 0.0, -9.81), (0.0, 0.0, 0.0), math.nan)
 
+    def _ekf_params(self) -> EkfConfig:
+        return self.fc.cfg.ekf
+
     def state(self, truth: VehicleState) -> VehicleState | None:
-        ekf = self.ekf
-        if ekf is None:
+        feed = self.feed
+        if feed is None:
             return truth
-        if ekf.cfg is not self.fc.cfg.ekf:  # a parameter set mid-flight (as the fc loop does)
-            ekf.configure(self.fc.cfg.ekf)
         imu, gps = self.sim.sensor_frame()
         t_us = self.sim.t_us
-        if gps is not None:
-            ekf.update_gps(t_us, gps.fix_type, gps.lat_degE7, gps.lon_degE7, gps.alt_mm,
-                           (gps.vn_cm_s, gps.ve_cm_s, gps.vd_cm_s))
-        acc, gyro = (imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5])
-        ekf.update_sensor(t_us, acc, gyro, (imu[6], imu[7], imu[8]), imu[11])
-        if ekf.cycles != self._cycles:
-            self._cycles = ekf.cycles
-            self.fc.on_estimator_status(ekf.status())
-        self._imu = BlindImu(t_us * 1e-6, acc, gyro, imu[11])
-        return ekf.state()
+        if gps is not None:  # the sim's order: HIL_GPS, then HIL_SENSOR (sim/__main__.py)
+            feed.gps((t_us, *gps))
+        feed.sensor((t_us, *imu, HIL_SENSOR_FIELDS_UPDATED, 0))
+        self._imu = BlindImu(t_us * 1e-6, (imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5]), imu[11])
+        return feed.ekf.state()
 
     def step(self, st: VehicleState | None, world: WorldSnapshot | None) -> StepOutput | None:
         """One control step on `st`; None when there is no state (the blind step's motors are then held)."""

@@ -49,13 +49,16 @@ class LoopRig:
     """A hovering FlightController (Hold at 10 m) behind a real FcLoop and sim socket."""
 
     def __init__(self, fc_sim=None, estimator_status=None):
+        """`estimator_status(t_s)`: a scripted estimator's status, told to the FlightController at the filter
+        rate (every 5th period) before the loop's step, as the EKF's feed tells its own."""
         self.fc, sim = fc_sim or hovering_fc()
+        self.estimator_status = estimator_status
+        self.k = 0
         self.plant = sim.plant
         self.sensors = Sensors(SensorConfig(enabled=False), 500.0)
         self.server = SimServer("127.0.0.1", 0, 1)
         self.client = SimClient(*self.server.address, 1)
-        self.loop = FcLoop(self.fc, self.client, TruthEstimator(HomeOrigin()), NoGroundStations(),
-                           estimator_status=estimator_status)
+        self.loop = FcLoop(self.fc, self.client, TruthEstimator(HomeOrigin()), NoGroundStations())
         assert self.loop.connect_sim(1.0) and self.server.accept(1.0)
         self.t_us = round(self.plant.t_s * 1e6)
         self.last = None
@@ -72,6 +75,9 @@ class LoopRig:
         if state == "none":
             data = data[len(encode_hil_state_quaternion(0, 1, SIM_COMPID, self.t_us, *truth)):]
         assert self.server.send(data, self.t_us)
+        if self.estimator_status is not None and self.k % 5 == 0:
+            self.fc.on_estimator_status(self.estimator_status(self.t_us * 1e-6))
+        self.k += 1
         self.loop._serve_sim(1.0, self.loop.spin)
         ans = self.server.wait_answer(None)
         assert ans is not None and ans.time_usec == self.t_us
@@ -229,21 +235,7 @@ def test_a_position_estimate_lost_in_a_hover_descends_blind_and_disarms_on_the_g
         rig.close()
 
 
-def test_a_given_estimator_status_is_told_at_the_filter_rate_and_the_truths_once():
-    calls = []
-
-    def source(t_s):
-        calls.append(t_s)
-        return EstimatorStatus(t_s, EstimatorKind.EKF, TRUTH_FLAGS)
-
-    rig = LoopRig(estimator_status=source)
-    try:
-        for _ in range(50):
-            rig.period()
-        assert len(calls) == 10 and calls[1] - calls[0] == pytest.approx(0.01)  # 100 Hz of a 500 Hz loop
-        assert rig.fc.health.status.kind is EstimatorKind.EKF
-    finally:
-        rig.close()
+def test_the_truths_status_is_told_once():
     truth = LoopRig()
     try:
         for _ in range(5):
