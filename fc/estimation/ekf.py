@@ -426,7 +426,7 @@ class Ekf:
         pe = (lon_e7 * _DEG_E7_TO_RAD - self._lon0) * EARTH_RADIUS_M * self._cos_lat0
         pd = self._home.alt_m - alt_mm * 1e-3
         vals = (t, pn, pe, pd, v_cm_s[0] * 0.01, v_cm_s[1] * 0.01, v_cm_s[2] * 0.01)
-        last = self._t_s
+        last = self._t_seen_s  # the IMU's clock (it runs on while its samples are dropped)
         if not (-_LAT_E7 <= lat_e7 <= _LAT_E7 and -_LON_E7 <= lon_e7 <= _LON_E7
                 and BARO_ALT_MIN_M < alt_mm * 1e-3 < BARO_ALT_MAX_M
                 and (last != last or abs(t - last) <= MAX_GPS_AGE_S)):
@@ -793,6 +793,7 @@ class Ekf:
         assert gps is not None
         tg, pn, pe, _pd, vn, ve, vd = gps
         lag = t - tg  # the sample is older than the cycle by this: carry it forward on its own velocity
+        fresh = self._st_gps.run == 0  # a fix repeated bit for bit (stuck, not yet stale) never resets a state
         c = self.cfg
         v_var = c.gps_v_noise ** 2
         ys = (vn - self.v[0], ve - self.v[1], vd - self.v[2])
@@ -802,7 +803,7 @@ class Ekf:
             for i in range(3):
                 self._fuse_scalar(dx, VEL + i, ys[i], v_var, c.gps_v_gate)
             self._t_vel_fused_s = t
-        elif t - self._t_vel_fused_s > RESET_VEL_S:
+        elif t - self._t_vel_fused_s > RESET_VEL_S and fresh:
             self._reset_states(Sensor.GPS, (VEL, VEL + 1, VEL + 2), (vn, ve, vd), c.gps_v_noise)
             self._t_vel_fused_s = t
         self._count(Sensor.GPS, self.vel_ratio <= 1.0)
@@ -815,7 +816,7 @@ class Ekf:
             for i in range(2):
                 self._fuse_scalar(dx, POS + i, yp[i], p_var, c.gps_p_gate)
             self._t_gps_fused_s = t
-        elif t - self._t_gps_fused_s > c.noaid_tout_s:  # rejected for longer than PX4's EKF2_NOAID_TOUT: believe it
+        elif t - self._t_gps_fused_s > c.noaid_tout_s and fresh:  # rejected longer than EKF2_NOAID_TOUT: believe it
             self._reset_states(Sensor.GPS, (POS, POS + 1), (pn + vn * lag, pe + ve * lag), c.gps_p_noise)
             self._t_gps_fused_s = t
         self._count(Sensor.GPS, not self._gps_glitch)
@@ -864,6 +865,15 @@ class Ekf:
             self.ba[i] = self.ba[i] + d[AB + i]
 
     # ------------------------------------------------------------------ outputs
+    def usable_imu(self, acc_frd: Vec3, gyro_frd: Vec3) -> tuple[Vec3, Vec3]:
+        """The IMU sample as a caller without the filter may fly on it (the blind descent): a stale gyro or
+        accelerometer's values as NaN, as a NaN sensor's (the blind descent then holds its last command)."""
+        if self._st_gyro.stale:
+            gyro_frd = (math.nan, math.nan, math.nan)
+        if self._st_acc.stale:
+            acc_frd = (math.nan, math.nan, math.nan)
+        return acc_frd, gyro_frd
+
     def _horizontal_ok(self, t: float) -> bool:
         P = self._P
         acc = math.sqrt(P[_POS_N * (N_STATES + 1)] + P[_POS_E * (N_STATES + 1)])

@@ -292,7 +292,7 @@ class FcLoop:
         if st is None or not fresh or self.fc.fly_blind:
             if not fresh:
                 self.stats.no_state += 1
-            blind = self.fc.step_blind(imu_sample(time_usec, sensor))
+            blind = self.fc.step_blind(imu_sample(time_usec, sensor, self.ekf))
             self._motors, self._armed = blind.motors, blind.armed
             self.sim.send_actuators(time_usec, blind.motors, blind.armed, self.lockstep)
             return
@@ -306,8 +306,12 @@ class FcLoop:
             self.stats.overruns += 1
 
 
-def imu_sample(time_usec: int, f: tuple) -> ImuSample:
-    """The inertial part of HIL_SENSOR's decoded fields; the baro only if it is marked updated."""
+def imu_sample(time_usec: int, f: tuple, ekf: Ekf | None = None) -> ImuSample:
+    """The inertial part of HIL_SENSOR's decoded fields; the baro only if it is marked updated; a sensor the EKF
+    judges stale as NaN (`Ekf.usable_imu`)."""
     s: SensorFields = f  # typed: compiled, the arithmetic below is native
     baro = s[12] if s[14] & HIL_SENSOR_UPDATED_PRESSURE_ALT else math.nan
-    return ImuSample(time_usec * 1e-6, (s[1], s[2], s[3]), (s[4], s[5], s[6]), baro)
+    acc, gyro = (s[1], s[2], s[3]), (s[4], s[5], s[6])
+    if ekf is not None:
+        acc, gyro = ekf.usable_imu(acc, gyro)
+    return ImuSample(time_usec * 1e-6, acc, gyro, baro)

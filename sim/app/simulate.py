@@ -131,7 +131,8 @@ class OnboardEstimate:
         if gps is not None:  # the sim's order: HIL_GPS, then HIL_SENSOR (sim/__main__.py)
             feed.gps((t_us, *gps))
         feed.sensor((t_us, *imu, HIL_SENSOR_FIELDS_UPDATED, 0))
-        self._imu = BlindImu(t_us * 1e-6, (imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5]), imu[11])
+        acc, gyro = feed.ekf.usable_imu((imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5]))
+        self._imu = BlindImu(t_us * 1e-6, acc, gyro, imu[11])
         return feed.ekf.state()
 
     def step(self, st: VehicleState | None, world: WorldSnapshot | None) -> StepOutput | None:

@@ -73,7 +73,8 @@ class KinematicFlight:
 
     def samples(self, sensors: Sensors, rate_hz: float, duration_s: float,
                 alt0_m: float | None = None) -> Iterator[KinematicSample]:
-        """The sim's frames of each IMU period: GPS when a GPS tick falls in it (as sim/__main__ SimWorld)."""
+        """The sim's frames of each IMU period: GPS when a GPS tick falls in it (as sim/__main__ SimWorld), with
+        the sensors' faults (`Sensors.faulted`) applied at each period's sim time."""
         period_us = round(1e6 / rate_hz)
         gp = sensors.gps_period_us
         alt0 = sensors.config.home_alt_m if alt0_m is None else alt0_m
@@ -81,5 +82,11 @@ class KinematicFlight:
             t_us = k * period_us
             p, v, a, q, w = self.at(t_us * 1e-6)
             f = rotate_inv(q, (a[0], a[1], a[2] - G_M_S2))
-            gps = sensors.gps(p, v) if t_us // gp != (t_us - period_us) // gp else None
+            tick = t_us // gp != (t_us - period_us) // gp
+            if sensors.faulted:  # the faults at this period's sim time, as the sim's
+                t_s = t_us * 1e-6
+                gps = sensors.faulted_gps(t_s, p, v) if tick else None
+                yield KinematicSample(t_us, p, v, q, w, sensors.faulted_imu(t_s, q, w, f, alt0 - p[2]), gps)
+                continue
+            gps = sensors.gps(p, v) if tick else None
             yield KinematicSample(t_us, p, v, q, w, sensors.imu(q, w, f, alt0 - p[2]), gps)

@@ -256,3 +256,87 @@ def test_new_gates_apply_from_the_next_cycle():
     for k in samples[3000:]:
         feed(ekf, k)
     assert dict(ekf.status().rejected).get(Sensor.GPS, 0) > 5
+
+
+# ---------------------------------------------------------------------- stuck sensors (PX4's stale-data test)
+def test_the_stale_check_counts_px4s_hundred_values_over_the_axes() -> None:
+    from fc.estimation.ekf import STALE_VALUE_COUNT, StaleCheck
+
+    for n_values, samples in ((3, 34), (1, 101), (6, 17)):
+        chk = StaleCheck(n_values)
+        chk.noisy = True
+        assert not chk.put(1.0, 2.0, 3.0)  # the first sample starts the run
+        verdicts = [chk.put(1.0, 2.0, 3.0) for _ in range(samples)]
+        assert verdicts == [False] * (samples - 1) + [True]  # stale once more than 100 values repeated
+        assert n_values * samples > STALE_VALUE_COUNT >= n_values * (samples - 1)
+        assert not chk.put(1.0, 2.0, 3.0 + 1e-12)  # one value changing in its last bit clears it (PX4 does)
+    ideal = StaleCheck(3)  # never seen noisy: an ideal sensor is never judged stuck
+    assert not any(ideal.put(0.0, 0.0, -9.81) for _ in range(1000))
+
+
+def test_the_stale_check_learns_noise_only_while_still() -> None:
+    from fc.estimation.ekf import StaleCheck
+
+    noisy, ideal = StaleCheck(3), StaleCheck(3)
+    for i in range(100):
+        noisy.put(0.001 * (i % 7), 0.0, 0.0)
+        noisy.learn()
+        ideal.put(0.0, 0.0, 0.0)
+        ideal.learn()
+    noisy.end_learning()
+    ideal.end_learning()
+    assert noisy.noisy and not ideal.noisy
+    noisy.forget()  # a new sim: learn again
+    assert not noisy.noisy
+
+
+def stuck_flight(sensor: str, *, enabled: bool = True, start_s: float = 6.0, duration_s: float = 2.0,
+                 seconds: float = 10.0) -> tuple[Ekf, list[tuple[float, tuple]]]:
+    """A kinematic flight with `sensor` stuck over [start_s, start_s + duration_s): the filter's status per cycle."""
+    from fc.contracts.faults import FaultSpec
+
+    fault = FaultSpec("stuck", start_s=start_s, duration_s=duration_s, sensor=sensor)  # type: ignore[arg-type]
+    sensors = Sensors(SensorConfig(seed=3, enabled=enabled), RATE_HZ, (fault,))
+    ekf = Ekf(CFG, HomeOrigin(), RATE_HZ)
+    statuses = []
+    cycles = 0
+    for k in KinematicFlight(still_s=4.0).samples(sensors, RATE_HZ, seconds):
+        feed(ekf, k)
+        if ekf.cycles != cycles:
+            cycles = ekf.cycles
+            statuses.append((k.t_us * 1e-6, ekf.status().unhealthy))
+    return ekf, statuses
+
+
+@pytest.mark.parametrize("sensor", ["gyro", "accel", "mag", "baro", "gps"])
+def test_a_stuck_sensor_is_told_stale_not_used_and_clears_when_it_changes_again(sensor: str) -> None:
+    ekf, statuses = stuck_flight(sensor)
+    s = Sensor(sensor)
+    stuck_at = [t for t, unhealthy in statuses if (s, SensorFault.STUCK) in unhealthy]
+    assert stuck_at, "never judged stuck"
+    # PX4's count: 34 IMU samples (68 ms at 500 Hz), 101 baro samples, 17 GPS fixes (1.7 s at 10 Hz) after the
+    # last good sample (the one the stuck sensor repeats: up to a GPS period before the fault)
+    delay_s = {"baro": 0.2, "gps": 1.7}.get(sensor, 0.068)
+    assert 6.0 + delay_s - 0.12 <= stuck_at[0] <= 6.0 + delay_s + 0.12
+    assert stuck_at[-1] < 8.0 + 0.02  # clears once the sensor changes again
+    assert ekf.stuck_samples[s] > 0
+    assert all(all(f is not SensorFault.STUCK for _, f in unhealthy) for t, unhealthy in statuses if t < 6.0)
+    assert ekf.state() is not None and ekf.phase is Phase.RUNNING  # flies on after it
+
+
+def test_an_ideal_sensor_is_never_stuck_while_still_or_flying() -> None:
+    # GIVEN noise-free sensors (the sim's --no-noise): at rest every value repeats bit for bit; WHEN the filter
+    # aligns and flies THEN nothing is stuck, not even the gyro actually stuck (it cannot be told from an ideal one)
+    for sensor in ("gyro", "baro"):
+        ekf, statuses = stuck_flight(sensor, enabled=False)
+        assert ekf.phase is Phase.RUNNING
+        assert not any(f is SensorFault.STUCK for _, unhealthy in statuses for _, f in unhealthy)
+
+
+def test_no_stuck_sensor_over_seeded_noisy_flights() -> None:
+    for seed in range(5):
+        ekf = Ekf(CFG, HomeOrigin())
+        for k in flight(seed, 20.0):
+            feed(ekf, k)
+            assert not any(f is SensorFault.STUCK for _, f in ekf.status().unhealthy)
+        assert sum(ekf.stuck_samples.values()) == 0 and ekf.phase is Phase.RUNNING
