@@ -48,8 +48,9 @@ class Stack:
     """`python -m sim` and `python -m fc` wired to each other on fresh ports."""
 
     def __init__(self, tmp: Path, *, sim_args: tuple[str, ...] = (), fc_args: tuple[str, ...] = (),
-                 lockstep: bool = True, speed: float = 1.0, signing_key: Path | None = None):
-        """`signing_key`: the fc's --signing-key file (its GCS link is then signed-only)."""
+                 lockstep: bool = True, speed: float = 1.0, signing_key: Path | None = None, noise: bool = False):
+        """`signing_key`: the fc's --signing-key file (its GCS link is then signed-only); `noise`: the sim's sensor
+        noise on (its default seed; off by default: ideal sensors)."""
         self.tmp = tmp
         self.signing_key = signing_key
         self.ports = Ports()
@@ -57,6 +58,7 @@ class Stack:
         self.speed = speed
         self.sim_args = sim_args
         self.fc_args = fc_args
+        self.noise = noise
         self.sim: subprocess.Popen[bytes] | None = None
         self.fc: subprocess.Popen[bytes] | None = None
         self.fc_starts = 0
@@ -68,7 +70,8 @@ class Stack:
 
     def start_sim(self) -> None:
         clock = ["--lockstep"] if self.lockstep else ["--speed", str(self.speed)]
-        self.sim = self._spawn([sys.executable, "-m", "sim", "--port", str(self.ports.sim), "--no-noise", *clock,
+        quiet = [] if self.noise else ["--no-noise"]
+        self.sim = self._spawn([sys.executable, "-m", "sim", "--port", str(self.ports.sim), *quiet, *clock,
                                 *self.sim_args], self.tmp / "sim.log")
 
     def start_fc(self) -> None:

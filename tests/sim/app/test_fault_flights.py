@@ -77,3 +77,58 @@ def test_a_nan_gyro_in_a_hover_is_reported_and_lands(tmp_path):
         seen = texts_until(gcs, "Gyro", 120.0)
         assert any("Gyro" in t for t in seen)
         gcs.wait("HEARTBEAT", lambda hb: not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 180.0)
+
+
+# Stuck sensors (PX4's stale-data test): judged only on a sensor seen noisy while still, so these fly with the
+# sim's sensor noise on (an ideal sensor repeats itself legitimately: tests/fc/estimation/test_ekf.py)
+def test_a_stuck_gyro_in_a_hover_is_reported_and_lands(tmp_path):
+    stuck = "{type: stuck, sensor: gyro, start_s: 25.0, duration_s: 1.0}"  # as the NaN gyro: judged, then back
+    with running_stack(tmp_path, sim_args=("--fault", stuck), fc_args=("--estimator", "ekf"),
+                       noise=True) as (_stack, gcs):
+        hover(gcs)
+        seen = texts_until(gcs, "Gyro: stuck", 120.0)
+        seen += texts_until(gcs, "IMU failure", 30.0)
+        assert not any("Baro" in t or "Compass" in t for t in seen)  # no false positive beside it
+        gcs.wait("HEARTBEAT", lambda hb: not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 180.0)
+
+
+def test_a_stuck_baro_in_a_hover_is_reported_and_the_height_comes_from_gps(tmp_path):
+    stuck = "{type: stuck, sensor: baro, start_s: 25.0, duration_s: 600.0}"
+    with running_stack(tmp_path, sim_args=("--fault", stuck), fc_args=("--estimator", "ekf"),
+                       noise=True) as (_stack, gcs):
+        hover(gcs)
+        texts_until(gcs, "Baro: stuck", 120.0)
+        status = gcs.wait("SYS_STATUS")
+        assert not status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+        # still flying, on GPS height: the hold at 10 m keeps its height for 20 s more
+        t0 = gcs.wait("LOCAL_POSITION_NED").time_boot_ms
+        while True:
+            m = gcs.wait("LOCAL_POSITION_NED", timeout_s=30.0)
+            assert -12.0 < m.z < -8.0
+            if m.time_boot_ms - t0 > 20_000:
+                break
+        hb = gcs.wait("HEARTBEAT")
+        assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_a_stuck_gps_in_a_hover_is_a_gps_loss_then_descends(tmp_path):
+    stuck = "{type: stuck, sensor: gps, start_s: 25.0, duration_s: 600.0}"
+    with running_stack(tmp_path, sim_args=("--fault", stuck), fc_args=("--estimator", "ekf"),
+                       noise=True) as (_stack, gcs):
+        hover(gcs)
+        seen = texts_until(gcs, "Position estimate lost: descending", 120.0)
+        assert any("GPS: stuck" in t for t in seen) and any("GNSS data fusion stopped" in t for t in seen)
+        gcs.wait("HEARTBEAT", lambda hb: not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 180.0)
+
+
+def test_a_stuck_mag_warns_and_a_stuck_sensor_refuses_arming(tmp_path):
+    stuck = "{type: stuck, sensor: mag, start_s: 8.0, duration_s: 600.0}"  # on the ground, after the alignment
+    with running_stack(tmp_path, sim_args=("--fault", stuck), fc_args=("--estimator", "ekf"),
+                       noise=True) as (_stack, gcs):
+        texts_until(gcs, "Compass: stuck", 60.0)
+        status = gcs.wait("SYS_STATUS")
+        assert not status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_3D_MAG
+        assert not status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK
+        ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        assert ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED
+        texts_until(gcs, "Preflight Fail: Compass stuck", 10.0)
