@@ -2,7 +2,7 @@
 
 On the truth estimator a fault reaches the fc's HIL_SENSOR in its window and nowhere else, and the estimate
 ignores it (the truth comes from HIL_STATE_QUATERNION). On the onboard EKF (the default) the failsafes follow:
-a GPS loss dead-reckons then descends, a NaN gyro lands.
+a GPS loss dead-reckons then descends, a NaN gyro lands, and each stuck sensor takes PX4's failsafe.
 """
 
 from __future__ import annotations
@@ -81,12 +81,13 @@ def test_a_nan_gyro_in_a_hover_is_reported_and_lands(tmp_path):
 
 # Stuck sensors (PX4's stale-data test): judged only on a sensor seen noisy while still, so these fly with the
 # sim's sensor noise on (an ideal sensor repeats itself legitimately: tests/fc/estimation/test_ekf.py)
-def test_a_stuck_gyro_in_a_hover_is_reported_and_lands(tmp_path):
-    stuck = "{type: stuck, sensor: gyro, start_s: 25.0, duration_s: 1.0}"  # as the NaN gyro: judged, then back
+@pytest.mark.parametrize("sensor, word", [("gyro", "Gyro"), ("accel", "Accel")])
+def test_a_stuck_gyro_or_accel_in_a_hover_is_reported_and_lands(tmp_path, sensor, word):
+    stuck = f"{{type: stuck, sensor: {sensor}, start_s: 25.0, duration_s: 1.0}}"  # as the NaN gyro: judged, then back
     with running_stack(tmp_path, sim_args=("--fault", stuck), fc_args=("--estimator", "ekf"),
                        noise=True) as (_stack, gcs):
         hover(gcs)
-        seen = texts_until(gcs, "Gyro: stuck", 120.0)
+        seen = texts_until(gcs, f"{word}: stuck", 120.0)
         seen += texts_until(gcs, "IMU failure", 30.0)
         assert not any("Baro" in t or "Compass" in t for t in seen)  # no false positive beside it
         gcs.wait("HEARTBEAT", lambda hb: not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, 180.0)
