@@ -108,6 +108,9 @@ RESET_BARO_S: Final = 1.0  # baro height rejected this long: the height is reset
 BARO_TOUT_S: Final = 0.5  # no baro height this long (stale, invalid or absent): GPS height is fused instead (PX4)
 GPS_HGT_NOISE_GAIN: Final = 1.5  # GPS height noise = this times EKF2_GPS_P_NOISE (PX4's vertical GPS noise)
 MAX_DT_S: Final = 0.02  # an IMU interval longer than this (a stall) is integrated as this
+# PX4's accelerometer bias observability (EKF2 covariance.cpp): a body axis's bias is learned only while the axis is
+# within about 37 deg of the vertical (|R(2, axis)| > 0.8): the horizontal biases of a level vehicle are not learned
+ABIAS_OBS_MIN_COS: Final = 0.8
 _DEG_E7_TO_RAD: Final = math.pi / 180.0 * 1e-7
 # PX4's stale-data test (src/lib/sensor/DataValidator, ERROR_FLAG_STALE_DATA): more than VALUE_EQUAL_COUNT_DEFAULT
 # equal values in a row, counted over the sensor's axes, and the sensor is stale
@@ -239,18 +242,24 @@ def _f_rows_transposed(P: vec[float], out: vec[float], mr: list[float], dvn: flo
             out[row + i] = P[i * n + j]
 
 
-def _update(P: vec[float], pht: vec[float], dx: vec[float], i: int, s: float, y: float) -> None:
+def _update(P: vec[float], pht: vec[float], dx: vec[float], i: int, s: float, y: float, cons: list[bool]) -> None:
     """The scalar update of a direct measurement of state i (H = e_i), innovation y, variance s:
     K = P[:, i] / s, dx += K y, P -= K (H P) (in place; pht: room for P's column i). P - K (H P) is symmetric:
-    its upper triangle is computed and mirrored (half the work; P leaves symmetric)."""
+    its upper triangle is computed and mirrored (half the work; P leaves symmetric). Consider states (`cons`,
+    Schmidt's filter: K's row zero) keep their estimate and their own block of P; with K zero on them the Joseph
+    form reduces to exactly this for every other entry."""
     n = N_STATES
     for a in range(n):
         pht[a] = P[a * n + i]
     for a in range(n):
         k = pht[a] / s
-        dx[a] = dx[a] + k * y
+        ca = cons[a]
+        if not ca:
+            dx[a] = dx[a] + k * y
         row = a * n
         for b in range(a, n):
+            if ca and cons[b]:
+                continue
             v = P[row + b] - k * pht[b]
             P[row + b] = v
             P[b * n + a] = v
@@ -341,6 +350,9 @@ class Ekf:
         self._q_dt = math.nan  # the cycle time the process noise diagonal was made for
         self._q_diag: list[float] = [0.0] * N_STATES
         self._pending_zero: list[int] = []  # states reset this cycle (their share of dx dropped)
+        # states not learned (a Schmidt filter's consider states: the accelerometer bias axes PX4's observability
+        # test inhibits); their uncertainty stays in P, their estimate and their own covariance do not move
+        self._consider: list[bool] = [False] * N_STATES
         self._dv_ned = [0.0, 0.0, 0.0]  # specific-force delta velocity accumulated over the cycle, NED
         self._cycle_acc_s = 0.0
         self._mag: Vec3 | None = None
@@ -677,6 +689,7 @@ class Ekf:
         self.cycles += 1
         self._predict_covariance(self._cycle_acc_s)
         self._cycle_acc_s = 0.0
+        self._inhibit_accel_bias()
         dx = vec[float]([0.0] * N_STATES)
         self._pending_zero = []
         c = self.cfg
@@ -734,6 +747,18 @@ class Ekf:
         for i in range(N_STATES):
             P[i * (N_STATES + 1)] = P[i * (N_STATES + 1)] + qd[i]
 
+    def _inhibit_accel_bias(self) -> None:
+        """PX4's accelerometer bias observability test: a body axis far from the vertical does not learn its bias
+        (in level flight a horizontal bias cannot be told from a tilt, and learning both lets the GPS position noise
+        walk the tilt and the bias together: 0.5 deg of tilt and 1.2 deg of heading, through the field's
+        inclination, on paper-m2). PX4 zeroes the state's covariance; here it is a consider state (Schmidt): not
+        updated, its uncertainty kept in P, so the tilt's variance still holds the bias it cannot tell apart."""
+        w, x, y, z = self.q
+        down = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))  # R's last row
+        cons = self._consider
+        for a in range(3):
+            cons[AB + a] = abs(down[a]) <= ABIAS_OBS_MIN_COS
+
     def _fuse_scalar(self, dx: vec[float], i: int, y: float, r_var: float, gate: float) -> tuple[bool, float]:
         """Fuse a direct measurement of error state i with innovation y (before this cycle's dx) and noise
         variance r_var; the test ratio y^2 / (gate^2 S); rejected (nothing changes) above 1."""
@@ -743,7 +768,7 @@ class Ekf:
         ratio = y * y / (gate * gate * s)
         if ratio > 1.0:
             return False, ratio
-        _update(P, self._col, dx, i, s, y)
+        _update(P, self._col, dx, i, s, y, self._consider)
         return True, ratio
 
     def _test_ratio(self, i: int, y: float, r_var: float, gate: float) -> float:
@@ -785,7 +810,7 @@ class Ekf:
         if ratio > 1.0:
             self._count(Sensor.MAG, False)
             return
-        _update(P, self._col, dx, i, s, y)
+        _update(P, self._col, dx, i, s, y, self._consider)
         self._count(Sensor.MAG, True)
 
     def _fuse_gps(self, dx: vec[float], t: float) -> None:
