@@ -242,24 +242,18 @@ def _f_rows_transposed(P: vec[float], out: vec[float], mr: list[float], dvn: flo
             out[row + i] = P[i * n + j]
 
 
-def _update(P: vec[float], pht: vec[float], dx: vec[float], i: int, s: float, y: float, cons: list[bool]) -> None:
+def _update(P: vec[float], pht: vec[float], dx: vec[float], i: int, s: float, y: float) -> None:
     """The scalar update of a direct measurement of state i (H = e_i), innovation y, variance s:
     K = P[:, i] / s, dx += K y, P -= K (H P) (in place; pht: room for P's column i). P - K (H P) is symmetric:
-    its upper triangle is computed and mirrored (half the work; P leaves symmetric). Consider states (`cons`,
-    Schmidt's filter: K's row zero) keep their estimate and their own block of P; with K zero on them the Joseph
-    form reduces to exactly this for every other entry."""
+    its upper triangle is computed and mirrored (half the work; P leaves symmetric)."""
     n = N_STATES
     for a in range(n):
         pht[a] = P[a * n + i]
     for a in range(n):
         k = pht[a] / s
-        ca = cons[a]
-        if not ca:
-            dx[a] = dx[a] + k * y
+        dx[a] = dx[a] + k * y
         row = a * n
         for b in range(a, n):
-            if ca and cons[b]:
-                continue
             v = P[row + b] - k * pht[b]
             P[row + b] = v
             P[b * n + a] = v
@@ -350,9 +344,8 @@ class Ekf:
         self._q_dt = math.nan  # the cycle time the process noise diagonal was made for
         self._q_diag: list[float] = [0.0] * N_STATES
         self._pending_zero: list[int] = []  # states reset this cycle (their share of dx dropped)
-        # states not learned (a Schmidt filter's consider states: the accelerometer bias axes PX4's observability
-        # test inhibits); their uncertainty stays in P, their estimate and their own covariance do not move
-        self._consider: list[bool] = [False] * N_STATES
+        self._ab_inhibit = [False, False, False]  # accelerometer bias axes not learned (PX4's observability test)
+        self._ab_var_kept = [0.0, 0.0, 0.0]  # their variance when inhibited, given back when learned again
         self._dv_ned = [0.0, 0.0, 0.0]  # specific-force delta velocity accumulated over the cycle, NED
         self._cycle_acc_s = 0.0
         self._mag: Vec3 | None = None
@@ -608,7 +601,9 @@ class Ekf:
         sd = [0.0] * n_src
         for j in range(3):
             J[AB + j][AB + j] = 1.0
-            sd[AB + j] = INIT_ABIAS_SD_M_S2
+            # a bias the filter does not learn (PX4's observability test: the horizontal ones of a level vehicle)
+            # is taken as calibrated away: no share of the tilt's uncertainty
+            sd[AB + j] = INIT_ABIAS_SD_M_S2 if abs(R[6 + j]) > ABIAS_OBS_MIN_COS else 0.0
             J[ATT][AB + j] = R[3 + j] / G_M_S2  # dtheta_ne per ba (FRD): ((0, 1, 0), (-1, 0, 0)) R / g
             J[ATT + 1][AB + j] = -R[j] / G_M_S2
         J[ATT][N_STATES] = J[ATT + 1][N_STATES + 1] = 1.0
@@ -632,6 +627,9 @@ class Ekf:
                 for k in range(n_src):
                     acc += a[k] * b[k]
                 P[i * N_STATES + j] = P[j * N_STATES + i] = acc
+        for i in range(N_STATES):  # the variance floors (an unlearned bias has no source of its own)
+            if P[i * (N_STATES + 1)] < _VAR_MIN[i]:
+                P[i * (N_STATES + 1)] = _VAR_MIN[i]
         return vec[float](P)
 
     def start_at(self, time_usec: int, p_ned_m: Vec3, v_ned_m_s: Vec3, q_wxyz: Quat) -> None:
@@ -645,7 +643,7 @@ class Ekf:
         self.p = [p_ned_m[0], p_ned_m[1], p_ned_m[2]]
         self.v = [v_ned_m_s[0], v_ned_m_s[1], v_ned_m_s[2]]
         c = self.cfg
-        sd = ([INIT_TILT_SD_RAD * 5.0] * 2 + [INIT_YAW_SD_RAD] + [INIT_VEL_SD_M_S] * 3
+        sd = ([INIT_TILT_SD_RAD] * 2 + [INIT_YAW_SD_RAD] + [INIT_VEL_SD_M_S] * 3
               + [c.gps_p_noise] * 2 + [c.baro_noise] + [INIT_GBIAS_SD_RAD_S] * 3 + [INIT_ABIAS_SD_M_S2] * 3)
         P = [0.0] * _NN
         for i in range(N_STATES):
@@ -748,16 +746,34 @@ class Ekf:
             P[i * (N_STATES + 1)] = P[i * (N_STATES + 1)] + qd[i]
 
     def _inhibit_accel_bias(self) -> None:
-        """PX4's accelerometer bias observability test: a body axis far from the vertical does not learn its bias
-        (in level flight a horizontal bias cannot be told from a tilt, and learning both lets the GPS position noise
-        walk the tilt and the bias together: 0.5 deg of tilt and 1.2 deg of heading, through the field's
-        inclination, on paper-m2). PX4 zeroes the state's covariance; here it is a consider state (Schmidt): not
-        updated, its uncertainty kept in P, so the tilt's variance still holds the bias it cannot tell apart."""
+        """PX4's accelerometer bias observability test (EKF2 covariance.cpp): a body axis far from the vertical does
+        not learn its bias. In level flight a horizontal bias cannot be told from a tilt, and learning both lets
+        the GPS position noise walk the tilt and the bias together (0.44 deg of tilt and, through the field's 64 deg
+        inclination in the heading fusion, 0.92 deg of heading on paper-m2). As PX4: the inhibited state's
+        covariance row and column are zeroed each cycle (it stays at its estimate, uncorrelated), its variance kept
+        and given back when the axis nears the vertical again. The price, PX4's too: an uncalibrated horizontal
+        bias b is a tilt error of about b / g (0.6 deg per 0.1 m/s^2), not learned away."""
         w, x, y, z = self.q
         down = (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))  # R's last row
-        cons = self._consider
+        P = self._P
+        n = N_STATES
+        inhibited = self._ab_inhibit
         for a in range(3):
-            cons[AB + a] = abs(down[a]) <= ABIAS_OBS_MIN_COS
+            k = AB + a
+            if abs(down[a]) <= ABIAS_OBS_MIN_COS:
+                if not inhibited[a]:
+                    inhibited[a] = True
+                    self._ab_var_kept[a] = P[k * n + k]
+                var = 0.0
+            elif inhibited[a]:
+                inhibited[a] = False
+                var = self._ab_var_kept[a]
+            else:
+                continue
+            for j in range(n):
+                P[k * n + j] = 0.0
+                P[j * n + k] = 0.0
+            P[k * n + k] = var
 
     def _fuse_scalar(self, dx: vec[float], i: int, y: float, r_var: float, gate: float) -> tuple[bool, float]:
         """Fuse a direct measurement of error state i with innovation y (before this cycle's dx) and noise
@@ -768,7 +784,7 @@ class Ekf:
         ratio = y * y / (gate * gate * s)
         if ratio > 1.0:
             return False, ratio
-        _update(P, self._col, dx, i, s, y, self._consider)
+        _update(P, self._col, dx, i, s, y)
         return True, ratio
 
     def _test_ratio(self, i: int, y: float, r_var: float, gate: float) -> float:
@@ -810,7 +826,7 @@ class Ekf:
         if ratio > 1.0:
             self._count(Sensor.MAG, False)
             return
-        _update(P, self._col, dx, i, s, y, self._consider)
+        _update(P, self._col, dx, i, s, y)
         self._count(Sensor.MAG, True)
 
     def _fuse_gps(self, dx: vec[float], t: float) -> None:

@@ -93,15 +93,17 @@ def _chi2_bounds(dof: int, p: float) -> tuple[float, float]:
 
 
 def test_consistent_nees_over_seeded_flights() -> None:
-    # GIVEN 20 seeded flights (sensor noise seed, and turn-on biases drawn per seed); the errors are sampled at
-    # 2 Hz from 1 s after the filter turned valid
+    # GIVEN 20 seeded flights (sensor noise seed, and turn-on biases drawn per seed: the gyro's on every axis, the
+    # accelerometer's on the body's vertical axis, the one the filter learns in level flight, as PX4's: the
+    # horizontal ones are calibrated away, test_a_horizontal_accelerometer_bias_is_a_bounded_tilt); the errors are
+    # sampled at 2 Hz from 1 s after the filter turned valid
     runs = 20
     rng = np.random.default_rng(2026)
     nees: list[list[float]] = []
     err = EstimateError()
     for seed in range(runs):
         ekf = Ekf(CFG, HomeOrigin())
-        ab = tuple(float(x) for x in rng.normal(0.0, 0.1, 3))
+        ab = (0.0, 0.0, float(rng.normal(0.0, 0.1, 3)[2]))
         gb = tuple(float(x) for x in rng.normal(0.0, 0.02, 3))
         row = []
         for k in flight(seed, 10.0, accel_bias=ab, gyro_bias=gb):  # type: ignore[arg-type]
@@ -124,6 +126,22 @@ def test_consistent_nees_over_seeded_flights() -> None:
     # and the error stays small with these biases (the tilt takes the yawing to tell from the accelerometer's)
     r = err.result()
     assert r["pos_rms_m"] < 0.5 and r["att_rms_deg"] < 1.5, r
+
+
+def test_a_horizontal_accelerometer_bias_is_a_bounded_tilt() -> None:
+    # GIVEN an uncalibrated horizontal accelerometer bias (0.1 m/s^2 forward); WHEN the filter flies the weaving
+    # flight THEN, its horizontal bias not learned (PX4's observability test), the tilt is off by about b / g and
+    # no more (0.58 deg), the heading by that through the field's inclination, and the biases learned stay put
+    err = EstimateError()
+    ekf = Ekf(CFG, HomeOrigin())
+    for k in flight(4, 10.0, accel_bias=(0.1, 0.0, 0.0)):
+        feed(ekf, k)
+        st = ekf.state()
+        if k.t_us >= 4_000_000 and st is not None:
+            err.add(k.p_ned_m, k.v_ned_m_s, k.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
+    r = err.result()
+    assert r["att_rms_deg"] < 1.5 and r["pos_rms_m"] < 0.5, r
+    assert ekf.ba[0] == 0.0 and ekf.ba[1] == 0.0  # not learned in level flight
 
 
 def test_default_sensors_meet_the_goals() -> None:
