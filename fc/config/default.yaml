@@ -111,7 +111,7 @@ ekf:                           # the onboard EKF (fc/estimation/ekf.py); PX4 EKF
   gyr_b_noise: 0.001           # EKF2_GYR_B_NOISE [rad/s^2]
   acc_b_noise: 0.003           # EKF2_ACC_B_NOISE [m/s^3]
   gps_p_noise: 1.8             # EKF2_GPS_P_NOISE [m] (PX4 0.5; the sim's GPS error is correlated over 2 s)
-  gps_v_noise: 0.05            # EKF2_GPS_V_NOISE [m/s] (PX4 0.3; the sim's GPS velocity noise)
+  gps_v_noise: 0.05            # EKF2_GPS_V_NOISE [m/s] (PX4 0.3; the sim's)
   baro_noise: 0.1              # EKF2_BARO_NOISE [m] (PX4 3.5)
   head_noise: 0.1              # EKF2_HEAD_NOISE [rad] (PX4 0.3)
   mag_decl_deg: 4.085          # EKF2_MAG_DECL [deg]: the sim's field at home

@@ -33,8 +33,8 @@ class EkfConfig:
                                  "0.3 m error correlated over 2 s counts as about sigma sqrt(2 tau f_gps) = 1.9 m "
                                  "[EKF2_GPS_P_NOISE]")
     gps_v_noise: float = num(0.05, lo=0.01, hi=5.0, unit="m/s",
-                             doc="GPS velocity noise (PX4 0.3), the sim's own (0.1 hid the tilt and accelerometer "
-                                 "bias walk fixed by PX4's bias observability test) [EKF2_GPS_V_NOISE]")
+                             doc="GPS velocity noise (PX4 0.3), the sim's (0.1 hid the tilt and accelerometer bias "
+                                 "walk that PX4's bias observability test removes) [EKF2_GPS_V_NOISE]")
     baro_noise: float = num(0.1, lo=0.01, hi=15.0, unit="m",
                             doc="barometric height noise (PX4 3.5) [EKF2_BARO_NOISE]")
     head_noise: float = num(0.1, lo=0.01, hi=1.0, unit="rad",

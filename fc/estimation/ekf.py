@@ -148,8 +148,10 @@ class StaleCheck:
                 if not self.stale:
                     log.warning("ekf: a sensor repeated its value %d times: stale", run)
                 self.stale = True
-        else:
-            self.v0, self.v1, self.v2 = a, b, c
+        else:  # one assignment each (compiled, a tuple assignment would box the floats)
+            self.v0 = a
+            self.v1 = b
+            self.v2 = c
             self.run = 0
             self.stale = False
         return self.stale
@@ -324,6 +326,7 @@ class Ekf:
         self._baro_n = 0
         self._gps: tuple[float, float, float, float, float, float, float] | None = None  # t, pn, pe, pd, vn, ve, vd
         self._gps_new = False
+        self._v_at_gps: Vec3 = (0.0, 0.0, 0.0)  # the velocity estimate when the GPS sample came
         self._t_gps_s = -math.inf  # last GPS sample [s sim]
         self._t_gps_fused_s = -math.inf  # last GPS position fused
         self._t_vel_fused_s = -math.inf  # last GPS velocity fused
@@ -450,6 +453,8 @@ class Ekf:
             chk.learn()
         self._gps = vals
         self._gps_new = True
+        v = self.v
+        self._v_at_gps = (v[0], v[1], v[2])  # the estimate at the sample's time (the IMU's last): its innovation's
 
     def update_sensor(self, time_usec: int, acc_frd: Vec3, gyro_frd: Vec3, mag_frd: Vec3 | None,
                       baro_alt_m: float) -> None:
@@ -837,7 +842,8 @@ class Ekf:
         fresh = self._st_gps.run == 0  # a fix repeated bit for bit (stuck, not yet stale) never resets a state
         c = self.cfg
         v_var = c.gps_v_noise ** 2
-        ys = (vn - self.v[0], ve - self.v[1], vd - self.v[2])
+        va = self._v_at_gps  # against the velocity of the sample's time, not the cycle's (a lag times the acceleration)
+        ys = (vn - va[0], ve - va[1], vd - va[2])
         ratios = [self._test_ratio(VEL + i, ys[i] - dx[VEL + i], v_var, c.gps_v_gate) for i in range(3)]
         self.vel_ratio = max(ratios)
         if self.vel_ratio <= 1.0:

@@ -28,10 +28,11 @@ def test_paper_mission_succeeds(name, controller):
     assert r["follow_median_m"] <= 0.5
     assert r["success"]
     assert r["max_tilt_deg"] <= 35.0
-    # on the estimator, and it was close to the truth (issue 14's goals: position RMS < 0.5 m, attitude ~1 deg)
+    # on the estimator, and it was close to the truth (issue 14's goals: position RMS < 0.5 m, attitude < 1 deg;
+    # measured 0.15-0.18 m and 0.08-0.10 deg)
     e = r["estimate_error"]
     assert r["estimator"] == "ekf"
-    assert 0.0 < e["pos_rms_m"] < 0.5 and e["pos_max_m"] < 1.0 and e["vel_rms_m_s"] < 0.1 and e["att_rms_deg"] < 1.3
+    assert 0.0 < e["pos_rms_m"] < 0.5 and e["pos_max_m"] < 1.0 and e["vel_rms_m_s"] < 0.1 and e["att_rms_deg"] < 0.5
 
 
 def test_plain_khatib_field_collides_where_the_dynamic_one_passes():
