@@ -40,7 +40,7 @@ class SensorFault(enum.Enum):
     """Why a sensor is judged unhealthy (counted, told once as a STATUSTEXT)."""
 
     NON_FINITE = "non_finite"  # a NaN or Inf sample
-    STUCK = "stuck"  # the same value for too long while the vehicle moves
+    STUCK = "stuck"  # PX4's stale data: the same values bit for bit for over 100 values in a row (a sensor seen noisy)
     TIMEOUT = "timeout"  # no sample for longer than its timeout (GPS loss)
     REJECTED = "rejected"  # its innovations fail the gate for longer than the reset time (a glitch, a disturbed mag)
 
