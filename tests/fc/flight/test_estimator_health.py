@@ -124,6 +124,9 @@ def test_unhealthy_sensors_map_to_their_sys_status_bits():
     (lambda t: ekf(t, flags=TRUTH_FLAGS & ~mav.ESTIMATOR_ATTITUDE), Prearm.ATTITUDE,
      "Preflight Fail: attitude estimate invalid"),
     (lambda t: ekf(t, unhealthy=((Sensor.BARO, SensorFault.STUCK),)), Prearm.SENSOR, "Preflight Fail: Baro stuck"),
+    # a stuck compass or GPS refuses too (a disturbed compass only warns; a GPS timeout counts through the position)
+    (lambda t: ekf(t, unhealthy=((Sensor.MAG, SensorFault.STUCK),)), Prearm.SENSOR, "Preflight Fail: Compass stuck"),
+    (lambda t: ekf(t, unhealthy=((Sensor.GPS, SensorFault.STUCK),)), Prearm.SENSOR, "Preflight Fail: GPS stuck"),
     (lambda t: ekf(t, eph=6.0), Prearm.LOCAL_POSITION, "Preflight Fail: local position estimate invalid"),
     (lambda t: ekf(t, flags=TRUTH_FLAGS & ~mav.ESTIMATOR_POS_HORIZ_REL), Prearm.LOCAL_POSITION,
      "Preflight Fail: local position estimate invalid"),
@@ -134,6 +137,12 @@ def test_arming_is_temporarily_rejected_with_px4s_reason_until_the_estimate_is_v
     assert not fc.prearm_ok() and fc.health.prearm() is why
     assert fc.command(Arm()) is CommandResult.TEMPORARILY_REJECTED and not fc.armed
     assert drain(fc) == [(SEV_CRITICAL, text)]
+
+
+def test_a_disturbed_compass_does_not_refuse_arming():
+    fc = landed_fc(lambda t: ekf(t, unhealthy=((Sensor.MAG, SensorFault.REJECTED),)))
+    drain(fc)
+    assert fc.health.prearm() is None
 
 
 def test_arming_is_accepted_once_the_estimate_has_been_good_for_the_probation():
