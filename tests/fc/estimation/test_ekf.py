@@ -93,15 +93,17 @@ def _chi2_bounds(dof: int, p: float) -> tuple[float, float]:
 
 
 def test_consistent_nees_over_seeded_flights() -> None:
-    # GIVEN 20 seeded flights (sensor noise seed, and turn-on biases drawn per seed); the errors are sampled at
-    # 2 Hz from 1 s after the filter turned valid
+    # GIVEN 20 seeded flights (sensor noise seed, and turn-on biases drawn per seed: the gyro's on every axis, the
+    # accelerometer's on the body's vertical axis, the one the filter learns in level flight, as PX4's: the
+    # horizontal ones are calibrated away, test_a_horizontal_accelerometer_bias_is_a_bounded_tilt); the errors are
+    # sampled at 2 Hz from 1 s after the filter turned valid
     runs = 20
     rng = np.random.default_rng(2026)
     nees: list[list[float]] = []
     err = EstimateError()
     for seed in range(runs):
         ekf = Ekf(CFG, HomeOrigin())
-        ab = tuple(float(x) for x in rng.normal(0.0, 0.1, 3))
+        ab = (0.0, 0.0, float(rng.normal(0.0, 0.1, 3)[2]))
         gb = tuple(float(x) for x in rng.normal(0.0, 0.02, 3))
         row = []
         for k in flight(seed, 10.0, accel_bias=ab, gyro_bias=gb):  # type: ignore[arg-type]
@@ -124,6 +126,22 @@ def test_consistent_nees_over_seeded_flights() -> None:
     # and the error stays small with these biases (the tilt takes the yawing to tell from the accelerometer's)
     r = err.result()
     assert r["pos_rms_m"] < 0.5 and r["att_rms_deg"] < 1.5, r
+
+
+def test_a_horizontal_accelerometer_bias_is_a_bounded_tilt() -> None:
+    # GIVEN an uncalibrated horizontal accelerometer bias (0.1 m/s^2 forward); WHEN the filter flies the weaving
+    # flight THEN, its horizontal bias not learned (PX4's observability test), the tilt is off by about b / g and
+    # no more (0.58 deg), the heading by that through the field's inclination, and the biases learned stay put
+    err = EstimateError()
+    ekf = Ekf(CFG, HomeOrigin())
+    for k in flight(4, 10.0, accel_bias=(0.1, 0.0, 0.0)):
+        feed(ekf, k)
+        st = ekf.state()
+        if k.t_us >= 4_000_000 and st is not None:
+            err.add(k.p_ned_m, k.v_ned_m_s, k.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
+    r = err.result()
+    assert r["att_rms_deg"] < 1.5 and r["pos_rms_m"] < 0.5, r
+    assert ekf.ba[0] == 0.0 and ekf.ba[1] == 0.0  # not learned in level flight
 
 
 def test_default_sensors_meet_the_goals() -> None:
@@ -256,3 +274,87 @@ def test_new_gates_apply_from_the_next_cycle():
     for k in samples[3000:]:
         feed(ekf, k)
     assert dict(ekf.status().rejected).get(Sensor.GPS, 0) > 5
+
+
+# ---------------------------------------------------------------------- stuck sensors (PX4's stale-data test)
+def test_the_stale_check_counts_px4s_hundred_values_over_the_axes() -> None:
+    from fc.estimation.ekf import STALE_VALUE_COUNT, StaleCheck
+
+    for n_values, samples in ((3, 34), (1, 101), (6, 17)):
+        chk = StaleCheck(n_values)
+        chk.noisy = True
+        assert not chk.put(1.0, 2.0, 3.0)  # the first sample starts the run
+        verdicts = [chk.put(1.0, 2.0, 3.0) for _ in range(samples)]
+        assert verdicts == [False] * (samples - 1) + [True]  # stale once more than 100 values repeated
+        assert n_values * samples > STALE_VALUE_COUNT >= n_values * (samples - 1)
+        assert not chk.put(1.0, 2.0, 3.0 + 1e-12)  # one value changing in its last bit clears it (PX4 does)
+    ideal = StaleCheck(3)  # never seen noisy: an ideal sensor is never judged stuck
+    assert not any(ideal.put(0.0, 0.0, -9.81) for _ in range(1000))
+
+
+def test_the_stale_check_learns_noise_only_while_still() -> None:
+    from fc.estimation.ekf import StaleCheck
+
+    noisy, ideal = StaleCheck(3), StaleCheck(3)
+    for i in range(100):
+        noisy.put(0.001 * (i % 7), 0.0, 0.0)
+        noisy.learn()
+        ideal.put(0.0, 0.0, 0.0)
+        ideal.learn()
+    noisy.end_learning()
+    ideal.end_learning()
+    assert noisy.noisy and not ideal.noisy
+    noisy.forget()  # a new sim: learn again
+    assert not noisy.noisy
+
+
+def stuck_flight(sensor: str, *, enabled: bool = True, start_s: float = 6.0, duration_s: float = 2.0,
+                 seconds: float = 10.0) -> tuple[Ekf, list[tuple[float, tuple]]]:
+    """A kinematic flight with `sensor` stuck over [start_s, start_s + duration_s): the filter's status per cycle."""
+    from fc.contracts.faults import FaultSpec
+
+    fault = FaultSpec("stuck", start_s=start_s, duration_s=duration_s, sensor=sensor)  # type: ignore[arg-type]
+    sensors = Sensors(SensorConfig(seed=3, enabled=enabled), RATE_HZ, (fault,))
+    ekf = Ekf(CFG, HomeOrigin(), RATE_HZ)
+    statuses = []
+    cycles = 0
+    for k in KinematicFlight(still_s=4.0).samples(sensors, RATE_HZ, seconds):
+        feed(ekf, k)
+        if ekf.cycles != cycles:
+            cycles = ekf.cycles
+            statuses.append((k.t_us * 1e-6, ekf.status().unhealthy))
+    return ekf, statuses
+
+
+@pytest.mark.parametrize("sensor", ["gyro", "accel", "mag", "baro", "gps"])
+def test_a_stuck_sensor_is_told_stale_not_used_and_clears_when_it_changes_again(sensor: str) -> None:
+    ekf, statuses = stuck_flight(sensor)
+    s = Sensor(sensor)
+    stuck_at = [t for t, unhealthy in statuses if (s, SensorFault.STUCK) in unhealthy]
+    assert stuck_at, "never judged stuck"
+    # PX4's count: 34 IMU samples (68 ms at 500 Hz), 101 baro samples, 17 GPS fixes (1.7 s at 10 Hz) after the
+    # last good sample (the one the stuck sensor repeats: up to a GPS period before the fault)
+    delay_s = {"baro": 0.2, "gps": 1.7}.get(sensor, 0.068)
+    assert 6.0 + delay_s - 0.12 <= stuck_at[0] <= 6.0 + delay_s + 0.12
+    assert stuck_at[-1] < 8.0 + 0.02  # clears once the sensor changes again
+    assert ekf.stuck_samples[s] > 0
+    assert all(all(f is not SensorFault.STUCK for _, f in unhealthy) for t, unhealthy in statuses if t < 6.0)
+    assert ekf.state() is not None and ekf.phase is Phase.RUNNING  # flies on after it
+
+
+def test_an_ideal_sensor_is_never_stuck_while_still_or_flying() -> None:
+    # GIVEN noise-free sensors (the sim's --no-noise): at rest every value repeats bit for bit; WHEN the filter
+    # aligns and flies THEN nothing is stuck, not even the gyro actually stuck (it cannot be told from an ideal one)
+    for sensor in ("gyro", "baro"):
+        ekf, statuses = stuck_flight(sensor, enabled=False)
+        assert ekf.phase is Phase.RUNNING
+        assert not any(f is SensorFault.STUCK for _, unhealthy in statuses for _, f in unhealthy)
+
+
+def test_no_stuck_sensor_over_seeded_noisy_flights() -> None:
+    for seed in range(5):
+        ekf = Ekf(CFG, HomeOrigin())
+        for k in flight(seed, 20.0):
+            feed(ekf, k)
+            assert not any(f is SensorFault.STUCK for _, f in ekf.status().unhealthy)
+        assert sum(ekf.stuck_samples.values()) == 0 and ekf.phase is Phase.RUNNING
