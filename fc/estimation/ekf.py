@@ -371,6 +371,11 @@ class Ekf:
         return self._t_s
 
     @property
+    def t_us(self) -> int:
+        """Sim time of the latest IMU sample taken [us] (-1: none yet); a dropped sample leaves it."""
+        return self._t_us
+
+    @property
     def valid(self) -> bool:
         return self.phase is Phase.RUNNING
 

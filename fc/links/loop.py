@@ -87,23 +87,36 @@ SENSOR_RESTART_RUN = 25  # ... unless this many in a row agree with each other: 
 class SensorClock:
     """The sim's clock as HIL_SENSOR (id 0) tells it: each time must follow the last one by at most
     SENSOR_JUMP_US. One frame off the clock (a forged or corrupt time) is refused, not a step and not a lost
-    state; SENSOR_RESTART_RUN consistent frames in a row off the old clock are a restarted clock, taken."""
+    state; SENSOR_RESTART_RUN consistent frames in a row off the old clock are a restarted clock, taken. A frame
+    taken but not flown on (`allow_repeat`: the estimator dropped its bad IMU sample) lets one more frame carry its
+    time, so a forged bad frame sent just before the sim's own cannot displace it."""
 
-    __slots__ = ("last_us", "run", "run_us")
+    __slots__ = ("last_us", "repeat_us", "run", "run_us")
 
     def __init__(self) -> None:
         self.last_us = -1
+        self.repeat_us = -1
         self.run = 0
         self.run_us = -1
 
     def reset(self) -> None:
         self.last_us = -1
+        self.repeat_us = -1
         self.run = 0
+
+    def allow_repeat(self) -> None:
+        """The frame just taken was not flown on: one more frame of its time may be taken."""
+        self.repeat_us = self.last_us
 
     def accept(self, time_usec: int) -> bool:
         last = self.last_us
         if last < 0 or last < time_usec <= last + SENSOR_JUMP_US:
             self.last_us = time_usec
+            self.repeat_us = -1
+            self.run = 0
+            return True
+        if time_usec == self.repeat_us and time_usec == last:
+            self.repeat_us = -1
             self.run = 0
             return True
         run_us = self.run_us
@@ -277,6 +290,8 @@ class FcLoop:
         feed = self.feed
         if feed is not None:
             feed.sensor(sensor)
+            if self.ekf is not None and self.ekf.t_us != time_usec:  # dropped: the sim's own frame may follow
+                self.clock.allow_repeat()
         st = self.est.state()
         last = self._last_sensor_wall
         if last is not None:

@@ -58,11 +58,13 @@ REFUSED_BY: dict[str, dict[F, tuple[str, float] | None]] = {
         F.RANDOM_PAYLOAD: None,
         F.GPS_NO_FIX: None,
         F.GPS_INT_EXTREMES: ("ekf.bad_samples.gps", 1.0),  # off the globe
-        F.GPS_SPEED_EXTREMES: ("ekf.rejected.gps", 0.15),  # the velocity gate, at each GPS fusion (one a cycle)
+        # the velocity gate at each GPS fusion (one a cycle), or the stale-data test once the same hostile fix has
+        # come STALE_VALUE_COUNT times in a row between the true ones: refused either way
+        F.GPS_SPEED_EXTREMES: ("ekf.refused.gps", 0.15),
         F.GPS_TIME_BACKWARDS: ("ekf.bad_samples.gps", 1.0),  # off the IMU's clock
         F.GPS_TIME_JUMP: ("ekf.bad_samples.gps", 1.0),
         F.GPS_TIME_MAX: ("ekf.bad_samples.gps", 1.0),
-        F.GPS_GLITCH: ("ekf.rejected.gps", 0.15),  # the position gate
+        F.GPS_GLITCH: ("ekf.refused.gps", 0.15),  # the position gate (or the stale-data test, as above)
         F.GPS_RANDOM_PAYLOAD: None,
     },
     "truth": {
@@ -110,6 +112,8 @@ def counters(t):
     if t.ekf is not None:
         out.update({f"ekf.bad_samples.{s.value}": n for s, n in t.ekf.bad_samples.items()})
         out.update({f"ekf.rejected.{s.value}": n for s, n in t.ekf.rejected.items()})
+        out.update({f"ekf.stuck.{s.value}": n for s, n in t.ekf.stuck_samples.items()})
+        out["ekf.refused.gps"] = t.ekf.rejected[Sensor.GPS] + t.ekf.stuck_samples[Sensor.GPS]
     else:
         out.update({f"truth.rejected.{r.value}": n for r, n in t.est.rejected.items()})
     return out
@@ -252,6 +256,27 @@ def test_hovering_on_the_ekf_bad_gps_and_frames_off_the_clock_change_nothing(hov
         assert math.dist(t.sim.world.plant.raw_state[:3], x0) < HOLD_DRIFT_M, fault
         assert t.state_error_m() < EKF_POS_M and t.attitude_error_deg() < EKF_ATT_DEG, fault
     assert t.ekf.restarts == 0 and t.ekf.resets == dict.fromkeys(Sensor, 0)
+    assert t.crashes == 0 and t.alive
+
+
+@pytest.mark.parametrize("fault", BAD_IMU, ids=lambda f: f.name)
+def test_a_bad_imu_frame_forged_with_the_sims_own_time_does_not_displace_its_frame(hovering_on_ekf, fault):
+    """A bad IMU frame sent just before each of the sim's frames, with the same time: the sim's frame is still
+    taken and flown on (the clock lets a frame of the time of one the filter dropped in once), so the filter
+    integrates every true sample and the estimate stays on the truth, while the bad samples are counted."""
+    t = hovering_on_ekf
+    rng = random.Random(fault.value)
+    rejected = t.loop.stats.sensor_rejected
+    n = 100
+    bad = t.ekf.bad_samples[Sensor.ACCEL]
+    for i in range(n):
+        t.sim.inject(lambda t_us, st, i=i: corpus.hil_frame(rng, fault, i, t_us, st))
+        assert t.sim.period() is not None
+    assert t.sim.period() is not None  # a clean period: its answer comes after every frame before it was flown
+    assert t.ekf.t_us == t.sim.t_us - t.sim.period_us
+    assert t.ekf.bad_samples[Sensor.ACCEL] - bad == n
+    assert t.loop.stats.sensor_rejected == rejected
+    assert t.state_error_m() < EKF_POS_M and t.attitude_error_deg() < EKF_ATT_DEG
     assert t.crashes == 0 and t.alive
 
 

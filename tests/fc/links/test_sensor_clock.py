@@ -42,3 +42,16 @@ def test_reset_forgets_the_clock():
     assert c.accept(9_000_000)
     c.reset()
     assert c.accept(PERIOD_US)
+
+
+def test_a_frame_not_flown_on_lets_one_more_frame_of_its_time_in():
+    c = SensorClock()
+    assert c.accept(1_000_000)
+    assert c.accept(1_002_000)  # a forged bad frame with the sim's next time
+    c.allow_repeat()  # the estimator dropped its sample
+    assert c.accept(1_002_000)  # the sim's own frame of that time is taken
+    assert not c.accept(1_002_000)  # once
+    assert c.accept(1_004_000)
+    assert not c.accept(1_004_000)  # a repeat without allow_repeat stays refused
+    c.allow_repeat()
+    assert not c.accept(1_002_000)  # only the time just taken, never an older one
