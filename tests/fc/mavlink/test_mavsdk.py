@@ -290,11 +290,17 @@ def test_follow_me_waits_for_its_target_then_follows_it_at_the_configured_offset
             except Exception as exc:  # NOT_ACTIVE until MAVSDK sees the mode in a heartbeat (1 Hz of wall time)
                 assert t < 5.0, f"set_target_location refused after start(): {exc}"
             if t > 20.0:  # settled: 6 m East of the target (right of its course North), 10 m above home
+                # the target where it is when the position is read: the read bracketed by two sim-time reads (a
+                # loaded machine lets the lockstep sim run on between the awaits), the sample kept if tight
+                a = await sim_time_s()
                 p = await drone.ned()
-                errors.append(math.dist(p, (n, e0 + 6.0, -10.0)))
+                b = await sim_time_s()
+                if b - a <= 0.2:
+                    n_at = n0 + speed_m_s * ((a + b) / 2.0 - s0)
+                    errors.append(math.dist(p, (n_at, e0 + 6.0, -10.0)))
             await asyncio.sleep(0.02)
         assert await drone.first(drone.telemetry.subscribe_flight_mode()) == FlightMode.FOLLOW_ME
-        assert errors and max(errors) < 0.5, f"follow error {max(errors):.2f} m"
+        assert len(errors) >= 5 and max(errors) < 0.5, f"follow error {max(errors):.2f} m of {len(errors)} samples"
         print(f"\nfollow_me: {len(errors)} samples after 20 s, follow error max {max(errors):.3f} m")
         await follow.stop()
         await drone.action.land()
