@@ -38,6 +38,7 @@ FOLLOW_BAND_M = 1.6  # ... every node within this of the goal (or of the start's
 # the goal predicted at its velocity over the whole horizon; such a search that does not reach leaves it to the field;
 # its plan is tracked as an offset from the goal (`_follow_carrot`), its velocity a secant over
 FOLLOW_SECANT_S = 0.5  # [s]
+WALL_EXTRA_M = 1.0  # a wall is looked for this far beyond the stopping reach along the goal line [m]
 
 
 class PlanMode(Enum):
@@ -53,6 +54,7 @@ class Trigger(Enum):
 
     STUCK = "stuck"  # no progress towards the goal
     CLOSING = "closing"  # the command is predicted to run into a mover
+    BLOCKED = "blocked"  # a wall of static spheres stands across the goal line within the stopping reach
     REPLAN = "replan"  # the plan is being tracked and gets refreshed
 
 
@@ -131,6 +133,8 @@ class PlannerLayer:
         self.plan: Plan | None = None
         self._plan_t0 = 0.0
         self._closing = False
+        self._blocked = False
+        self._goal_u: Vec3 | None = None  # unit vector to the real goal this update (None: none, or at it)
         self._last_t: float | None = None
         self._anchor_t: float | None = None
         self._anchor_d = 0.0
@@ -176,6 +180,39 @@ class PlannerLayer:
                 closing = True
                 break
         self._closing = closing
+        u = self._goal_u
+        self._blocked = (u is not None and self.mode is PlanMode.FIELD and self.search is None
+                         and self._wall_ahead(u, math.sqrt(vx * vx + vy * vy + vz * vz), threats))
+
+    def _wall_ahead(self, u: Vec3, speed: float, threats: Sequence[tuple[str, float, float, float, float, float,
+                                                                          float, float]]) -> bool:
+        """A wall of static spheres across the goal line: a static threat whose sphere (r + r_uav + pln_margin)
+        the line from the vehicle along `u` enters within the stopping reach (the speed kept for vo_lag_s, then
+        braking at a_max, plus WALL_EXTRA_M), and a second static threat too close to it to pass between (centres
+        nearer than their r + r_uav plus twice pln_margin). A lone sphere, or spheres the vehicle can fly between,
+        are the field's (its tangential term goes round them)."""
+        c = self.cfg
+        m = c.pln_margin_m
+        reach = speed * c.vo_lag_s + speed * speed / (2.0 * c.a_max_m_s2) + m + WALL_EXTRA_M
+        ux, uy, uz = u
+        s2 = STATIC_SPEED_M_S * STATIC_SPEED_M_S
+        for i, (_, dx, dy, dz, ovx, ovy, ovz, rr) in enumerate(threats):
+            if ovx * ovx + ovy * ovy + ovz * ovz >= s2:
+                continue
+            along = -(dx * ux + dy * uy + dz * uz)  # the centre's distance along the goal line
+            if along <= 0.0:
+                continue
+            perp2 = dx * dx + dy * dy + dz * dz - along * along
+            ri = rr + m
+            if perp2 >= ri * ri or along - math.sqrt(ri * ri - perp2) > reach:
+                continue
+            for j, (_, ex, ey, ez, wvx, wvy, wvz, rj) in enumerate(threats):
+                if j == i or wvx * wvx + wvy * wvy + wvz * wvz >= s2:
+                    continue
+                gap = rr + rj + 2.0 * m
+                if (dx - ex) ** 2 + (dy - ey) ** 2 + (dz - ez) ** 2 < gap * gap:
+                    return True
+        return False
 
     # ------------------------------------------------------------------ work
     def work(self, periods: int) -> None:
@@ -206,15 +243,23 @@ class PlannerLayer:
         self._last_t = t
         if goal is None:
             self.mode, self.search, self.plan, self._anchor_t = PlanMode.FIELD, None, None, None
+            self._goal_u = None
             return None
         self.memory.visit(p, self._dt_s)
         dist = math.dist(p, goal)
+        far = dist > FOLLOW_NEAR_M
+        self._goal_u = (((goal[0] - p[0]) / dist, (goal[1] - p[1]) / dist, (goal[2] - p[2]) / dist)
+                        if far and math.isfinite(dist) else None)
         stuck = self._stuck(t, dist)
         closing, self._closing = self._closing, False
+        # a wall ahead: plan (holding) before the field runs into it, at most once per pln_stuck_s of searches
+        blocked, self._blocked = self._blocked and far and (
+            self.searches == 0 or t - self._search_t0 >= self.cfg.pln_stuck_s), False
         started = False  # the update that starts a search (culling the obstacles, the scene) does no slice
         if self.search is None:
-            if self.mode is PlanMode.FIELD and (stuck or closing):
-                self._start(t, p, goal, goal_v, obstacles, floor_z, box, Trigger.STUCK if stuck else Trigger.CLOSING)
+            if self.mode is PlanMode.FIELD and (stuck or closing or blocked):
+                why = Trigger.STUCK if stuck else Trigger.CLOSING if closing else Trigger.BLOCKED
+                self._start(t, p, goal, goal_v, obstacles, floor_z, box, why)
                 started = True
             elif self.mode is PlanMode.TRACKING and (closing or (t - self._search_t0 >= self.cfg.pln_replan_s
                                                                  and self._stale(t, p, goal))):
@@ -303,7 +348,7 @@ class PlannerLayer:
         if self.mode is PlanMode.FIELD:
             self.mode = PlanMode.SEARCHING
             # a gap closing far from the goal: wait (hold here) while the search runs, instead of flying on into it
-            self._hold_p = p if why is Trigger.CLOSING and not follow else None
+            self._hold_p = p if why in (Trigger.CLOSING, Trigger.BLOCKED) and not follow else None
         log.info("apf: plan search %d at t=%.2f s (%s): %d statics, %d movers", self.searches, t, why.value,
                  len(statics), len(movers))
 

@@ -53,6 +53,44 @@ def test_open_flight_never_plans():
     assert planner.escapes == 0 and planner.layer is not None and planner.layer.searches == 0
 
 
+def _fly_at(planner, obstacles, target, p, steps):
+    """Fly the planner's command (kinematic: v = command) for `steps` updates; the trace of (p, output)."""
+    v, out = (3.0, 0.0, 0.0), []
+    for i in range(steps):
+        o = planner.update(0.02 * i, p, v, target, obstacles, ground_z_ned_m=0.0, box_ned_m=BOX)
+        out.append((p, o))
+        v = o.v_cmd_ned_m_s
+        p = tuple(a + 0.02 * b for a, b in zip(p, v, strict=True))
+    return out
+
+
+def test_a_wall_across_the_goal_line_starts_a_search_holding_before_the_field_reaches_it():
+    planner = ApfPlanner()
+    target = Obstacle("t", GOAL)
+    # GIVEN the vehicle flying at 3 m/s at a closed wall (its spheres overlapping, surface at N 17.1 m with r_uav)
+    trace = _fly_at(planner, WALL, target, (2.0, 0.0, -10.0), 300)
+    first = next(k for k, (_, o) in enumerate(trace) if o.escaping)
+    p0, _ = trace[first]
+    layer = planner.layer
+    assert layer is not None and layer.searches >= 1
+    # THEN the search starts (blocked, holding) while the wall is still more than the stopping reach away ...
+    assert 20.0 - 2.9 - p0[0] > 4.0
+    assert trace[first][1].v_cmd_ned_m_s[0] < 3.0
+    # ... and the field never comes closer to the wall than the planner's margin
+    assert min(o.min_rho_m for _, o in trace) > ApfConfig().pln_margin_m
+
+
+def test_spheres_the_vehicle_can_fly_between_are_the_fields_not_a_wall():
+    planner = ApfPlanner()
+    target = Obstacle("t", GOAL)
+    # GIVEN two lone spheres astride the goal line, 10 m apart (as the paper's), and one on it
+    obs = (Obstacle("a", (20.0, -5.0, -10.0), radius_m=2.0), Obstacle("b", (20.0, 5.0, -10.0), radius_m=2.0),
+           Obstacle("c", (12.0, 0.3, -10.0), radius_m=2.0))
+    trace = _fly_at(planner, obs, target, (0.0, 0.0, -10.0), 300)
+    # THEN the field flies alone (no search)
+    assert not any(o.escaping for _, o in trace) and planner.layer is not None and planner.layer.searches == 0
+
+
 def test_no_goal_and_time_going_backwards_drop_the_plan():
     layer = PlannerLayer(ApfConfig())
     for k in range(200):
