@@ -134,6 +134,7 @@ class PlannerLayer:
         self._plan_t0 = 0.0
         self._closing = False
         self._blocked = False
+        self._wall_t = -math.inf  # when a wall ahead was last left to the field (movers near) [s]
         self._goal_u: Vec3 | None = None  # unit vector to the real goal this update (None: none, or at it)
         self._last_t: float | None = None
         self._anchor_t: float | None = None
@@ -253,8 +254,14 @@ class PlannerLayer:
         stuck = self._stuck(t, dist)
         closing, self._closing = self._closing, False
         # a wall ahead: plan (holding) before the field runs into it, at most once per pln_stuck_s of searches
-        blocked, self._blocked = self._blocked and far and (
+        blocked, self._blocked = self._blocked and far and t - self._wall_t >= self.cfg.pln_stuck_s and (
             self.searches == 0 or t - self._search_t0 >= self.cfg.pln_stuck_s), False
+        if blocked and self.search is None and self.mode is PlanMode.FIELD and not (stuck or closing):
+            # a wall with movers near is the mover classes' (the closing trigger waits for them): not planned here
+            _, movers = spheres_near(obstacles, p, self.lim.radius_m + self.lim.grid_m, self.lim.horizon_s,
+                                     self.cfg.r_uav_m)
+            if movers:
+                blocked, self._wall_t = False, t
         started = False  # the update that starts a search (culling the obstacles, the scene) does no slice
         if self.search is None:
             if self.mode is PlanMode.FIELD and (stuck or closing or blocked):
