@@ -4,8 +4,8 @@ feasible offline (sim/app/feasibility.py: a time-expanded 3-D A* over the true o
 inside the fence and above the floor).
 
 Both controllers fly every scene, on the onboard EKF (the default estimator: what `quadsitl simulate` flies), the
-realistic case the avoidance is judged on. On the truth the suite passes one flight more (29 of 30 against 28 of
-30, fc/avoidance/README.md): there the NT-ST-SMC keeps the overtaking pair's band in the crosswind."""
+realistic case the avoidance is judged on: all 30 flights pass (fc/avoidance/README.md has the results on both
+estimators)."""
 
 import functools
 from pathlib import Path
@@ -20,13 +20,8 @@ HARD = sorted(MISSIONS.glob("hard-*.yaml"))
 SUITE = [p for p in HARD if p.stem.startswith(("hard-trap-", "hard-movers-"))]
 CONTROLLERS = ("st_smc", "nt_st_smc")
 # Measured failures of the current avoidance on the EKF (the flights below), expected to fail until fixed: not strict,
-# so a fix shows as XPASS (then remove the entry; fc/avoidance/README.md has the table, truth and EKF).
-KNOWN_FAILING = {
-    ("hard-movers-overtake-pair-wind", "nt_st_smc"): "follow max 2.01 m on the EKF, just over the 2 m band (1.82 m on "
-                                                     "the true state)",
-    ("hard-movers-stop-in-gap-wind", "nt_st_smc"): "a graze (-0.01 m) hovering at the plugged window in the 7 m/s "
-                                                   "crosswind, true state and EKF",
-}
+# so a fix shows as XPASS (then remove the entry; fc/avoidance/README.md has the table, truth and EKF). None now.
+KNOWN_FAILING: dict[tuple[str, str], str] = {}
 
 
 @functools.cache
