@@ -986,8 +986,9 @@ class EkfFeed:
         """One HIL_GPS's fields: fused at the next filter cycle."""
         self.ekf.update_gps_fields(f)
 
-    def sensor(self, f: tuple) -> None:
-        """One HIL_SENSOR's fields: integrated, filtered at the filter rate, the status told after each cycle."""
+    def sensor(self, f: tuple) -> bool:
+        """One HIL_SENSOR's fields: integrated, filtered at the filter rate, the status told after each cycle;
+        whether its IMU sample was taken (False: dropped, as a bad, stale or repeated one)."""
         ekf = self.ekf
         cfg = self.params()
         if ekf.cfg is not cfg:  # an EKF2_* parameter was set
@@ -996,3 +997,5 @@ class EkfFeed:
         if ekf.cycles != self._cycles:
             self._cycles = ekf.cycles
             self.on_status(ekf.status())
+        time_usec: int = f[0]
+        return ekf.t_us == time_usec

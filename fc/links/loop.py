@@ -289,8 +289,7 @@ class FcLoop:
         t0 = time.monotonic()
         feed = self.feed
         if feed is not None:
-            feed.sensor(sensor)
-            if self.ekf is not None and self.ekf.t_us != time_usec:  # dropped: the sim's own frame may follow
+            if not feed.sensor(sensor):  # its sample dropped: the sim's own frame of this time may follow
                 self.clock.allow_repeat()
         st = self.est.state()
         last = self._last_sensor_wall
