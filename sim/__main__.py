@@ -72,10 +72,11 @@ def build_parser(add_help: bool = True) -> argparse.ArgumentParser:
                    help="instance N: TCP port 4560+N, MAVLink sysid N+1 (default 0)")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=None, help="TCP port (default 4560+instance; 0: any free port)")
-    clock = p.add_mutually_exclusive_group()
-    clock.add_argument("--lockstep", action="store_true", help="the sim waits for the fc every step (default)")
-    clock.add_argument("--speed", type=float, default=None, metavar="X",
-                       help="real time at X times wall clock; no waiting for the fc")
+    p.add_argument("--lockstep", action="store_true",
+                   help="the sim waits for the fc every step (default); with --speed X at most X times wall clock")
+    p.add_argument("--speed", type=float, default=None, metavar="X",
+                   help="real time at X times wall clock, no waiting for the fc; with --lockstep its speed limit "
+                        "(PX4_SIM_SPEED_FACTOR)")
     p.add_argument("--profile", default="paper", help="vehicle: paper, paper_decimal, os4 or a YAML path")
     p.add_argument("--rate-hz", type=float, default=500.0, help="HIL_SENSOR = control rate [Hz] (default 500)")
     p.add_argument("--physics-hz", type=float, default=1000.0,
@@ -124,9 +125,12 @@ class SimSetup:
         self.sysid: int = args.instance + 1
         if self.sysid > 255:
             raise ConfigError(f"--instance must be <= 254 (MAVLink sysid = instance + 1), got {args.instance}")
-        self.speed: float | None = args.speed
-        if self.speed is not None and not (math.isfinite(self.speed) and self.speed > 0.0):
-            raise ConfigError(f"--speed must be a finite number > 0, got {self.speed}")
+        speed = args.speed
+        if speed is not None and not (math.isfinite(speed) and speed > 0.0):
+            raise ConfigError(f"--speed must be a finite number > 0, got {speed}")
+        # real time at `speed` (None: lockstep); lockstep's limit (None: as fast as the fc answers)
+        self.speed: float | None = None if args.lockstep else speed
+        self.lockstep_max_speed: float | None = speed if args.lockstep else None
         rate, phys = args.rate_hz, args.physics_hz
         if not (math.isfinite(rate) and 0.0 < rate <= 10000.0):
             raise ConfigError(f"--rate-hz must be in (0, 10000], got {rate}")
@@ -322,8 +326,20 @@ def _log_lockstep(k_steps: int, wall_s: float, period_s: float) -> None:
                  k_steps / wall_s, k_steps * period_s / wall_s)
 
 
-def run_lockstep(link: SimServer, world: SimWorld, n_steps: int | None) -> None:
-    """Lockstep clock (module docstring); returns after n_steps periods (None: never)."""
+def clock_words(setup: SimSetup) -> str:
+    """The clock in words, for the log."""
+    if setup.speed is not None:
+        return f"real time x{setup.speed:g}"
+    cap = setup.lockstep_max_speed
+    return "lockstep" if cap is None else f"lockstep, at most x{cap:g} real time"
+
+
+def run_lockstep(link: SimServer, world: SimWorld, n_steps: int | None, max_speed: float | None = None) -> None:
+    """Lockstep clock (module docstring); returns after n_steps periods (None: never). `max_speed`: sim time
+    runs at most that many times wall clock (a period ends no earlier than period / max_speed of wall time
+    after the lockstep began, on absolute deadlines; None: as fast as the fc answers)."""
+    sleep, monotonic = time.sleep, time.monotonic
+    dt_wall = world.period_s / max_speed if max_speed is not None else 0.0
     frames = world.frames(link)
     freewheel = True
     fw_deadline = 0.0
@@ -362,6 +378,10 @@ def run_lockstep(link: SimServer, world: SimWorld, n_steps: int | None) -> None:
                 continue  # disconnected while waiting: keep the state, wait for the next fc
             world.advance(ans.motors, ans.armed)
             frames = world.frames(link)
+            if dt_wall > 0.0:
+                ahead = ls_wall + (world.k - ls_k) * dt_wall - monotonic()
+                if ahead > 0.0:
+                    sleep(ahead)
     finally:
         if ls_k >= 0:
             _log_lockstep(world.k - ls_k, time.monotonic() - ls_wall, world.period_s)
@@ -489,11 +509,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         host, port = link.address
         log.info("listening on %s:%d (sysid %d, compid %d), %s, profile %s, %g Hz control / %g Hz physics, "
                  "spawn NED %s m", host, port, setup.sysid, SIM_COMPID,
-                 "lockstep" if setup.speed is None else f"real time x{setup.speed:g}", setup.profile,
+                 clock_words(setup), setup.profile,
                  setup.rate_hz, setup.physics_hz, setup.spawn_ned_m)
         wall0, cpu0 = time.monotonic(), time.process_time()
         if setup.speed is None:
-            run_lockstep(link, world, setup.n_steps)
+            run_lockstep(link, world, setup.n_steps, setup.lockstep_max_speed)
         else:
             run_realtime(link, world, setup.speed, setup.n_steps)
         log.info("done: %.3f s of sim time", world.t_us * 1e-6)

@@ -24,15 +24,17 @@ log = logging.getLogger(__name__)
 class WorldPublisher:
     """Streams one vehicle's world (target and obstacles) and holds the gcs liveliness token."""
 
-    def __init__(self, session: Any, vehicle: int = 1) -> None:
+    def __init__(self, session: Any, vehicle: int = 1, congestion_control: Any = None) -> None:
+        """`congestion_control`: the publishers' (a zenoh.CongestionControl; None: Zenoh's default, DROP)."""
         self.vehicle = vehicle
+        opts = {} if congestion_control is None else {"congestion_control": congestion_control}
         self.seq = 0  # seq of the next publish
         self._token: Any = None
         self._target_pub: Any = None
         self._obstacles_pub: Any = None
         try:
-            self._target_pub = session.declare_publisher(target_key(vehicle), express=True)
-            self._obstacles_pub = session.declare_publisher(obstacles_key(vehicle), express=True)
+            self._target_pub = session.declare_publisher(target_key(vehicle), express=True, **opts)
+            self._obstacles_pub = session.declare_publisher(obstacles_key(vehicle), express=True, **opts)
             self._token = session.liveliness().declare_token(alive_key(vehicle))
         except BaseException:
             self.close()
@@ -53,9 +55,9 @@ class WorldPublisher:
         return seq
 
     def matched(self) -> bool:
-        """Whether some subscriber (the fc) listens to the target key right now."""
-        pub = self._target_pub
-        return pub is not None and bool(pub.matching_status.matching)
+        """Whether some subscriber (the fc) listens to both the target and the obstacles keys right now."""
+        pubs = (self._target_pub, self._obstacles_pub)
+        return all(p is not None and bool(p.matching_status.matching) for p in pubs)
 
     def close(self) -> None:
         """Undeclare the token (subscribers see DELETE) and the publishers; idempotent."""

@@ -207,8 +207,9 @@ def cmd_up(args: argparse.Namespace) -> int:
             raise ConfigError(f"--gcs-remote: expected HOST:PORT, got {args.gcs_remote!r}")
         extra_fc += ["--gcs-remote", args.gcs_remote]
     # a mission flies in lockstep (repeatable, faster than real time); a bare stack is for flying by hand: real time
+    # `--lockstep --speed X`: lockstep at most X times wall clock
     lockstep = args.lockstep or (args.speed is None and args.mission is not None)
-    speed = None if lockstep else (args.speed if args.speed is not None else 1.0)
+    speed = args.speed if args.speed is not None else (None if lockstep else 1.0)
     return run_up(args.instance, lockstep, speed, extra_fc=extra_fc, mission=args.mission,
                   run_dir=Path(args.run_dir) if args.run_dir else None, json_out=args.json, zenoh_dir=zenoh_dir,
                   signing_key=args.signing_key)
@@ -319,11 +320,12 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("mission", nargs="?", metavar="MISSION.yaml", help="fly this mission and print its result")
     u.add_argument("--run-dir", metavar="DIR", help="run folder (default runs/<mission>-<UTC time>-i<N>)")
     u.add_argument("--json", action="store_true", help="print the mission result as one JSON object")
-    clock = u.add_mutually_exclusive_group()
-    clock.add_argument("--lockstep", action="store_true",
-                       help="the sim waits for the fc every step (the default with a MISSION)")
-    clock.add_argument("--speed", type=float, metavar="X",
-                       help="real time at X times wall clock (the default without a MISSION: X = 1)")
+    u.add_argument("--lockstep", action="store_true",
+                   help="the sim waits for the fc every step (the default with a MISSION); with --speed X at most "
+                        "X times wall clock (PX4_SIM_SPEED_FACTOR)")
+    u.add_argument("--speed", type=float, metavar="X",
+                   help="real time at X times wall clock (the default without a MISSION: X = 1); with --lockstep "
+                        "its speed limit")
     u.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance N shifts every port")
     u.add_argument("--estimator", choices=ESTIMATORS, help=_EST_HELP + " (the fc's --estimator; default ekf)")
     u.add_argument("--gcs-remote", metavar="HOST:PORT",

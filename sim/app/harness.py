@@ -48,14 +48,17 @@ class Stack:
     """`python -m sim` and `python -m fc` wired to each other on fresh ports."""
 
     def __init__(self, tmp: Path, *, sim_args: tuple[str, ...] = (), fc_args: tuple[str, ...] = (),
-                 lockstep: bool = True, speed: float = 1.0, signing_key: Path | None = None, noise: bool = False):
+                 lockstep: bool = True, speed: float = 1.0, signing_key: Path | None = None, noise: bool = False,
+                 max_speed: float | None = None):
         """`signing_key`: the fc's --signing-key file (its GCS link is then signed-only); `noise`: the sim's sensor
-        noise on (its default seed; off by default: ideal sensors)."""
+        noise on (its default seed; off by default: ideal sensors); `max_speed`: lockstep's limit (times wall
+        clock; None: none)."""
         self.tmp = tmp
         self.signing_key = signing_key
         self.ports = Ports()
         self.lockstep = lockstep
         self.speed = speed
+        self.max_speed = max_speed
         self.sim_args = sim_args
         self.fc_args = fc_args
         self.noise = noise
@@ -69,7 +72,8 @@ class Stack:
                                 "PYTHONPATH": str(ROOT)})
 
     def start_sim(self) -> None:
-        clock = ["--lockstep"] if self.lockstep else ["--speed", str(self.speed)]
+        limit = ["--speed", str(self.max_speed)] if self.max_speed is not None else []
+        clock = ["--lockstep", *limit] if self.lockstep else ["--speed", str(self.speed)]
         quiet = [] if self.noise else ["--no-noise"]
         self.sim = self._spawn([sys.executable, "-m", "sim", "--port", str(self.ports.sim), *quiet, *clock,
                                 *self.sim_args], self.tmp / "sim.log")

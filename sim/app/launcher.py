@@ -46,14 +46,22 @@ class Child:
 
 def child_argv(instance: int, lockstep: bool, speed: float | None, extra_sim: Sequence[str] = (),
                extra_fc: Sequence[str] = ()) -> dict[str, list[str]]:
-    """The command lines of the children (the same interpreter as ours)."""
+    """The command lines of the children (the same interpreter as ours); `speed` with `lockstep` is its limit."""
     py = sys.executable
-    clock_sim = ["--lockstep"] if lockstep else ["--speed", f"{speed}"]
+    limit = ["--speed", f"{speed}"] if speed is not None else []
+    clock_sim = ["--lockstep", *limit] if lockstep else ["--speed", f"{speed}"]
     clock_fc = ["--lockstep"] if lockstep else ["--realtime"]
     return {
         "sim": [py, "-m", "sim", "-i", str(instance), *clock_sim, *extra_sim],
         "fc": [py, "-m", "fc", "-i", str(instance), *clock_fc, *extra_fc],
     }
+
+
+def clock_words(lockstep: bool, speed: float | None) -> str:
+    """The stack's clock in words."""
+    if not lockstep:
+        return f"real time x{speed}"
+    return "lockstep" if speed is None else f"lockstep, at most x{speed} real time"
 
 
 class Stack:
@@ -181,7 +189,7 @@ def run_up(instance: int = 0, lockstep: bool = True, speed: float | None = None,
         i = instance
         gcs_to = next((extra_fc[k + 1] for k, a in enumerate(extra_fc[:-1]) if a == "--gcs-remote"), None)
         gcs_where = f"udpin {gcs_to}" if gcs_to else "udpin 0.0.0.0:14550"
-        print(f"quadsitl up: instance {i} ({'lockstep' if lockstep else f'real time x{speed}'}), sysid {i + 1}"
+        print(f"quadsitl up: instance {i} ({clock_words(lockstep, speed)}), sysid {i + 1}"
               + (f", mission {mission}, run folder {run_dir}" if mission else "") + "\n"
               f"  QGroundControl / MAVProxy: {gcs_where}  (fc sends from udp {18570 + i})"
               + (f"  [signed: {signing_key}]" if signing_key else "") + "\n"

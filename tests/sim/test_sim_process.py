@@ -176,6 +176,33 @@ def test_hover_holds_altitude_and_each_hil_sensor_advances_2000_us():
     assert periods[-1][-1].fields[S_ZACC] == pytest.approx(-9.81, abs=0.01)
 
 
+def test_lockstep_with_a_speed_limit_is_the_same_flight_never_faster_than_the_limit():
+    """`--lockstep --speed X` (PX4_SIM_SPEED_FACTOR): the sim still waits for the fc every period, and its time
+    runs at most X times the wall clock (a lower bound on the wall time: no timing assumption about the fc)."""
+    def flight(*clock):
+        with sim_process(*clock, "--no-noise", "--spawn", "0", "0", "-10") as sim:
+            fc = FakeFc(sim.port)
+            try:
+                fc.fly(10, hover)  # the freewheel and the first answers: lockstep from here
+                t0 = time.monotonic()
+                periods = fc.fly(250, hover)  # 0.5 s of sim time
+                wall_s = time.monotonic() - t0
+            finally:
+                fc.close()
+        return [[f.fields for f in p] for p in periods], wall_s, sim.log
+
+    limited, wall_s, log = flight("--lockstep", "--speed", "2")
+    assert any("lockstep, at most x2 real time" in line for line in log)
+    assert wall_s >= 0.5 / 2 - 0.004  # the last period's deadline is met before its frames go out
+    unlimited, _, _ = flight("--lockstep")
+    t = [p[-1][S_TIME] for p in limited]
+    assert all(b - a == 2000 for a, b in itertools.pairwise(t))
+    # the same flight from the same instant on (the freewheel before lockstep is wall-clock dependent)
+    by_time = {p[-1][S_TIME]: p for p in unlimited}
+    common = [p for p in limited if p[-1][S_TIME] in by_time]
+    assert common and all(len(p) == len(by_time[p[-1][S_TIME]]) for p in common)
+
+
 def test_zero_commands_free_fall_then_rest_on_the_ground():
     with sim_process("--lockstep", "--no-noise", "--spawn", "0", "0", "-10") as sim:
         fc = FakeFc(sim.port)
@@ -300,7 +327,7 @@ def test_sigterm_exits_0_promptly_while_waiting_for_the_fc_and_while_waiting_in_
     ["--rate-hz", "300"],  # 3333.3 us: not a whole number of microseconds
     ["--physics-hz", "750"],
     ["--speed", "-1"],
-    ["--speed", "2", "--lockstep"],
+    ["--lockstep", "--speed", "0"],  # a limit must be > 0 too
     ["--profile", "nonexistent"],
     ["--spawn", "0", "0", "5"],
     ["--home", "95", "0", "0"],

@@ -33,15 +33,21 @@ def cfg(conf, key):
     return json.loads(conf.get_json(key))
 
 
-def until(cond, *, each=None, timeout_s=TIMEOUT_S):
-    """Call `each()` (publish, drain...) until `cond()` holds; fail after timeout_s of wall time."""
+def until(cond, *, each=None, timeout_s=TIMEOUT_S, why=None):
+    """Call `each()` (publish, drain...) until `cond()` holds; fail after timeout_s of wall time (saying `why()`)."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if each is not None:
             each()
         if cond():
             return
-    raise AssertionError(f"not delivered within {timeout_s} s")
+    raise AssertionError(f"not delivered within {timeout_s} s" + (f": {why()}" if why is not None else ""))
+
+
+def wait_connected(pub, link, now_s=NOW):
+    """Wait until the gcs knows the fc's subscriptions (a sample put before would be routed nowhere) and the fc has
+    seen the gcs's liveliness token (its PUT resets the sequence check): for tests that publish a sample once."""
+    until(lambda: pub.matched() and link.gcs_alive, each=lambda: link.drain(now_s))
 
 
 def world(k, target=(10.0, 0.0, -5.0)):
@@ -254,8 +260,8 @@ def test_gcs_gone_drops_the_target_at_once_and_keeps_the_obstacles(fc_session, e
 def test_lockstep_pacing_waits_for_a_late_stream_and_gives_up_on_a_silent_one(fc_session, endpoint):
     link = WorldLink(fc_session, vehicle=1)
     gs = gcs_session(endpoint)
-    pub = WorldPublisher(gs, vehicle=1)
-    until(lambda: link.gcs_alive, each=lambda: link.drain(0.0))
+    pub = WorldPublisher(gs, 1, zenoh.CongestionControl.BLOCK)  # each sample counted
+    wait_connected(pub, link, 0.0)
     pub.publish(world(0))  # one sample at a time, so none is still in flight when the next test step runs
     until(lambda: link.counters()["rx_target"] == 1, each=lambda: link.drain(0.0))
     link.pace(0.05, lag_s=0.06)  # within the lag: no wait
@@ -281,7 +287,8 @@ def test_lockstep_pacing_waits_for_a_late_stream_and_gives_up_on_a_silent_one(fc
 def test_lockstep_pacing_leaves_a_slow_publisher_alone_between_its_samples(fc_session, endpoint):
     link = WorldLink(fc_session, vehicle=1)
     gs = gcs_session(endpoint)
-    pub = WorldPublisher(gs, vehicle=1)
+    pub = WorldPublisher(gs, 1, zenoh.CongestionControl.BLOCK)  # each sample counted
+    wait_connected(pub, link, 0.0)
     for k, t in enumerate((0.0, 0.1, 0.2)):  # a 10 Hz publisher
         pub.publish(world(k))
         until(lambda t=t, k=k: link.snapshot(t) is not None and link.snapshot(t).target is not None
@@ -441,7 +448,9 @@ def test_a_flood_of_large_sets_is_decoded_within_the_budget_latest_wins(fc_sessi
 
 def test_a_mission_size_stream_is_never_held_back_by_the_budget(fc_session, endpoint):
     link = WorldLink(fc_session, vehicle=1)
-    with gcs_session(endpoint) as gs, WorldPublisher(gs, vehicle=1) as pub:
+    # every sample is counted: BLOCK (the default DROP loses one now and then when the machine is loaded)
+    with gcs_session(endpoint) as gs, WorldPublisher(gs, 1, zenoh.CongestionControl.BLOCK) as pub:
+        wait_connected(pub, link)  # each snapshot is published once
         now = NOW
         for k in range(1, 101):  # 2 s of a 50 Hz stream, drained every 2 ms of fc time
             pub.publish(world(k))
@@ -450,7 +459,7 @@ def test_a_mission_size_stream_is_never_held_back_by_the_budget(fc_session, endp
                 c = link.counters()
                 return (c["obstacles_accepted"] >= k and c["target_accepted"] >= k) or c["superseded"] > 0
 
-            until(both_in, each=lambda t=now: link.drain(t))
+            until(both_in, each=lambda t=now: link.drain(t), why=lambda k=k: f"sample {k}: {link.counters()}")
             now += 0.02
         c = link.counters()
         assert c["obstacles_accepted"] == 100 and c["target_accepted"] == 100

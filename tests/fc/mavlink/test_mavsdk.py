@@ -32,8 +32,8 @@ WALL_S = 90.0
 class Drone:
     """A MAVSDK connection to one quadsitl stack, driven from a private event loop."""
 
-    def __init__(self, tmp):
-        self.stack = Stack(tmp)
+    def __init__(self, tmp, max_speed=None):
+        self.stack = Stack(tmp, max_speed=max_speed)
         self.runner = asyncio.Runner()
         self.t_start = time.monotonic()
         self.stack.start_sim()
@@ -95,6 +95,15 @@ class Drone:
 @pytest.fixture(scope="module")
 def drone(tmp_path_factory):
     d = Drone(tmp_path_factory.mktemp("mavsdk"))
+    yield d
+    d.close()
+
+
+@pytest.fixture
+def paced_drone(tmp_path):
+    """A stack whose lockstep runs at most 2x wall clock (PX4 SITL runs at 1x): for a client that streams on
+    the wall clock, so the sim time between its reads and its sends stays small on a loaded machine."""
+    d = Drone(tmp_path, max_speed=2.0)
     yield d
     d.close()
 
@@ -232,10 +241,15 @@ def test_mission_raw_upload_and_run_to_completion(drone):
     drone.run(fly(), 180.0)
 
 
-def test_follow_me_waits_for_its_target_then_follows_it_at_the_configured_offset(drone):
+def test_follow_me_waits_for_its_target_then_follows_it_at_the_configured_offset(paced_drone):
     """MAVSDK's documented order: create the plugin (it reads six FLW_TGT_* parameters), set_config, start()
-    (Follow Target with no target yet: PX4 waits in the mode), then set_target_location along a moving path."""
-    speed_m_s, n0, e0 = 1.5, 0.0, 8.0  # the target walks North from where the last test landed, at home's height
+    (Follow Target with no target yet: PX4 waits in the mode), then set_target_location along a moving path.
+
+    The target is where the test computes it from the sim time it read before sending; the fc gets it later by
+    the client's latency, which unpaced lockstep turns into seconds of sim time on a loaded machine (a 4.7-7.6
+    m follow error at 1.5 m/s): this stack is paced, as PX4's."""
+    drone = paced_drone
+    speed_m_s, n0, e0 = 1.5, 0.0, 0.0  # the target walks North from home, at home's height
 
     async def sim_time_s():
         return (await drone.first(drone.telemetry.subscribe_imu())).timestamp_us * 1e-6
@@ -277,7 +291,7 @@ def test_follow_me_waits_for_its_target_then_follows_it_at_the_configured_offset
         while await sim_time_s() - s0 < 3.0:
             assert await drone.first(drone.telemetry.subscribe_flight_mode()) == FlightMode.FOLLOW_ME
             await asyncio.sleep(0.05)
-        assert math.hypot(*(await drone.ned())[:2]) == pytest.approx(8.0, abs=0.5)  # still over (0, 8)
+        assert math.hypot(*(await drone.ned())[:2]) < 0.5  # still over home
 
         # the target walks North; set_target_location works once the heartbeat shows Follow Target
         s0 = await sim_time_s()

@@ -41,6 +41,14 @@ def test_the_clock_flags_still_choose(monkeypatch):
     assert (seen["lockstep"], seen["speed"]) == (False, 2.0)
 
 
+def test_lockstep_with_a_speed_is_lockstep_at_most_that_fast(monkeypatch):
+    seen = up_args(monkeypatch, ["--lockstep", "--speed", "1"])
+    assert (seen["lockstep"], seen["speed"]) == (True, 1.0)
+    assert launcher.child_argv(0, True, 1.0)["sim"][-3:] == ["--lockstep", "--speed", "1.0"]
+    assert launcher.child_argv(0, True, None)["sim"][-1] == "--lockstep"
+    assert launcher.clock_words(True, 1.0) == "lockstep, at most x1.0 real time"
+
+
 def test_gcs_remote_goes_to_the_fc(monkeypatch):
     assert up_args(monkeypatch, ["--gcs-remote", "10.0.0.5:14551"])["extra_fc"] == ["--gcs-remote", "10.0.0.5:14551"]
     argv = launcher.mission_argv("m.yaml", 0, True, None, ROOT, extra_fc=["--gcs-remote", "h:1"])
