@@ -13,7 +13,7 @@ import zenoh
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
-from fc.contracts.world_codec import target_key
+from fc.contracts.world_codec import obstacles_key, target_key
 from fc.links.world_link import zenoh_config
 from sim.app.harness import free_port
 
@@ -114,10 +114,12 @@ def test_a_refused_arm_is_a_one_line_error_with_the_vehicle_s_reason(tmp_path):
     vehicle = None
     session = zenoh.open(zenoh_config("peer", connect=[f"tcp/127.0.0.1:{zport}"]))
     try:
-        sub = session.declare_subscriber(target_key(1))  # stands in for the fc's world subscription
+        # stand in for the fc's world subscriptions (the gcs waits until both keys are matched)
+        subs = [session.declare_subscriber(k(1)) for k in (target_key, obstacles_key)]
         vehicle = FakeVehicle(port)
         out, err = proc.communicate(timeout=TIMEOUT_S)
-        sub.undeclare()
+        for sub in subs:
+            sub.undeclare()
     finally:
         if proc.poll() is None:
             proc.kill()
