@@ -25,6 +25,7 @@ from typing import Any
 
 from fc.config.tree import load_config
 from fc.contracts.cli_args import OneLineParser
+from fc.contracts.estimator_status import Sensor
 from fc.contracts.names import CONTROLLERS, ESTIMATORS
 from fc.contracts.schema import ConfigError
 from fc.contracts.tlog import SimClock, TlogWriter
@@ -120,7 +121,19 @@ def write_stats(path: str, loop: FcLoop, world: Mapping[str, int] | None = None,
         "period_error_ms_p50": pct(0.5), "period_error_ms_p99": pct(0.99), "intervals": len(err),
         "world_errors": st.world_errors, "world": dict(world) if world is not None else None,
         "links": {lk.name: {"rx": lk.rx, "drops": lk.drop_counts()} for lk in links},
+        "estimator": ekf_counters(loop.ekf) if loop.ekf is not None else None,
     }))
+
+
+def ekf_counters(ekf: Ekf) -> dict[str, object]:
+    """The EKF's counters: filter cycles and restarts, and per sensor the measurements fused and rejected by
+    their gate, the non-finite and the stuck samples skipped, the states reset to a measurement."""
+    def per_sensor(counts: Mapping[Sensor, int]) -> dict[str, int]:
+        return {s.value: n for s, n in counts.items()}
+
+    return {"cycles": ekf.cycles, "restarts": ekf.restarts, "fused": per_sensor(ekf.fused),
+            "rejected": per_sensor(ekf.rejected), "bad_samples": per_sensor(ekf.bad_samples),
+            "stuck_samples": per_sensor(ekf.stuck_samples), "resets": per_sensor(ekf.resets)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -318,7 +318,12 @@ def test_bad_payloads_while_following_are_counted_on_mavlink_and_change_nothing(
         worst = max(math.dist((m.x, m.y, m.z), TARGET) for m in w.positions[n_pos:])
         print(f"\n12 bad payloads while following: worst distance to the target {worst:.3f} m")
         assert worst < 0.5
-    world = json.loads(stats.read_text())["world"]  # the fc's --stats-out at exit has the counters too
+    out = json.loads(stats.read_text())
+    world = out["world"]  # the fc's --stats-out at exit has the counters too
+    est = out["estimator"]  # and the EKF's (it flew on it: the default)
+    assert est["cycles"] > 1000 and est["restarts"] == 0
+    assert est["fused"]["gps"] > 100 and est["fused"]["baro"] > 100 and est["fused"]["mag"] > 100
+    assert sum(est["bad_samples"].values()) == sum(est["stuck_samples"].values()) == 0
     for drop in Drop:
         n = injected[DROP_NAMES[drop]]
         assert world[drop.value] >= n if drop is Drop.STALE else world[drop.value] == n, drop
