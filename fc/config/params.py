@@ -304,6 +304,9 @@ PARAMS: tuple[ParamSpec, ...] = (
                                            "(PX4's EKF2_NOAID_TOUT, in seconds here)"),
     _p("EKF2_GPS_TOUT", "ekf.gps_tout_s"),
     _p("EKF2_HPOS_ACC", "ekf.hpos_acc_max_m"),
+    _p("EKF2_TAU_VEL", "ekf.tau_vel_s"),
+    _p("EKF2_TAU_POS", "ekf.tau_pos_s"),
+    _p("IMU_GYRO_CUTOFF", "ekf.gyro_cutoff_hz"),
     # vehicle model the model-based laws assume: readable, fixed at start
     _p("MDL_MASS", "model.mass_kg", "Vehicle mass", readonly=_MODEL_RO),
     _p("MDL_IXX", "model.inertia_kg_m2[0]", "Vehicle inertia Ixx (FRD)", readonly=_MODEL_RO),

@@ -4,9 +4,15 @@ The design of PX4's EKF2, cut to what a quadrotor in SITL needs:
 
 - Nominal state: attitude q (FRD -> NED), velocity NED, position NED about the home origin, gyro bias FRD,
   accelerometer bias FRD. It is integrated at the IMU rate on every HIL_SENSOR (`update_sensor`), with the
-  bias-corrected delta angle and delta velocity: this is the output the controller reads each step (cheap:
-  plain floats). With no sensor delay in SITL, the filter's state and its output predictor are the same
-  state; the filter's corrections apply at the filter rate.
+  bias-corrected delta angle and delta velocity (cheap: plain floats).
+- Output predictor (PX4's, without a delay horizon: SITL's sensors have none): the state the controller reads is
+  a second copy of the nominal state, integrated with the same IMU deltas, that tracks the filter's state with
+  first-order gains (time constants EKF2_TAU_VEL for velocity, EKF2_TAU_POS for position, OUTPUT_ATT_TAU_S for
+  attitude). The
+  motion passes through at the IMU rate; the filter's corrections, steps at the filter rate, reach the output
+  smoothed, so the controller does not chase them (sliding-mode control's chattering under measurement noise).
+  The body rates it reads are the bias-corrected gyro through a second-order Butterworth low-pass at
+  IMU_GYRO_CUTOFF (PX4's vehicle_angular_velocity). Taus and cutoff 0: the filter's own state, unfiltered.
 - Error state (15): attitude error dtheta (a rotation vector in NED: q_true = exp(dtheta) * q), velocity,
   position, gyro bias, accelerometer bias. Its covariance P is predicted at `filter_rate_hz` (100 Hz, PX4's
   EKF2_PREDICT_US) on the IMU data accumulated over the cycle, with PX4's process noise convention
@@ -115,6 +121,10 @@ _DEG_E7_TO_RAD: Final = math.pi / 180.0 * 1e-7
 # PX4's stale-data test (src/lib/sensor/DataValidator, ERROR_FLAG_STALE_DATA): more than VALUE_EQUAL_COUNT_DEFAULT
 # equal values in a row, counted over the sensor's axes, and the sensor is stale
 STALE_VALUE_COUNT: Final = 100
+# the output predictor's attitude tracking time constant (PX4 has no parameter for it; its gain works out at tens of
+# ms): the heading and tilt corrections are small, and a longer one only adds error (S1: 1.03 deg RMS at 0.025 s,
+# 1.12 at 0.25 s) without lowering the control's total variation (the same to 2 %)
+OUTPUT_ATT_TAU_S: Final = 0.05  # > any IMU interval integrated (MAX_DT_S)
 
 
 class StaleCheck:
@@ -282,6 +292,75 @@ def _symmetrise_and_bound(P: vec[float]) -> float:
     return total
 
 
+def _propagate(q0: Quat, v: list[float], p: list[float], wx: float, wy: float, wz: float, fx: float, fy: float,
+               fz: float, dt: float) -> tuple[Quat, float, float, float]:
+    """One IMU interval of the strapdown equations: the attitude after the delta angle (returned), the velocity
+    and position `v`, `p` (NED, updated in place) after the specific force rotated with the mid-interval attitude,
+    plus gravity; also returns the specific-force delta velocity in NED."""
+    q = _normalised(_quat_mul(q0, _quat_exp(wx * dt, wy * dt, wz * dt)))
+    w, x, y, z = q0[0] + q[0], q0[1] + q[1], q0[2] + q[2], q0[3] + q[3]
+    k = 1.0 / (w * w + x * x + y * y + z * z)
+    r00, r01, r02 = 1.0 - 2.0 * k * (y * y + z * z), 2.0 * k * (x * y - w * z), 2.0 * k * (x * z + w * y)
+    r10, r11, r12 = 2.0 * k * (x * y + w * z), 1.0 - 2.0 * k * (x * x + z * z), 2.0 * k * (y * z - w * x)
+    r20, r21, r22 = 2.0 * k * (x * z - w * y), 2.0 * k * (y * z + w * x), 1.0 - 2.0 * k * (x * x + y * y)
+    dvn = (r00 * fx + r01 * fy + r02 * fz) * dt
+    dve = (r10 * fx + r11 * fy + r12 * fz) * dt
+    dvd = (r20 * fx + r21 * fy + r22 * fz) * dt
+    vn, ve, vd = v[0] + dvn, v[1] + dve, v[2] + dvd + G_M_S2 * dt
+    p[0] = p[0] + 0.5 * (v[0] + vn) * dt
+    p[1] = p[1] + 0.5 * (v[1] + ve) * dt
+    p[2] = p[2] + 0.5 * (v[2] + vd) * dt
+    v[0], v[1], v[2] = vn, ve, vd
+    return q, dvn, dve, dvd
+
+
+class GyroLowPass:
+    """PX4's LowPassFilter2p on the three body rates: a second-order Butterworth at `cutoff_hz` for samples at
+    `rate_hz`, direct form II, started at steady state on its first sample; off (the input passes) for a cutoff
+    of 0 or at least half the rate."""
+
+    __slots__ = ("_a1", "_a2", "_b0", "_b1", "_b2", "_d", "on", "_started")
+
+    def __init__(self, rate_hz: float, cutoff_hz: float) -> None:
+        self.on = 0.0 < cutoff_hz < 0.5 * rate_hz
+        self._b0 = self._b1 = self._b2 = self._a1 = self._a2 = 0.0
+        if self.on:
+            ohm = math.tan(math.pi * cutoff_hz / rate_hz)
+            c = 1.0 + 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm
+            self._b0 = ohm * ohm / c
+            self._b1 = 2.0 * self._b0
+            self._b2 = self._b0
+            self._a1 = 2.0 * (ohm * ohm - 1.0) / c
+            self._a2 = (1.0 - 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm) / c
+        self._d: list[float] = [0.0] * 6  # (delay 1, delay 2) per axis
+        self._started = False
+
+    def restart(self) -> None:
+        self._started = False
+
+    def apply(self, x: float, y: float, z: float) -> Vec3:
+        if not self.on:
+            return x, y, z
+        d = self._d
+        b0, b1, b2, a1, a2 = self._b0, self._b1, self._b2, self._a1, self._a2
+        if not self._started:
+            self._started = True
+            g = 1.0 / (b0 + b1 + b2)
+            d[0] = d[1] = x * g
+            d[2] = d[3] = y * g
+            d[4] = d[5] = z * g
+        d0 = x - d[0] * a1 - d[1] * a2
+        ox = d0 * b0 + d[0] * b1 + d[1] * b2
+        d[1], d[0] = d[0], d0
+        d0 = y - d[2] * a1 - d[3] * a2
+        oy = d0 * b0 + d[2] * b1 + d[3] * b2
+        d[3], d[2] = d[2], d0
+        d0 = z - d[4] * a1 - d[5] * a2
+        oz = d0 * b0 + d[4] * b1 + d[5] * b2
+        d[5], d[4] = d[4], d0
+        return ox, oy, oz
+
+
 class Ekf:
     """The error-state EKF: `update_sensor` per HIL_SENSOR, `update_gps` per HIL_GPS; `state()`, `status()`."""
 
@@ -294,6 +373,8 @@ class Ekf:
         self._decl = math.radians(cfg.mag_decl_deg)
         self._cycle_s = 1.0 / cfg.filter_rate_hz
         self._nominal_dt_s = 1.0 / imu_rate_hz
+        self._imu_rate_hz = imu_rate_hz
+        self._gyro_lpf = GyroLowPass(imu_rate_hz, cfg.gyro_cutoff_hz)
         self.rejected: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # measurements failing their gate
         self.fused: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # measurements fused
         self.bad_samples: dict[Sensor, int] = dict.fromkeys(Sensor, 0)  # non-finite samples skipped
@@ -341,6 +422,13 @@ class Ekf:
         self.bg: list[float] = [0.0, 0.0, 0.0]
         self.ba: list[float] = [0.0, 0.0, 0.0]
         self.w: Vec3 = (0.0, 0.0, 0.0)
+        self._f: Vec3 = (0.0, 0.0, 0.0)  # the bias-corrected specific force of the latest sample [m/s^2]
+        # the output predictor's state (what `state()` gives) and the low-passed body rates
+        self._oq: Quat = (1.0, 0.0, 0.0, 0.0)
+        self._ov: list[float] = [0.0, 0.0, 0.0]
+        self._op: list[float] = [0.0, 0.0, 0.0]
+        self._ow: Vec3 = (0.0, 0.0, 0.0)
+        self._gyro_lpf.restart()
         self._P: vec[float] = vec[float]([0.0] * _NN)  # the covariance, row-major (symmetric after each cycle)
         self._tmp: vec[float] = vec[float]([0.0] * _NN)  # the prediction's intermediate (F P)^T
         self._col: vec[float] = vec[float]([0.0] * N_STATES)  # a fusion's P H^T
@@ -361,6 +449,8 @@ class Ekf:
     def configure(self, cfg: EkfConfig) -> None:
         """Adopt new noise and gate settings (a PARAM_SET of an EKF2_* parameter), from the next filter cycle on;
         the filter rate is fixed at construction (EKF2_FILTER_HZ is read-only)."""
+        if cfg.gyro_cutoff_hz != self.cfg.gyro_cutoff_hz:
+            self._gyro_lpf = GyroLowPass(self._imu_rate_hz, cfg.gyro_cutoff_hz)  # starts on the next sample
         self.cfg = cfg
         self._decl = math.radians(cfg.mag_decl_deg)
         self._q_dt = math.nan  # the process noise diagonal is made again
@@ -520,6 +610,10 @@ class Ekf:
         self._cycle_acc_s += dt
         if self._cycle_acc_s >= self._cycle_s - 0.5 * self._nominal_dt_s:
             self._filter_cycle(t)
+            if self.phase is Phase.ALIGNING:  # restarted
+                return
+        w, f = self.w, self._f
+        self._predict_output(dt, w[0], w[1], w[2], f[0], f[1], f[2])
 
     def _bad(self, sensor: Sensor, t: float) -> None:
         self.bad_samples[sensor] = self.bad_samples[sensor] + 1
@@ -589,6 +683,7 @@ class Ekf:
         self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = t
         self._dv_ned = [0.0, 0.0, 0.0]
         self._cycle_acc_s = 0.0
+        self._snap_output()
         self.phase = Phase.CONVERGING
         self._t_valid_s = t + c.valid_s
         for _, chk in self._stale_checks:
@@ -660,6 +755,7 @@ class Ekf:
             P[i * N_STATES + i] = sd[i] * sd[i]
         self._P = vec[float](P)
         self._t_gps_s = self._t_gps_fused_s = self._t_vel_fused_s = self._t_baro_fused_s = self._t_baro_s = t
+        self._snap_output()
         self.phase = Phase.RUNNING
         self._t_valid_s = t
 
@@ -668,29 +764,56 @@ class Ekf:
         bg, ba = self.bg, self.ba
         wx, wy, wz = gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2]
         self.w = (wx, wy, wz)
+        self._ow = self._gyro_lpf.apply(wx, wy, wz)
         fx, fy, fz = acc[0] - ba[0], acc[1] - ba[1], acc[2] - ba[2]
-        q0 = self.q
-        q = _normalised(_quat_mul(q0, _quat_exp(wx * dt, wy * dt, wz * dt)))
+        self._f = (fx, fy, fz)
+        q, dvn, dve, dvd = _propagate(self.q, self.v, self.p, wx, wy, wz, fx, fy, fz, dt)
         self.q = q
-        # specific force rotated with the mid-interval attitude
-        w, x, y, z = q0[0] + q[0], q0[1] + q[1], q0[2] + q[2], q0[3] + q[3]
-        k = 1.0 / (w * w + x * x + y * y + z * z)
-        r00, r01, r02 = 1.0 - 2.0 * k * (y * y + z * z), 2.0 * k * (x * y - w * z), 2.0 * k * (x * z + w * y)
-        r10, r11, r12 = 2.0 * k * (x * y + w * z), 1.0 - 2.0 * k * (x * x + z * z), 2.0 * k * (y * z - w * x)
-        r20, r21, r22 = 2.0 * k * (x * z - w * y), 2.0 * k * (y * z + w * x), 1.0 - 2.0 * k * (x * x + y * y)
-        dvn = (r00 * fx + r01 * fy + r02 * fz) * dt
-        dve = (r10 * fx + r11 * fy + r12 * fz) * dt
-        dvd = (r20 * fx + r21 * fy + r22 * fz) * dt
         acc_dv = self._dv_ned
         acc_dv[0] = acc_dv[0] + dvn
         acc_dv[1] = acc_dv[1] + dve
         acc_dv[2] = acc_dv[2] + dvd
-        v, p = self.v, self.p
-        vn, ve, vd = v[0] + dvn, v[1] + dve, v[2] + dvd + G_M_S2 * dt
-        p[0] = p[0] + 0.5 * (v[0] + vn) * dt
-        p[1] = p[1] + 0.5 * (v[1] + ve) * dt
-        p[2] = p[2] + 0.5 * (v[2] + vd) * dt
-        v[0], v[1], v[2] = vn, ve, vd
+
+    def _predict_output(self, dt: float, wx: float, wy: float, wz: float, fx: float, fy: float, fz: float) -> None:
+        """The output predictor's IMU step, after the filter's (and its cycle's corrections): the same deltas, then
+        a first-order step towards the filter's state (gain dt / tau; a tau of 0 copies the filter's)."""
+        c = self.cfg
+        tau_v, tau_p = c.tau_vel_s, c.tau_pos_s
+        v, p, ov, op = self.v, self.p, self._ov, self._op
+        if tau_v <= 0.0 and tau_p <= 0.0:
+            self._oq = self.q
+            ov[0], ov[1], ov[2] = v[0], v[1], v[2]
+            op[0], op[1], op[2] = p[0], p[1], p[2]
+            return
+        oq, _, _, _ = _propagate(self._oq, ov, op, wx, wy, wz, fx, fy, fz, dt)
+        # the attitude error as a rotation vector in NED (q = exp(e) oq), the short way round
+        q = self.q
+        ew = q[0] * oq[0] + q[1] * oq[1] + q[2] * oq[2] + q[3] * oq[3]
+        ex = -q[0] * oq[1] + q[1] * oq[0] - q[2] * oq[3] + q[3] * oq[2]
+        ey = -q[0] * oq[2] + q[1] * oq[3] + q[2] * oq[0] - q[3] * oq[1]
+        ez = -q[0] * oq[3] - q[1] * oq[2] + q[2] * oq[1] + q[3] * oq[0]
+        k = 2.0 * dt / OUTPUT_ATT_TAU_S if ew >= 0.0 else -2.0 * dt / OUTPUT_ATT_TAU_S
+        self._oq = _normalised(_quat_mul(_quat_exp(k * ex, k * ey, k * ez), oq))
+        if tau_v > dt:
+            g = dt / tau_v
+            ov[0] = ov[0] + g * (v[0] - ov[0])
+            ov[1] = ov[1] + g * (v[1] - ov[1])
+            ov[2] = ov[2] + g * (v[2] - ov[2])
+        else:
+            ov[0], ov[1], ov[2] = v[0], v[1], v[2]
+        if tau_p > dt:
+            g = dt / tau_p
+            op[0] = op[0] + g * (p[0] - op[0])
+            op[1] = op[1] + g * (p[1] - op[1])
+            op[2] = op[2] + g * (p[2] - op[2])
+        else:
+            op[0], op[1], op[2] = p[0], p[1], p[2]
+
+    def _snap_output(self) -> None:
+        """The output predictor on the filter's state (a start or a restart: nothing to smooth)."""
+        self._oq = self.q
+        self._ov = [self.v[0], self.v[1], self.v[2]]
+        self._op = [self.p[0], self.p[1], self.p[2]]
 
     # ------------------------------------------------------------------ filter rate: covariance and fusion
     def _filter_cycle(self, t: float) -> None:
@@ -888,10 +1011,12 @@ class Ekf:
         is dropped), their covariance rows and columns are cleared and their variances set to its noise."""
         P = self._P
         n = N_STATES
-        for i, val in zip(idx, values, strict=True):
+        for i, val in zip(idx, values, strict=True):  # the output moves by the same step (PX4's reset deltas)
             if i >= POS:
+                self._op[i - POS] = self._op[i - POS] + val - self.p[i - POS]
                 self.p[i - POS] = val
             else:
+                self._ov[i - VEL] = self._ov[i - VEL] + val - self.v[i - VEL]
                 self.v[i - VEL] = val
             for j in range(n):
                 P[i * n + j] = 0.0
@@ -931,12 +1056,21 @@ class Ekf:
         acc = math.sqrt(P[_POS_N * (N_STATES + 1)] + P[_POS_E * (N_STATES + 1)])
         return t - self._t_gps_fused_s <= self.cfg.noaid_tout_s and acc <= self.cfg.hpos_acc_max_m
 
-    def state(self) -> VehicleState | None:
-        """The estimate the controller flies on; None until the filter is valid (aligned and converged)."""
+    def filter_state(self) -> VehicleState | None:
+        """The filter's own nominal state, the one its covariance describes (consistency tests, inspection); the
+        body rates unfiltered. None until the filter is valid."""
         if self.phase is not Phase.RUNNING:
             return None
         v, p = self.v, self.p
         return VehicleState(self._t_s, (p[0], p[1], p[2]), (v[0], v[1], v[2]), self.q, self.w, False)
+
+    def state(self) -> VehicleState | None:
+        """The estimate the controller flies on, the output predictor's; None until the filter is valid (aligned
+        and converged)."""
+        if self.phase is not Phase.RUNNING:
+            return None
+        v, p = self._ov, self._op
+        return VehicleState(self._t_s, (p[0], p[1], p[2]), (v[0], v[1], v[2]), self._oq, self._ow, False)
 
     def status(self) -> EstimatorStatus:
         """The filter's health (fc.contracts.estimator_status): no solution flag before it is valid."""

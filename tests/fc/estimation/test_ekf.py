@@ -1,8 +1,11 @@
 """The onboard EKF fed by the sim's own sensor models on a kinematic flight: alignment, consistency (NEES within
-its chi-square bounds over seeded runs), gating of a GPS jump, a positive definite covariance, bad input."""
+its chi-square bounds over seeded runs), gating of a GPS jump, a positive definite covariance, bad input, the
+output predictor and the gyro low-pass."""
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import math
 from collections.abc import Iterator
 
@@ -14,7 +17,7 @@ from fc.contracts.estimator_status import EstimatorKind, Sensor, SensorFault
 from fc.contracts.geometry import euler_from_quat
 from fc.contracts.mav import mav
 from fc.estimation.config import EkfConfig
-from fc.estimation.ekf import Ekf, Phase
+from fc.estimation.ekf import Ekf, GyroLowPass, Phase
 from fc.estimation.estimator import HomeOrigin
 from sim.plant.kinematic import KinematicFlight, KinematicSample
 from sim.plant.sensors import GpsSample, SensorConfig, Sensors
@@ -40,8 +43,9 @@ def flight(seed: int, duration_s: float, *, still_s: float = 4.0, yaw0_rad: floa
 
 
 def error9(k: KinematicSample, ekf: Ekf) -> np.ndarray:
-    """Attitude (NED rotation vector), velocity and position errors, truth minus estimate."""
-    st = ekf.state()
+    """Attitude (NED rotation vector), velocity and position errors, truth minus the filter's estimate (the state
+    its covariance describes; the output predictor's lags its corrections by design)."""
+    st = ekf.filter_state()
     assert st is not None
     return np.array((*attitude_error_vec(k.q_wxyz, st.q_wxyz),
                      *(np.array(k.v_ned_m_s) - st.v_ned_m_s), *(np.array(k.p_ned_m) - st.p_ned_m)))
@@ -358,3 +362,66 @@ def test_no_stuck_sensor_over_seeded_noisy_flights() -> None:
             feed(ekf, k)
             assert not any(f is SensorFault.STUCK for _, f in ekf.status().unhealthy)
         assert sum(ekf.stuck_samples.values()) == 0 and ekf.phase is Phase.RUNNING
+
+
+# ---------------------------------------------------------------------------------------------- output predictor
+
+
+def test_gyro_low_pass_is_a_unit_gain_butterworth_at_its_cutoff() -> None:
+    def amplitude(f_hz: float, cutoff_hz: float = 40.0) -> float:
+        lpf = GyroLowPass(RATE_HZ, cutoff_hz)
+        out = [lpf.apply(math.sin(2 * math.pi * f_hz * k / RATE_HZ), 1.0, -2.0) for k in range(2000)]
+        assert out[-1][1] == pytest.approx(1.0) and out[-1][2] == pytest.approx(-2.0)  # DC passes
+        return max(abs(o[0]) for o in out[1000:])
+
+    assert amplitude(2.0) == pytest.approx(1.0, abs=0.01)  # the attitude loop's band passes
+    assert amplitude(40.0) == pytest.approx(math.sqrt(0.5), abs=0.02)  # -3 dB at the cutoff
+    assert amplitude(200.0) < 0.05  # noise near Nyquist is cut by more than 26 dB
+    for off in (0.0, 250.0):  # off: the samples pass as they are
+        lpf = GyroLowPass(RATE_HZ, off)
+        assert not lpf.on and lpf.apply(0.3, -0.2, 0.1) == (0.3, -0.2, 0.1)
+
+
+def test_with_no_smoothing_the_output_is_the_filters_state_bit_for_bit() -> None:
+    ekf = Ekf(dataclasses.replace(CFG, tau_vel_s=0.0, tau_pos_s=0.0, gyro_cutoff_hz=0.0), HomeOrigin())
+    n = 0
+    for k in flight(3, 8.0):
+        feed(ekf, k)
+        if ekf.state() is not None:
+            assert ekf.state() == ekf.filter_state()
+            n += 1
+    assert n > 1000
+
+
+def test_the_output_tracks_a_correction_of_the_filter_smoothly_and_fully() -> None:
+    # GIVEN a filter flying on the default output predictor (EKF2_TAU_POS 0.25 s)
+    ekf = Ekf(CFG, HomeOrigin())
+    samples = iter(flight(4, 12.0))
+    for k in samples:
+        feed(ekf, k)
+        if k.t_us >= 6_000_000:
+            break
+    # WHEN the filter's position steps by 1 m North (as a large correction would)
+    f, o = ekf.filter_state(), ekf.state()
+    assert f is not None and o is not None
+    gap0 = f.p_ned_m[0] - o.p_ned_m[0]  # the output's tracking of the filter's own corrections
+    ekf.p[0] += 1.0
+    gaps, fs, os_ = [], [], []
+    for k in samples:
+        feed(ekf, k)
+        f, o = ekf.filter_state(), ekf.state()
+        assert f is not None and o is not None
+        gaps.append(f.p_ned_m[0] - o.p_ned_m[0])
+        fs.append(f)
+        os_.append(o)
+    dt = 1.0 / RATE_HZ
+
+    def jumps(states: list) -> list[float]:  # each sample's position change beyond its velocity's, North
+        return [abs(b.p_ned_m[0] - a.p_ned_m[0] - 0.5 * (a.v_ned_m_s[0] + b.v_ned_m_s[0]) * dt)
+                for a, b in itertools.pairwise(states)]
+
+    # THEN the output follows it at dt / tau per sample, not at once, and has caught up within 1.5 s (6 tau)
+    assert gaps[0] == pytest.approx((gap0 + 1.0) * (1.0 - dt / CFG.tau_pos_s), abs=0.005)
+    assert abs(gap0) < 0.05 and abs(gaps[round(1.5 * RATE_HZ)]) < 0.05
+    # and the filter's own corrections (GPS pulling it back, steps at the filter rate) reach it smoothed
+    assert max(jumps(os_)) < 1.1 * dt / CFG.tau_pos_s < 0.5 * max(jumps(fs))
