@@ -58,12 +58,14 @@ class EkfConfig:
     gps_tout_s: float = num(1.0, lo=0.1, hi=60.0, unit="s", doc="no GPS sample this long: GPS timed out")
     hpos_acc_max_m: float = num(5.0, lo=0.1, hi=1000.0, unit="m",
                                 doc="1-sigma horizontal position accuracy beyond which it is invalid")
-    tau_vel_s: float = num(0.25, lo=0.0, hi=10.0, unit="s",
+    tau_vel_s: float = num(0.0, lo=0.0, hi=10.0, unit="s",
                            doc="output predictor: time constant of the velocity's tracking of the filter's "
-                               "corrections; 0 (with EKF2_TAU_POS 0) flies the filter's state [EKF2_TAU_VEL]")
-    tau_pos_s: float = num(0.25, lo=0.0, hi=10.0, unit="s",
+                               "corrections (PX4 0.25; 0.1 takes out as much chattering); 0 (with EKF2_TAU_POS 0, "
+                               "the default: the hard scenes' margins moved with it) flies the filter's state "
+                               "[EKF2_TAU_VEL]")
+    tau_pos_s: float = num(0.0, lo=0.0, hi=10.0, unit="s",
                            doc="output predictor: time constant of the position's tracking of the filter's "
-                               "corrections; 0: the filter's position [EKF2_TAU_POS]")
+                               "corrections (PX4 0.25); 0: the filter's position [EKF2_TAU_POS]")
     gyro_cutoff_hz: float = num(40.0, lo=0.0, hi=1000.0, unit="Hz",
                                 doc="low-pass cutoff of the body rates the controller reads (second-order "
                                     "Butterworth; 0 or at least half the IMU rate: off) [IMU_GYRO_CUTOFF]")

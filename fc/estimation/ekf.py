@@ -11,8 +11,9 @@ The design of PX4's EKF2, cut to what a quadrotor in SITL needs:
   attitude). The
   motion passes through at the IMU rate; the filter's corrections, steps at the filter rate, reach the output
   smoothed, so the controller does not chase them (sliding-mode control's chattering under measurement noise).
-  The body rates it reads are the bias-corrected gyro through a second-order Butterworth low-pass at
-  IMU_GYRO_CUTOFF (PX4's vehicle_angular_velocity). Taus and cutoff 0: the filter's own state, unfiltered.
+  The taus default to 0 (off: the output is the filter's state); README.md says why. The body rates it reads
+  are the bias-corrected gyro through a second-order Butterworth low-pass at IMU_GYRO_CUTOFF (PX4's
+  vehicle_angular_velocity; on by default).
 - Error state (15): attitude error dtheta (a rotation vector in NED: q_true = exp(dtheta) * q), velocity,
   position, gyro bias, accelerometer bias. Its covariance P is predicted at `filter_rate_hz` (100 Hz, PX4's
   EKF2_PREDICT_US) on the IMU data accumulated over the cycle, with PX4's process noise convention

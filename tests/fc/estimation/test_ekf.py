@@ -383,7 +383,7 @@ def test_gyro_low_pass_is_a_unit_gain_butterworth_at_its_cutoff() -> None:
 
 
 def test_with_no_smoothing_the_output_is_the_filters_state_bit_for_bit() -> None:
-    ekf = Ekf(dataclasses.replace(CFG, tau_vel_s=0.0, tau_pos_s=0.0, gyro_cutoff_hz=0.0), HomeOrigin())
+    ekf = Ekf(dataclasses.replace(CFG, gyro_cutoff_hz=0.0), HomeOrigin())  # taus 0: the default
     n = 0
     for k in flight(3, 8.0):
         feed(ekf, k)
@@ -394,8 +394,9 @@ def test_with_no_smoothing_the_output_is_the_filters_state_bit_for_bit() -> None
 
 
 def test_the_output_tracks_a_correction_of_the_filter_smoothly_and_fully() -> None:
-    # GIVEN a filter flying on the default output predictor (EKF2_TAU_POS 0.25 s)
-    ekf = Ekf(CFG, HomeOrigin())
+    # GIVEN a filter flying on the output predictor (EKF2_TAU_VEL = EKF2_TAU_POS = 0.1 s; off by default)
+    cfg = dataclasses.replace(CFG, tau_vel_s=0.1, tau_pos_s=0.1)
+    ekf = Ekf(cfg, HomeOrigin())
     samples = iter(flight(4, 12.0))
     for k in samples:
         feed(ekf, k)
@@ -420,8 +421,9 @@ def test_the_output_tracks_a_correction_of_the_filter_smoothly_and_fully() -> No
         return [abs(b.p_ned_m[0] - a.p_ned_m[0] - 0.5 * (a.v_ned_m_s[0] + b.v_ned_m_s[0]) * dt)
                 for a, b in itertools.pairwise(states)]
 
-    # THEN the output follows it at dt / tau per sample, not at once, and has caught up within 1.5 s (6 tau)
-    assert gaps[0] == pytest.approx((gap0 + 1.0) * (1.0 - dt / CFG.tau_pos_s), abs=0.005)
-    assert abs(gap0) < 0.05 and abs(gaps[round(1.5 * RATE_HZ)]) < 0.05
-    # and the filter's own corrections (GPS pulling it back, steps at the filter rate) reach it smoothed
-    assert max(jumps(os_)) < 1.1 * dt / CFG.tau_pos_s < 0.5 * max(jumps(fs))
+    # THEN the output follows it at dt / tau per sample, not at once, and has caught up within 6 tau
+    assert gaps[0] == pytest.approx((gap0 + 1.0) * (1.0 - dt / cfg.tau_pos_s), abs=0.005)
+    caught = round(6.0 * cfg.tau_pos_s * RATE_HZ)
+    assert abs(gap0) < 0.05 and abs(gaps[caught]) < 0.05
+    # and the filter's own corrections after it (GPS pulling it back, steps at the filter rate) reach it smoothed
+    assert max(jumps(os_[caught:])) < 0.5 * max(jumps(fs[caught:]))

@@ -159,6 +159,7 @@ def test_drop_counters_go_to_the_stats_file(rig, tmp_path):
             intervals_s = ()
 
         fc = rig.fc
+        ekf = None  # on truth
 
     gcs = rig.client()
     gcs.command(ARM, 1.0, v1=True)

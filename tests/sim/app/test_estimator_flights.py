@@ -1,5 +1,6 @@
-"""Flights in process: the result JSON says which estimator flew (zeros for the truth), and a comparison scenario
-on the EKF tracks as on the truth. (The paper missions on the EKF: test_missions_inprocess.py.)"""
+"""Flights in process: the result JSON says which estimator flew (zeros for the truth), a comparison scenario
+on the EKF tracks as on the truth, and the gyro low-pass and the output predictor take chattering out. (The paper
+missions on the EKF: test_missions_inprocess.py.)"""
 
 from __future__ import annotations
 
@@ -34,3 +35,22 @@ def test_a_scenario_flown_on_the_ekf_tracks_like_the_truth():
     for axis in ("roll", "pitch"):
         assert m_truth["attitude_convergence_s"][axis] < 1.0 and m_ekf["attitude_convergence_s"][axis] < 2.0
     assert math.isfinite(m_ekf["position_rms_m"]) and m_ekf["position_rms_m"] < m_truth["position_rms_m"] + 0.3
+
+
+def test_the_gyro_low_pass_and_the_output_predictor_take_chattering_out_on_the_ekf():
+    """Sliding-mode control under measurement noise chatters: on the EKF the commands' total variation is 7-77 times
+    the truth's in S3 with the raw gyro and the filter's corrections as steps. PX4's gyro low-pass (IMU_GYRO_CUTOFF,
+    on by default) and its output predictor (EKF2_TAU_VEL / EKF2_TAU_POS, off by default) each take part of it out."""
+    sc = scenario("S3")
+
+    def tv(ekf: dict) -> dict[str, float]:
+        return metrics(sc, run(sc, "st_smc", estimator="ekf", fc_overrides={"ekf": ekf}))["control_tv_per_s"]
+
+    raw = tv({"gyro_cutoff_hz": 0.0})
+    lpf = tv({})  # the defaults
+    both = tv({"tau_vel_s": 0.1, "tau_pos_s": 0.1})
+    # the torques (U2..U4) chatter on the gyro's noise: the low-pass takes a quarter to four fifths of it out
+    assert lpf["U2"] < 0.8 * raw["U2"] and lpf["U3"] < 0.8 * raw["U3"] and lpf["U4"] < 0.5 * raw["U4"], (raw, lpf)
+    # the thrust chatters on the vertical corrections: the output predictor takes half of it out
+    assert lpf["U1"] > 0.9 * raw["U1"] and both["U1"] < 0.5 * lpf["U1"], (lpf, both)
+    assert all(both[u] < lpf[u] for u in ("U2", "U3")), (lpf, both)
