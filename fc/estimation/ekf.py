@@ -1104,9 +1104,10 @@ class Ekf:
 
 
 class EkfFeed:
-    """The one path from the simulator's frames to the EKF, the same code in the fc's loop (fc.links.loop) and in
-    the in-process simulator (sim.app.simulate): `gps` per HIL_GPS, `sensor` per HIL_SENSOR (id 0), each from its
-    decoded fields (fc.contracts.hil_codec, fieldnames order). Before each sensor sample an EKF2_* parameter set
+    """The one path from the simulator's frames to the EKF, the same code in the fc's loop (fc.links.loop), in
+    the in-process simulator (sim.app.simulate) and in the comparison scenarios (sim.app.scenarios): `gps` per
+    HIL_GPS, `sensor` per HIL_SENSOR (id 0), each from its decoded fields (fc.contracts.hil_codec, fieldnames
+    order). Before each sensor sample an EKF2_* parameter set
     since takes effect (`params()` is the flight config's EkfConfig: live, as PX4's); after each filter cycle the
     status goes to `on_status` (the FlightController's on_estimator_status)."""
 

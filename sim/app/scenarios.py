@@ -20,13 +20,13 @@ from fc.contracts.names import CONTROLLERS
 from fc.contracts.schema import from_dict
 from fc.contracts.types import Reference, VehicleModel, VehicleState
 from fc.control.cascade import Cascade
-from fc.estimation.ekf import Ekf
+from fc.estimation.ekf import Ekf, EkfFeed
 from fc.estimation.estimator import HomeOrigin
 from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
-from sim.plant.sensors import SensorConfig, Sensors
+from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, SensorConfig, Sensors
 
 SCENARIOS = ("S1", "S2", "S3")
 CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -151,18 +151,21 @@ class Rig:
     sim: InProcessSim
     ekf: Ekf | None = None
     error: EstimateError = dataclasses.field(default_factory=EstimateError)
+    _feed: EkfFeed | None = None
 
     def flown_state(self) -> VehicleState:
         truth = self.sim.state()
         ekf = self.ekf
         if ekf is None:
             return truth
+        if self._feed is None:  # the fc's own path to the filter (no flight controller here: nobody reads status)
+            cfg = ekf.cfg
+            self._feed = EkfFeed(ekf, lambda: cfg, lambda _status: None)
         imu, gps = self.sim.sensor_frame()
         t_us = self.sim.t_us
-        if gps is not None:
-            ekf.update_gps(t_us, gps.fix_type, gps.lat_degE7, gps.lon_degE7, gps.alt_mm,
-                           (gps.vn_cm_s, gps.ve_cm_s, gps.vd_cm_s))
-        ekf.update_sensor(t_us, (imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5]), (imu[6], imu[7], imu[8]), imu[11])
+        if gps is not None:  # the sim's order: HIL_GPS, then HIL_SENSOR
+            self._feed.gps((t_us, *gps))
+        self._feed.sensor((t_us, *imu, HIL_SENSOR_FIELDS_UPDATED, 0))
         st = ekf.state()
         assert st is not None  # started valid; a filter that fails in a scenario is a bug to see
         self.error.add(truth.p_ned_m, truth.v_ned_m_s, truth.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
