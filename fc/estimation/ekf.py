@@ -8,10 +8,9 @@ The design of PX4's EKF2, cut to what a quadrotor in SITL needs:
 - Output predictor (PX4's, without a delay horizon: SITL's sensors have none): the state the controller reads is
   a second copy of the nominal state, integrated with the same IMU deltas, that tracks the filter's state with
   first-order gains (time constants EKF2_TAU_VEL for velocity, EKF2_TAU_POS for position, OUTPUT_ATT_TAU_S for
-  attitude). The
-  motion passes through at the IMU rate; the filter's corrections, steps at the filter rate, reach the output
-  smoothed, so the controller does not chase them (sliding-mode control's chattering under measurement noise).
-  The taus default to 0 (off: the output is the filter's state); README.md says why. The body rates it reads
+  attitude). The motion passes through at the IMU rate; the filter's corrections, steps at the filter rate, reach
+  the output smoothed, so the controller does not chase them (sliding-mode control's chattering under measurement
+  noise). The taus default to 0 (off: the output is the filter's state); README.md says why. The body rates it reads
   are the bias-corrected gyro through a second-order Butterworth low-pass at IMU_GYRO_CUTOFF (PX4's
   vehicle_angular_velocity; on by default).
 - Error state (15): attitude error dtheta (a rotation vector in NED: q_true = exp(dtheta) * q), velocity,
@@ -313,6 +312,18 @@ def _propagate(q0: Quat, v: list[float], p: list[float], wx: float, wy: float, w
     p[2] = p[2] + 0.5 * (v[2] + vd) * dt
     v[0], v[1], v[2] = vn, ve, vd
     return q, dvn, dve, dvd
+
+
+def _track(out: list[float], target: list[float], tau_s: float, dt: float) -> None:
+    """One first-order step of the vector `out` towards `target` over dt (gain dt / tau; a tau of at most dt
+    copies it)."""
+    if tau_s > dt:
+        g = dt / tau_s
+        out[0] = out[0] + g * (target[0] - out[0])
+        out[1] = out[1] + g * (target[1] - out[1])
+        out[2] = out[2] + g * (target[2] - out[2])
+    else:
+        out[0], out[1], out[2] = target[0], target[1], target[2]
 
 
 class GyroLowPass:
@@ -783,32 +794,16 @@ class Ekf:
         v, p, ov, op = self.v, self.p, self._ov, self._op
         if tau_v <= 0.0 and tau_p <= 0.0:
             self._oq = self.q
-            ov[0], ov[1], ov[2] = v[0], v[1], v[2]
-            op[0], op[1], op[2] = p[0], p[1], p[2]
+            _track(ov, v, 0.0, dt)
+            _track(op, p, 0.0, dt)
             return
         oq, _, _, _ = _propagate(self._oq, ov, op, wx, wy, wz, fx, fy, fz, dt)
         # the attitude error as a rotation vector in NED (q = exp(e) oq), the short way round
-        q = self.q
-        ew = q[0] * oq[0] + q[1] * oq[1] + q[2] * oq[2] + q[3] * oq[3]
-        ex = -q[0] * oq[1] + q[1] * oq[0] - q[2] * oq[3] + q[3] * oq[2]
-        ey = -q[0] * oq[2] + q[1] * oq[3] + q[2] * oq[0] - q[3] * oq[1]
-        ez = -q[0] * oq[3] - q[1] * oq[2] + q[2] * oq[1] + q[3] * oq[0]
-        k = 2.0 * dt / OUTPUT_ATT_TAU_S if ew >= 0.0 else -2.0 * dt / OUTPUT_ATT_TAU_S
-        self._oq = _normalised(_quat_mul(_quat_exp(k * ex, k * ey, k * ez), oq))
-        if tau_v > dt:
-            g = dt / tau_v
-            ov[0] = ov[0] + g * (v[0] - ov[0])
-            ov[1] = ov[1] + g * (v[1] - ov[1])
-            ov[2] = ov[2] + g * (v[2] - ov[2])
-        else:
-            ov[0], ov[1], ov[2] = v[0], v[1], v[2]
-        if tau_p > dt:
-            g = dt / tau_p
-            op[0] = op[0] + g * (p[0] - op[0])
-            op[1] = op[1] + g * (p[1] - op[1])
-            op[2] = op[2] + g * (p[2] - op[2])
-        else:
-            op[0], op[1], op[2] = p[0], p[1], p[2]
+        e = _quat_mul(self.q, (oq[0], -oq[1], -oq[2], -oq[3]))
+        k = 2.0 * dt / OUTPUT_ATT_TAU_S if e[0] >= 0.0 else -2.0 * dt / OUTPUT_ATT_TAU_S
+        self._oq = _normalised(_quat_mul(_quat_exp(k * e[1], k * e[2], k * e[3]), oq))
+        _track(ov, v, tau_v, dt)
+        _track(op, p, tau_p, dt)
 
     def _snap_output(self) -> None:
         """The output predictor on the filter's state (a start or a restart: nothing to smooth)."""
@@ -1107,9 +1102,9 @@ class EkfFeed:
     """The one path from the simulator's frames to the EKF, the same code in the fc's loop (fc.links.loop), in
     the in-process simulator (sim.app.simulate) and in the comparison scenarios (sim.app.scenarios): `gps` per
     HIL_GPS, `sensor` per HIL_SENSOR (id 0), each from its decoded fields (fc.contracts.hil_codec, fieldnames
-    order). Before each sensor sample an EKF2_* parameter set
-    since takes effect (`params()` is the flight config's EkfConfig: live, as PX4's); after each filter cycle the
-    status goes to `on_status` (the FlightController's on_estimator_status)."""
+    order). Before each sensor sample an EKF2_* parameter set since takes effect (`params()` is the flight config's
+    EkfConfig: live, as PX4's); after each filter cycle the status goes to `on_status` (the FlightController's
+    on_estimator_status)."""
 
     def __init__(self, ekf: Ekf, params: Callable[[], EkfConfig],
                  on_status: Callable[[EstimatorStatus], None]) -> None:
