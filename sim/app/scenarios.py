@@ -22,11 +22,12 @@ from fc.contracts.types import Reference, VehicleModel, VehicleState
 from fc.control.cascade import Cascade
 from fc.estimation.ekf import Ekf, EkfFeed
 from fc.estimation.estimator import HomeOrigin
+from sim.app.simulate import feed_sensor_frame
 from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
-from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, SensorConfig, Sensors
+from sim.plant.sensors import SensorConfig, Sensors
 
 SCENARIOS = ("S1", "S2", "S3")
 CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -144,29 +145,21 @@ class Trace:
 @dataclass(slots=True)
 class Rig:
     """A cascade flying the in-process plant with references given directly (no modes, no avoidance), on the
-    truth or, with `ekf`, on the onboard EKF fed the sim's sensor models (started at the initial state: the
+    truth or, with `feed`, on the onboard EKF fed the sim's sensor models (started at the initial state: the
     scenarios begin in the air, with no ground to align on); `error` then holds its error against the truth."""
 
     cascade: Cascade
     sim: InProcessSim
-    ekf: Ekf | None = None
+    feed: EkfFeed | None = None  # the fc's own path to the EKF (None: the truth)
     error: EstimateError = dataclasses.field(default_factory=EstimateError)
-    _feed: EkfFeed | None = None
 
     def flown_state(self) -> VehicleState:
         truth = self.sim.state()
-        ekf = self.ekf
-        if ekf is None:
+        feed = self.feed
+        if feed is None:
             return truth
-        if self._feed is None:  # the fc's own path to the filter (no flight controller here: nobody reads status)
-            cfg = ekf.cfg
-            self._feed = EkfFeed(ekf, lambda: cfg, lambda _status: None)
-        imu, gps = self.sim.sensor_frame()
-        t_us = self.sim.t_us
-        if gps is not None:  # the sim's order: HIL_GPS, then HIL_SENSOR
-            self._feed.gps((t_us, *gps))
-        self._feed.sensor((t_us, *imu, HIL_SENSOR_FIELDS_UPDATED, 0))
-        st = ekf.state()
+        feed_sensor_frame(feed, self.sim)
+        st = feed.ekf.state()
         assert st is not None  # started valid; a filter that fails in a scenario is a bug to see
         self.error.add(truth.p_ned_m, truth.v_ned_m_s, truth.q_wxyz, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
         return st
@@ -204,7 +197,8 @@ def build_sim(sc: Scenario, controller: str, inner_loop: str, profile: str = "pa
     ekf = Ekf(cfg.ekf, HomeOrigin(sc_.home_lat_deg, sc_.home_lon_deg, sc_.home_alt_m), cfg.control_rate_hz)
     st = plant.state()
     ekf.start_at(0, st.p_ned_m, st.v_ned_m_s, st.q_wxyz)
-    return Rig(Cascade(cfg), sim, ekf)
+    # no flight controller here: nobody reads the status; the config is fixed for the run
+    return Rig(Cascade(cfg), sim, EkfFeed(ekf, lambda: cfg.ekf, lambda _status: None))
 
 
 def run(sc: Scenario, controller: str, inner_loop: str = "physical", profile: str = "paper",

@@ -40,7 +40,7 @@ from sim.plant.disturbances import Disturbance, DisturbanceConfig
 from sim.plant.inprocess import InProcessSim
 from sim.plant.params import load_profile
 from sim.plant.plant import Plant
-from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, SensorConfig, Sensors
+from sim.plant.sensors import HIL_SENSOR_FIELDS_UPDATED, ImuSample, SensorConfig, Sensors
 
 log = logging.getLogger(__name__)
 
@@ -101,6 +101,17 @@ def build_flight(mission: Mission, *, controller: str | None = None, apf_variant
     return FlightController(cfg), sim
 
 
+def feed_sensor_frame(feed: EkfFeed, sim: InProcessSim) -> ImuSample:
+    """This period's frames of the in-process sim to the filter, in the sim process's order (HIL_GPS, then
+    HIL_SENSOR: sim/__main__.py) and as their decoded fields (float64 here); returns the HIL_SENSOR sample."""
+    imu, gps = sim.sensor_frame()
+    t_us = sim.t_us
+    if gps is not None:
+        feed.gps((t_us, *gps))
+    feed.sensor((t_us, *imu, HIL_SENSOR_FIELDS_UPDATED, 0))
+    return imu
+
+
 class OnboardEstimate:
     """The fc loop's estimator path in process: the EKF fed each period's sensor frame through the fc loop's own
     feed (fc.estimation.ekf.EkfFeed, the frames as the decoded HIL_GPS and HIL_SENSOR fields, float64 here), or
@@ -126,13 +137,9 @@ class OnboardEstimate:
         feed = self.feed
         if feed is None:
             return truth
-        imu, gps = self.sim.sensor_frame()
-        t_us = self.sim.t_us
-        if gps is not None:  # the sim's order: HIL_GPS, then HIL_SENSOR (sim/__main__.py)
-            feed.gps((t_us, *gps))
-        feed.sensor((t_us, *imu, HIL_SENSOR_FIELDS_UPDATED, 0))
+        imu = feed_sensor_frame(feed, self.sim)
         acc, gyro = feed.ekf.usable_imu((imu[0], imu[1], imu[2]), (imu[3], imu[4], imu[5]))
-        self._imu = BlindImu(t_us * 1e-6, acc, gyro, imu[11])
+        self._imu = BlindImu(self.sim.t_us * 1e-6, acc, gyro, imu[11])
         return feed.ekf.state()
 
     def step(self, st: VehicleState | None, world: WorldSnapshot | None) -> StepOutput | None:
